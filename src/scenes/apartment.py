@@ -1,0 +1,111 @@
+"""`generate`: from an `ApartmentSpec` to a verified, furnished `Scene`.
+
+Random streams are split by purpose and by room (``default_rng([seed, stream, ...])``), so a change
+to how one room is furnished does not reshuffle the floorplan or the other rooms.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scenes.catalog import CATEGORIES, COLORS, category
+from scenes.collision import verify
+from scenes.errors import PlacementError
+from scenes.floorplan import Layout, layout, sample_program
+from scenes.model import Building, Floor, Room, Scene, SceneObject
+from scenes.placement import Placed, RoomSite, furnish
+from scenes.room_types import room_type
+from scenes.spec import ApartmentSpec
+from scenes.structure import Structure, build_structure
+
+_PLAN, _STRUCTURE, _FURNISH = 1, 2, 3
+
+
+def generate(spec: ApartmentSpec, *, check: bool = True) -> Scene:
+    """Generate the apartment that `spec` describes.
+
+    Parameters
+    ----------
+    spec : ApartmentSpec
+        What to build; validated on construction.
+    check : bool
+        Verify the result with exact mesh collision and support checks (`scenes.collision`) and
+        raise `PlacementError` on any problem. Only statistics over many seeds turn it off.
+    """
+    rng = np.random.default_rng([spec.seed, _PLAN])
+    program = sample_program(spec, rng)
+    plan = layout(spec, program, rng)
+    room_ids, n = [], 0
+    for fl in plan.floors:
+        room_ids.append([f"R{n + i}" for i in range(len(fl.rooms))])
+        n += len(fl.rooms)
+    structure = build_structure(spec, plan, room_ids, np.random.default_rng([spec.seed, _STRUCTURE]))
+
+    floors, rooms, objects, meshes = [], [], [], {}
+    for fl in plan.floors:
+        fid = f"F{fl.index}"
+        floors.append(Floor(fid, fl.index, round(fl.elevation, 6), spec.floor_height))
+        for i, r in enumerate(fl.rooms):
+            inner = r.cell.shrink(spec.wall_thickness / 2)
+            rid = room_ids[fl.index][i]
+            labels = (r.type,) if r.secondary is None else (r.type, r.secondary)
+            poly = tuple((round(x, 6), round(y, 6)) for x, y in
+                         ((inner.x0, inner.y0), (inner.x1, inner.y0), (inner.x1, inner.y1), (inner.x0, inner.y1)))
+            rooms.append(Room(rid, fid, r.type, labels, poly, r.secondary is not None,
+                              _describe(r.type, r.secondary, fl, i, plan)))
+            site = RoomSite(
+                rid, r.type, r.secondary, inner, fl.elevation, spec.floor_height,
+                keepouts=structure.keepouts[(fl.index, i)], approaches=structure.approaches[(fl.index, i)],
+                openings=_openings(structure, fid, rid))
+            placed = furnish(site, spec.clutter, np.random.default_rng([spec.seed, _FURNISH, fl.index, i]))
+            first = len(objects) + 1
+            for k, p in enumerate(placed):
+                obj = _record(p, first + k, rid, first)
+                objects.append(obj)
+                meshes[obj.id] = p.model.mesh
+    scene = Scene(
+        seed=spec.seed, spec=spec.to_dict(), plan=plan.to_dict(), categories=CATEGORIES,
+        building=Building("B0", "house" if len(floors) > 1 else "apartment"),
+        floors=tuple(floors), rooms=tuple(rooms), doors=tuple(structure.doors), stairs=tuple(structure.stairs),
+        walls=tuple(structure.walls), objects=tuple(objects), object_meshes=meshes,
+        structure_meshes=structure.meshes)
+    if check:
+        problems = verify(scene, spec.wall_thickness)
+        if problems:
+            raise PlacementError(f"seed {spec.seed}: {len(problems)} placement problem(s): "
+                                 + "; ".join(map(str, problems[:5])))
+    return scene
+
+
+def _openings(structure: Structure, fid: str, rid: str) -> list[tuple[str, float, float, float]]:
+    out = []
+    for d in structure.doors:
+        if d.floor == fid and rid in d.rooms:
+            along = d.center[0] if d.axis == "x" else d.center[1]
+            coord = d.center[1] if d.axis == "x" else d.center[0]
+            out.append((d.axis, coord, along - d.width / 2, along + d.width / 2))
+    return out
+
+
+def _record(p: Placed, n: int, room_id: str, first: int) -> SceneObject:
+    cat = category(p.category)
+    T = p.T_world_object
+    v = p.model.mesh.vertices @ T[:3, :3].T + T[:3, 3]
+    support = p.support if not p.support.startswith("#") else f"O{first + int(p.support[1:])}"
+    return SceneObject(
+        id=f"O{n}", instance_id=n, category=p.category, room=room_id, T_world_object=T,
+        extents=np.asarray(p.extents, float), aabb=np.array([v.min(axis=0), v.max(axis=0)]),
+        support=support, relation=p.relation, color=p.color, rgb=COLORS[p.color],
+        affordances=cat.affordances, operable=cat.operable, state=p.state, placement=p.mode)
+
+
+def _describe(kind: str, secondary: str | None, fl, i: int, plan: Layout) -> str:
+    t = room_type(kind)
+    if secondary is not None:
+        return f"A {t.title} that also serves as a {room_type(secondary).title}."
+    if kind == "corridor":
+        return f"A corridor that connects {len(fl.rooms) - 1} rooms of floor {fl.index}."
+    if kind == "staircase":
+        ends = [f for f in (fl.index - 1, fl.index + 1) if 0 <= f < len(plan.floors)]
+        return f"A staircase between floors {' and '.join(map(str, sorted(ends + [fl.index])))}."
+    return f"A {t.title}."

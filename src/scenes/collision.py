@@ -1,0 +1,110 @@
+"""Exact 3D verification of a scene: mesh-mesh intersection through FCL (python-fcl via trimesh).
+
+Placement reasons in 2D footprints; this module checks the result on the real triangles, so a
+chair that pokes through a wall or a cup sunk into a table is found, not assumed away.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from scenes.model import Scene
+
+DOORWAY_REACH = 0.3  # a doorway extends this far into each room beyond the wall faces
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A verification failure: what, and between which named things."""
+
+    kind: str  # "collision" | "doorway" | "outside_room" | "support"
+    a: str
+    b: str
+    detail: str = ""
+
+    def __str__(self) -> str:
+        return f"{self.kind}: {self.a} / {self.b}{': ' + self.detail if self.detail else ''}"
+
+
+def collisions(scene: Scene) -> list[Problem]:
+    """Pairs of objects, or an object and the structure, whose meshes intersect."""
+    manager = trimesh.collision.CollisionManager()
+    for o in scene.objects:
+        manager.add_object(o.id, scene.object_meshes[o.id], transform=o.T_world_object)
+    for name, mesh in scene.structure_meshes.items():
+        manager.add_object(name, mesh)
+    hit, pairs = manager.in_collision_internal(return_names=True)
+    structure = set(scene.structure_meshes)
+    out = [Problem("collision", *sorted(p)) for p in pairs if not (p[0] in structure and p[1] in structure)]
+    return sorted(out, key=lambda p: (p.a, p.b))
+
+
+def doorway_boxes(scene: Scene, wall_thickness: float) -> dict[str, trimesh.Trimesh]:
+    """The free volume of every door opening, as a box mesh keyed by door id."""
+    out = {}
+    for d in scene.doors:
+        half_along = d.width / 2
+        half_across = wall_thickness / 2 + DOORWAY_REACH
+        ext = [2 * half_along, 2 * half_across] if d.axis == "x" else [2 * half_across, 2 * half_along]
+        b = trimesh.creation.box(extents=[*ext, d.height - 0.02])
+        b.apply_translation(d.center)
+        out[d.id] = b
+    return out
+
+
+def doorway_blockers(scene: Scene, wall_thickness: float) -> list[Problem]:
+    """Objects whose meshes reach into a door opening."""
+    manager = trimesh.collision.CollisionManager()
+    for o in scene.objects:
+        manager.add_object(o.id, scene.object_meshes[o.id], transform=o.T_world_object)
+    out = []
+    for door_id, b in doorway_boxes(scene, wall_thickness).items():
+        hit, names = manager.in_collision_single(b, return_names=True)
+        out += [Problem("doorway", n, door_id) for n in sorted(names)]
+    return out
+
+
+def containment(scene: Scene, tol: float = 1e-6) -> list[Problem]:
+    """Objects outside their room's polygon, or not resting on their support."""
+    out = []
+    by_id = {o.id: o for o in scene.objects}
+    floors = {f.id: f for f in scene.floors}
+    for o in scene.objects:
+        room = scene.room(o.room)
+        x0, y0, x1, y1 = room.bounds
+        lo, hi = o.aabb
+        if lo[0] < x0 - tol or lo[1] < y0 - tol or hi[0] > x1 + tol or hi[1] > y1 + tol:
+            out.append(Problem("outside_room", o.id, o.room, f"aabb {np.round(o.aabb, 3).tolist()} vs {room.bounds}"))
+        bottom = lo[2]
+        if o.support == "floor":
+            want = floors[room.floor].elevation
+            if not 0.0 <= bottom - want <= 0.005:
+                out.append(Problem("support", o.id, "floor", f"bottom {bottom:.4f} vs floor {want:.4f}"))
+        elif o.support == "wall":
+            gap = min(_box_gap(o.aabb, w.aabb) for w in scene.walls if w.floor == room.floor)
+            if gap > 0.02:
+                out.append(Problem("support", o.id, "wall", f"{gap:.3f} m from the nearest wall"))
+        else:
+            # A ray straight down from the middle of the object's base must meet its support at once.
+            s = by_id[o.support]
+            origin = np.array([[*o.T_world_object[:2, 3], bottom + 5e-4]])
+            hits, _, _ = scene.world_mesh(s.id).ray.intersects_location(origin, np.array([[0.0, 0.0, -1.0]]))
+            drop = origin[0, 2] - hits[:, 2].max() if len(hits) else np.inf
+            if not drop <= 0.003:
+                out.append(Problem("support", o.id, s.id, f"base is {drop:.4f} m above the support surface"))
+    return out
+
+
+def _box_gap(a, b) -> float:
+    """Distance between two axis-aligned boxes [[min], [max]] (0 when they touch or overlap)."""
+    a, b = np.asarray(a), np.asarray(b)
+    d = np.maximum(0.0, np.maximum(a[0] - b[1], b[0] - a[1]))
+    return float(np.linalg.norm(d))
+
+
+def verify(scene: Scene, wall_thickness: float) -> list[Problem]:
+    """Every verification at once; an empty list means the scene is sound."""
+    return collisions(scene) + doorway_blockers(scene, wall_thickness) + containment(scene)

@@ -1,0 +1,153 @@
+"""scene.json and scene.glb: writing and reading a scene (formats in DESIGN.md).
+
+Writes are atomic (a temporary file renamed into place), so a crash never leaves half a file, and
+byte-stable: floats are rounded to 1e-6 m and keys keep a fixed order, so the same scene always
+gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from scenes.catalog import Category
+from scenes.errors import SceneFormatError
+from scenes.model import Building, Door, Floor, Room, Scene, SceneObject, Stair, Wall
+
+SCHEMA = "simharness.scene/1"
+DECIMALS = 6
+
+
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """The scene.json document of `scene`."""
+    return {
+        "schema": SCHEMA,
+        "seed": scene.seed,
+        "spec": scene.spec,
+        "plan": scene.plan,
+        "categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories],
+        "building": {"id": scene.building.id, "label": scene.building.label},
+        "floors": [{"id": f.id, "index": f.index, "elevation": f.elevation, "height": f.height} for f in scene.floors],
+        "rooms": [{"id": r.id, "floor": r.floor, "label": r.label, "labels": list(r.labels),
+                   "polygon": [list(p) for p in r.polygon], "multifunctional": r.multifunctional,
+                   "description": r.description} for r in scene.rooms],
+        "doors": [{"id": d.id, "rooms": list(d.rooms), "center": list(d.center), "width": d.width,
+                   "height": d.height, "axis": d.axis, "floor": d.floor} for d in scene.doors],
+        "stairs": [{"id": s.id, "rooms": list(s.rooms), "aabb": [list(s.aabb[0]), list(s.aabb[1])],
+                    "opening": [list(s.opening[0]), list(s.opening[1])]} for s in scene.stairs],
+        "walls": [{"floor": w.floor, "aabb": [list(w.aabb[0]), list(w.aabb[1])]} for w in scene.walls],
+        "structure": [{"node": k, "category": scene.structure_category(k), "floor": k.split("/")[0]}
+                      for k in scene.structure_meshes],
+        "objects": [{
+            "id": o.id, "instance_id": o.instance_id, "category": o.category, "room": o.room,
+            "T_world_object": o.T_world_object.tolist(), "extents": o.extents.tolist(),
+            "aabb": o.aabb.tolist(), "support": o.support, "relation": o.relation, "color": o.color,
+            "rgb": list(o.rgb), "affordances": list(o.affordances), "operable": o.operable, "state": o.state,
+            "placement": o.placement} for o in scene.objects],
+    }
+
+
+def dumps(scene: Scene) -> bytes:
+    """scene.json bytes: one-space indent, numbers rounded, a trailing newline."""
+    return (json.dumps(_clean(scene_to_dict(scene)), indent=1) + "\n").encode()
+
+
+def glb_bytes(scene: Scene) -> bytes:
+    """scene.glb bytes: one node per object named by its id, merged structure nodes ``F0/wall``..."""
+    s = trimesh.Scene()
+    for name, mesh in scene.structure_meshes.items():
+        s.add_geometry(mesh, node_name=name, geom_name=name)
+    for o in scene.objects:
+        s.add_geometry(scene.object_meshes[o.id], node_name=o.id, geom_name=o.id, transform=o.T_world_object)
+    return s.export(file_type="glb")
+
+
+def write_scene(scene: Scene, out_dir: str | os.PathLike) -> dict[str, Path]:
+    """Write scene.json and scene.glb into `out_dir` (created if needed); returns their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"scene.json": out / "scene.json", "scene.glb": out / "scene.glb"}
+    atomic_write(paths["scene.glb"], glb_bytes(scene))
+    atomic_write(paths["scene.json"], dumps(scene))
+    return paths
+
+
+def atomic_write(path: str | os.PathLike, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_scene(path: str | os.PathLike, *, meshes: bool = True) -> Scene:
+    """Read a scene folder (or its scene.json); with `meshes`, also its scene.glb."""
+    path = Path(path)
+    json_path = path / "scene.json" if path.is_dir() else path
+    try:
+        doc = json.loads(json_path.read_text())
+    except FileNotFoundError:
+        raise SceneFormatError(f"no scene file at {json_path}") from None
+    except json.JSONDecodeError as e:
+        raise SceneFormatError(f"{json_path} is not JSON: {e}") from None
+    if doc.get("schema") != SCHEMA:
+        raise SceneFormatError(f"{json_path}: schema {doc.get('schema')!r} is not {SCHEMA!r}")
+    scene = Scene(
+        seed=doc["seed"], spec=doc["spec"], plan=doc.get("plan", {}),
+        categories=tuple(Category(c["id"], c["name"], c["kind"]) for c in doc["categories"]),
+        building=Building(doc["building"]["id"], doc["building"]["label"]),
+        floors=tuple(Floor(f["id"], f["index"], f["elevation"], f["height"]) for f in doc["floors"]),
+        rooms=tuple(Room(r["id"], r["floor"], r["label"], tuple(r["labels"]), tuple(map(tuple, r["polygon"])),
+                         r["multifunctional"], r["description"]) for r in doc["rooms"]),
+        doors=tuple(Door(d["id"], tuple(d["rooms"]), tuple(d["center"]), d["width"], d["height"], d["axis"],
+                         d["floor"]) for d in doc["doors"]),
+        stairs=tuple(Stair(s["id"], tuple(s["rooms"]), tuple(map(tuple, s["aabb"])), tuple(map(tuple, s["opening"])))
+                     for s in doc.get("stairs", [])),
+        walls=tuple(Wall(w["floor"], tuple(map(tuple, w["aabb"]))) for w in doc.get("walls", [])),
+        objects=tuple(SceneObject(
+            id=o["id"], instance_id=o["instance_id"], category=o["category"], room=o["room"],
+            T_world_object=np.array(o["T_world_object"], float), extents=np.array(o["extents"], float),
+            aabb=np.array(o["aabb"], float), support=o["support"], relation=o["relation"], color=o["color"],
+            rgb=tuple(o.get("rgb", (128, 128, 128))), affordances=tuple(o["affordances"]), operable=o["operable"],
+            state=o["state"], placement=o.get("placement", "")) for o in doc["objects"]),
+    )
+    glb = json_path.parent / "scene.glb"
+    if meshes and glb.exists():
+        loaded = trimesh.load(glb, force="scene")
+        for node in loaded.graph.nodes_geometry:
+            T, geom = loaded.graph[node]
+            mesh = loaded.geometry[geom]
+            if node in {o.id for o in scene.objects}:
+                scene.object_meshes[node] = mesh  # in its object frame; T is its pose
+            else:
+                m = mesh.copy()
+                m.apply_transform(T)
+                scene.structure_meshes[node] = m
+    return scene
+
+
+def _clean(x: Any) -> Any:
+    """Round floats and turn numpy values into plain JSON types, recursively."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (float, np.floating)):
+        v = round(float(x), DECIMALS)
+        return 0.0 if v == 0 else v  # no "-0.0": the same number, the same bytes
+    if isinstance(x, np.integer):
+        return int(x)
+    return x

@@ -1,0 +1,71 @@
+"""The verification checks, each shown to fail on a deliberately broken scene."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from scenes import ApartmentSpec, generate
+from scenes.collision import collisions, containment, doorway_blockers
+
+
+@pytest.fixture()
+def scene():
+    return generate(ApartmentSpec(seed=3, floors=2, rooms=12))
+
+
+def _move(scene, obj, T):
+    """Replace an object's pose, keeping its aabb consistent with the mesh."""
+    v = scene.object_meshes[obj.id].vertices @ T[:3, :3].T + T[:3, 3]
+    new = dataclasses.replace(obj, T_world_object=T, aabb=np.array([v.min(axis=0), v.max(axis=0)]))
+    scene.objects = tuple(new if o.id == obj.id else o for o in scene.objects)
+    return new
+
+
+def test_clean_scene_has_no_problems(scene):
+    assert collisions(scene) == [] and doorway_blockers(scene, 0.12) == [] and containment(scene) == []
+
+
+def test_overlapping_furniture_is_found(scene):
+    floor_items = [o for o in scene.objects if o.support == "floor"]
+    a, b = next((a, b) for a in floor_items for b in floor_items if a.room == b.room and a.id < b.id)
+    T = b.T_world_object.copy()
+    T[:3, 3] = a.T_world_object[:3, 3] + [0.05, 0.0, 0.0]
+    T[2, 3] = b.T_world_object[2, 3]
+    _move(scene, b, T)
+    names = {(p.a, p.b) for p in collisions(scene)}
+    assert tuple(sorted((a.id, b.id))) in names
+
+
+def test_object_through_a_wall_is_found(scene):
+    o = next(o for o in scene.objects if o.placement == "wall")
+    room = scene.room(o.room)
+    x0, y0, x1, y1 = room.bounds
+    T = o.T_world_object.copy()
+    T[0, 3] = x0  # straddles the west wall
+    _move(scene, o, T)
+    hits = [p for p in collisions(scene) if o.id in (p.a, p.b)]
+    assert any(p.a.endswith("/wall") or p.b.endswith("/wall") for p in hits)
+    assert any(p.kind == "outside_room" and p.a == o.id for p in containment(scene))
+
+
+def test_object_in_a_doorway_is_found(scene):
+    door = scene.doors[0]
+    o = next(o for o in scene.objects if o.room in door.rooms and o.support == "floor")
+    T = o.T_world_object.copy()
+    T[:2, 3] = door.center[:2]
+    _move(scene, o, T)
+    assert any(p.a == o.id and p.b == door.id for p in doorway_blockers(scene, 0.12))
+
+
+def test_floating_or_sunken_items_are_found(scene):
+    item = next(o for o in scene.objects if o.relation == "on")
+    lifted = item.T_world_object.copy()
+    lifted[2, 3] += 0.05
+    _move(scene, item, lifted)
+    assert any(p.kind == "support" and p.a == item.id for p in containment(scene))
+    chair = next(o for o in scene.objects if o.support == "floor")
+    sunk = chair.T_world_object.copy()
+    sunk[2, 3] -= 0.03
+    _move(scene, chair, sunk)
+    assert any(p.kind == "support" and p.a == chair.id and p.b == "floor" for p in containment(scene))

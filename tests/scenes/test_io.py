@@ -1,0 +1,77 @@
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from scenes import read_scene, write_scene
+from scenes.errors import SceneFormatError
+from scenes.io import SCHEMA
+
+
+def test_scene_json_has_the_documented_fields(two_floor, tmp_path):
+    write_scene(two_floor, tmp_path)
+    doc = json.loads((tmp_path / "scene.json").read_text())
+    assert doc["schema"] == SCHEMA
+    for key in ("seed", "spec", "categories", "building", "floors", "rooms", "doors", "objects"):
+        assert key in doc
+    assert doc["building"] == {"id": "B0", "label": "house"}
+    assert [f["elevation"] for f in doc["floors"]] == [0.0, 2.9]
+    cat = {c["name"]: c for c in doc["categories"]}
+    assert {cat[n]["kind"] for n in ("wall", "floor", "ceiling", "door")} == {"structure"}
+    assert cat["chair"]["kind"] == "object" and len(cat) == len({c["id"] for c in doc["categories"]})
+    room_keys = {"id", "floor", "label", "labels", "polygon", "multifunctional", "description"}
+    assert all(room_keys <= set(r) for r in doc["rooms"])
+    assert all({"id", "rooms", "center", "width"} <= set(d) for d in doc["doors"])
+    obj_keys = {"id", "instance_id", "category", "room", "T_world_object", "extents", "aabb", "support", "relation",
+                "color", "affordances", "operable", "state"}
+    for o in doc["objects"]:
+        assert obj_keys <= set(o)
+        assert np.asarray(o["T_world_object"]).shape == (4, 4)
+        assert np.asarray(o["aabb"]).shape == (2, 3)
+        assert o["instance_id"] >= 1
+        assert o["support"] in ("floor", "wall") or o["support"].startswith("O")
+
+
+def test_round_trip(two_floor, tmp_path):
+    write_scene(two_floor, tmp_path)
+    back = read_scene(tmp_path)
+    assert back.rooms == two_floor.rooms
+    assert back.doors == two_floor.doors
+    assert [o.id for o in back.objects] == [o.id for o in two_floor.objects]
+    for a, b in zip(back.objects, two_floor.objects):
+        assert np.allclose(a.T_world_object, b.T_world_object, atol=1e-6)
+        assert (a.category, a.support, a.relation, a.color) == (b.category, b.support, b.relation, b.color)
+    assert set(back.object_meshes) == {o.id for o in two_floor.objects}
+    o = two_floor.objects[0]
+    assert np.allclose(back.object_meshes[o.id].vertices, two_floor.object_meshes[o.id].vertices, atol=1e-5)
+    assert set(back.structure_meshes) == set(two_floor.structure_meshes)
+
+
+def test_glb_has_one_node_per_object_and_merged_structure(two_floor, tmp_path):
+    write_scene(two_floor, tmp_path)
+    glb = trimesh.load(tmp_path / "scene.glb", force="scene")
+    nodes = set(glb.graph.nodes_geometry)
+    assert {o.id for o in two_floor.objects} <= nodes
+    structure = sorted(nodes - {o.id for o in two_floor.objects})
+    assert structure == sorted(two_floor.structure_meshes)
+    assert {"F0/wall", "F0/floor", "F0/ceiling", "F0/door", "F0/stairs", "F1/wall", "F1/stairs"} <= set(structure)
+    assert len(structure) <= 5 * len(two_floor.floors)  # merged: a few meshes per floor
+    T, geom = glb.graph["O1"]
+    assert np.allclose(T, two_floor.objects[0].T_world_object, atol=1e-6)
+
+
+def test_writes_are_atomic_and_leave_no_temporaries(two_floor, tmp_path):
+    write_scene(two_floor, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.glb", "scene.json"]
+
+
+def test_bad_files_fail_clearly(tmp_path):
+    with pytest.raises(SceneFormatError, match="no scene file"):
+        read_scene(tmp_path)
+    (tmp_path / "scene.json").write_text("{not json")
+    with pytest.raises(SceneFormatError, match="is not JSON"):
+        read_scene(tmp_path)
+    (tmp_path / "scene.json").write_text(json.dumps({"schema": "other/9"}))
+    with pytest.raises(SceneFormatError, match="schema 'other/9' is not 'simharness.scene/1'"):
+        read_scene(tmp_path)
