@@ -89,13 +89,13 @@ def _r(category: str, p: float, lo: int = 1, hi: int | None = None, clutter: boo
 
 
 _TYPES: tuple[RoomType, ...] = (
-    RoomType("bathroom", 3.0, 1.5, (4.0, 8.0), 12, (
+    RoomType("bathroom", 3.0, 1.5, (4.0, 8.0), 7, (
         _r("toilet", 0.95), _r("sink", 0.95), _r("bathtub", 0.45), _r("cabinet", 0.2),
         _r("toothbrush", 0.5, 1, 2, True), _r("bottle", 0.5, 1, 3, True), _r("hair drier", 0.25, clutter=True),
         _r("cup", 0.2, clutter=True))),
     RoomType("bedroom", 8.0, 2.5, (10.0, 16.0), 14, (
-        _r("bed", 1.0), _r("nightstand", 0.7, 1, 2), _r("wardrobe", 0.6), _r("chair", 0.3), _r("desk", 0.15),
-        _r("tv", 0.2), _r("book", 0.5, 1, 3, True), _r("clock", 0.3, clutter=True), _r("laptop", 0.2, clutter=True),
+        _r("bed", 1.0), _r("nightstand", 0.6, 1, 2), _r("wardrobe", 0.6), _r("chair", 0.3), _r("desk", 0.15),
+        _r("tv", 0.2), _r("book", 0.4, 1, 2, True), _r("clock", 0.3, clutter=True), _r("laptop", 0.2, clutter=True),
         _r("cell phone", 0.25, clutter=True), _r("potted plant", 0.2, clutter=True),
         _r("suitcase", 0.2, clutter=True), _r("backpack", 0.15, clutter=True), _r("teddy bear", 0.1, clutter=True),
         _r("handbag", 0.15, clutter=True)),
@@ -113,9 +113,9 @@ _TYPES: tuple[RoomType, ...] = (
         _r("potted plant", 0.2), _r("bench", 0.1), _r("umbrella", 0.1), _r("clock", 0.15), _r("backpack", 0.05)),
         max_objects=2),
     RoomType("dining_room", 8.0, 2.6, (10.0, 16.0), 5, (
-        _r("dining table", 1.0), _r("chair", 1.0, 2, 6), _r("cabinet", 0.4), _r("bowl", 0.5, 1, 2, True),
-        _r("cup", 0.4, 1, 4, True), _r("wine glass", 0.4, 1, 4, True), _r("bottle", 0.3, clutter=True),
-        _r("vase", 0.4, clutter=True), _r("potted plant", 0.3, clutter=True), _r("clock", 0.2, clutter=True)),
+        _r("dining table", 1.0), _r("chair", 1.0, 2, 4), _r("cabinet", 0.3), _r("bowl", 0.35, 1, 2, True),
+        _r("cup", 0.3, 1, 3, True), _r("wine glass", 0.3, 1, 3, True), _r("bottle", 0.2, clutter=True),
+        _r("vase", 0.3, clutter=True), _r("potted plant", 0.2, clutter=True), _r("clock", 0.15, clutter=True)),
         mixes=("living_room", "kitchen")),
     RoomType("empty_room", 5.0, 2.0, (6.0, 12.0), 3, (
         _r("box", 0.25, 1, 2), _r("chair", 0.1), _r("potted plant", 0.05)), max_objects=2),
@@ -137,19 +137,19 @@ _TYPES: tuple[RoomType, ...] = (
         mixes=("bedroom", "storage_room")),
     RoomType("kitchen", 6.0, 2.2, (8.0, 14.0), 3, (
         _r("refrigerator", 0.95), _r("oven", 0.9), _r("counter", 1.0, 1, 2), _r("sink", 0.7),
-        _r("microwave", 0.6, clutter=True), _r("toaster", 0.4, clutter=True), _r("bowl", 0.5, 1, 2, True),
-        _r("cup", 0.4, 1, 3, True), _r("bottle", 0.4, 1, 2, True), _r("wine glass", 0.2, clutter=True),
-        _r("banana", 0.3, clutter=True), _r("apple", 0.3, 1, 3, True), _r("orange", 0.2, clutter=True),
-        _r("dining table", 0.25), _r("chair", 0.25, 2, 4), _r("potted plant", 0.15, clutter=True),
-        _r("clock", 0.2, clutter=True), _r("cake", 0.1, clutter=True)),
+        _r("microwave", 0.5, clutter=True), _r("toaster", 0.3, clutter=True), _r("bowl", 0.3, clutter=True),
+        _r("cup", 0.3, 1, 2, True), _r("bottle", 0.3, clutter=True), _r("wine glass", 0.1, clutter=True),
+        _r("banana", 0.15, clutter=True), _r("apple", 0.15, 1, 2, True), _r("orange", 0.1, clutter=True),
+        _r("dining table", 0.2), _r("chair", 0.2, 2, 3), _r("potted plant", 0.1, clutter=True),
+        _r("clock", 0.15, clutter=True), _r("cake", 0.05, clutter=True)),
         mixes=("dining_room",)),
     RoomType("living_room", 12.0, 3.0, (16.0, 28.0), 3, (
         _r("couch", 0.95), _r("coffee table", 0.6), _r("tv", 0.7), _r("tv stand", 0.5), _r("chair", 0.5, 1, 2),
-        _r("bookshelf", 0.3), _r("book", 0.4, 1, 3, True), _r("potted plant", 0.5, 1, 2), _r("remote", 0.4, clutter=True),
-        _r("vase", 0.3, clutter=True), _r("clock", 0.3, clutter=True), _r("laptop", 0.15, clutter=True),
-        _r("cup", 0.2, clutter=True), _r("teddy bear", 0.05, clutter=True)),
+        _r("bookshelf", 0.3), _r("book", 0.3, 1, 2, True), _r("potted plant", 0.4, 1, 2), _r("remote", 0.3, clutter=True),
+        _r("vase", 0.2, clutter=True), _r("clock", 0.25, clutter=True), _r("laptop", 0.1, clutter=True),
+        _r("cup", 0.15, clutter=True), _r("teddy bear", 0.05, clutter=True)),
         mixes=("dining_room", "television_room", "playroom", "home_office")),
-    RoomType("lobby", 6.0, 2.0, (8.0, 15.0), 2, (
+    RoomType("lobby", 6.0, 2.0, (8.0, 15.0), 4, (
         _r("bench", 0.5), _r("couch", 0.3), _r("chair", 0.4, 1, 2), _r("potted plant", 0.6, 1, 2), _r("clock", 0.4),
         _r("umbrella", 0.3, clutter=True), _r("vase", 0.2, clutter=True), _r("cabinet", 0.2),
         _r("backpack", 0.1, clutter=True)),
