@@ -102,8 +102,7 @@ class StairPlan:
     """The staircase geometry of one floor (interior coordinates)."""
 
     room: int
-    flight: Rect | None  # footprint of the flight rising from this floor, None on the top floor
-    descending: bool  # the flight's low end is at its north (y1) side, rising toward y0
+    flight: Rect | None  # footprint of the flight rising from this floor (its foot at y1), None on the top floor
     hole: Rect | None  # opening in this floor's slab over the flight from the floor below
 
 
@@ -418,7 +417,7 @@ def _stairs(floor: FloorLayout, index: int, floors: int, t: float) -> StairPlan 
     if index > 0:
         below = strip(index - 1)
         hole = Rect(below.x0, below.y0, below.x1, below.y0 + STAIR_HOLE * STAIR_RUN)
-    return StairPlan(si, flight, True, hole)
+    return StairPlan(si, flight, hole)
 
 
 def _doors(floor: FloorLayout, corridor: bool, spec: ApartmentSpec, rng: np.random.Generator) -> list[DoorPlan]:

@@ -100,21 +100,21 @@ def furnish(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[Pl
     return room.placed
 
 
+# Furniture placed after what it goes with (a nightstand after the bed, a coffee table after the couch).
+_FOLLOWERS = ("dining table", "coffee table", "desk", "tv stand", "nightstand")
+
+
 def _rank(c: ObjectCategory) -> int:
     modes = {p.mode for p in c.placements}
-    if modes & {"wall"} and c.name not in ("nightstand", "tv stand", "desk"):
-        return 0
-    if c.name in ("dining table", "coffee table", "desk", "tv stand", "nightstand"):
+    if c.name in _FOLLOWERS:
         return 1
-    if "free" in modes and c.name != "chair" and "on" not in modes:
-        return 2
+    if "wall" in modes:
+        return 0
     if c.name == "chair":
-        return 3
+        return 3  # after the tables and desks it is drawn up to
     if "free" in modes:
-        return 4
-    if "on" in modes:
-        return 5
-    return 6
+        return 4 if "on" in modes else 2
+    return 5 if "on" in modes else 6
 
 
 def _area(c: ObjectCategory) -> float:
