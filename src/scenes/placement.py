@@ -74,9 +74,11 @@ class Placed:
 
 def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[str]:
     """The categories a room holds, one entry per instance, from its type's distribution(s)."""
-    rules = [(r, 1.0) for r in room_type(site.type).objects]
+    # A multi-functional room holds much of the furniture of both of its functions.
+    share = 1.0 if site.secondary is None else 0.85
+    rules = [(r, share) for r in room_type(site.type).objects]
     if site.secondary is not None:
-        rules += [(r, 0.7) for r in room_type(site.secondary).objects]
+        rules += [(r, share) for r in room_type(site.secondary).objects]
     out: list[str] = []
     for rule, scale in rules:
         p = rule.p * scale * (2.0 * clutter if rule.clutter else 1.0)

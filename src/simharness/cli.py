@@ -114,6 +114,120 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_dataclass_options(group, cls, prefix: str = "", skip: tuple[str, ...] = (), names: dict | None = None) -> None:
+    """One option per field of a config dataclass, its help from the field's docstring."""
+    helps = field_help(cls)
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        flag = (names or {}).get(f.name) or "--" + prefix + f.name.replace("_", "-")
+        typ = str(f.type)
+        kind = float if "float" in typ else int if "int" in typ else str
+        if typ == "bool":
+            group.add_argument(flag, dest=prefix.replace("-", "_") + f.name, action="store_true", help=helps.get(f.name))
+        else:
+            group.add_argument(flag, dest=prefix.replace("-", "_") + f.name, type=kind, default=None,
+                               help=helps.get(f.name, "") + ("" if f.default is None else f" (default {f.default})"))
+
+
+def _dataclass_from(args: argparse.Namespace, cls, prefix: str = "", **fixed):
+    values = {}
+    for f in dataclasses.fields(cls):
+        v = getattr(args, prefix.replace("-", "_") + f.name, None)
+        if v is not None and f.name not in fixed:
+            values[f.name] = v
+    return cls(**values, **fixed)
+
+
+def _eval_rooms(args: argparse.Namespace):
+    from simharness import eval_polling
+
+    if bool(args.seeds) == bool(args.stanford):
+        raise UsageError("give exactly one of --seeds RANGE (generated apartments) or --stanford DIR")
+    if args.stanford:
+        from scenes.room_types import STANFORD_ROOM_TYPES
+
+        rooms = eval_polling.rooms_from_stanford(args.stanford, trust_pickle=args.trust_pickle)
+        labels = tuple(sorted(set(STANFORD_ROOM_TYPES) | {r.label for r in rooms}))
+    else:
+        from scenes.room_types import STANFORD_ROOM_TYPES
+
+        rooms = eval_polling.rooms_from_seeds(parse_seeds(args.seeds))
+        labels = STANFORD_ROOM_TYPES
+    return rooms, labels
+
+
+def cmd_eval_polling(args: argparse.Namespace) -> int:
+    from sg_pipeline.llm.cache import CachedLLM
+    from simharness import eval_polling
+    from simharness.llm_backends import LLMOptions, make_llm
+    from simharness.mocks import RecordingLLM
+    from simharness.progress import stage
+
+    rooms, labels = _eval_rooms(args)
+    typical = tuple(t.strip() for t in args.typical.split(",")) if args.typical else None
+    config = _dataclass_from(args, eval_polling.EvalConfig, typical=typical)
+    llm = make_llm(args.llm, _dataclass_from(args, LLMOptions, prefix="llm-"), truth=eval_polling.truth_table(rooms))
+    out = Path(args.out or f"out/eval-polling-{args.llm.split(':')[0].replace('/', '_')}")
+    inner = RecordingLLM(llm, args.record) if args.record else llm
+    cached = CachedLLM(inner, args.cache or out / "cache") if not args.no_cache else None
+    t0 = time.perf_counter()
+    result = eval_polling.run(cached or inner, rooms, labels, config, progress=None if args.quiet else stage)
+    calls = len(rooms) * (1 + config.rounds) + sum(r.label is None for r in result.polling)
+    result.llm = {"backend": llm.name, "calls": calls,
+                  "cached": cached.stats.hits if cached else 0, "sent": cached.stats.misses if cached else calls,
+                  "seconds": round(time.perf_counter() - t0, 3)}
+    stats = getattr(llm, "stats", None)
+    if stats is not None and hasattr(stats, "prompt_tokens"):
+        result.llm.update(prompt_tokens=stats.prompt_tokens, completion_tokens=stats.completion_tokens)
+    paths = eval_polling.write_report(result, out)
+    for row in result.table():
+        print(f"{row['method']:<18} accuracy {row['accuracy']:.4f}  rooms annotated {row['rooms_annotated']:>4} / "
+              f"{row['rooms']}  coverage {row['coverage']:.1%}")
+    mf = result.multifunctional()
+    print(f"typical labels: {', '.join(result.typical)}; multi-functional rooms unlabeled: "
+          f"{mf['unlabeled']} / {mf['rooms']}; failed calls: {result.failures()['failed_calls']}")
+    print(f"LLM calls: {calls}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
+    for path in paths.values():
+        print(f"wrote {path}")
+    if hasattr(llm, "close"):
+        llm.close()
+    return 0
+
+
+def cmd_mock_llm_serve(args: argparse.Namespace) -> int:
+    from simharness.llm_backends import LLMOptions, make_llm
+    from simharness.mock_server import FaultConfig, MockLLMServer
+
+    truth = None
+    if args.seeds or args.stanford:
+        from simharness.eval_polling import truth_table
+
+        rooms, _ = _eval_rooms(args)
+        truth = truth_table(rooms)
+    backend = make_llm(args.backend, _dataclass_from(args, LLMOptions, prefix="llm-"), truth=truth)
+    faults = _dataclass_from(args, FaultConfig, prefix="fault-")
+    server = MockLLMServer(backend, faults, host=args.host, port=args.port, api_key_env=args.require_key_env)
+    print(f"serving {backend.name} at {server.url} (OpenAI-compatible; Ctrl-C stops)", flush=True)
+    server.serve_forever()
+    return 0
+
+
+def _add_llm_options(p: argparse.ArgumentParser) -> None:
+    from simharness.llm_backends import LLMOptions
+
+    g = p.add_argument_group("LLM backend options")
+    _add_dataclass_options(g, LLMOptions, prefix="llm-",
+                           names={"hallucination_rate": "--hallucination-rate", "malformed_rate": "--malformed-rate"})
+
+
+def _add_room_source(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-35")
+    p.add_argument("--stanford", metavar="DIR", help="a Stanford 3D Scene Graph folder (.npz or .scn files)")
+    p.add_argument("--trust-pickle", action="store_true",
+                   help="allow loading .npz files, which are pickles and can run code: only for files you trust")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="simharness", description=__doc__.split("\n")[0])
     parser.add_argument("--version", action="version", version=f"simharness {__version__}")
@@ -129,6 +243,42 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seeds", metavar="RANGE", help="seeds for --stats: N, N-M or a comma list (default 1-100)")
     _add_spec_options(g)
     g.set_defaults(func=cmd_generate)
+
+    from simharness.eval_polling import EvalConfig
+
+    e = sub.add_parser("eval-polling", help="the paper's room-polling study on rooms with known labels",
+                       description="Direct room classification and polling against known labels: Table I, the "
+                                   "accuracy-coverage curve, per-type and per-object accuracy, unlabeled rooms. "
+                                   "Resumable: answers are cached in OUT/cache.")
+    _add_room_source(e)
+    e.add_argument("--llm", required=True, metavar="NAME",
+                   help="oracle, prior, replay:PATH, openai:MODEL, or an OpenAI-compatible endpoint URL")
+    e.add_argument("--out", metavar="DIR", help="output folder (default out/eval-polling-<backend>)")
+    e.add_argument("--typical", metavar="TYPE,TYPE,...", help="fixed typical labels instead of selecting them")
+    e.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
+    e.add_argument("--no-cache", action="store_true", help="send every request, store nothing")
+    e.add_argument("--record", metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_dataclass_options(e.add_argument_group("study"), EvalConfig, skip=("typical",))
+    _add_llm_options(e)
+    e.set_defaults(func=cmd_eval_polling)
+
+    from simharness.mock_server import FaultConfig
+
+    m = sub.add_parser("mock-llm", help="LLM mocks as an OpenAI-compatible server on loopback")
+    msub = m.add_subparsers(dest="mock_command", required=True, metavar="COMMAND")
+    s = msub.add_parser("serve", help="serve a mock backend at http://HOST:PORT/v1 until Ctrl-C",
+                        description="An OpenAI-compatible chat-completions server on loopback, backed by a mock, "
+                                    "that can inject latency, 429s, 500s, timeouts and garbage.")
+    s.add_argument("--backend", default="prior", metavar="NAME", help="oracle, prior or replay:PATH (default prior)")
+    s.add_argument("--host", default="127.0.0.1", help="loopback address to listen on (default 127.0.0.1)")
+    s.add_argument("--port", type=int, default=8000, help="port (default 8000; 0 picks a free one)")
+    s.add_argument("--require-key-env", metavar="NAME",
+                   help="require 'Authorization: Bearer' with the value of this environment variable")
+    _add_room_source(s)
+    _add_dataclass_options(s.add_argument_group("fault injection"), FaultConfig, prefix="fault-")
+    _add_llm_options(s)
+    s.set_defaults(func=cmd_mock_llm_serve)
     return parser
 
 

@@ -1,0 +1,85 @@
+"""`replay`: answers recorded from a real backend, keyed by request, for CI without network.
+
+A recording is a JSON-lines file: a header ``{"backend": name}`` and then one line per answer,
+``{"key", "template", "text", "model", "usage"}``. `RecordingLLM` writes one around any backend;
+`ReplayLLM` takes the recorded backend's name, so its requests have the recorded keys.
+Recordings hold answers only: never headers or credentials.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+from pathlib import Path
+
+from sg_pipeline.errors import ReplayMissError
+from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Usage
+from simharness.errors import UsageError
+
+
+class RecordingLLM:
+    """Wraps `inner` and appends every answer it gives to the recording at `path`."""
+
+    def __init__(self, inner: LLM, path: str | os.PathLike) -> None:
+        self.inner = inner
+        self.path = Path(path)
+        self._lock = threading.Lock()
+        if self.path.exists():
+            header = _header(self.path)
+            if header != inner.name:
+                raise UsageError(f"recording {self.path} is of backend {header!r}, not {inner.name!r}: "
+                                 "record into a new file")
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(json.dumps({"backend": inner.name}) + "\n")
+
+    @property
+    def name(self) -> str:
+        return self.inner.name
+
+    def chat(self, request: ChatRequest) -> ChatResponse:
+        r = self.inner.chat(request)
+        line = {"key": request.key(self.inner.name), "template": request.template, "text": r.text, "model": r.model,
+                "usage": {"prompt_tokens": r.usage.prompt_tokens, "completion_tokens": r.usage.completion_tokens}}
+        with self._lock, self.path.open("a") as f:
+            f.write(json.dumps(line, sort_keys=True) + "\n")
+        return r
+
+
+class ReplayLLM:
+    """Answers from a recording; a request it has not seen raises `ReplayMissError`."""
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+        if not self.path.exists():
+            raise UsageError(f"no recording at {self.path}; make one with --record FILE on a real backend")
+        self._name = _header(self.path)
+        self.answers: dict[str, dict] = {}
+        for i, line in enumerate(self.path.read_text().splitlines()[1:], start=2):
+            try:
+                doc = json.loads(line)
+                self.answers[doc["key"]] = doc
+            except (json.JSONDecodeError, KeyError):
+                raise UsageError(f"{self.path}:{i}: not a recorded answer") from None
+
+    @property
+    def name(self) -> str:
+        return self._name
+
+    def chat(self, request: ChatRequest) -> ChatResponse:
+        doc = self.answers.get(request.key(self._name))
+        if doc is None:
+            raise ReplayMissError(f"replay {self.path.name}: no recorded answer for this {request.template or 'request'} "
+                                  f"({len(self.answers)} recorded); re-record with --record")
+        u = doc.get("usage", {})
+        return ChatResponse(doc["text"], Usage(u.get("prompt_tokens", 0), u.get("completion_tokens", 0)),
+                            doc.get("model", ""))
+
+
+def _header(path: Path) -> str:
+    try:
+        with path.open() as f:
+            return str(json.loads(f.readline())["backend"])
+    except (json.JSONDecodeError, KeyError, TypeError):
+        raise UsageError(f"{path} is not a recording (its first line must be {{\"backend\": NAME}})") from None
