@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The main job: set up, then generate a furnished two-floor apartment with its ground truth and map.
+# The main job: set up, generate a furnished two-floor apartment with its ground truth and map, and run
+# the room-polling study with the prior LLM mock.
 # Usage: scripts/demo.sh [SEED] [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -7,4 +8,6 @@ scripts/setup.sh
 seed=${1:-1}
 out=${2:-out/demo}
 .venv/bin/simharness generate --seed "$seed" --preset two-floor --out "$out"
-echo "open $out/map.png to see the apartment; $out/scene.json is its ground truth, $out/scene.glb its meshes"
+.venv/bin/simharness eval-polling --seeds 1-35 --llm prior --out "$out/polling" --quiet
+echo "open $out/map.png to see the apartment; $out/scene.json is its ground truth, $out/scene.glb its meshes;"
+echo "$out/polling/report.md is the room-polling study (prior LLM mock, 35 apartments)"

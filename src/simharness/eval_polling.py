@@ -75,7 +75,7 @@ class EvalConfig:
     temperature: float = 0.1
     seed: int = 0
     threshold: float = 0.8
-    min_rooms: int = 3
+    min_rooms: int = 1
     typical: tuple[str, ...] | None = None
     concurrency: int = 8
 

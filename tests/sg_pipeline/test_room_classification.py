@@ -1,0 +1,91 @@
+import pytest
+
+from sg_pipeline.errors import ConfigError, LLMError
+from sg_pipeline.llm.cache import CachedLLM
+from sg_pipeline.llm.port import ChatRequest, ChatResponse, Message
+from sg_pipeline.room_classification import PollingConfig, RoomQuery, classify_direct, classify_polling
+
+
+class Scripted:
+    """Answers each room's prompts from a script, round by round; records what it was asked."""
+
+    name = "test:scripted"
+
+    def __init__(self, script):
+        self.script = script  # room key -> list of answers (str, or an exception to raise)
+        self.asked: list[ChatRequest] = []
+
+    def chat(self, request):
+        self.asked.append(request)
+        room = next(line[6:] for line in request.prompt.splitlines() if line.startswith("Room: "))
+        if "Task: describe the room" in request.prompt:
+            return ChatResponse(f"description of {room}")
+        answers = self.script[room]
+        a = answers[(request.seed or 0) % len(answers)]
+        if isinstance(a, Exception):
+            raise a
+        return ChatResponse(a)
+
+
+ROOMS = [RoomQuery("r1", ("toilet", "sink")), RoomQuery("r2", ("bed", "desk")), RoomQuery("r3", ("cup",))]
+TYPICAL = ["bathroom", "bedroom", "home_office"]
+
+
+def test_unanimous_votes_label_a_room_and_split_votes_describe_it():
+    llm = Scripted({"r1": ["bathroom"] * 5, "r2": ["bedroom", "Home office", "bedroom", "bedroom", "bedroom"],
+                    "r3": ["kitchen", "bathroom", "bathroom", "bathroom", "bathroom"]})
+    out = classify_polling(llm, ROOMS, TYPICAL, PollingConfig(rounds=5, concurrency=1))
+    assert [r.label for r in out] == ["bathroom", None, None]
+    assert out[1].votes == {"bedroom": 4, "home_office": 1} and out[1].description == "description of r2"
+    assert out[2].invalid == 1 and out[2].votes == {"bathroom": 4}
+    assert out[0].description is None
+    # Five rounds per room, each with its own seed, plus one description per unlabeled room.
+    polls = [r for r in llm.asked if r.template == "room_poll@1"]
+    assert len(polls) == 15 and sorted({r.seed for r in polls}) == [0, 1, 2, 3, 4]
+    assert sum(r.template == "room_describe@1" for r in llm.asked) == 2
+
+
+def test_k_of_l_agreement():
+    llm = Scripted({"r1": ["bathroom"] * 5, "r2": ["bedroom", "Home office", "bedroom", "bedroom", "bedroom"],
+                    "r3": ["cup?"] * 5})
+    out = classify_polling(llm, ROOMS, TYPICAL, PollingConfig(rounds=5, agreement=4, describe=False))
+    assert [r.label for r in out] == ["bathroom", "bedroom", None]
+    assert out[1].label_at(5) is None and out[1].label_at(3) == "bedroom"
+    with pytest.raises(ConfigError, match="agreement = 6"):
+        PollingConfig(rounds=5, agreement=6)
+
+
+def test_failed_calls_are_recorded_not_raised():
+    llm = Scripted({"r1": [LLMError("HTTP 500 after 4 retries")] * 5, "r2": ["bedroom"] * 5,
+                    "r3": ["bathroom", LLMError("timeout"), "bathroom", "bathroom", "bathroom"]})
+    out = classify_polling(llm, ROOMS, TYPICAL, PollingConfig(rounds=5, describe=False))
+    assert out[0].label is None and out[0].failed == 5 and "HTTP 500" in out[0].errors[0]
+    assert out[1].label == "bedroom"
+    assert out[2].label is None and out[2].failed == 1 and out[2].votes == {"bathroom": 4}
+
+
+def test_direct_uses_the_full_label_set():
+    llm = Scripted({"r1": ["bathroom"], "r2": ["It's a bedroom."], "r3": ["no idea"]})
+    out = classify_direct(llm, ROOMS, ["bathroom", "bedroom", "kitchen", "living_room"])
+    assert [r.label for r in out] == ["bathroom", "bedroom", None]
+    assert "Choose one of: bathroom, bedroom, kitchen, living room." in llm.asked[0].prompt
+    assert "The room contains: 1 sink, 1 toilet." in llm.asked[0].prompt
+
+
+def test_cache_answers_a_rerun_without_requests(tmp_path):
+    llm = Scripted({"r1": ["bathroom"] * 5, "r2": ["bedroom"] * 5, "r3": ["bathroom"] * 5})
+    first = classify_polling(CachedLLM(llm, tmp_path), ROOMS, TYPICAL)
+    sent = len(llm.asked)
+    cached = CachedLLM(llm, tmp_path)
+    again = classify_polling(cached, ROOMS, TYPICAL)
+    assert len(llm.asked) == sent and cached.stats.misses == 0 and cached.stats.hits == 15
+    assert again == first
+
+
+def test_cache_key_changes_with_template_version_and_seed():
+    msgs = (Message("user", "hi"),)
+    base = ChatRequest(msgs, template="room_poll@1", seed=0)
+    keys = {base.key("b"), ChatRequest(msgs, template="room_poll@2", seed=0).key("b"),
+            ChatRequest(msgs, template="room_poll@1", seed=1).key("b"), base.key("other backend")}
+    assert len(keys) == 4
+    assert base.key("b") == ChatRequest(msgs, template="room_poll@1", seed=0).key("b")
