@@ -30,6 +30,9 @@ find_python() {
   return 1
 }
 
+# Off-screen rendering: EGL with Mesa's llvmpipe (CPU) or a GPU driver, and OSMesa as the fallback.
+apt_install libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libosmesa6
+
 PY=$(find_python || true)
 if [ -z "$PY" ]; then
   apt_install python3 python3-venv python3-pip

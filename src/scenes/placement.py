@@ -23,7 +23,7 @@ from scenes.floorplan import Rect
 from scenes.meshes import ObjectModel, Surface, build_object
 from scenes.room_types import room_type
 
-ROBOT_RADIUS = 0.2  # half-width of the robot that must get from every door into the room
+ROBOT_RADIUS = 0.25  # half-width of the robot that must get from every door into the room (the default robot is 0.22)
 GRID = 0.1  # walkability grid cell (m)
 GAP = 0.001  # objects float this far above their support, so exact collision checks stay clean
 WALL_GAP = 0.01  # furniture stands this far off the wall face

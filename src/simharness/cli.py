@@ -114,6 +114,36 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT in pixels, e.g. 320x240")
+    return int(m.group(1)), int(m.group(2))
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from scenes import generate, read_scene
+    from sensors.camera import camera
+    from simharness.progress import stage
+    from simharness.render_dataset import RenderConfig, render_dataset
+    from simharness.robot import RobotConfig
+
+    if (args.seed is None) == (args.scene is None):
+        raise UsageError("give exactly one of --seed N (generate an apartment) or --scene DIR (a scene folder)")
+    scene = read_scene(args.scene) if args.scene else generate(_spec_from(args, args.seed))
+    intrinsics = camera(args.camera, args.size)
+    robot = _dataclass_from(args, RobotConfig, prefix="robot-")
+    config = RenderConfig(renderer=args.renderer, noise=args.noise, seed=scene.seed, robot=robot)
+    summary = render_dataset(scene, args.out, intrinsics, config, progress=None if args.quiet else stage)
+    print(f"rendered {summary.frames} frames of seed {scene.seed} with {summary.renderer} at "
+          f"{intrinsics.width}x{intrinsics.height} ({intrinsics.name}), noise {args.noise}")
+    for seg in summary.segments:
+        print(f"  floor {seg['floor']}: frames {seg['first']}-{seg['first'] + seg['count'] - 1}, "
+              f"rooms {', '.join(seg['rooms'])}")
+    print(f"wrote {summary.out}")
+    return 0
+
+
 def _add_dataclass_options(group, cls, prefix: str = "", skip: tuple[str, ...] = (), names: dict | None = None) -> None:
     """One option per field of a config dataclass, its help from the field's docstring."""
     helps = field_help(cls)
@@ -243,6 +273,27 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seeds", metavar="RANGE", help="seeds for --stats: N, N-M or a comma list (default 1-100)")
     _add_spec_options(g)
     g.set_defaults(func=cmd_generate)
+
+    from sensors.camera import PRESETS as CAMERAS
+    from sensors.noise import NOISE_PRESETS
+    from simharness.robot import RobotConfig
+
+    r = sub.add_parser("render", help="render RGB-D along the robot's tours into a dataset folder",
+                       description="Render an apartment (generated from --seed, or read from --scene) along one "
+                                   "collision-free tour per floor into a dataset folder: rgb, depth, semantic, "
+                                   "instance, poses.txt, intrinsics.json, and noisy variants when --noise asks.")
+    r.add_argument("--seed", type=int, help="generate the apartment of this seed")
+    r.add_argument("--scene", metavar="DIR", help="or read a scene folder (scene.json + scene.glb)")
+    r.add_argument("--out", required=True, metavar="DATASET", help="the dataset folder to write")
+    r.add_argument("--camera", default="femto-bolt", choices=sorted(CAMERAS), help="camera preset (default femto-bolt)")
+    r.add_argument("--size", type=_size, metavar="WxH", help="resize the camera, e.g. 320x240 (field of view kept)")
+    r.add_argument("--renderer", default="auto", choices=["auto", "egl", "osmesa", "tiny"],
+                   help="render backend (default auto: the first that works, in that order)")
+    r.add_argument("--noise", default="none", choices=sorted(NOISE_PRESETS), help="noise preset (default none)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_dataclass_options(r.add_argument_group("robot"), RobotConfig, prefix="robot-")
+    _add_spec_options(r)
+    r.set_defaults(func=cmd_render)
 
     from simharness.eval_polling import EvalConfig
 

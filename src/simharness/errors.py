@@ -6,7 +6,10 @@ Packages lower in the import order cannot import this module, so each keeps its 
 
 from __future__ import annotations
 
+from prompts.templates_io import PromptError
 from scenes.errors import ScenesError
+from sensors.errors import SensorsError
+from sg_pipeline.errors import PipelineError
 
 
 class HarnessError(Exception):
@@ -18,4 +21,4 @@ class UsageError(HarnessError, ValueError):
 
 
 #: Every project error root: what the CLI reports as a one-line error instead of a traceback.
-ERRORS: tuple[type[Exception], ...] = (ScenesError, HarnessError)
+ERRORS: tuple[type[Exception], ...] = (ScenesError, SensorsError, PromptError, PipelineError, HarnessError)

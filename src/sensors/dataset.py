@@ -1,0 +1,445 @@
+"""Dataset folders on disk: `DatasetWriter` writes one, `DatasetReader` reads and checks one.
+
+The format (DESIGN.md; other tools rely on it exactly)::
+
+    intrinsics.json       {"width", "height", "fx", "fy", "cx", "cy", "depth_scale": 1000, ...}
+    poses.txt             TUM lines "timestamp tx ty tz qx qy qz qw": T_world_camera, OpenCV axes
+    rgb/000000.png        8-bit RGB
+    depth/000000.png      16-bit, millimetres (1 / depth_scale metres), 0 = invalid
+    semantic/000000.png   16-bit category id (absent in real robot data)
+    instance/000000.png   16-bit instance id (absent in real robot data)
+
+Noisy variants beside them, never overwriting the clean ones: ``depth_noisy/``, ``rgb_noisy/``,
+``poses_noisy.txt`` (drifted odometry) and ``detections/000000.json`` + ``detections/000000.png``
+(simulated detections, `sensors.detector`). ``scene.json`` (ground truth) is the caller's.
+
+Every file is written atomically (a temporary file, then a rename), so an interrupted run leaves
+no half-written file, and its bytes depend only on its content, so a resumed or repeated run
+rewrites the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import tempfile
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from sensors.camera import Intrinsics
+from sensors.detector import MODES_16BIT, Detection, decode_png, detections_from_files, detections_to_files, png_bytes
+from sensors.errors import CameraError, DatasetError
+from sensors.frame import Frame
+
+#: Keys intrinsics.json must have.
+INTRINSICS_KEYS = ("width", "height", "fx", "fy", "cx", "cy", "depth_scale")
+#: A depth image whose valid values all lie below this many metres stores metres, not depth_scale units:
+#: no depth camera measures closer than a few centimetres.
+METRES_SUSPECT_M = 0.03
+#: Tolerance on the norm of a TUM quaternion and on the orthonormality of a written rotation.
+QUATERNION_TOL = 1e-3
+ROTATION_TOL = 1e-6
+
+_FRAME_FILE = re.compile(r"^\d{6}\.(png|json)$")
+_LABEL_KINDS = {"semantic": "category ids", "instance": "instance ids"}
+
+
+def matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
+    """(4,) float64 unit quaternion (qx, qy, qz, qw), qw >= 0, of a (3, 3) rotation matrix."""
+    R = np.asarray(R, dtype=np.float64)
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    # Shepperd's method: divide by the largest of the four candidates for numerical stability.
+    if trace > max(R[0, 0], R[1, 1], R[2, 2]):
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, s / 4]
+    elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+        s = 2.0 * math.sqrt(max(1.0 + R[0, 0] - R[1, 1] - R[2, 2], 0.0))
+        q = [s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
+    elif R[1, 1] >= R[2, 2]:
+        s = 2.0 * math.sqrt(max(1.0 + R[1, 1] - R[0, 0] - R[2, 2], 0.0))
+        q = [(R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+    else:
+        s = 2.0 * math.sqrt(max(1.0 + R[2, 2] - R[0, 0] - R[1, 1], 0.0))
+        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4, (R[1, 0] - R[0, 1]) / s]
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return -q if q[3] < 0 else q
+
+
+def quaternion_to_matrix(q: Sequence[float]) -> np.ndarray:
+    """(3, 3) float64 rotation of a quaternion (qx, qy, qz, qw), normalised first (must not be zero)."""
+    x, y, z, w = np.asarray(q, dtype=np.float64) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file in the same folder and a rename."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def depth_to_units(depth: np.ndarray, depth_scale: float = 1000.0) -> np.ndarray:
+    """(H, W) float metres -> (H, W) uint16 in 1 / depth_scale metres, rounded; NaN, inf, <= 0 and
+    values beyond 65535 units (65.535 m at millimetres) become 0 (invalid)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        units = np.rint(np.asarray(depth, dtype=np.float64) * depth_scale)
+    ok = np.isfinite(units) & (units > 0) & (units <= 65535)
+    return np.where(ok, units, 0).astype(np.uint16)
+
+
+def frame_name(index: int) -> str:
+    """'000007' for frame 7: the stem of every per-frame file."""
+    if not isinstance(index, (int, np.integer)) or not 0 <= index <= 999_999:
+        raise DatasetError(f"frame index {index!r}: must be an integer in [0, 999999] (six-digit file names)")
+    return f"{int(index):06d}"
+
+
+class DatasetWriter:
+    """Writes a dataset folder, frame by frame, then the poses.
+
+    Parameters
+    ----------
+    root : path
+        The folder (created if needed). rgb/, depth/ and intrinsics.json are made at once; the
+        other folders (semantic/, instance/, the noisy ones, detections/) with their first file, so
+        data without labels has no label folders.
+    intrinsics : Intrinsics
+        The camera every image must match.
+    depth_scale : float
+        Depth units per metre in depth PNGs (1000: millimetres, the format's value).
+
+    Re-opening a folder resumes it: frames already there are overwritten with identical bytes.
+    Re-opening it with other intrinsics is an error.
+    """
+
+    def __init__(self, root: str | os.PathLike, intrinsics: Intrinsics, *, depth_scale: float = 1000.0) -> None:
+        if not (isinstance(depth_scale, (int, float)) and math.isfinite(depth_scale) and depth_scale > 0):
+            raise DatasetError(f"depth_scale = {depth_scale!r}: must be a positive number of units per metre")
+        self.root = Path(root)
+        self.intrinsics = intrinsics
+        self.depth_scale = float(depth_scale)
+        for name in ("rgb", "depth"):
+            (self.root / name).mkdir(parents=True, exist_ok=True)
+        doc = intrinsics.to_json(int(depth_scale) if float(depth_scale).is_integer() else depth_scale)
+        data = (json.dumps(doc, indent=1) + "\n").encode()
+        path = self.root / "intrinsics.json"
+        if path.exists() and path.read_bytes() != data:
+            raise DatasetError(f"{path} holds other intrinsics than {intrinsics.name!r} at "
+                               f"{intrinsics.width}x{intrinsics.height}: write to an empty folder to start over")
+        atomic_write(path, data)
+
+    @property
+    def _shape(self) -> tuple[int, int]:
+        return self.intrinsics.height, self.intrinsics.width
+
+    def _put(self, folder: str, stem: str, ext: str, data: bytes) -> None:
+        (self.root / folder).mkdir(exist_ok=True)
+        atomic_write(self.root / folder / f"{stem}.{ext}", data)
+
+    def _check(self, what: str, array: np.ndarray, kind: str) -> np.ndarray:
+        """`array` if it is a `kind` image ("rgb", "depth" or "label") of the intrinsics' size."""
+        array = np.asarray(array)
+        shape = self._shape + ((3,) if kind == "rgb" else ())
+        ok = {"rgb": array.dtype == np.uint8, "depth": array.dtype.kind == "f", "label": array.dtype == np.uint16}
+        if array.shape != shape or not ok[kind]:
+            want = {"rgb": "uint8", "depth": "float", "label": "uint16"}[kind]
+            raise DatasetError(f"{what} is {array.dtype} {array.shape}; expected {want} {shape} "
+                               f"(the intrinsics' {self.intrinsics.width}x{self.intrinsics.height})")
+        return array
+
+    def write(self, frame: Frame) -> None:
+        """Write rgb/, depth/ and (when the frame has them) semantic/ and instance/ images of `frame.index`.
+
+        Depth is stored as uint16 in 1 / depth_scale metres (`depth_to_units`).
+        """
+        stem = frame_name(frame.index)
+        rgb = self._check(f"frame {frame.index} rgb", frame.rgb, "rgb")
+        depth = self._check(f"frame {frame.index} depth", frame.depth, "depth")
+        labels = {k: self._check(f"frame {frame.index} {k}", v, "label")
+                  for k, v in (("semantic", frame.semantic), ("instance", frame.instance)) if v is not None}
+        self._put("rgb", stem, "png", png_bytes(rgb))
+        self._put("depth", stem, "png", png_bytes(depth_to_units(depth, self.depth_scale)))
+        for name, image in labels.items():
+            self._put(name, stem, "png", png_bytes(image))
+
+    def write_noisy(self, index: int, depth: np.ndarray | None = None, rgb: np.ndarray | None = None) -> None:
+        """Write depth_noisy/ ((H, W) float32 metres) and/or rgb_noisy/ ((H, W, 3) uint8) of frame `index`."""
+        stem = frame_name(index)
+        if depth is not None:
+            depth = self._check(f"frame {index} noisy depth", depth, "depth")
+            self._put("depth_noisy", stem, "png", png_bytes(depth_to_units(depth, self.depth_scale)))
+        if rgb is not None:
+            self._put("rgb_noisy", stem, "png", png_bytes(self._check(f"frame {index} noisy rgb", rgb, "rgb")))
+
+    def write_detections(self, index: int, dets: Sequence[Detection]) -> None:
+        """Write detections/NNNNNN.json and .png of frame `index` (`detections_to_files`)."""
+        stem = frame_name(index)
+        json_bytes, index_png = detections_to_files(dets, self._shape)
+        # The PNG first: a reader looks for the JSON, so it never finds one without its image.
+        self._put("detections", stem, "png", index_png)
+        self._put("detections", stem, "json", json_bytes)
+
+    def close(self, poses: np.ndarray, timestamps: np.ndarray, noisy_poses: np.ndarray | None = None) -> None:
+        """Write poses.txt (and poses_noisy.txt) once every frame is on disk.
+
+        Parameters
+        ----------
+        poses : (N, 4, 4) float64
+            `T_world_camera` of frames 0..N-1, OpenCV camera axes.
+        timestamps : (N,) float64
+            Seconds.
+        noisy_poses : (N, 4, 4) float64, optional
+            Drifted odometry (`sensors.noise.OdometryDrift`).
+        """
+        poses = _check_poses("poses", poses)
+        stamps = np.asarray(timestamps, dtype=np.float64)
+        if stamps.shape != (len(poses),) or not np.isfinite(stamps).all():
+            raise DatasetError(f"timestamps are {stamps.shape}; expected {len(poses)} finite numbers, one per pose")
+        for i in range(len(poses)):
+            for folder in ("rgb", "depth"):
+                if not (self.root / folder / f"{i:06d}.png").exists():
+                    raise DatasetError(f"{len(poses)} poses but {folder}/{i:06d}.png was never written")
+        atomic_write(self.root / "poses.txt", tum_bytes(stamps, poses))
+        if noisy_poses is not None:
+            noisy = _check_poses("noisy_poses", noisy_poses)
+            if noisy.shape != poses.shape:
+                raise DatasetError(f"noisy_poses are {noisy.shape}; expected {poses.shape} like poses")
+            atomic_write(self.root / "poses_noisy.txt", tum_bytes(stamps, noisy))
+
+
+def _check_poses(what: str, poses: np.ndarray) -> np.ndarray:
+    poses = np.asarray(poses, dtype=np.float64)
+    if poses.ndim != 3 or poses.shape[1:] != (4, 4):
+        raise DatasetError(f"{what} are {poses.shape}; expected (N, 4, 4) T_world_camera")
+    for i, T in enumerate(poses):
+        R = T[:3, :3]
+        if not np.isfinite(T).all():
+            raise DatasetError(f"{what}[{i}] is not finite")
+        if np.abs(R.T @ R - np.eye(3)).max() > ROTATION_TOL or np.linalg.det(R) < 0:
+            raise DatasetError(f"{what}[{i}]: rotation is not orthonormal with det +1 (tolerance {ROTATION_TOL})")
+        if not np.array_equal(T[3], [0.0, 0.0, 0.0, 1.0]):
+            raise DatasetError(f"{what}[{i}]: bottom row is {T[3].tolist()}; expected [0, 0, 0, 1]")
+    return poses
+
+
+def _size_text(shape: tuple[int, ...]) -> str:
+    return f"{shape[1]}x{shape[0]}"
+
+
+def tum_bytes(timestamps: np.ndarray, poses: np.ndarray) -> bytes:
+    """TUM trajectory text, "timestamp tx ty tz qx qy qz qw" per line, fixed precision for stable bytes."""
+    lines = []
+    for t, T in zip(timestamps, poses):
+        x, y, z = T[:3, 3]
+        qx, qy, qz, qw = matrix_to_quaternion(T[:3, :3])
+        lines.append(f"{t:.6f} {x:.6f} {y:.6f} {z:.6f} {qx:.9f} {qy:.9f} {qz:.9f} {qw:.9f}\n")
+    return "".join(lines).encode()
+
+
+def read_tum(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """((N,) timestamps, (N, 4, 4) poses) of a TUM file; `#` lines and blank lines are skipped.
+
+    `DatasetError` names the line: a wrong column count, a non-number, NaN or inf, or a quaternion
+    whose norm is off 1 by more than `QUATERNION_TOL` (not an orthonormal rotation).
+    """
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise DatasetError(f"missing {name} in {path.parent}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise DatasetError(f"{name} is unreadable ({e})") from None
+    stamps, poses = [], []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        cols = line.split()
+        if len(cols) != 8:
+            raise DatasetError(f"{name} line {number}: {len(cols)} columns; TUM lines have 8 "
+                               f"(timestamp tx ty tz qx qy qz qw)")
+        try:
+            values = [float(c) for c in cols]
+        except ValueError:
+            raise DatasetError(f"{name} line {number}: {line.strip()!r} holds something that is not a number") from None
+        if not all(math.isfinite(v) for v in values):
+            raise DatasetError(f"{name} line {number}: not a finite number ({line.strip()!r})")
+        q = np.array(values[4:])
+        norm = float(np.linalg.norm(q))
+        if abs(norm - 1.0) > QUATERNION_TOL:
+            raise DatasetError(f"{name} line {number}: quaternion norm {norm:.6g} is not 1 (tolerance "
+                               f"{QUATERNION_TOL}): not an orthonormal rotation")
+        T = np.eye(4)
+        T[:3, :3] = quaternion_to_matrix(q)
+        T[:3, 3] = values[1:4]
+        stamps.append(values[0])
+        poses.append(T)
+    return np.array(stamps, dtype=np.float64), np.array(poses, dtype=np.float64).reshape(-1, 4, 4)
+
+
+class DatasetReader:
+    """Reads a dataset folder, checking it as it goes; every problem is a `DatasetError` naming the file.
+
+    Opening checks intrinsics.json, poses.txt and that rgb/ and depth/ (and semantic/, instance/,
+    depth_noisy/, rgb_noisy/, detections/ where present) hold exactly one file per pose. Images are
+    checked when read: mode, size, and depth units (`METRES_SUSPECT_M`).
+
+    Attributes
+    ----------
+    root : Path
+    intrinsics : Intrinsics
+    depth_scale : float
+        Depth units per metre of the depth PNGs.
+    timestamps : (N,) float64
+        Seconds.
+    poses : (N, 4, 4) float64
+        `T_world_camera`, OpenCV camera axes.
+    """
+
+    def __init__(self, root: str | os.PathLike) -> None:
+        self.root = Path(root)
+        if not self.root.is_dir():
+            raise DatasetError(f"no dataset folder at {self.root}")
+        self.intrinsics, self.depth_scale = self._read_intrinsics()
+        self.timestamps, self.poses = read_tum(self.root / "poses.txt", "poses.txt")
+        self._noisy_poses: np.ndarray | None = None
+        for folder in ("rgb", "depth"):
+            if not (self.root / folder).is_dir():
+                raise DatasetError(f"missing folder {folder}/ in {self.root}")
+        for folder, exts in (("rgb", ("png",)), ("depth", ("png",)), ("semantic", ("png",)), ("instance", ("png",)),
+                             ("depth_noisy", ("png",)), ("rgb_noisy", ("png",)), ("detections", ("png", "json"))):
+            if (self.root / folder).is_dir():
+                self._check_folder(folder, exts)
+
+    def _read_intrinsics(self) -> tuple[Intrinsics, float]:
+        path = self.root / "intrinsics.json"
+        try:
+            doc = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise DatasetError(f"missing intrinsics.json in {self.root}") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise DatasetError(f"intrinsics.json is not JSON: {e}") from None
+        if not isinstance(doc, dict):
+            raise DatasetError(f"intrinsics.json holds a {type(doc).__name__}; expected an object with keys "
+                               f"{', '.join(INTRINSICS_KEYS)}")
+        missing = [k for k in INTRINSICS_KEYS if k not in doc]
+        if missing:
+            raise DatasetError(f"intrinsics.json: missing key {missing[0]!r} (needs {', '.join(INTRINSICS_KEYS)})")
+        values = {}
+        for key in (*INTRINSICS_KEYS, "depth_min", "depth_max"):
+            v = doc.get(key)
+            if key in doc and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
+                raise DatasetError(f"intrinsics.json: {key!r} = {v!r} is not a finite number")
+            if key in doc:
+                values[key] = int(v) if key in ("width", "height") and float(v).is_integer() else v
+        scale = float(values.pop("depth_scale"))
+        if scale <= 0:
+            raise DatasetError(f"intrinsics.json: 'depth_scale' = {scale!r}: must be positive (1000: millimetres)")
+        try:
+            return Intrinsics(**values, name=str(doc.get("camera", "custom"))), scale
+        except CameraError as e:
+            raise DatasetError(f"intrinsics.json: {e}") from None
+
+    def _check_folder(self, folder: str, exts: tuple[str, ...]) -> None:
+        n = len(self.poses)
+        for ext in exts:
+            names = {p.name for p in (self.root / folder).iterdir() if _FRAME_FILE.match(p.name) and
+                     p.name.endswith(f".{ext}")}
+            expected = {f"{i:06d}.{ext}" for i in range(n)}
+            if len(names) != n:
+                hint = sorted(expected - names)[:1] or sorted(names - expected)[:1]
+                raise DatasetError(f"poses.txt has {n} poses but {folder}/ holds {len(names)} .{ext} frames "
+                                   f"(first unmatched: {folder}/{hint[0]})")
+            if names != expected:
+                raise DatasetError(f"missing frame file {folder}/{sorted(expected - names)[0]}")
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+    def __iter__(self) -> Iterator[Frame]:
+        return (self.frame(i) for i in range(len(self)))
+
+    def has(self, name: str) -> bool:
+        """Whether the folder holds `name`: "semantic", "instance", "depth_noisy", "rgb_noisy",
+        "detections", "poses_noisy.txt", "scene.json", ..."""
+        return (self.root / name).exists()
+
+    def frame(self, i: int, *, noisy: bool = False) -> Frame:
+        """Frame `i`; semantic and instance are None where the folder has none (real robot data).
+
+        With `noisy`, depth, rgb and pose come from depth_noisy/, rgb_noisy/ and poses_noisy.txt,
+        each where the folder has it (else the clean one).
+        """
+        if not 0 <= i < len(self):
+            raise IndexError(f"frame {i}: the dataset has {len(self)} frames (0..{len(self) - 1})")
+        rgb_dir = "rgb_noisy" if noisy and self.has("rgb_noisy") else "rgb"
+        depth_dir = "depth_noisy" if noisy and self.has("depth_noisy") else "depth"
+        T = (self.noisy_poses() if noisy and self.has("poses_noisy.txt") else self.poses)[i].copy()
+        labels = {k: self._image(f"{k}/{i:06d}.png", k) if self.has(k) else None for k in _LABEL_KINDS}
+        return Frame(i, float(self.timestamps[i]), self._image(f"{rgb_dir}/{i:06d}.png", "rgb"),
+                     self.depth(i, folder=depth_dir), labels["semantic"], labels["instance"], T, self.intrinsics.K)
+
+    def depth(self, i: int, *, folder: str = "depth") -> np.ndarray:
+        """(H, W) float32 metres of frame `i` from `folder` (depth or depth_noisy); 0 = invalid."""
+        rel = f"{folder}/{i:06d}.png"
+        units = self._image(rel, "depth")
+        valid = units > 0
+        limit = METRES_SUSPECT_M * self.depth_scale
+        if valid.any() and units[valid].max() < limit:
+            want = "millimetres" if self.depth_scale == 1000 else f"units of 1/{self.depth_scale:g} m"
+            raise DatasetError(f"{rel}: every valid depth is below {limit:g} (at most {int(units.max())}), which "
+                               f"looks like metres; expected {want} (depth_scale {self.depth_scale:g})")
+        return (units / self.depth_scale).astype(np.float32)
+
+    def noisy_poses(self) -> np.ndarray:
+        """(N, 4, 4) float64 drifted `T_world_camera` from poses_noisy.txt (read once, then a copy)."""
+        if self._noisy_poses is None:
+            _, poses = read_tum(self.root / "poses_noisy.txt", "poses_noisy.txt")
+            if len(poses) != len(self):
+                raise DatasetError(f"poses_noisy.txt has {len(poses)} poses; poses.txt has {len(self)}")
+            self._noisy_poses = poses
+        return self._noisy_poses.copy()
+
+    def detections(self, i: int) -> list[Detection]:
+        """The simulated detections of frame `i` (detections/NNNNNN.json + .png)."""
+        stem = f"detections/{i:06d}"
+        try:
+            json_bytes, index_png = (self.root / f"{stem}.json").read_bytes(), (self.root / f"{stem}.png").read_bytes()
+        except FileNotFoundError as e:
+            raise DatasetError(f"missing detections file {Path(e.filename).relative_to(self.root)}") from None
+        dets = detections_from_files(json_bytes, index_png, name=stem)
+        if dets and dets[0].mask.shape != (self.intrinsics.height, self.intrinsics.width):
+            raise DatasetError(f"{stem}.png is {_size_text(dets[0].mask.shape)}; intrinsics.json says "
+                               f"{self.intrinsics.width}x{self.intrinsics.height}")
+        return dets
+
+    def _image(self, rel: str, kind: str) -> np.ndarray:
+        """An image file checked for mode and size: rgb (H, W, 3) uint8, else (H, W) uint16 raw values."""
+        try:
+            data = (self.root / rel).read_bytes()
+        except FileNotFoundError:
+            raise DatasetError(f"missing frame file {rel}") from None
+        mode, array = decode_png(data, rel)
+        if kind == "rgb":
+            if mode != "RGB":
+                raise DatasetError(f"{rel} has mode {mode}; rgb must be 8-bit RGB")
+        elif mode not in MODES_16BIT:
+            bits = "is 8-bit" if mode in ("L", "P", "1") else f"has mode {mode}"
+            what = "millimetres" if kind == "depth" else _LABEL_KINDS[kind]
+            raise DatasetError(f"{rel} {bits}; {kind} must be 16-bit {what}")
+        if array.shape[:2] != (self.intrinsics.height, self.intrinsics.width):
+            raise DatasetError(f"{rel} is {_size_text(array.shape)}; intrinsics.json says "
+                               f"{self.intrinsics.width}x{self.intrinsics.height}")
+        return array if kind == "rgb" else array.astype(np.uint16)

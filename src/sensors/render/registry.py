@@ -1,0 +1,173 @@
+"""Render backends by name, and ``auto``: the first of egl, osmesa, tiny that works here.
+
+Whether a backend works is found by rendering one triangle with it in a short subprocess:
+probing in-process would bind this process's PyOpenGL to the probed platform for good (EGL and
+OSMesa exclude each other within a process, see `sensors.render.pyrender_backend`), and a failed
+EGL probe would then also rule out OSMesa. Probes run once per process, all three at once, and
+their results are cached.
+"""
+
+from __future__ import annotations
+
+import difflib
+import logging
+import os
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from sensors.camera import Intrinsics
+from sensors.errors import RendererUnavailable, SensorsError
+from sensors.render.base import Light, Renderer, RenderMesh
+from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer, opengl_platform_in_use
+from sensors.render.tiny import TinyRenderer
+
+logger = logging.getLogger(__name__)
+
+#: Backend classes by name, in the order ``auto`` tries them.
+RENDERERS: dict[str, type] = {"egl": EGLRenderer, "osmesa": OSMesaRenderer, "tiny": TinyRenderer}
+
+_OPENGL = {"egl", "osmesa"}
+_PROBE_TIMEOUT_S = 120.0
+_probed: dict[str, str | None] | None = None
+
+
+def available(refresh: bool = False) -> dict[str, str | None]:
+    """Which backends can render on this machine.
+
+    Parameters
+    ----------
+    refresh : bool
+        Probe again instead of returning this process's cached result.
+
+    Returns
+    -------
+    dict
+        Per backend name (egl, osmesa, tiny): None if it rendered a test triangle correctly in a
+        fresh process, else the reason it did not. EGL and OSMesa cannot share a process, so
+        both being None does not mean both can be used in this one (`auto_backend` accounts
+        for that).
+    """
+    global _probed
+    if _probed is None or refresh:
+        _probed = _probe_all()
+    return dict(_probed)
+
+
+def auto_backend() -> str:
+    """The backend ``auto`` picks: the first of egl, osmesa, tiny that works and that this
+    process can still use (an OpenGL platform other than the one already initialised cannot).
+
+    Raises
+    ------
+    RendererUnavailable
+        If none can, with each one's reason.
+    """
+    return _candidates()[0]
+
+
+def make_renderer(kind: str, meshes: Sequence[RenderMesh], intrinsics: Intrinsics, lights: Sequence[Light] = (),
+                  **kw) -> Renderer:
+    """Build a renderer.
+
+    Parameters
+    ----------
+    kind : str
+        "egl", "osmesa", "tiny", or "auto" (see `auto_backend`; its `name` says which was picked).
+    meshes, intrinsics, lights
+        As the backends take them.
+    **kw
+        Backend keyword arguments (znear, zfar).
+
+    Raises
+    ------
+    SensorsError
+        For an unknown `kind`, suggesting the closest known one.
+    RendererUnavailable
+        If the backend (for "auto": every backend) cannot start here.
+    """
+    if kind == "auto":
+        reasons = {}
+        for name in _candidates():
+            try:
+                renderer = RENDERERS[name](meshes, intrinsics, lights, **kw)
+            except RendererUnavailable as exc:
+                reasons[name] = str(exc)
+                continue
+            logger.info("auto renderer: using %r", name)
+            return renderer
+        raise RendererUnavailable("no render backend could start: " + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
+    if kind not in RENDERERS:
+        known = ["auto", *RENDERERS]
+        close = difflib.get_close_matches(str(kind), known, n=1)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        raise SensorsError(f"unknown renderer {kind!r}.{hint} Known: {', '.join(known)}")
+    return RENDERERS[kind](meshes, intrinsics, lights, **kw)
+
+
+def _candidates() -> list[str]:
+    """Backends that work here and in this process, in auto order; raises if there are none."""
+    in_use = opengl_platform_in_use()
+    reasons = {}
+    out = []
+    for name, reason in available().items():
+        if reason is None and name in _OPENGL and in_use is not None and in_use != name:
+            reason = f"OpenGL is already initialised for {in_use!r} in this process"
+        if reason is None:
+            out.append(name)
+        else:
+            reasons[name] = reason
+    for name, reason in reasons.items():
+        logger.debug("auto renderer: skipping %r: %s", name, reason)
+    if not out:
+        raise RendererUnavailable("no render backend works here: " + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
+    logger.info("auto renderer: picked %r", out[0])
+    return out
+
+
+def _probe_all() -> dict[str, str | None]:
+    src = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([src, *filter(None, [env.get("PYTHONPATH")])])
+    procs = {name: subprocess.Popen(
+        [sys.executable, "-c", f"from sensors.render.registry import _probe_child; _probe_child({name!r})"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env) for name in RENDERERS}
+    out: dict[str, str | None] = {}
+    for name, proc in procs.items():
+        try:
+            stdout, stderr = proc.communicate(timeout=_PROBE_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            out[name] = f"the probe did not finish within {_PROBE_TIMEOUT_S:.0f} s"
+            continue
+        lines = [ln for ln in stdout.splitlines() if ln.startswith("probe:")]
+        verdict = lines[-1].removeprefix("probe:").strip() if lines else ""
+        if proc.returncode == 0 and verdict == "ok":
+            out[name] = None
+        else:
+            tail = stderr.strip().splitlines()[-1:] if stderr.strip() else []
+            out[name] = verdict or f"the probe exited with status {proc.returncode}" + (f": {tail[0]}" if tail else "")
+    return out
+
+
+def _probe_child(name: str) -> None:
+    """Render one triangle with backend `name` and print ``probe: ok`` or ``probe: <why not>``."""
+    mesh = RenderMesh("probe", np.array([[-1.0, -1.0, 2.0], [1.0, -1.0, 2.0], [0.0, 1.0, 2.0]]),
+                      np.array([[0, 2, 1]]), np.full((3, 4), 200, np.uint8), 7, 9)
+    try:
+        renderer = RENDERERS[name]([mesh], Intrinsics(16, 16, 8.0, 8.0, 7.5, 7.5))
+        out = renderer.render(np.eye(4))
+        renderer.close()
+    except Exception as exc:
+        print(f"probe: {exc if isinstance(exc, RendererUnavailable) else f'{type(exc).__name__}: {exc}'}", flush=True)
+        sys.exit(1)
+    centre = (int(out.semantic[8, 8]), int(out.instance[8, 8]), round(float(out.depth[8, 8]), 3))
+    if centre != (7, 9, 2.0):
+        print(f"probe: rendered a test triangle wrongly (centre pixel semantic, instance, depth = {centre}, "
+              "expected (7, 9, 2.0))", flush=True)
+        sys.exit(1)
+    print("probe: ok", flush=True)

@@ -1,0 +1,118 @@
+"""`render`: a scene rendered along the robot's tours into a dataset folder (DESIGN.md format).
+
+One tour per floor, frames numbered on across floors (the robot is carried between floors; the
+`segments` of render.json say which frames belong to which floor). Clean ground truth is always
+written; the noise preset adds its noisy variants beside it. The exact settings of the run go to
+render.json, and scene.json is copied in for scoring (pipelines must not read it).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from scenes.io import atomic_write, dumps
+from scenes.model import Scene
+from sensors.camera import Intrinsics
+from sensors.dataset import DatasetWriter
+from sensors.detector import detect
+from sensors.frame import Frame
+from sensors.noise import noise_preset
+from sensors.render.registry import make_renderer
+from simharness.robot import RobotConfig
+from simharness.scene_render import render_meshes, room_lights
+from simharness.trajectory import plan_tours
+from simharness.world import World
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """How a dataset is rendered.
+
+    Attributes
+    ----------
+    renderer : str
+        Backend: auto, egl, osmesa or tiny.
+    noise : str
+        Noise preset (sensors.noise.NOISE_PRESETS); "none" writes clean data only.
+    seed : int
+        Seed of the tours and of every noise model.
+    robot : RobotConfig
+        The robot and its camera mount.
+    """
+
+    renderer: str = "auto"
+    noise: str = "none"
+    seed: int = 0
+    robot: RobotConfig = field(default_factory=RobotConfig)
+
+
+@dataclass
+class RenderSummary:
+    out: Path
+    renderer: str
+    frames: int
+    segments: list[dict]
+
+
+def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics, config: RenderConfig = RenderConfig(),
+                   *, progress: Callable[[str, int], Callable[[int], None]] | None = None) -> RenderSummary:
+    """Render `scene` into the dataset folder `out` and return what was written."""
+    noise = noise_preset(config.noise)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with World(scene) as world:
+        tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
+    renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene))
+    structure_ids = [c.id for c in scene.categories if c.kind == "structure"]
+    object_ids = [c.id for c in scene.categories if c.kind == "object"]
+    writer = DatasetWriter(out, intrinsics)
+    poses, stamps, segments = [], [], []
+    index, t0 = 0, 0.0
+    total = sum(len(t.poses) for t in tours)
+    tick = progress("render", total) if progress else None
+    try:
+        for tour in tours:
+            segments.append({"floor": tour.floor_index, "first": index, "count": len(tour.poses),
+                             "rooms": list(tour.rooms_visited)})
+            for k, T in enumerate(tour.poses):
+                out_img = renderer.render(T)
+                frame = Frame(index, t0 + float(tour.timestamps[k]), out_img.rgb, out_img.depth, out_img.semantic,
+                              out_img.instance, T, intrinsics.K)
+                writer.write(frame)
+                # Noise streams are per frame and per model, so a frame's noise never depends on others.
+                if noise.depth is not None or noise.rgb is not None:
+                    depth = noise.depth.apply(out_img.depth, intrinsics, _rng(config.seed, 1, index)) \
+                        if noise.depth is not None else None
+                    rgb = noise.rgb.apply(out_img.rgb, _rng(config.seed, 2, index)) if noise.rgb is not None else None
+                    writer.write_noisy(index, depth=depth, rgb=rgb)
+                if noise.detector is not None:
+                    dets = detect(out_img.semantic, out_img.instance, noise.detector, _rng(config.seed, 3, index),
+                                  categories=object_ids, ignore=structure_ids)
+                    writer.write_detections(index, dets)
+                poses.append(T)
+                stamps.append(frame.timestamp)
+                index += 1
+                if tick:
+                    tick(1)
+            t0 = stamps[-1] + 1.0 / config.robot.fps if stamps else t0
+    finally:
+        renderer.close()
+    poses_arr = np.array(poses)
+    noisy = noise.odometry.apply(poses_arr, _rng(config.seed, 4, 0)) if noise.odometry is not None else None
+    writer.close(poses_arr, np.array(stamps), noisy_poses=noisy)
+    atomic_write(out / "scene.json", dumps(scene))
+    meta = {"schema": "simharness.render/1", "renderer": renderer.name, "camera": intrinsics.name,
+            "size": [intrinsics.width, intrinsics.height], "noise": config.noise, "seed": config.seed,
+            "robot": asdict(config.robot), "frames": index, "segments": segments}
+    atomic_write(out / "render.json", (json.dumps(meta, indent=1) + "\n").encode())
+    return RenderSummary(out, renderer.name, index, segments)
+
+
+def _rng(seed: int, stream: int, index: int) -> np.random.Generator:
+    return np.random.default_rng([seed, stream, index])
