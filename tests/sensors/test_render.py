@@ -76,7 +76,7 @@ _CHILD = textwrap.dedent("""
                          d["colors"][bounds_v[i]:bounds_v[i + 1]], int(d["ids"][i, 0]), int(d["ids"][i, 1]))
               for i in range(len(d["n_vertices"]))]
     K = Intrinsics(int(d["size"][0]), int(d["size"][1]), *map(float, d["pinhole"]))
-    lights = [Light(tuple(map(float, l[:3])), float(l[3])) for l in d["lights"]]
+    lights = [Light(tuple(map(float, row[:3])), float(row[3])) for row in d["lights"]]
     r = RENDERERS[kind](meshes, K, lights)
     outs = [r.render(T) for T in d["poses"]]
     r.close()
@@ -92,8 +92,8 @@ def render_in_subprocess(kind, meshes, K, lights, poses, tmp_path) -> list[Rende
              faces=np.concatenate([m.faces for m in meshes]), colors=np.concatenate([m.colors for m in meshes]),
              n_vertices=[len(m.vertices) for m in meshes], n_faces=[len(m.faces) for m in meshes],
              ids=[(m.semantic, m.instance) for m in meshes], size=[K.width, K.height],
-             pinhole=[K.fx, K.fy, K.cx, K.cy], lights=np.array([[*l.position, l.intensity] for l in lights]).reshape(-1, 4),
-             poses=np.stack(poses))
+             pinhole=[K.fx, K.fy, K.cx, K.cy], poses=np.stack(poses),
+             lights=np.array([[*light.position, light.intensity] for light in lights]).reshape(-1, 4))
     proc = subprocess.run([sys.executable, "-c", _CHILD, kind, str(src), str(dst)], capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -130,7 +130,7 @@ def test_box_corners_land_on_their_pixels_and_depth_is_metric(kind, render_with)
     x0, x1, y0, y1 = camera_rect(SMALL, 22.3, 42.8, 17.7, 30.2, 2.0)
     front = box(EYE, [x0, y0, 2.0], [x1, y1, 2.6], 3, 5)
     # A floor 1.2 m below the camera (camera y points down): depth = fy * 1.2 / (v - cy) on every row
-    # below the horizon (it fills whole rows up to z = fx * 10 / cx = 16 m).
+    # below the horizon; being 20 m wide, it fills whole rows up to z = fx * 10 / (W - cx) = 14.8 m.
     floor = box(EYE, [-10.0, 1.2, 0.1], [10.0, 1.3, 30.0], 2, 0, rgb=(90, 90, 90))
     (a,), (b,) = render_with(kind, [front], SMALL, [], [EYE]), render_with(kind, [floor], SMALL, [], [EYE])
     expected = pixel_mask(SMALL, 22.3, 42.8, 17.7, 30.2)
@@ -139,10 +139,15 @@ def test_box_corners_land_on_their_pixels_and_depth_is_metric(kind, render_with)
     np.testing.assert_allclose(a.depth[expected], 2.0, atol=1e-4)
     assert np.all(a.depth[~expected] == 0.0) and np.all(a.rgb[~expected] == 0)
     assert a.rgb.dtype == np.uint8 and a.depth.dtype == np.float32 and a.instance.dtype == np.uint16
+    # The face towards the camera is level-facing and unlit: every pixel shows its baked colour as
+    # is (no sRGB or gamma transform, no blending with the background).
+    baked = np.unique(bake([front], []).colors[:, :3], axis=0)
+    facing = np.unique(a.rgb[expected], axis=0)
+    assert len(facing) == 1 and facing[0].tolist() in baked.tolist(), facing
 
     v = np.arange(SMALL.height, dtype=np.float64)
     z = SMALL.fy * 1.2 / np.where(v > SMALL.cy, v - SMALL.cy, np.nan)
-    rows = np.nonzero(np.isfinite(z) & (z < 15.0))[0]
+    rows = np.nonzero(np.isfinite(z) & (z < 14.0))[0]
     np.testing.assert_allclose(b.depth[rows], np.repeat(z[rows, None], SMALL.width, axis=1), rtol=2e-3)
     assert np.all(b.depth[v < SMALL.cy] == 0.0) and np.all(b.semantic[v < SMALL.cy] == 0)
 
@@ -181,12 +186,15 @@ def apartment(two_floor):
 
 @pytest.fixture(scope="module")
 def apartment_frames(apartment, render_with):
+    """The apartment's poses rendered by every backend that can run here."""
     meshes, lights, poses, _ = apartment
-    return {kind: render_with(kind, meshes, QVGA, lights, poses) for kind in BACKENDS}
+    return {kind: render_with(kind, meshes, QVGA, lights, poses) for kind, why in available().items() if why is None}
 
 
 @pytest.mark.parametrize("other", ["osmesa", "tiny"])
 def test_backends_agree_on_the_apartment(apartment_frames, other):
+    if other not in apartment_frames:
+        pytest.skip(f"{other} cannot run here: {available()[other]}")
     for i, (a, b) in enumerate(zip(apartment_frames["egl"], apartment_frames[other])):
         same_instance = np.mean(a.instance == b.instance)
         same_semantic = np.mean(a.semantic == b.semantic)
@@ -234,9 +242,9 @@ def test_labels_are_mesh_ids_and_depth_zero_means_no_label(apartment, apartment_
 
 
 def test_rgb_is_lit_not_flat(apartment, apartment_frames):
-    # EGL and OSMesa interpolate the baked corner colours across faces; TinyRenderer shows each
-    # face (at most one 0.5 m lighting cell) in one colour, so it has fewer distinct colours.
-    min_colours = {"egl": 100, "osmesa": 100, "tiny": 20}
+    # EGL and OSMesa interpolate the baked corner colours across faces; TinyRenderer approximates
+    # that in 8 steps per face (its colour atlas), so it shows somewhat fewer distinct colours.
+    min_colours = {"egl": 100, "osmesa": 100, "tiny": 50}
     scene = apartment[3]
     wall = next(c.id for c in scene.categories if c.name == "wall")
     for kind, frames in apartment_frames.items():

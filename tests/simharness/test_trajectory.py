@@ -221,3 +221,11 @@ def test_camera_pose_conventions():
 def test_robot_config_names_a_bad_field(field, value, text):
     with pytest.raises(UsageError, match=text):
         RobotConfig(**{field: value})
+
+
+def test_every_apartment_of_seeds_1_to_50_can_be_toured(scenes_1_50):
+    """The default robot enters and scans every room of every floor of seeds 1..50, without collision."""
+    for scene in scenes_1_50:
+        tours = plan_tours(scene)
+        visited = sorted(r for t in tours for r in t.rooms_visited)
+        assert visited == sorted(r.id for r in scene.rooms), scene.seed

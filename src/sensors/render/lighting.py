@@ -3,10 +3,11 @@
 Lighting is computed once, when a renderer is built, rather than per frame: llvmpipe draws an
 unlit (flat-colour) pass several times faster than pyrender's lit shader, and TinyRenderer has
 no point lights at all. `bake` merges all meshes, cuts their triangles along an axis-aligned
-grid (so a 10 m wall face gets a lit gradient rather than one colour), and lights every corner
-with Lambertian point lights with distance falloff plus a hemispheric ambient term. Each lamp
-lights only the corners it can see: a shadow ray from the lamp to the corner is tested against
-the scene's larger triangles, so light does not leak through walls, floors or ceilings.
+grid of 0.5 m cells (so a 10 m wall face gets a lit gradient rather than one colour), and lights
+every corner with Lambertian point lights with distance falloff plus a hemispheric ambient term,
+rolled off softly towards white. Each lamp lights only the corners it can see: a shadow ray from
+the lamp to the corner is tested against the scene's larger triangles, so light does not leak
+through walls, floors or ceilings (shadow edges are as soft as a cell is wide).
 
 The cut is conforming (a new vertex on an edge is shared by both triangles of that edge), so
 the soup has no T-junctions and rasterises without cracks.
@@ -30,6 +31,8 @@ _SHADOW_EPS = 1e-3
 #: Triangles smaller than this (square metres) cast no shadow; they are knobs and legs whose
 #: shadows would be smaller than a lighting cell, and skipping them keeps the bake fast.
 _MIN_OCCLUDER_AREA = 0.01
+#: Triangles at least this large (square metres) are tested first (see `_lamp`).
+_BIG_OCCLUDER_AREA = 0.25
 
 
 @dataclass(frozen=True)
@@ -258,11 +261,13 @@ def _merge(meshes: Sequence[RenderMesh]):
     offset = 0
     for m in meshes:
         faces = np.asarray(m.faces, np.int64)
+        if faces.ndim != 2 or faces.shape[1] != 3:
+            raise SensorsError(f"mesh {m.name!r}: faces shape {faces.shape}, expected (m, 3) vertex indices")
         if faces.size and (faces.min() < 0 or faces.max() >= len(m.vertices)):
             raise SensorsError(f"mesh {m.name!r}: face indices span [{faces.min()}, {faces.max()}], valid "
                                f"[0, {len(m.vertices) - 1}]")
         Vs.append(np.asarray(m.vertices, np.float64))
-        Fs.append(faces.reshape(-1, 3) + offset)
+        Fs.append(faces + offset)
         Cs.append(np.asarray(m.colors, np.float64))
         Gs.append(np.full(len(faces), group_of[(m.semantic, m.instance)], np.int64))
         offset += len(m.vertices)
@@ -272,15 +277,16 @@ def _merge(meshes: Sequence[RenderMesh]):
     return np.concatenate(Vs), np.concatenate(Fs), np.concatenate(Cs), np.concatenate(Gs), groups
 
 
-def _occluders(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(k, 3, 3) float64: the triangles that cast shadows (the larger ones, before cutting)."""
+def _occluders(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles that cast shadows (the larger ones, before cutting), as two (k, 3, 3) float64
+    tiers: the big ones (walls, floors, ceilings; they shadow most points) and the rest."""
     tri = V[F]
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    return tri[area >= _MIN_OCCLUDER_AREA]
+    return tri[area >= _BIG_OCCLUDER_AREA], tri[(area >= _MIN_OCCLUDER_AREA) & (area < _BIG_OCCLUDER_AREA)]
 
 
 def _lamp(light: Light, V: np.ndarray, corner_vertex: np.ndarray, corner_normal: np.ndarray,
-          occluders: np.ndarray, model: LightingModel) -> np.ndarray:
+          occluders: tuple[np.ndarray, np.ndarray], model: LightingModel) -> np.ndarray:
     """(3 m,) float64: the irradiance one lamp adds to every corner, shadows included."""
     L = np.asarray(light.position, np.float64)
     to_light = L - V[corner_vertex]
@@ -291,7 +297,11 @@ def _lamp(light: Light, V: np.ndarray, corner_vertex: np.ndarray, corner_normal:
     lit = e > 1e-4
     receivers = np.unique(corner_vertex[lit])
     shadowed = np.zeros(len(V), bool)
-    shadowed[receivers] = _shadowed(L, V[receivers], occluders)
+    # Most points lie in other rooms and a wall or floor hides them; only the points the big
+    # triangles leave lit are tested against the many small ones.
+    for tier in occluders:
+        open_ = receivers[~shadowed[receivers]]
+        shadowed[open_] = _shadowed(L, V[open_], tier)
     e[lit & shadowed[corner_vertex]] = 0.0
     return e
 
@@ -318,20 +328,25 @@ def _shadowed(L: np.ndarray, P: np.ndarray, occluders: np.ndarray, tile: float =
     a, n, h_lamp = a[facing], n[facing], h_lamp[facing]
     edges = np.stack([np.cross(a[:, 1], a[:, 0]), np.cross(a[:, 2], a[:, 1]), np.cross(a[:, 0], a[:, 2])], axis=1)
     tri_lo, tri_hi = a.min(axis=1), a.max(axis=1)
-    D = P - L
+    # float32 is ample (offsets of at most tens of metres against a 1 mm margin), and einsum keeps
+    # these skinny products off the BLAS thread pool, which stalls badly on a busy 2-core machine.
+    edges, n, h_lamp = edges.astype(np.float32), n.astype(np.float32), h_lamp.astype(np.float32)
+    D = (P - L).astype(np.float32)
     cells = np.floor(P[:, :2] / tile).astype(np.int64)
     _, tile_of = np.unique(cells, axis=0, return_inverse=True)
+    tile_of = tile_of.ravel()
     for t in range(tile_of.max() + 1):
-        idx = np.nonzero(tile_of.ravel() == t)[0]
+        idx = np.nonzero(tile_of == t)[0]
         d = D[idx]
         box_lo, box_hi = np.minimum(d.min(axis=0), 0.0), np.maximum(d.max(axis=0), 0.0)
         near = np.all((tri_lo <= box_hi) & (tri_hi >= box_lo), axis=1)
         if not near.any():
             continue
-        m = edges[near].reshape(-1, 3, 3)
-        inside = np.ones((len(d), int(near.sum())), bool)
+        # Plane test first: only triangles some point lies beyond need the edge tests.
+        hit = np.einsum("ik,jk->ij", d, n[near]) + h_lamp[near] < -_SHADOW_EPS
+        crossed = hit.any(axis=0)
+        hit, m = hit[:, crossed], edges[near][crossed]
         for e in range(3):
-            inside &= d @ m[:, e].T > 0.0
-        beyond = d @ n[near].T + h_lamp[near] < -_SHADOW_EPS
-        out[idx] = np.any(inside & beyond, axis=1)
+            hit &= np.einsum("ik,jk->ij", d, m[:, e]) > 0.0
+        out[idx] = hit.any(axis=1)
     return out

@@ -97,9 +97,10 @@ def make_renderer(kind: str, meshes: Sequence[RenderMesh], intrinsics: Intrinsic
             except RendererUnavailable as exc:
                 reasons[name] = str(exc)
                 continue
-            logger.info("auto renderer: using %r", name)
+            logger.info("auto renderer: using %r (the first of %s that starts here)", name, ", ".join(RENDERERS))
             return renderer
-        raise RendererUnavailable("no render backend could start: " + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
+        raise RendererUnavailable("no render backend could start: "
+                                  + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
     if kind not in RENDERERS:
         known = ["auto", *RENDERERS]
         close = difflib.get_close_matches(str(kind), known, n=1)
@@ -123,8 +124,8 @@ def _candidates() -> list[str]:
     for name, reason in reasons.items():
         logger.debug("auto renderer: skipping %r: %s", name, reason)
     if not out:
-        raise RendererUnavailable("no render backend works here: " + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
-    logger.info("auto renderer: picked %r", out[0])
+        raise RendererUnavailable("no render backend works here: "
+                                  + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
     return out
 
 

@@ -36,10 +36,11 @@ _ATLAS_WIDTH = 2048
 
 
 def opengl_projection(intrinsics: Intrinsics, znear: float, zfar: float, cx: float, cy: float) -> np.ndarray:
-    """(4, 4) float64 OpenGL projection of a pinhole camera whose principal point is (`cx`, `cy`).
+    """(4, 4) float64 OpenGL projection matrix of a pinhole camera with principal point (`cx`, `cy`).
 
-    A camera point (x, y, z) in OpenGL axes lands at window x = fx x / -z + cx, window y
-    = height - (fy (-y) / -z + cy): the usual mapping from intrinsics, with v counted downwards.
+    A point at (x, y, z) in OpenCV camera axes (z > 0 in front; OpenGL's are (x, -y, -z)) lands
+    at window x = fx x / z + cx and window y = height - (fy y / z + cy), window y counting up
+    from the bottom edge; the clip range is [`znear`, `zfar`] metres along z.
     """
     w, h = intrinsics.width, intrinsics.height
     P = np.zeros((4, 4))
@@ -128,9 +129,10 @@ class TinyRenderer:
         self._znear, self._zfar = float(znear), float(zfar)
         self.baked = bake(meshes, lights)
         self._semantic, self._instance = label_tables(self.baked.groups)
-        self._client = pybullet.connect(pybullet.DIRECT)
-        if self._client < 0:
+        client = pybullet.connect(pybullet.DIRECT)
+        if client < 0:
             raise RendererUnavailable("TinyRenderer is unavailable: pybullet could not open a DIRECT client")
+        self._client = client
         P = opengl_projection(intrinsics, znear, zfar, intrinsics.cx, intrinsics.cy + 1.0)
         self._projection = P.T.ravel().tolist()
         # Index = body id + 1 (the mask holds -1 where nothing was drawn); value = label code.
@@ -196,7 +198,7 @@ class TinyRenderer:
             renderer=self._p.ER_TINY_RENDERER, physicsClientId=self._client)
         seg = np.asarray(seg, np.int64).reshape(h, w)
         hit = seg >= 0
-        code = np.where(hit, self._code_of_body[np.clip(seg + 1, 0, len(self._code_of_body) - 1)], 0)
+        code = self._code_of_body[seg + 1]
         rgb = np.asarray(rgba, np.uint8).reshape(h, w, 4)[..., :3].copy()
         rgb[~hit] = 0
         zbuf = np.asarray(zbuf, np.float64).reshape(h, w)
