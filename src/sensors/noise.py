@@ -303,6 +303,8 @@ NOISE_PRESETS: dict[str, NoiseConfig] = {
     "yolov8-like": NoiseConfig(detector=DETECTOR_PRESETS["yolov8-like"]),
     "realistic": NoiseConfig(depth=_FEMTO_DEPTH, rgb=_RGB, odometry=_DRIFT, detector=DETECTOR_PRESETS["yolov8-like"]),
 }
+# Every detector preset on its own, from perfect to poor, for studies of segmentation quality.
+NOISE_PRESETS.update({f"detector-{k}": NoiseConfig(detector=v) for k, v in DETECTOR_PRESETS.items() if k != "yolov8-like"})
 
 
 def noise_preset(name: str) -> NoiseConfig:

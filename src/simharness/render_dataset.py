@@ -3,7 +3,8 @@
 One tour per floor, frames numbered on across floors (the robot is carried between floors; the
 `segments` of render.json say which frames belong to which floor). Clean ground truth is always
 written; the noise preset adds its noisy variants beside it. The exact settings of the run go to
-render.json, and scene.json is copied in for scoring (pipelines must not read it).
+render.json, the label map of the semantic images to categories.json, and scene.json is copied
+in for scoring (pipelines must not read it).
 """
 
 from __future__ import annotations
@@ -107,6 +108,9 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
     noisy = noise.odometry.apply(poses_arr, _rng(config.seed, 4, 0)) if noise.odometry is not None else None
     writer.close(poses_arr, np.array(stamps), noisy_poses=noisy)
     atomic_write(out / "scene.json", dumps(scene))
+    # The label map of the semantic images: pipelines may read it (it is no ground truth of the scene).
+    labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
+    atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
     meta = {"schema": "simharness.render/1", "renderer": renderer.name, "camera": intrinsics.name,
             "size": [intrinsics.width, intrinsics.height], "noise": config.noise, "seed": config.seed,
             "robot": asdict(config.robot), "frames": index, "segments": segments}

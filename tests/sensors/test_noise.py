@@ -199,7 +199,9 @@ def test_odometry_is_deterministic_and_checks_shape():
 
 
 def test_presets():
-    assert set(NOISE_PRESETS) == {"none", "realsense-d435", "femto-bolt", "drift", "yolov8-like", "realistic"}
+    assert set(NOISE_PRESETS) == {"none", "realsense-d435", "femto-bolt", "drift", "yolov8-like", "realistic",
+                                  "detector-perfect", "detector-good", "detector-poor"}
+    assert NOISE_PRESETS["detector-perfect"].detector.miss_rate == 0.0
     assert noise_preset("none") == NoiseConfig()
     assert NOISE_PRESETS["realsense-d435"].depth.kind == "structured_light"
     assert NOISE_PRESETS["femto-bolt"].depth.kind == "tof"
