@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import re
 import sys
 import time
@@ -141,6 +142,57 @@ def cmd_render(args: argparse.Namespace) -> int:
         print(f"  floor {seg['floor']}: frames {seg['first']}-{seg['first'] + seg['count'] - 1}, "
               f"rooms {', '.join(seg['rooms'])}")
     print(f"wrote {summary.out}")
+    return 0
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    from sg_pipeline.build import BuildConfig, build
+    from simharness.llm_backends import LLMOptions, make_llm
+    from simharness.progress import stage
+
+    config = BuildConfig(segmenter=args.segmenter, descriptor=args.descriptor, frame_stride=args.frame_stride)
+    llm = None
+    if args.llm:
+        if args.llm == "oracle":
+            raise UsageError("the oracle mock knows rooms, not objects: use --llm prior (or a real backend) for build")
+        from sg_pipeline.llm.cache import CachedLLM
+
+        llm = CachedLLM(make_llm(args.llm, _dataclass_from(args, LLMOptions, prefix="llm-")), Path(args.out) / "cache")
+    classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
+    result = build(args.dataset, args.out, config, llm, progress=None if args.quiet else stage, class_names=classes)
+    per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
+    print(f"built {result.objects} objects and {result.places} places from {result.frames} frames; "
+          + ", ".join(f"{k} {v:.1f} ms/frame" for k, v in per.items() if k in ("segmentation", "tsdf", "objects")))
+    print(f"wrote {result.graph_path}")
+    return 0
+
+
+def cmd_score(args: argparse.Namespace) -> int:
+    from scenes import read_scene
+    from scenes.io import atomic_write
+    from simharness.scoring import ScoreConfig, score
+
+    scene = read_scene(args.gt)
+    metrics = score(scene, args.pred, args.dataset, _dataclass_from(args, ScoreConfig))
+    text = json.dumps(metrics, indent=1) + "\n"
+    if args.out:
+        atomic_write(args.out, text.encode())
+    o = metrics["objects"]
+    err = o["pointcloud_mean_error"]
+    err_text = "-" if err is None else f"{err * 100:.2f} cm"
+    print(f"objects: precision {o['precision']:.3f} recall {o['recall']:.3f} F1 {o['f1']:.3f} "
+          f"({o['matched']} of {o['ground_truth']} seen, {o['nodes']} nodes), splits {o['splits']}, "
+          f"label accuracy {o['label_accuracy']:.3f}, point-cloud error {err_text}")
+    if metrics["mesh"]:
+        m = metrics["mesh"]
+        comp = "-" if m["completeness"] is None else f"{m['completeness']:.3f}"
+        print(f"mesh: accuracy {m['accuracy']:.3f} completeness {comp} ({m['vertices']} vertices)")
+    if metrics["places"]:
+        p = metrics["places"]
+        print(f"places: {p['places']}, in free space {p['in_free_space']:.3f}, connected per floor "
+              f"{p['connected_per_floor']}")
+    if args.out:
+        print(f"wrote {args.out}")
     return 0
 
 
@@ -294,6 +346,34 @@ def build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(r.add_argument_group("robot"), RobotConfig, prefix="robot-")
     _add_spec_options(r)
     r.set_defaults(func=cmd_render)
+
+    b = sub.add_parser("build", help="build the scene graph (layers 1 and 2) of a dataset folder",
+                       description="Run the pipeline over a dataset folder: semantic TSDF mesh, places, objects "
+                                   "(with LLM attributes when --llm is given); writes graph.json, mesh.ply and "
+                                   "objects/*.ply.")
+    b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    b.add_argument("--segmenter", default="gt", metavar="NAME", help="gt, detector or onnx:PATH (default gt)")
+    b.add_argument("--classes", metavar="NAME,NAME,...", help="class names of an ONNX model without metadata")
+    b.add_argument("--descriptor", default="builtin", metavar="NAME", help="builtin or onnx:PATH (default builtin)")
+    b.add_argument("--frame-stride", type=int, default=1, help="use every k-th frame (default 1)")
+    b.add_argument("--llm", metavar="NAME", help="LLM for object attributes: prior, replay:PATH, openai:MODEL, URL")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_llm_options(b)
+    b.set_defaults(func=cmd_build)
+
+    from simharness.scoring import ScoreConfig
+
+    sc = sub.add_parser("score", help="score a graph.json against the ground truth",
+                        description="Score any pipeline's graph.json (layers 1 and 2) against scene.json: objects "
+                                    "precision, recall, F1, splits, label accuracy, point-cloud error; mesh accuracy "
+                                    "and completeness; places in free space.")
+    sc.add_argument("--gt", required=True, metavar="SCENE", help="scene.json (or its folder, with scene.glb)")
+    sc.add_argument("--pred", required=True, metavar="GRAPH", help="graph.json")
+    sc.add_argument("--dataset", metavar="DIR", help="the dataset the graph was built from (which objects were seen)")
+    sc.add_argument("--out", metavar="FILE", help="write metrics.json here")
+    _add_dataclass_options(sc.add_argument_group("matching"), ScoreConfig)
+    sc.set_defaults(func=cmd_score)
 
     from simharness.eval_polling import EvalConfig
 

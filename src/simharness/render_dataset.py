@@ -4,7 +4,7 @@ One tour per floor, frames numbered on across floors (the robot is carried betwe
 `segments` of render.json say which frames belong to which floor). Clean ground truth is always
 written; the noise preset adds its noisy variants beside it. The exact settings of the run go to
 render.json, the label map of the semantic images to categories.json, and scene.json is copied
-in for scoring (pipelines must not read it).
+in for scoring with its scene.glb (pipelines must not read them).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.io import atomic_write, dumps
+from scenes.io import atomic_write, dumps, glb_bytes
 from scenes.model import Scene
 from sensors.camera import Intrinsics
 from sensors.dataset import DatasetWriter
@@ -108,6 +108,7 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
     noisy = noise.odometry.apply(poses_arr, _rng(config.seed, 4, 0)) if noise.odometry is not None else None
     writer.close(poses_arr, np.array(stamps), noisy_poses=noisy)
     atomic_write(out / "scene.json", dumps(scene))
+    atomic_write(out / "scene.glb", glb_bytes(scene))
     # The label map of the semantic images: pipelines may read it (it is no ground truth of the scene).
     labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
     atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())

@@ -1,0 +1,198 @@
+"""Layers 1 and 2 of the pipeline over a dataset folder: the metric-semantic mesh, places, objects.
+
+Per frame: segment, fuse depth and mask labels into the semantic TSDF, associate and fuse the
+masks' point clouds into object nodes. At the end: the mesh (PLY), places from the free space,
+relations between objects, LLM attributes where an LLM is given, and graph.json with the point
+clouds beside it. It reads frames, poses and intrinsics only: never scene.json.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from PIL import Image
+
+from sensors.dataset import DatasetReader
+from sg_pipeline.attributes import annotate
+from sg_pipeline.descriptors.builtin import BuiltinDescriptor
+from sg_pipeline.errors import ConfigError
+from sg_pipeline.graph import Layer, SceneGraph
+from sg_pipeline.llm.port import LLM
+from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
+from sg_pipeline.objects import ObjectMap, ObjectNode, ObjectsConfig
+from sg_pipeline.places import PlacesConfig, build_places
+from sg_pipeline.relations import is_operable, relations
+from sg_pipeline.segmentation.gt import read_categories
+from sg_pipeline.segmentation.registry import make_segmenter
+
+
+@dataclass(frozen=True)
+class BuildConfig:
+    """The pipeline's settings for layers 1 and 2.
+
+    Attributes
+    ----------
+    segmenter : str
+        ``gt`` (the dataset's instance masks), ``detector`` (its simulated detections) or
+        ``onnx:PATH`` (a YOLOv8-seg model).
+    descriptor : str
+        ``builtin`` (no weights) or ``onnx:PATH`` (an image encoder such as a CLIP vision tower).
+    frame_stride : int
+        Use every k-th frame.
+    mesh : MeshConfig
+    places : PlacesConfig
+    objects : ObjectsConfig or None
+        None picks `OBJECTS_PRESETS` by segmenter: ``gt`` masks are exact, detector and model masks
+        bleed over edges and include spurious ones.
+    """
+
+    segmenter: str = "gt"
+    descriptor: str = "builtin"
+    frame_stride: int = 1
+    mesh: MeshConfig = field(default_factory=MeshConfig)
+    places: PlacesConfig = field(default_factory=PlacesConfig)
+    objects: ObjectsConfig | None = None
+
+
+#: Object-layer settings per kind of segmenter.
+OBJECTS_PRESETS: dict[str, ObjectsConfig] = {
+    "gt": ObjectsConfig(),
+    "detector": ObjectsConfig(mask_erosion_px=2, min_mean_score=0.5),
+}
+
+
+@dataclass
+class BuildResult:
+    graph_path: Path
+    frames: int
+    objects: int
+    places: int
+    seconds: dict[str, float]
+
+
+def _descriptor(spec: str):
+    if spec == "builtin":
+        return BuiltinDescriptor()
+    if spec.startswith("onnx:"):
+        from sg_pipeline.descriptors.onnx_encoder import OnnxImageEncoder
+
+        return OnnxImageEncoder(spec[5:])
+    raise ConfigError(f"unknown descriptor {spec!r}; known: builtin, onnx:PATH")
+
+
+def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig = BuildConfig(),
+          llm: LLM | None = None, *, progress: Callable[[str, int], Callable[[int], None]] | None = None,
+          class_names=None) -> BuildResult:
+    """Build layers 1 and 2 of `dataset_root` into `out_dir` (graph.json, mesh.ply, objects/)."""
+    if config.frame_stride < 1:
+        raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
+    reader = DatasetReader(dataset_root)
+    out = Path(out_dir)
+    (out / "objects").mkdir(parents=True, exist_ok=True)
+    segmenter = make_segmenter(config.segmenter, dataset_root, class_names=class_names)
+    descriptor = _descriptor(config.descriptor)
+    label_map, object_ids = read_categories(dataset_root) if (Path(dataset_root) / "categories.json").exists() \
+        else ({}, set())
+    names = sorted({label_map[i] for i in object_ids} | set(getattr(segmenter, "class_names", ()) or ()))
+    index = {n: i + 1 for i, n in enumerate(names)}
+    tsdf = SemanticTSDF(config.mesh, reader.intrinsics, len(names) + 1)
+    objects_config = config.objects or OBJECTS_PRESETS["gt" if config.segmenter == "gt" else "detector"]
+    objmap = ObjectMap(objects_config, descriptor)
+    seconds: dict[str, float] = defaultdict(float)
+    frames = list(range(0, len(reader), config.frame_stride))
+    tick = progress("build", len(frames)) if progress else None
+    for i in frames:
+        t0 = time.perf_counter()
+        frame = reader.frame(i)
+        t1 = time.perf_counter()
+        masks = segmenter.segment(frame)
+        t2 = time.perf_counter()
+        labels = np.zeros(frame.depth.shape, np.int32)
+        for m in masks:
+            labels[m.mask] = index.get(m.label, 0)
+        tsdf.integrate(frame, labels)
+        t3 = time.perf_counter()
+        objmap.update(frame, masks)
+        t4 = time.perf_counter()
+        seconds["read"] += t1 - t0
+        seconds["segmentation"] += t2 - t1
+        seconds["tsdf"] += t3 - t2
+        seconds["objects"] += t4 - t3
+        if tick:
+            tick(1)
+    t0 = time.perf_counter()
+    nodes = objmap.finalize()
+    seconds["objects"] += time.perf_counter() - t0
+    t0 = time.perf_counter()
+    mesh = tsdf.mesh()
+    write_ply(mesh, out / "mesh.ply")
+    seconds["mesh"] += time.perf_counter() - t0
+    t0 = time.perf_counter()
+    places = build_places(tsdf.free_space(), None, config.places)
+    seconds["places"] += time.perf_counter() - t0
+    attrs = {}
+    if llm is not None and nodes:
+        t0 = time.perf_counter()
+        attrs = annotate(llm, nodes, _crops(reader))
+        seconds["attributes"] += time.perf_counter() - t0
+    graph = _graph(nodes, places, attrs, out)
+    graph.g.graph.update(mesh="mesh.ply", dataset=str(dataset_root), labels=["none"] + names,
+                         config=_plain_config(config), frames=len(frames),
+                         seconds={k: round(v, 4) for k, v in sorted(seconds.items())})
+    graph.write(out / "graph.json")
+    return BuildResult(out / "graph.json", len(frames), len(nodes), len(places.positions), dict(seconds))
+
+
+def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGraph:
+    g = SceneGraph()
+    for i, (p, c, f) in enumerate(zip(places.positions, places.clearance, places.floor)):
+        g.add_node(SceneGraph.node_id(Layer.PLACES, i), Layer.PLACES, "place", p, clearance=float(c), floor=int(f))
+    for (a, b), c in zip(places.edges, places.edge_clearance):
+        g.add_edge(SceneGraph.node_id(Layer.PLACES, int(a)), SceneGraph.node_id(Layer.PLACES, int(b)), "adjacent",
+                   clearance=float(c))
+    for n in nodes:
+        rel = f"objects/{n.id}.ply"
+        trimesh.PointCloud(n.points, colors=n.colors).export(out / rel)
+        a = attrs.get(n.id)
+        center = (n.aabb[0] + n.aabb[1]) / 2
+        g.add_node(n.id, Layer.OBJECTS, "object", center, label=n.label,
+                   class_distribution=dict(sorted(n.class_distribution.items())),
+                   bbox={"aabb": np.asarray(n.aabb).tolist(), "center": np.asarray(n.obb.center).tolist(),
+                         "extents": np.asarray(n.obb.extents).tolist(), "yaw": float(n.obb.yaw)},
+                   centroid=np.asarray(n.centroid).tolist(), pointcloud=rel, frames=len(n.frames),
+                   observations=n.observations,
+                   description=a.description if a else "",
+                   attributes=({"state": a.state, "predicates": list(a.predicates), "affordances": list(a.affordances),
+                                "attributes": list(a.attributes)} if a else {}),
+                   operable=a.operable if a else is_operable(n.label, np.asarray(n.obb.extents)),
+                   errors=list(a.errors) if a else [])
+    for r in relations(nodes):
+        g.add_edge(r.a, r.b, r.kind)
+    return g
+
+
+def _crops(reader: DatasetReader) -> Callable[[ObjectNode], list[bytes]]:
+    def crops(node: ObjectNode) -> list[bytes]:
+        out = []
+        for v in node.best_views:
+            x0, y0, x1, y1 = v.box
+            rgb = reader.frame(v.frame).rgb[y0:y1, x0:x1]
+            buf = io.BytesIO()
+            Image.fromarray(rgb).save(buf, format="PNG")
+            out.append(buf.getvalue())
+        return out
+
+    return crops
+
+
+def _plain_config(config: BuildConfig) -> dict:
+    return json.loads(json.dumps(asdict(config), default=str))

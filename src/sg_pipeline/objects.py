@@ -1,0 +1,605 @@
+"""Layer 2, objects: instance masks fused into 3D object nodes (the ConceptGraphs scheme).
+
+Each mask of a frame becomes a small world-frame point cloud (back-projected valid depth,
+voxel-downsampled, denoised, reduced to its largest spatial cluster) with a visual descriptor
+of its RGB crop. A detection is associated with the existing node that it overlaps most in
+space, looks most like and agrees with in label; it is fused into that node or starts a new
+one. Every `ObjectsConfig.merge_every` frames, and at the end, nodes that turned out to be
+duplicates of one object are merged; nodes seen in too few frames are dropped at the end.
+
+Everything is deterministic: the same frames and masks always give the same nodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from sensors.frame import Frame
+from sg_pipeline.descriptors.base import Descriptor
+from sg_pipeline.errors import ConfigError
+from sg_pipeline.segmentation.base import Mask
+
+#: Views kept per node for attribute extraction (the largest, most confident masks).
+BEST_VIEWS = 3
+
+
+@dataclass(frozen=True)
+class ObjectsConfig:
+    """How masks become object nodes.
+
+    Attributes
+    ----------
+    voxel_size : float
+        Edge of the downsampling voxel grid (m); points of one voxel are averaged.
+    depth_max : float
+        Depth readings beyond this (m) are ignored (too noisy on real sensors).
+    min_mask_pixels : int
+        Masks with fewer pixels are dropped.
+    min_points : int
+        Masks with fewer valid depth points (counted before downsampling) are dropped.
+    max_mask_points : int
+        At most this many pixels of one mask are back-projected (an even stride over the mask),
+        which bounds the per-frame cost of masks that cover much of the image.
+    outlier_nb : int
+        Neighbours of the statistical outlier filter.
+    outlier_std : float
+        A point whose mean distance to its `outlier_nb` neighbours exceeds the mask's mean by
+        this many standard deviations is removed.
+    cluster_radius : float
+        Points closer than this (m, along the neighbour graph) are one cluster; only the
+        largest cluster of a mask is kept, which drops depth that bled across an object's edge
+        onto the background.
+    match_radius : float
+        A point of a detection overlaps a node if a node point lies within this distance (m).
+    min_mean_score : float
+        Nodes whose detections scored less than this on average are dropped at the end
+        (spurious masks come with low confidence).
+    mask_erosion_px : int
+        Pixels eroded off each mask before back-projection (detector and model masks bleed
+        over object edges onto the background; ground-truth masks need 0).
+    overlap_threshold : float
+        A node is a candidate for a detection only if at least this fraction of the detection's
+        points overlap it.
+    descriptor_weight : float
+        Weight of the descriptor cosine similarity in the association score.
+    semantic_bonus : float
+        Added to the association score when the detection's label is the node's top label.
+    match_threshold : float
+        A detection joins the best candidate only if its score ``overlap + descriptor_weight *
+        cos + semantic_bonus * same_label`` reaches this; with the defaults a detection with a
+        different label than the node needs a large overlap, so a cup touching a table does not
+        join the table.
+    merge_every : int
+        `ObjectMap.merge` runs after every this many frames (and in `ObjectMap.finalize`).
+    merge_overlap : float
+        Two nodes merge when at least this fraction of the points of one of them overlaps the
+        other...
+    merge_similarity : float
+        ...their descriptors have at least this cosine similarity...
+    merge_label_similarity : float
+        ...and their class distributions at least this cosine similarity.
+    min_observations : int
+        Nodes seen in fewer frames are removed by `ObjectMap.finalize`.
+    max_points_per_node : int
+        A node's cloud is re-downsampled on a coarser grid when it grows beyond this.
+    """
+
+    voxel_size: float = 0.025
+    depth_max: float = 5.0
+    min_mask_pixels: int = 30
+    mask_erosion_px: int = 0
+    min_mean_score: float = 0.0
+    min_points: int = 20
+    max_mask_points: int = 20000
+    outlier_nb: int = 16
+    outlier_std: float = 2.0
+    cluster_radius: float = 0.1
+    match_radius: float = 0.05
+    overlap_threshold: float = 0.2
+    descriptor_weight: float = 0.5
+    semantic_bonus: float = 0.5
+    match_threshold: float = 1.0
+    merge_every: int = 20
+    merge_overlap: float = 0.4
+    merge_similarity: float = 0.7
+    merge_label_similarity: float = 0.5
+    min_observations: int = 2
+    max_points_per_node: int = 5000
+
+    def __post_init__(self) -> None:
+        for name in ("voxel_size", "depth_max", "match_radius", "cluster_radius", "outlier_std"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"objects {name} = {getattr(self, name)!r}: must be > 0")
+        for name in ("min_mask_pixels", "min_points", "max_mask_points", "outlier_nb", "merge_every",
+                     "min_observations", "max_points_per_node"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"objects {name} = {getattr(self, name)!r}: must be >= 1")
+        for name in ("overlap_threshold", "merge_overlap"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ConfigError(f"objects {name} = {getattr(self, name)!r}: must be in [0, 1]")
+
+
+@dataclass(frozen=True)
+class View:
+    """One mask that saw a node.
+
+    Attributes
+    ----------
+    frame : int
+        `Frame.index` of the observation.
+    box : (x0, y0, x1, y1) int
+        Pixel bounds of the mask, x1 and y1 exclusive.
+    area : int
+        Mask pixels.
+    score : float
+        The segmenter's confidence.
+    """
+
+    frame: int
+    box: tuple[int, int, int, int]
+    area: int
+    score: float
+
+
+@dataclass(frozen=True)
+class OrientedBox:
+    """A box with a vertical axis, rotated about z.
+
+    Attributes
+    ----------
+    center : (3,) float64
+        World-frame centre (m).
+    extents : (3,) float64
+        Full side lengths (m) along the box's own x (major horizontal axis), y and z (up).
+    yaw : float
+        Rotation of the box's x axis from the world x axis about z, radians in [-pi/2, pi/2).
+    """
+
+    center: np.ndarray
+    extents: np.ndarray
+    yaw: float
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectNode:
+    """One object of the map, as `ObjectMap.finalize` returns it.
+
+    Attributes
+    ----------
+    id : str
+        ``"O0"``, ``"O1"``, ... in the order the nodes were first seen.
+    label : str
+        Top label of `class_distribution`.
+    class_distribution : dict of str to float
+        Accumulated detection scores per label, normalised to sum to 1, labels sorted.
+    points : (n, 3) float32
+        Fused world-frame points (m).
+    colors : (n, 3) uint8
+        RGB of each point.
+    centroid : (3,) float64
+        Mean of `points` (m, world frame).
+    aabb : (2, 3) float64
+        World-frame axis-aligned bounds, [[min], [max]] (m).
+    obb : OrientedBox
+        Box from a PCA of the points in xy, z up.
+    descriptor : (dim,) float32
+        Unit-length mean of the detections' descriptors.
+    frames : tuple of int
+        Sorted indices of the frames that saw it.
+    observations : int
+        Detections fused into it.
+    best_views : tuple of View
+        Up to three views with the largest mask area x score, best first.
+    """
+
+    id: str
+    label: str
+    class_distribution: dict[str, float]
+    points: np.ndarray
+    colors: np.ndarray
+    centroid: np.ndarray
+    aabb: np.ndarray
+    obb: OrientedBox
+    descriptor: np.ndarray
+    frames: tuple[int, ...]
+    observations: int
+    best_views: tuple[View, ...]
+
+
+@dataclass
+class _Detection:
+    """One processed mask: its cloud (world frame), descriptor and view."""
+
+    points: np.ndarray  # (m, 3) float32
+    colors: np.ndarray  # (m, 3) uint8
+    descriptor: np.ndarray  # (dim,) float64, unit length
+    label: str
+    view: View
+
+
+@dataclass
+class _Node:
+    """A node under construction."""
+
+    points: np.ndarray
+    colors: np.ndarray
+    descriptor_sum: np.ndarray
+    evidence: dict[str, float]
+    frames: set[int]
+    observations: int
+    views: list[View]
+    _tree: cKDTree | None = field(default=None, repr=False)
+
+    @property
+    def descriptor(self) -> np.ndarray:
+        n = np.linalg.norm(self.descriptor_sum)
+        return self.descriptor_sum / n if n > 0 else self.descriptor_sum
+
+    @property
+    def label(self) -> str:
+        # Ties go to the alphabetically first label, so the result never depends on dict order.
+        return min(self.evidence, key=lambda k: (-self.evidence[k], k))
+
+    @property
+    def tree(self) -> cKDTree:
+        """KD-tree of the points, rebuilt only after the node changed."""
+        if self._tree is None:
+            self._tree = cKDTree(self.points)
+        return self._tree
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.points.min(axis=0), self.points.max(axis=0)
+
+
+def voxel_downsample(points: np.ndarray, colors: np.ndarray, voxel: float) -> tuple[np.ndarray, np.ndarray]:
+    """Average the points (and colours) that fall into each cell of a world-aligned voxel grid.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+        Points (m).
+    colors : (n, 3) uint8
+        Their colours.
+    voxel : float
+        Cell edge (m). The grid is anchored at the origin, so the result does not depend on
+        which points came first.
+
+    Returns
+    -------
+    (k, 3) float32 points and (k, 3) uint8 colours, one per occupied cell, in cell order.
+    """
+    if len(points) == 0:
+        return points.astype(np.float32).reshape(0, 3), colors.astype(np.uint8).reshape(0, 3)
+    cells = np.floor(points / voxel).astype(np.int64)
+    cells -= cells.min(axis=0)
+    # 21 bits per axis: 2^21 cells of 2.5 cm span 52 km, far beyond any home.
+    key = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
+    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    k = len(counts)
+    out_p = np.empty((k, 3), np.float64)
+    out_c = np.empty((k, 3), np.float64)
+    for axis in range(3):
+        out_p[:, axis] = np.bincount(inverse, weights=points[:, axis], minlength=k)
+        out_c[:, axis] = np.bincount(inverse, weights=colors[:, axis], minlength=k)
+    out_p /= counts[:, None]
+    out_c /= counts[:, None]
+    return out_p.astype(np.float32), np.clip(np.rint(out_c), 0, 255).astype(np.uint8)
+
+
+def backproject(frame: Frame, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """World-frame points of pixels.
+
+    Parameters
+    ----------
+    frame : Frame
+        Supplies depth (m), K and T_world_camera (OpenCV axes).
+    ys, xs : (n,) int
+        Pixel rows and columns, all with valid depth.
+
+    Returns
+    -------
+    (n, 3) float64 world-frame points (m).
+    """
+    z = frame.depth[ys, xs].astype(np.float64)
+    K = frame.K
+    cam = np.stack([(xs - K[0, 2]) * z / K[0, 0], (ys - K[1, 2]) * z / K[1, 1], z], axis=1)
+    T = frame.T_world_camera
+    return cam @ T[:3, :3].T + T[:3, 3]
+
+
+class ObjectMap:
+    """Object nodes built incrementally from frames and their masks.
+
+    Parameters
+    ----------
+    config : ObjectsConfig
+        Thresholds and sizes.
+    descriptor : Descriptor
+        Visual descriptor of mask crops.
+    """
+
+    def __init__(self, config: ObjectsConfig, descriptor: Descriptor) -> None:
+        self.config = config
+        self.descriptor = descriptor
+        self._nodes: list[_Node] = []
+        self._frames_seen = 0
+
+    def __len__(self) -> int:
+        return len(self._nodes)
+
+    # -- per frame ---------------------------------------------------------------------------
+
+    def update(self, frame: Frame, masks: list[Mask]) -> list[int]:
+        """Fuse the masks of one frame into the map.
+
+        Every detection is associated with the nodes as they were before this frame, and each
+        node takes at most one mask of a frame, so masks of one frame never chain or collapse.
+
+        Returns
+        -------
+        list of int
+            For each mask, the index of the node it joined or started (valid until the next
+            `merge`), or -1 if it was dropped (too small, too little depth).
+        """
+        c = self.config
+        valid = (frame.depth > 0) & (frame.depth <= c.depth_max)
+        dets = [self._detection(frame, m, valid) for m in masks]
+        lo, hi = self._padded_bounds()
+        # The masks of one frame are distinct instances: each node takes at most one of them,
+        # the best-scoring pairs first.
+        scored = sorted((-score, k, i) for k, det in enumerate(dets) if det is not None
+                        for i, score in self._candidates(det, lo, hi))
+        owner: dict[int, int] = {}
+        taken: set[int] = set()
+        for _, k, i in scored:
+            if k not in owner and i not in taken:
+                owner[k] = i
+                taken.add(i)
+        out = []
+        for k, det in enumerate(dets):
+            if det is None:
+                out.append(-1)
+                continue
+            best = owner.get(k, -1)
+            if best < 0:
+                self._nodes.append(_Node(det.points, det.colors, det.descriptor.copy(), {det.label: det.view.score},
+                                         {det.view.frame}, 1, [det.view]))
+                out.append(len(self._nodes) - 1)
+            else:
+                self._fuse(self._nodes[best], det)
+                out.append(best)
+        self._frames_seen += 1
+        if self._frames_seen % c.merge_every == 0:
+            remap = self.merge()
+            out = [remap[i] if i >= 0 else -1 for i in out]
+        return out
+
+    def _padded_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) lower and upper box corners of the nodes, padded by `match_radius` (m)."""
+        r = self.config.match_radius
+        if not self._nodes:
+            return np.empty((0, 3)), np.empty((0, 3))
+        b = np.array([n.bounds() for n in self._nodes])
+        return b[:, 0] - r, b[:, 1] + r
+
+    def _detection(self, frame: Frame, mask: Mask, valid: np.ndarray) -> _Detection | None:
+        c = self.config
+        m = mask.mask
+        if c.mask_erosion_px > 0:
+            # Detector masks spill over their object's silhouette onto what lies behind it.
+            eroded = ndimage.binary_erosion(m, iterations=c.mask_erosion_px)
+            m = eroded if eroded.sum() >= c.min_mask_pixels else m
+        ys, xs = np.nonzero(m)
+        area = len(ys)
+        if area < c.min_mask_pixels:
+            return None
+        box = (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
+        ok = valid[ys, xs]
+        ys, xs = ys[ok], xs[ok]
+        if len(ys) < c.min_points:
+            return None
+        if len(ys) > c.max_mask_points:
+            take = np.linspace(0, len(ys) - 1, c.max_mask_points).astype(np.int64)
+            ys, xs = ys[take], xs[take]
+        points, colors = voxel_downsample(backproject(frame, ys, xs), frame.rgb[ys, xs], c.voxel_size)
+        keep = self._denoise(points)
+        crop = frame.rgb[box[1]:box[3], box[0]:box[2]]
+        desc = np.asarray(self.descriptor.describe(crop), dtype=np.float64)
+        norm = np.linalg.norm(desc)
+        if not np.isfinite(norm) or norm == 0:
+            return None
+        return _Detection(points[keep], colors[keep], desc / norm, mask.label,
+                          View(frame.index, box, area, float(mask.score)))
+
+    def _denoise(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool: points that survive the outlier filter and lie in the largest cluster.
+
+        Point spacing grows with depth and at grazing angles, so both steps are relative to the
+        local spacing rather than absolute: a point is an outlier when its mean distance to its
+        `outlier_nb` neighbours, divided by that of its neighbours, exceeds the mask's mean
+        ratio by `outlier_std` standard deviations (isolated flying pixels), and two points are
+        linked when closer than `cluster_radius` or twice their local spacing.
+        """
+        c = self.config
+        n = len(points)
+        k = min(c.outlier_nb, n - 1)
+        if k < 2:
+            return np.ones(n, bool)
+        d, j = cKDTree(points).query(points, k=k + 1)
+        d, j = d[:, 1:], j[:, 1:]
+        mean = d.mean(axis=1)
+        ratio = mean / np.maximum(mean[j].mean(axis=1), 1e-9)
+        keep = ratio <= ratio.mean() + c.outlier_std * ratio.std()
+        # One neighbour query serves both steps: the kNN edges short enough form the graph
+        # whose largest component is kept.
+        spacing = d[:, min(3, k - 1)]
+        edge = (d <= np.maximum(c.cluster_radius, 2 * np.maximum(spacing[:, None], spacing[j]))) \
+            & keep[:, None] & keep[j]
+        rows = np.repeat(np.arange(n), k)[edge.ravel()]
+        graph = coo_matrix((np.ones(len(rows), np.int8), (rows, j.ravel()[edge.ravel()])), shape=(n, n))
+        _, comp = connected_components(graph, directed=False)
+        sizes = np.bincount(comp, weights=keep.astype(np.float64))
+        return keep & (comp == int(np.argmax(sizes)))
+
+    def _candidates(self, det: _Detection, lo: np.ndarray, hi: np.ndarray) -> list[tuple[int, float]]:
+        """(node index, association score) of the nodes `det` may join."""
+        c = self.config
+        dlo, dhi = det.points.min(axis=0), det.points.max(axis=0)
+        # Only nodes whose (padded) boxes touch the detection's box can overlap it.
+        near = np.flatnonzero(np.all((lo <= dhi) & (hi >= dlo), axis=1))
+        out = []
+        for i in near:
+            node = self._nodes[i]
+            overlap = _overlap(det.points, node.tree, c.match_radius)
+            if overlap < c.overlap_threshold:
+                continue
+            same = det.label == node.label
+            # A detection of another class joins only if it covers much of the node too: a
+            # toothbrush lying on a sink overlaps the sink, but is a small part of it.
+            if not same and _overlap(node.points, cKDTree(det.points), c.match_radius) < c.overlap_threshold:
+                continue
+            score = overlap + c.descriptor_weight * float(node.descriptor @ det.descriptor) + c.semantic_bonus * same
+            if score >= c.match_threshold:
+                out.append((int(i), score))
+        return out
+
+    def _fuse(self, node: _Node, det: _Detection) -> None:
+        self._set_points(node, np.concatenate([node.points, det.points]), np.concatenate([node.colors, det.colors]))
+        node.descriptor_sum = node.descriptor_sum + det.descriptor
+        node.evidence[det.label] = node.evidence.get(det.label, 0.0) + det.view.score
+        node.frames.add(det.view.frame)
+        node.observations += 1
+        node.views = _best_views(node.views + [det.view])
+
+    def _set_points(self, node: _Node, points: np.ndarray, colors: np.ndarray) -> None:
+        voxel = self.config.voxel_size
+        p, col = voxel_downsample(points, colors, voxel)
+        cap = self.config.max_points_per_node
+        while len(p) > cap:
+            # Surfaces: point count falls with the square of the voxel edge.
+            voxel *= max(1.05, float(np.sqrt(len(p) / cap)))
+            p, col = voxel_downsample(points, colors, voxel)
+        node.points, node.colors, node._tree = p, col, None
+
+    # -- merging and the result ---------------------------------------------------------------
+
+    def merge(self) -> list[int]:
+        """Merge pairs of nodes that are one object; return the new index of every old node.
+
+        A pair merges when one node's points mostly overlap the other (`merge_overlap`), their
+        descriptors agree (`merge_similarity`) and so do their class distributions
+        (`merge_label_similarity`). The pair with the largest overlap merges first (the later
+        node into the earlier), and rounds repeat until no pair qualifies.
+        """
+        alias = list(range(len(self._nodes)))
+        while True:
+            pairs = self._merge_candidates()
+            if not pairs:
+                break
+            touched: set[int] = set()
+            for _, i, j in pairs:
+                if i in touched or j in touched:
+                    continue
+                touched |= {i, j}
+                a, b = self._nodes[i], self._nodes[j]
+                self._set_points(a, np.concatenate([a.points, b.points]), np.concatenate([a.colors, b.colors]))
+                a.descriptor_sum = a.descriptor_sum + b.descriptor_sum
+                for label, s in b.evidence.items():
+                    a.evidence[label] = a.evidence.get(label, 0.0) + s
+                a.frames |= b.frames
+                a.observations += b.observations
+                a.views = _best_views(a.views + b.views)
+                self._nodes[j] = None  # type: ignore[call-overload]
+                alias = [i if k == j else k for k in alias]
+            kept = [k for k, n in enumerate(self._nodes) if n is not None]
+            new_index = {k: pos for pos, k in enumerate(kept)}
+            alias = [new_index[k] for k in alias]
+            self._nodes = [self._nodes[k] for k in kept]
+        return alias
+
+    def _merge_candidates(self) -> list[tuple[float, int, int]]:
+        """(-overlap, i, j) of the qualifying pairs i < j, best first."""
+        c = self.config
+        lo, hi = self._padded_bounds()
+        touch = np.all((lo[:, None] <= hi[None]) & (hi[:, None] >= lo[None]), axis=2)
+        out = []
+        for i, j in zip(*np.nonzero(np.triu(touch, 1))):
+            a, b = self._nodes[i], self._nodes[j]
+            if a.frames & b.frames:
+                continue  # seen as two masks in one frame: two objects, however close
+            if float(a.descriptor @ b.descriptor) < c.merge_similarity:
+                continue
+            if _label_similarity(a.evidence, b.evidence) < c.merge_label_similarity:
+                continue
+            overlap = max(_overlap(a.points, b.tree, c.match_radius), _overlap(b.points, a.tree, c.match_radius))
+            if overlap >= c.merge_overlap:
+                out.append((-overlap, int(i), int(j)))
+        return sorted(out)
+
+    def finalize(self) -> list[ObjectNode]:
+        """Prune nodes seen in fewer than `min_observations` frames, merge duplicates, and
+        return the nodes (the map keeps the pruned, merged state)."""
+        c = self.config
+        self._nodes = [n for n in self._nodes if len(n.frames) >= c.min_observations
+                       and sum(n.evidence.values()) / max(n.observations, 1) >= c.min_mean_score]
+        self.merge()
+        return [_finish(f"O{k}", n) for k, n in enumerate(self._nodes)]
+
+
+def _overlap(points: np.ndarray, tree: cKDTree, radius: float) -> float:
+    """Fraction of `points` with a point of `tree` within `radius`."""
+    dist, _ = tree.query(points, k=1, distance_upper_bound=radius)
+    return float(np.isfinite(dist).mean())
+
+
+def _label_similarity(a: dict[str, float], b: dict[str, float]) -> float:
+    """Cosine similarity of two class-evidence vectors."""
+    dot = sum(v * b.get(k, 0.0) for k, v in a.items())
+    na = np.sqrt(sum(v * v for v in a.values()))
+    nb = np.sqrt(sum(v * v for v in b.values()))
+    return float(dot / (na * nb)) if na > 0 and nb > 0 else 0.0
+
+
+def _best_views(views: list[View]) -> list[View]:
+    # Largest area x score first; ties to the earlier frame, so the choice is deterministic.
+    return sorted(views, key=lambda v: (-v.area * v.score, v.frame, v.box))[:BEST_VIEWS]
+
+
+def oriented_box(points: np.ndarray) -> OrientedBox:
+    """Box of `points` ((n, 3), m) from the principal axes of their xy spread, z up."""
+    p = points.astype(np.float64)
+    xy = p[:, :2] - p[:, :2].mean(axis=0)
+    if len(p) >= 2:
+        _, vecs = np.linalg.eigh(xy.T @ xy)
+        major = vecs[:, -1]
+    else:
+        major = np.array([1.0, 0.0])
+    yaw = float(np.arctan2(major[1], major[0]))
+    # An axis and its opposite are the same box: fold the yaw into [-pi/2, pi/2).
+    yaw = (yaw + np.pi / 2) % np.pi - np.pi / 2
+    ca, sa = np.cos(yaw), np.sin(yaw)
+    u = p[:, 0] * ca + p[:, 1] * sa
+    v = -p[:, 0] * sa + p[:, 1] * ca
+    lo = np.array([u.min(), v.min(), p[:, 2].min()])
+    hi = np.array([u.max(), v.max(), p[:, 2].max()])
+    mid = (lo + hi) / 2
+    center = np.array([mid[0] * ca - mid[1] * sa, mid[0] * sa + mid[1] * ca, mid[2]])
+    return OrientedBox(center, hi - lo, yaw)
+
+
+def _finish(node_id: str, n: _Node) -> ObjectNode:
+    total = sum(n.evidence.values())
+    dist = {k: n.evidence[k] / total for k in sorted(n.evidence)}
+    pts = n.points.astype(np.float32)
+    return ObjectNode(
+        id=node_id, label=n.label, class_distribution=dist, points=pts, colors=n.colors.astype(np.uint8),
+        centroid=pts.astype(np.float64).mean(axis=0),
+        aabb=np.stack([pts.min(axis=0), pts.max(axis=0)]).astype(np.float64), obb=oriented_box(pts),
+        descriptor=n.descriptor.astype(np.float32), frames=tuple(sorted(n.frames)), observations=n.observations,
+        best_views=tuple(n.views))

@@ -1,0 +1,1 @@
+"""Instance segmentation backends: ground-truth masks, simulated detections, ONNX models."""

@@ -1,0 +1,234 @@
+"""Layer 2 objects: synthetic views of boxes, and the rendered small apartment with ground-truth masks."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections import Counter
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial import cKDTree
+
+from scenes import PRESETS, generate
+from sensors.camera import camera
+from sensors.dataset import DatasetReader
+from sensors.frame import Frame
+from sg_pipeline.descriptors.builtin import BuiltinDescriptor
+from sg_pipeline.errors import ConfigError
+from sg_pipeline.objects import ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
+from sg_pipeline.segmentation.base import Mask
+from simharness.render_dataset import RenderConfig, render_dataset
+from simharness.robot import RobotConfig
+
+W, H = 160, 120
+K = np.array([[120.0, 0, W / 2 - 0.5], [0, 120.0, H / 2 - 0.5], [0, 0, 1]])
+
+
+class MeanColour:
+    """A tiny descriptor: the crop's mean colour with a constant part, unit length."""
+
+    name = "test:mean-colour"
+    dim = 4
+
+    def describe(self, crop: np.ndarray) -> np.ndarray:
+        v = np.append(crop.reshape(-1, 3).mean(axis=0) / 255.0, 0.5).astype(np.float32)
+        return v / np.linalg.norm(v)
+
+
+def view(index: int, patches: list[tuple[float, float, float, float, float, tuple[int, int, int]]],
+         cam_x: float = 0.0) -> tuple[Frame, list[Mask]]:
+    """A frame of fronto-parallel rectangles (world x0, x1, y0, y1, depth z, colour) seen by a
+    camera at (cam_x, 0, 0) looking along +z, and one mask per rectangle."""
+    T = np.eye(4)
+    T[0, 3] = cam_x
+    depth = np.zeros((H, W), np.float32)
+    rgb = np.zeros((H, W, 3), np.uint8)
+    masks = []
+    u, v = np.meshgrid(np.arange(W), np.arange(H))
+    for x0, x1, y0, y1, z, colour in patches:
+        x = (u - K[0, 2]) * z / K[0, 0] + cam_x
+        y = (v - K[1, 2]) * z / K[1, 1]
+        m = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        depth[m], rgb[m] = z, colour
+        masks.append(Mask(m, "box", 0.9))
+    return Frame(index, float(index), rgb, depth, None, None, T, K), masks
+
+
+BOX_A = (-0.3, 0.3, -0.2, 0.2, 2.0, (200, 40, 40))
+BOX_B = (1.2, 1.8, -0.2, 0.2, 2.0, (40, 40, 200))
+
+
+def test_the_same_box_seen_twice_is_one_node_and_two_far_apart_boxes_are_two():
+    om = ObjectMap(ObjectsConfig(), MeanColour())
+    f0, m0 = view(0, [BOX_A, BOX_B], cam_x=0.5)
+    f1, m1 = view(1, [BOX_A, BOX_B], cam_x=0.6)
+    assert om.update(f0, m0) == [0, 1]
+    assert om.update(f1, m1) == [0, 1]
+    nodes = om.finalize()
+    assert [n.id for n in nodes] == ["O0", "O1"]
+    a, b = nodes
+    assert a.frames == (0, 1) and a.observations == 2 and a.label == "box"
+    assert a.class_distribution == {"box": 1.0}
+    np.testing.assert_allclose(a.centroid, [0.0, 0.0, 2.0], atol=0.03)
+    np.testing.assert_allclose(b.centroid, [1.5, 0.0, 2.0], atol=0.03)
+    np.testing.assert_allclose(a.aabb, [[-0.3, -0.2, 2.0], [0.3, 0.2, 2.0]], atol=0.03)
+    assert a.points.dtype == np.float32 and a.colors.dtype == np.uint8 and a.points.shape == a.colors.shape
+    assert tuple(a.colors[0]) == (200, 40, 40)
+    assert a.descriptor.shape == (4,) and abs(np.linalg.norm(a.descriptor) - 1) < 1e-5
+    assert len(a.best_views) == 2 and a.best_views[0].area >= a.best_views[1].area
+
+
+def test_a_duplicate_pair_is_merged_and_a_node_seen_once_is_pruned():
+    # A match threshold no detection can reach makes every view its own node: duplicates.
+    om = ObjectMap(ObjectsConfig(match_threshold=10.0), MeanColour())
+    om.update(*view(0, [BOX_A], cam_x=0.0))
+    om.update(*view(1, [BOX_A], cam_x=0.05))
+    assert len(om) == 2
+    assert om.merge() == [0, 0]
+    assert len(om) == 1
+    om.update(*view(2, [BOX_B], cam_x=1.5))  # a box seen in one frame only
+    assert len(om) == 2
+    nodes = om.finalize()
+    assert len(nodes) == 1 and nodes[0].frames == (0, 1) and nodes[0].observations == 2
+
+
+def test_masks_that_are_too_small_or_have_no_depth_are_dropped():
+    om = ObjectMap(ObjectsConfig(), MeanColour())
+    frame, masks = view(0, [BOX_A, (1.5, 1.52, 0.0, 0.02, 2.0, (0, 255, 0))])
+    no_depth = Mask(np.zeros((H, W), bool) | (np.arange(W)[None] < 40) & (np.arange(H)[:, None] < 40), "box", 0.5)
+    frame.depth[:40, :40] = 0.0
+    assert om.update(frame, masks + [no_depth]) == [0, -1, -1]
+
+
+def test_a_node_holds_at_most_max_points_per_node():
+    om = ObjectMap(ObjectsConfig(max_points_per_node=200), MeanColour())
+    om.update(*view(0, [(-1.0, 1.0, -0.6, 0.6, 2.0, (90, 90, 90))]))
+    om.update(*view(1, [(-1.0, 1.0, -0.6, 0.6, 2.0, (90, 90, 90))], cam_x=0.02))
+    nodes = om.finalize()
+    assert len(nodes) == 1 and 0 < len(nodes[0].points) <= 200
+
+
+def test_voxel_downsampling_averages_each_cell_and_oriented_boxes_follow_the_points():
+    p = np.array([[0.01, 0.01, 0.01], [0.02, 0.02, 0.02], [0.11, 0.0, 0.0]])
+    c = np.array([[0, 0, 0], [100, 100, 100], [50, 50, 50]], np.uint8)
+    q, qc = voxel_downsample(p, c, 0.05)
+    np.testing.assert_allclose(q, [[0.015, 0.015, 0.015], [0.11, 0.0, 0.0]], atol=1e-6)
+    assert qc.tolist() == [[50, 50, 50], [50, 50, 50]]
+    # A 2 x 0.5 x 1 m box turned by 30 degrees about z.
+    g = np.stack(np.meshgrid(np.linspace(-1, 1, 21), np.linspace(-0.25, 0.25, 6), np.linspace(0, 1, 5)), -1)
+    g = g.reshape(-1, 3)
+    a = np.radians(30)
+    R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    box = oriented_box(g @ R.T + [3.0, 1.0, 0.0])
+    assert abs(box.yaw - a) < 1e-6
+    np.testing.assert_allclose(box.extents, [2.0, 0.5, 1.0], atol=1e-6)
+    np.testing.assert_allclose(box.center, [3.0, 1.0, 0.5], atol=1e-6)
+
+
+def test_bad_config_values_are_named():
+    with pytest.raises(ConfigError, match="voxel_size = 0"):
+        ObjectsConfig(voxel_size=0)
+    with pytest.raises(ConfigError, match="overlap_threshold = 1.5"):
+        ObjectsConfig(overlap_threshold=1.5)
+
+
+# -- the rendered small apartment ------------------------------------------------------------
+
+SIZE = (320, 240)
+
+
+@pytest.fixture(scope="module")
+def apartment(tmp_path_factory):
+    scene = generate(PRESETS["small"])
+    out = tmp_path_factory.mktemp("objects") / "small"
+    render_dataset(scene, out, camera("femto-bolt", SIZE), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
+    reader = DatasetReader(out)
+    names = {c["id"]: c["name"] for c in json.loads((out / "categories.json").read_text())["categories"]}
+    frames = list(reader)
+    masks = [gt_masks(f, names) for f in frames]
+    return scene, frames, masks
+
+
+def gt_masks(frame: Frame, names: dict[int, str]) -> list[Mask]:
+    """One mask per instance id of the frame, labelled with its most common semantic class."""
+    out = []
+    for iid in np.unique(frame.instance):
+        if iid == 0:
+            continue
+        m = frame.instance == iid
+        out.append(Mask(m, names[int(np.bincount(frame.semantic[m]).argmax())], 1.0))
+    return out
+
+
+@pytest.fixture(scope="module")
+def built(apartment):
+    _, frames, masks = apartment
+    om = ObjectMap(ObjectsConfig(), BuiltinDescriptor())
+    t0 = time.perf_counter()
+    for f, m in zip(frames, masks):
+        om.update(f, m)
+    ms = 1000 * (time.perf_counter() - t0) / len(frames)
+    return om.finalize(), ms
+
+
+def test_ground_truth_objects_become_one_node_each_with_accurate_points(apartment, built):
+    scene, frames, _ = apartment
+    nodes, ms = built
+    seen: Counter = Counter()
+    for f in frames:
+        ids, counts = np.unique(f.instance, return_counts=True)
+        seen.update(int(i) for i, n in zip(ids, counts) if i > 0 and n >= 50)
+    targets = [o for o in scene.objects if seen[o.instance_id] >= 2]
+    # Every node belongs to the object whose surface holds most of its points.
+    samples, owner = [], []
+    for k, o in enumerate(scene.objects):
+        mesh = scene.world_mesh(o.id)
+        n = int(np.clip(mesh.area / 0.004 ** 2, 2000, 300000))
+        samples.append(trimesh.sample.sample_surface(mesh, n, seed=0)[0])
+        owner.append(np.full(n, k))
+    tree, owner = cKDTree(np.concatenate(samples)), np.concatenate(owner)
+    belongs, errors = [], []
+    for nd in nodes:
+        d, j = tree.query(nd.points)
+        k = int(np.bincount(owner[j]).argmax())
+        belongs.append(scene.objects[k])
+        errors.append(d[owner[j] == k])
+    target_ids = {o.id for o in targets}
+
+    def close(nd, o):
+        return nd.label == o.category and np.linalg.norm(nd.aabb.mean(axis=0) - o.T_world_object[:3, 3]) <= 0.3
+
+    matched = [o for o in targets if sum(close(nd, o) for nd in nodes) == 1]
+    mine = [(nd, o) for nd, o in zip(nodes, belongs) if o.id in target_ids]
+    precise = [nd for nd, o in mine if close(nd, o)]
+    splits = sum(n - 1 for n in Counter(o.id for _, o in mine).values() if n > 1)
+    recall, precision = len(matched) / len(targets), len(precise) / len(mine)
+    err = float(np.concatenate(errors).mean())
+    print(f"\nobjects: {len(targets)} targets, {len(nodes)} nodes, recall {recall:.3f}, precision {precision:.3f}, "
+          f"splits {splits}, mean point-to-surface {100 * err:.2f} cm, update {ms:.1f} ms/frame at "
+          f"{SIZE[0]}x{SIZE[1]} over {len(frames)} frames")
+    assert len(targets) >= 15
+    assert recall >= 0.95 and precision >= 0.95
+    assert splits == 0
+    assert err <= 0.02
+
+
+def test_update_is_fast_enough_for_15_fps_with_segmentation(built):
+    # Layers 1 and 2 together need >= 15 frames/s (66 ms); objects may take well under half.
+    _, ms = built
+    assert ms < 40.0, f"update took {ms:.1f} ms/frame at {SIZE[0]}x{SIZE[1]}"
+
+
+def test_the_same_inputs_give_the_same_nodes(apartment, built):
+    _, frames, masks = apartment
+    om = ObjectMap(ObjectsConfig(), BuiltinDescriptor())
+    for f, m in zip(frames[:60], masks[:60]):
+        om.update(f, m)
+    again = ObjectMap(ObjectsConfig(), BuiltinDescriptor())
+    for f, m in zip(frames[:60], masks[:60]):
+        again.update(f, m)
+    a, b = om.finalize(), again.finalize()
+    assert [n.id for n in a] == [n.id for n in b] and [n.label for n in a] == [n.label for n in b]
+    assert all(np.array_equal(x.points, y.points) and x.best_views == y.best_views for x, y in zip(a, b))
