@@ -1,7 +1,7 @@
 """Layers 1 and 2 of the pipeline over a dataset folder: the metric-semantic mesh, places, objects.
 
-Per frame: segment, fuse depth and mask labels into the semantic TSDF, associate and fuse the
-masks' point clouds into object nodes. At the end: the mesh (PLY), places from the free space,
+Per frame (`Pipeline.add`, from a dataset folder or a live robot): segment, fuse depth and mask
+labels into the semantic TSDF, associate and fuse the masks' point clouds into object nodes. At the end: the mesh (PLY), places from the free space,
 relations between objects, LLM attributes where an LLM is given, and graph.json with the point
 clouds beside it. It reads frames, poses and intrinsics only: never scene.json.
 """
@@ -89,6 +89,74 @@ def _descriptor(spec: str):
     raise ConfigError(f"unknown descriptor {spec!r}; known: builtin, onnx:PATH")
 
 
+class Pipeline:
+    """Layers 1 and 2 fed frame by frame: from a dataset folder (`build`) or a live robot.
+
+    Parameters
+    ----------
+    intrinsics : sensors.camera.Intrinsics
+    segmenter : Segmenter
+        Any backend of `sg_pipeline.segmentation`.
+    label_names : sequence of str
+        The object classes the segmenter may name (mesh labels are their index + 1; 0 is none).
+    config : BuildConfig
+    """
+
+    def __init__(self, intrinsics, segmenter, label_names, config: BuildConfig = BuildConfig()) -> None:
+        self.config = config
+        self.segmenter = segmenter
+        self.names = sorted(set(label_names))
+        self.index = {n: i + 1 for i, n in enumerate(self.names)}
+        self.tsdf = SemanticTSDF(config.mesh, intrinsics, len(self.names) + 1)
+        objects_config = config.objects or OBJECTS_PRESETS["gt" if config.segmenter == "gt" else "detector"]
+        self.objects = ObjectMap(objects_config, _descriptor(config.descriptor))
+        self.seconds: dict[str, float] = defaultdict(float)
+        self.frames = 0
+
+    def add(self, frame) -> None:
+        """Segment one `sensors.frame.Frame` and fuse it into both layers."""
+        t1 = time.perf_counter()
+        masks = self.segmenter.segment(frame)
+        t2 = time.perf_counter()
+        labels = np.zeros(frame.depth.shape, np.int32)
+        for m in masks:
+            labels[m.mask] = self.index.get(m.label, 0)
+        self.tsdf.integrate(frame, labels)
+        t3 = time.perf_counter()
+        self.objects.update(frame, masks)
+        t4 = time.perf_counter()
+        self.seconds["segmentation"] += t2 - t1
+        self.seconds["tsdf"] += t3 - t2
+        self.seconds["objects"] += t4 - t3
+        self.frames += 1
+
+    def finish(self, out_dir: str | os.PathLike, llm: LLM | None = None,
+               crops: Callable[[ObjectNode], list[bytes]] | None = None, **meta) -> SceneGraph:
+        """Mesh, places, relations and attributes; writes graph.json, mesh.ply and objects/ to `out_dir`."""
+        out = Path(out_dir)
+        (out / "objects").mkdir(parents=True, exist_ok=True)
+        t0 = time.perf_counter()
+        nodes = self.objects.finalize()
+        self.seconds["objects"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        write_ply(self.tsdf.mesh(), out / "mesh.ply")
+        self.seconds["mesh"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        places = build_places(self.tsdf.free_space(), None, self.config.places)
+        self.seconds["places"] += time.perf_counter() - t0
+        attrs = {}
+        if llm is not None and crops is not None and nodes:
+            t0 = time.perf_counter()
+            attrs = annotate(llm, nodes, crops)
+            self.seconds["attributes"] += time.perf_counter() - t0
+        graph = _graph(nodes, places, attrs, out)
+        graph.g.graph.update(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
+                             frames=self.frames, seconds={k: round(v, 4) for k, v in sorted(self.seconds.items())},
+                             **meta)
+        graph.write(out / "graph.json")
+        return graph
+
+
 def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig = BuildConfig(),
           llm: LLM | None = None, *, progress: Callable[[str, int], Callable[[int], None]] | None = None,
           class_names=None) -> BuildResult:
@@ -96,60 +164,23 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
     if config.frame_stride < 1:
         raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
     reader = DatasetReader(dataset_root)
-    out = Path(out_dir)
-    (out / "objects").mkdir(parents=True, exist_ok=True)
     segmenter = make_segmenter(config.segmenter, dataset_root, class_names=class_names)
-    descriptor = _descriptor(config.descriptor)
     label_map, object_ids = read_categories(dataset_root) if (Path(dataset_root) / "categories.json").exists() \
         else ({}, set())
-    names = sorted({label_map[i] for i in object_ids} | set(getattr(segmenter, "class_names", ()) or ()))
-    index = {n: i + 1 for i, n in enumerate(names)}
-    tsdf = SemanticTSDF(config.mesh, reader.intrinsics, len(names) + 1)
-    objects_config = config.objects or OBJECTS_PRESETS["gt" if config.segmenter == "gt" else "detector"]
-    objmap = ObjectMap(objects_config, descriptor)
-    seconds: dict[str, float] = defaultdict(float)
+    names = {label_map[i] for i in object_ids} | set(getattr(segmenter, "class_names", ()) or ())
+    pipe = Pipeline(reader.intrinsics, segmenter, names, config)
     frames = list(range(0, len(reader), config.frame_stride))
     tick = progress("build", len(frames)) if progress else None
     for i in frames:
         t0 = time.perf_counter()
         frame = reader.frame(i)
-        t1 = time.perf_counter()
-        masks = segmenter.segment(frame)
-        t2 = time.perf_counter()
-        labels = np.zeros(frame.depth.shape, np.int32)
-        for m in masks:
-            labels[m.mask] = index.get(m.label, 0)
-        tsdf.integrate(frame, labels)
-        t3 = time.perf_counter()
-        objmap.update(frame, masks)
-        t4 = time.perf_counter()
-        seconds["read"] += t1 - t0
-        seconds["segmentation"] += t2 - t1
-        seconds["tsdf"] += t3 - t2
-        seconds["objects"] += t4 - t3
+        pipe.seconds["read"] += time.perf_counter() - t0
+        pipe.add(frame)
         if tick:
             tick(1)
-    t0 = time.perf_counter()
-    nodes = objmap.finalize()
-    seconds["objects"] += time.perf_counter() - t0
-    t0 = time.perf_counter()
-    mesh = tsdf.mesh()
-    write_ply(mesh, out / "mesh.ply")
-    seconds["mesh"] += time.perf_counter() - t0
-    t0 = time.perf_counter()
-    places = build_places(tsdf.free_space(), None, config.places)
-    seconds["places"] += time.perf_counter() - t0
-    attrs = {}
-    if llm is not None and nodes:
-        t0 = time.perf_counter()
-        attrs = annotate(llm, nodes, _crops(reader))
-        seconds["attributes"] += time.perf_counter() - t0
-    graph = _graph(nodes, places, attrs, out)
-    graph.g.graph.update(mesh="mesh.ply", dataset=str(dataset_root), labels=["none"] + names,
-                         config=_plain_config(config), frames=len(frames),
-                         seconds={k: round(v, 4) for k, v in sorted(seconds.items())})
-    graph.write(out / "graph.json")
-    return BuildResult(out / "graph.json", len(frames), len(nodes), len(places.positions), dict(seconds))
+    graph = pipe.finish(out_dir, llm, _crops(reader), dataset=str(dataset_root))
+    return BuildResult(Path(out_dir) / "graph.json", len(frames), len(graph.nodes(Layer.OBJECTS)),
+                       len(graph.nodes(Layer.PLACES)), dict(pipe.seconds))
 
 
 def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGraph:
@@ -168,8 +199,9 @@ def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGrap
                    class_distribution=dict(sorted(n.class_distribution.items())),
                    bbox={"aabb": np.asarray(n.aabb).tolist(), "center": np.asarray(n.obb.center).tolist(),
                          "extents": np.asarray(n.obb.extents).tolist(), "yaw": float(n.obb.yaw)},
-                   centroid=np.asarray(n.centroid).tolist(), pointcloud=rel, frames=len(n.frames),
-                   observations=n.observations,
+                   centroid=np.asarray(n.centroid).tolist(), pointcloud=rel, frames=list(n.frames),
+                   observations=n.observations, descriptor=np.asarray(n.descriptor).tolist(),
+                   best_views=[{"frame": v.frame, "box": list(v.box), "score": v.score} for v in n.best_views],
                    description=a.description if a else "",
                    attributes=({"state": a.state, "predicates": list(a.predicates), "affordances": list(a.affordances),
                                 "attributes": list(a.attributes)} if a else {}),

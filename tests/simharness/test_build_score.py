@@ -70,6 +70,24 @@ def test_graph_json_is_the_documented_format(clean):
     assert {d["kind"] for _, _, d in g.g.edges(data=True)} >= {"adjacent", "on"}
 
 
+def test_frames_fed_one_by_one_give_the_same_graph(clean, tmp_path):
+    from sensors.dataset import DatasetReader
+    from sg_pipeline.build import Pipeline
+    from sg_pipeline.segmentation.gt import GroundTruthSegmenter, read_categories
+
+    root = clean[0]
+    reader = DatasetReader(root / "ds")
+    labels, objects = read_categories(root / "ds")
+    pipe = Pipeline(reader.intrinsics, GroundTruthSegmenter(labels, objects), [labels[i] for i in objects])
+    for i in range(len(reader)):
+        pipe.add(reader.frame(i))
+    live = pipe.finish(tmp_path)
+    built = SceneGraph.read(root / "graph" / "graph.json")
+    assert [n["label"] for n in live.nodes(Layer.OBJECTS)] == [n["label"] for n in built.nodes(Layer.OBJECTS)]
+    assert np.allclose([n["position"] for n in live.nodes(Layer.OBJECTS)],
+                       [n["position"] for n in built.nodes(Layer.OBJECTS)])
+
+
 def test_the_scorer_sees_a_broken_graph(clean, scene, tmp_path):
     root = clean[0]
     g = SceneGraph.read(root / "graph" / "graph.json")
