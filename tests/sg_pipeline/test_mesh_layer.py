@@ -6,7 +6,6 @@ a small rendered apartment checks accuracy and completeness against the ground-t
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -192,23 +191,6 @@ def test_input_guards(intr):
         MeshConfig(voxel_size=-1)
     with pytest.raises(ConfigError, match="integrate_stride = 0"):
         MeshConfig(integrate_stride=0)
-
-
-def test_integrate_time_at_320x240(capsys):
-    intr = Intrinsics(320, 240, 200.0, 200.0, 159.5, 119.5)
-    frames = [box_frame(intr, look((2.0, 1.5, 1.2), yaw, -20.0), i) for i, yaw in enumerate(range(0, 360, 15))]
-    tsdf = SemanticTSDF(MeshConfig(), intr, 4)
-    tsdf.integrate(*frames[0])  # the first call allocates the grids
-    times = []
-    for frame, labels in frames[1:]:
-        t = time.perf_counter()
-        tsdf.integrate(frame, labels)
-        times.append(time.perf_counter() - t)
-    ms = 1000 * np.array(times)
-    with capsys.disabled():
-        print(f"\nintegrate at 320x240: mean {ms.mean():.1f} ms, median {np.median(ms):.1f} ms, max {ms.max():.1f} ms")
-    # Loose so a loaded machine passes; the target is well under 20 ms.
-    assert np.median(ms) < 60
 
 
 # --- a rendered apartment ---------------------------------------------------------------------

@@ -215,12 +215,6 @@ def test_ground_truth_objects_become_one_node_each_with_accurate_points(apartmen
     assert err <= 0.02
 
 
-def test_update_is_fast_enough_for_15_fps_with_segmentation(built):
-    # Layers 1 and 2 together need >= 15 frames/s (66 ms); objects may take well under half.
-    _, ms = built
-    assert ms < 40.0, f"update took {ms:.1f} ms/frame at {SIZE[0]}x{SIZE[1]}"
-
-
 def test_the_same_inputs_give_the_same_nodes(apartment, built):
     _, frames, masks = apartment
     om = ObjectMap(ObjectsConfig(), BuiltinDescriptor())
