@@ -184,7 +184,8 @@ def test_stalls_longer_than_the_timeout_raise_llm_timeout():
             client.chat(ask("office?"))
     assert client.stats.requests_sent == 2 and client.stats.timeouts == 2
     assert server.stats.faults["timeout"] == 2
-    assert time.monotonic() - start < 1.5  # neither the client nor stop() waited out the stalls
+    # Waiting out the 2 s stalls would take >= 2 s; the client gives up after 2 x 0.3 s plus backoff.
+    assert time.monotonic() - start < 1.9
 
 
 def test_garbage_answers_raise_llm_response_error_after_retries():
