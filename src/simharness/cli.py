@@ -222,21 +222,15 @@ def _dataclass_from(args: argparse.Namespace, cls, prefix: str = "", **fixed):
 
 
 def _eval_rooms(args: argparse.Namespace):
+    from scenes.room_types import STANFORD_ROOM_TYPES
     from simharness import eval_polling
 
     if bool(args.seeds) == bool(args.stanford):
         raise UsageError("give exactly one of --seeds RANGE (generated apartments) or --stanford DIR")
     if args.stanford:
-        from scenes.room_types import STANFORD_ROOM_TYPES
-
         rooms = eval_polling.rooms_from_stanford(args.stanford, trust_pickle=args.trust_pickle)
-        labels = tuple(sorted(set(STANFORD_ROOM_TYPES) | {r.label for r in rooms}))
-    else:
-        from scenes.room_types import STANFORD_ROOM_TYPES
-
-        rooms = eval_polling.rooms_from_seeds(parse_seeds(args.seeds))
-        labels = STANFORD_ROOM_TYPES
-    return rooms, labels
+        return rooms, tuple(sorted(set(STANFORD_ROOM_TYPES) | {r.label for r in rooms}))
+    return eval_polling.rooms_from_seeds(parse_seeds(args.seeds)), STANFORD_ROOM_TYPES
 
 
 def cmd_eval_polling(args: argparse.Namespace) -> int:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from scenes.errors import suggest
 from sg_pipeline.llm.port import LLM
 from simharness.errors import UsageError
 from simharness.mocks import OracleLLM, PriorConfig, PriorLLM, ReplayLLM, RoomTruth
@@ -91,10 +92,6 @@ def make_llm(name: str, options: LLMOptions = LLMOptions(), truth: Mapping[str, 
         return _url(name, options, truth)
     kind, _, arg = name.partition(":")
     if kind not in BACKENDS:
-        import difflib
-
-        close = difflib.get_close_matches(kind, list(BACKENDS), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise UsageError(f"unknown LLM backend {name!r}.{hint} Known: oracle, prior, replay:PATH, openai:MODEL, "
-                         "or an endpoint URL")
+        raise UsageError(f"unknown LLM backend {name!r}.{suggest(kind, BACKENDS)} Known: oracle, prior, replay:PATH, "
+                         "openai:MODEL, or an endpoint URL")
     return BACKENDS[kind](arg, options, truth)

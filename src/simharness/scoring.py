@@ -15,6 +15,7 @@ from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 import trimesh
 from scipy.optimize import linear_sum_assignment
@@ -126,8 +127,6 @@ def score_places(scene: Scene, graph: SceneGraph) -> dict | None:
     places = graph.nodes(Layer.PLACES)
     if not places:
         return None
-    import networkx as nx
-
     boxes = [np.asarray(w.aabb) for w in scene.walls] + [np.asarray(o.aabb) for o in scene.objects]
     inside = 0
     for p in places:

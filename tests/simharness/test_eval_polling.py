@@ -1,7 +1,6 @@
 import json
 import subprocess
 import sys
-import time
 
 import httpx
 import pytest

@@ -12,7 +12,6 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from sensors.camera import Intrinsics
 
 
 @dataclass(frozen=True)
