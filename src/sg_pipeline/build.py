@@ -1,9 +1,11 @@
-"""Layers 1 and 2 of the pipeline over a dataset folder: the metric-semantic mesh, places, objects.
+"""The pipeline over a dataset folder or a live robot: all five layers of the scene graph.
 
-Per frame (`Pipeline.add`, from a dataset folder or a live robot): segment, fuse depth and mask
-labels into the semantic TSDF, associate and fuse the masks' point clouds into object nodes. At the end: the mesh (PLY), places from the free space,
-relations between objects, LLM attributes where an LLM is given, and graph.json with the point
-clouds beside it. It reads frames, poses and intrinsics only: never scene.json.
+Per frame (`Pipeline.add`): segment, fuse depth and mask labels into the semantic TSDF, associate
+and fuse the masks' point clouds into object nodes. At the end (`Pipeline.finish`): the mesh
+(PLY), places from the free space, relations between objects, LLM attributes where an LLM is given,
+rooms from the free space split by structure, floors and the building, room labels by polling and
+floor descriptions through the LLM, and graph.json with the point clouds beside it. It reads
+frames, poses and intrinsics only: never scene.json.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import os
 import time
 from collections import defaultdict
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -25,19 +28,23 @@ from sensors.dataset import DatasetReader
 from sg_pipeline.attributes import annotate
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
+from sg_pipeline.floors import FloorsConfig
 from sg_pipeline.graph import Layer, SceneGraph
+from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
 from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
 from sg_pipeline.objects import ObjectMap, ObjectNode, ObjectsConfig
 from sg_pipeline.places import PlacesConfig, build_places
 from sg_pipeline.relations import is_operable, relations
+from sg_pipeline.room_classification import RoomAnnotationConfig
+from sg_pipeline.rooms import RoomsConfig, segment_rooms
 from sg_pipeline.segmentation.gt import read_categories
 from sg_pipeline.segmentation.registry import make_segmenter
 
 
 @dataclass(frozen=True)
 class BuildConfig:
-    """The pipeline's settings for layers 1 and 2.
+    """The pipeline's settings.
 
     Attributes
     ----------
@@ -53,6 +60,15 @@ class BuildConfig:
     objects : ObjectsConfig or None
         None picks `OBJECTS_PRESETS` by segmenter: ``gt`` masks are exact, detector and model masks
         bleed over edges and include spurious ones.
+    rooms : RoomsConfig
+    floors : FloorsConfig
+    annotation : RoomAnnotationConfig
+        How rooms are labelled where an LLM is given.
+    structure_labels : tuple of str
+        Class names that are structure, not objects (their voxels may split rooms).
+    noisy : bool
+        Read the dataset's noisy variants where present (depth_noisy/, rgb_noisy/, poses_noisy.txt:
+        what a real robot gives) instead of the clean images and poses.
     """
 
     segmenter: str = "gt"
@@ -61,6 +77,11 @@ class BuildConfig:
     mesh: MeshConfig = field(default_factory=MeshConfig)
     places: PlacesConfig = field(default_factory=PlacesConfig)
     objects: ObjectsConfig | None = None
+    rooms: RoomsConfig = field(default_factory=RoomsConfig)
+    floors: FloorsConfig = field(default_factory=FloorsConfig)
+    annotation: RoomAnnotationConfig = field(default_factory=RoomAnnotationConfig)
+    structure_labels: tuple[str, ...] = ("wall", "floor", "ceiling", "door", "stairs", "window")
+    noisy: bool = False
 
 
 #: Object-layer settings per kind of segmenter.
@@ -76,6 +97,8 @@ class BuildResult:
     frames: int
     objects: int
     places: int
+    rooms: int
+    floors: int
     seconds: dict[str, float]
 
 
@@ -89,8 +112,13 @@ def _descriptor(spec: str):
     raise ConfigError(f"unknown descriptor {spec!r}; known: builtin, onnx:PATH")
 
 
+#: An LLM for rooms and floors, or a factory that makes one from the graph whose rooms are segmented
+#: but not yet labelled (the harness's oracle mock must see the rooms to know their truth).
+RoomLLM = LLM | Callable[[SceneGraph], LLM]
+
+
 class Pipeline:
-    """Layers 1 and 2 fed frame by frame: from a dataset folder (`build`) or a live robot.
+    """The pipeline fed frame by frame: from a dataset folder (`build`) or a live robot.
 
     Parameters
     ----------
@@ -131,36 +159,72 @@ class Pipeline:
         self.frames += 1
 
     def finish(self, out_dir: str | os.PathLike, llm: LLM | None = None,
-               crops: Callable[[ObjectNode], list[bytes]] | None = None, **meta) -> SceneGraph:
-        """Mesh, places, relations and attributes; writes graph.json, mesh.ply and objects/ to `out_dir`."""
+               crops: Callable[[ObjectNode], list[bytes]] | None = None, *, room_llm: RoomLLM | None = None,
+               progress: Callable[[str, int], Callable[[int], None]] | None = None, **meta) -> SceneGraph:
+        """Layers 1 to 5 and their annotation; writes graph.json, mesh.ply and objects/ to `out_dir`.
+
+        `llm` describes objects (with `crops` of their best views) and, unless `room_llm` is given,
+        labels rooms and describes floors; without any LLM, rooms keep ``label`` None.
+        """
         out = Path(out_dir)
         (out / "objects").mkdir(parents=True, exist_ok=True)
-        t0 = time.perf_counter()
-        nodes = self.objects.finalize()
-        self.seconds["objects"] += time.perf_counter() - t0
-        t0 = time.perf_counter()
-        write_ply(self.tsdf.mesh(), out / "mesh.ply")
-        self.seconds["mesh"] += time.perf_counter() - t0
-        t0 = time.perf_counter()
-        places = build_places(self.tsdf.free_space(), None, self.config.places)
-        self.seconds["places"] += time.perf_counter() - t0
+        with _timed(self.seconds, "objects"):
+            nodes = self.objects.finalize()
+        with _timed(self.seconds, "mesh"):
+            write_ply(self.tsdf.mesh(), out / "mesh.ply")
+        with _timed(self.seconds, "places"):
+            free = self.tsdf.free_space()
+            places = build_places(free, None, self.config.places)
+        with _timed(self.seconds, "rooms"):
+            seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
         attrs = {}
         if llm is not None and crops is not None and nodes:
-            t0 = time.perf_counter()
-            attrs = annotate(llm, nodes, crops)
-            self.seconds["attributes"] += time.perf_counter() - t0
-        graph = _graph(nodes, places, attrs, out)
+            with _timed(self.seconds, "attributes"):
+                attrs = annotate(llm, nodes, crops)
+        with _timed(self.seconds, "graph"):
+            graph = _graph(nodes, places, attrs, out)
+            summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
+        rl = room_llm if room_llm is not None else llm
+        if rl is not None and not hasattr(rl, "chat"):
+            rl = rl(graph)
+        if rl is not None:
+            rooms = graph.nodes(Layer.ROOMS)
+            a = self.config.annotation
+            calls = len(rooms) * ((a.polling.rounds if a.method == "polling" or a.compare else 0)
+                                  + (1 if a.method == "direct" or a.compare else 0))
+            tick = progress("rooms", calls) if progress else None
+            with _timed(self.seconds, "room_labels"):
+                annotate_hierarchy(graph, rl, a, progress=tick)
         graph.g.graph.update(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
-                             frames=self.frames, seconds={k: round(v, 4) for k, v in sorted(self.seconds.items())},
-                             **meta)
+                             frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
+                             rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
+                                    "thresholds": [f.threshold for f in seg.floors]},
+                             seconds={k: round(v, 4) for k, v in sorted(self.seconds.items())}, **meta)
         graph.write(out / "graph.json")
         return graph
 
+    def _object_voxels(self) -> np.ndarray:
+        """(k, 3) lattice indices of the voxels whose label is an object class (not structure)."""
+        index, label, _, weight = self.tsdf.voxel_labels()
+        structure = np.array([0] + [self.index[n] for n in self.config.structure_labels if n in self.index])
+        keep = (weight >= self.config.mesh.min_label_weight) & ~np.isin(label, structure)
+        return index[keep]
+
+
+@contextmanager
+def _timed(seconds: dict[str, float], stage: str):
+    """Adds the wall time of the ``with`` block to ``seconds[stage]``."""
+    t0 = time.perf_counter()
+    try:
+        yield
+    finally:
+        seconds[stage] += time.perf_counter() - t0
+
 
 def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig = BuildConfig(),
-          llm: LLM | None = None, *, progress: Callable[[str, int], Callable[[int], None]] | None = None,
-          class_names=None) -> BuildResult:
-    """Build layers 1 and 2 of `dataset_root` into `out_dir` (graph.json, mesh.ply, objects/)."""
+          llm: LLM | None = None, *, room_llm: RoomLLM | None = None,
+          progress: Callable[[str, int], Callable[[int], None]] | None = None, class_names=None) -> BuildResult:
+    """Build the scene graph of `dataset_root` into `out_dir` (graph.json, mesh.ply, objects/)."""
     if config.frame_stride < 1:
         raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
     reader = DatasetReader(dataset_root)
@@ -173,14 +237,16 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
     tick = progress("build", len(frames)) if progress else None
     for i in frames:
         t0 = time.perf_counter()
-        frame = reader.frame(i)
+        frame = reader.frame(i, noisy=config.noisy)
         pipe.seconds["read"] += time.perf_counter() - t0
         pipe.add(frame)
         if tick:
             tick(1)
-    graph = pipe.finish(out_dir, llm, _crops(reader), dataset=str(dataset_root))
+    graph = pipe.finish(out_dir, llm, _crops(reader), room_llm=room_llm, progress=progress,
+                        dataset=str(dataset_root))
     return BuildResult(Path(out_dir) / "graph.json", len(frames), len(graph.nodes(Layer.OBJECTS)),
-                       len(graph.nodes(Layer.PLACES)), dict(pipe.seconds))
+                       len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
+                       dict(pipe.seconds))
 
 
 def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGraph:

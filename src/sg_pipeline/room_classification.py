@@ -200,3 +200,96 @@ def _tally(key: str, method: str, answers: Sequence[ChatResponse | LLMError], al
             votes[label] += 1
     res = RoomLabel(key, method, None, dict(sorted(votes.items())), invalid, failed, tuple(texts), None, tuple(errors))
     return replace(res, label=res.label_at(k))
+
+
+#: The room types of homes a room may be classified as (the Stanford 3D Scene Graph's 19 types).
+HOME_ROOM_TYPES: tuple[str, ...] = (
+    "bathroom", "bedroom", "childs_room", "closet", "corridor", "dining_room", "empty_room", "exercise_room",
+    "garage", "home_office", "kitchen", "living_room", "lobby", "pantry_room", "playroom", "staircase",
+    "storage_room", "television_room", "utility_room")
+
+#: The typical labels polling chooses among: the types whose direct accuracy was at least 0.8 in
+#: the polling study (`simharness eval-polling --seeds 1-35 --llm prior`), as the paper chose its
+#: set empirically. Pass your own from a study of your LLM.
+TYPICAL_ROOM_TYPES: tuple[str, ...] = (
+    "bathroom", "bedroom", "exercise_room", "home_office", "kitchen", "living_room", "storage_room", "utility_room")
+
+METHODS = ("polling", "direct")
+
+
+@dataclass(frozen=True)
+class RoomAnnotationConfig:
+    """How the rooms of a scene graph get their labels.
+
+    Attributes
+    ----------
+    method : str
+        ``polling`` (the paper's) or ``direct``: which one gives a room its ``label``.
+    compare : bool
+        Also run the other method and keep its answer beside (``direct_label`` / ``polled_label``),
+        so one run measures both.
+    labels : tuple of str
+        Every room type direct classification may answer.
+    typical : tuple of str
+        The N typical labels of polling.
+    polling : PollingConfig
+    """
+
+    method: str = "polling"
+    compare: bool = True
+    labels: tuple[str, ...] = HOME_ROOM_TYPES
+    typical: tuple[str, ...] = TYPICAL_ROOM_TYPES
+    polling: PollingConfig = field(default_factory=PollingConfig)
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(f"room annotation method {self.method!r}: must be one of {', '.join(METHODS)}")
+        unknown = sorted(set(self.typical) - set(self.labels))
+        if unknown:
+            raise ConfigError(f"typical room labels {unknown} are not among the labels {list(self.labels)}")
+
+
+@dataclass(frozen=True)
+class RoomAnnotation:
+    """A room's label, the votes behind it, and the other method's answer where compared.
+
+    Attributes
+    ----------
+    label : str or None
+        From `RoomAnnotationConfig.method`.
+    result : RoomLabel
+        That method's full outcome (votes, invalid and failed calls, description).
+    other : RoomLabel or None
+        The other method's outcome when `compare` is set.
+    """
+
+    key: str
+    label: str | None
+    result: RoomLabel
+    other: RoomLabel | None = None
+
+    @property
+    def polled(self) -> RoomLabel | None:
+        return next((r for r in (self.result, self.other) if r is not None and r.method == "polling"), None)
+
+    @property
+    def direct(self) -> RoomLabel | None:
+        return next((r for r in (self.result, self.other) if r is not None and r.method == "direct"), None)
+
+
+def annotate_rooms(llm: LLM, rooms: Sequence[RoomQuery], config: RoomAnnotationConfig = RoomAnnotationConfig(),
+                   *, progress: Callable[[int], None] | None = None) -> list[RoomAnnotation]:
+    """Label every room by `config.method` (and, with `compare`, by the other method too)."""
+    if not rooms:
+        return []
+    pc = config.polling
+    polled = direct = None
+    if config.method == "polling" or config.compare:
+        polled = classify_polling(llm, rooms, config.typical, pc, progress=progress)
+    if config.method == "direct" or config.compare:
+        direct = classify_direct(llm, rooms, config.labels, temperature=pc.temperature, seed=pc.seed,
+                                 concurrency=pc.concurrency, progress=progress)
+    main, other = (polled, direct) if config.method == "polling" else (direct, polled)
+    assert main is not None
+    return [RoomAnnotation(r.key, m.label, m, other[i] if other is not None else None)
+            for i, (r, m) in enumerate(zip(rooms, main))]

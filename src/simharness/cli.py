@@ -150,18 +150,25 @@ def cmd_build(args: argparse.Namespace) -> int:
     from simharness.llm_backends import LLMOptions, make_llm
     from simharness.progress import stage
 
-    config = BuildConfig(segmenter=args.segmenter, descriptor=args.descriptor, frame_stride=args.frame_stride)
+    from sg_pipeline.room_classification import RoomAnnotationConfig
+    from sg_pipeline.rooms import RoomsConfig
+
+    config = BuildConfig(segmenter=args.segmenter, descriptor=args.descriptor, frame_stride=args.frame_stride,
+                         noisy=args.noisy, rooms=RoomsConfig(rule=args.rooms_rule),
+                         annotation=RoomAnnotationConfig(method=args.room_method))
     llm = None
     if args.llm:
         if args.llm == "oracle":
-            raise UsageError("the oracle mock knows rooms, not objects: use --llm prior (or a real backend) for build")
+            raise UsageError("the oracle mock needs the ground truth, which build never reads: use it with "
+                             "`simharness run --llm oracle`, or --llm prior (or a real backend) here")
         from sg_pipeline.llm.cache import CachedLLM
 
         llm = CachedLLM(make_llm(args.llm, _dataclass_from(args, LLMOptions, prefix="llm-")), Path(args.out) / "cache")
     classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
     result = build(args.dataset, args.out, config, llm, progress=None if args.quiet else stage, class_names=classes)
     per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
-    print(f"built {result.objects} objects and {result.places} places from {result.frames} frames; "
+    print(f"built {result.objects} objects, {result.places} places, {result.rooms} rooms and {result.floors} floors "
+          f"from {result.frames} frames; "
           + ", ".join(f"{k} {v:.1f} ms/frame" for k, v in per.items() if k in ("segmentation", "tsdf", "objects")))
     print(f"wrote {result.graph_path}")
     return 0
@@ -191,8 +198,65 @@ def cmd_score(args: argparse.Namespace) -> int:
         p = metrics["places"]
         print(f"places: {p['places']}, in free space {p['in_free_space']:.3f}, connected per floor "
               f"{p['connected_per_floor']}")
+    _print_rooms(metrics)
     if args.out:
         print(f"wrote {args.out}")
+    return 0
+
+
+def _fmt(v, spec: str = ".3f") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def _print_rooms(metrics: dict) -> None:
+    r, f = metrics.get("rooms"), metrics.get("floors")
+    if r:
+        print(f"rooms: precision {r['precision']:.3f} recall {r['recall']:.3f} ({r['predicted']} predicted, "
+              f"{r['ground_truth']} true); labels: polling accuracy {_fmt(r['label_accuracy'])} coverage "
+              f"{_fmt(r['label_coverage'])}, direct accuracy {_fmt(r['direct_label_accuracy'])}; "
+              f"object parents {_fmt(r['object_parent_accuracy'])}")
+    if f:
+        print(f"floors: {f['predicted']} predicted, {f['ground_truth']} true, accuracy {f['accuracy']:.3f}, rooms on "
+              f"the right floor {_fmt(f['room_floor_accuracy'])}")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from simharness.llm_backends import LLMOptions
+    from simharness.progress import stage
+    from simharness.run import RunConfig, run
+
+    config = RunConfig(seed=args.seed, preset=args.preset, size=args.size, camera=args.camera, fps=args.fps,
+                       renderer=args.renderer, noise=args.noise, llm=None if args.llm == "none" else args.llm,
+                       segmenter=args.segmenter, rooms_rule=args.rooms_rule, room_method=args.room_method)
+    result = run(config, args.out, resume=args.resume, llm_options=_dataclass_from(args, LLMOptions, prefix="llm-"),
+                 progress=None if args.quiet else stage, log=print)
+    o = result.metrics["objects"]
+    print(f"objects: precision {o['precision']:.3f} recall {o['recall']:.3f} ({o['matched']} of {o['ground_truth']})")
+    _print_rooms(result.metrics)
+    print("time per stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
+          + f"; total {sum(result.seconds.values()):.1f} s")
+    print(f"wrote {result.out / 'report.md'} and {result.out / 'metrics.json'}")
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from simharness.check import check, config_from_tolerances, load_metrics
+
+    result = check(load_metrics(args.metrics), load_metrics(args.baseline), config_from_tolerances(args.tolerance or []))
+    print(result.format_table())
+    print(result.summary())
+    if args.out:
+        result.write_json(args.out)
+    return 0 if result.ok else 1
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from sg_pipeline.graph import SceneGraph
+    from sg_pipeline.spark_export import export_spark
+
+    summary = export_spark(SceneGraph.read(args.graph), args.spark)
+    print(f"wrote {summary.path}: {summary.places} places, {summary.objects} objects, {summary.rooms} rooms, "
+          f"{summary.buildings} building, {summary.edges} edges (floors in metadata: {summary.floors})")
     return 0
 
 
@@ -343,9 +407,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_spec_options(r)
     r.set_defaults(func=cmd_render)
 
-    b = sub.add_parser("build", help="build the scene graph (layers 1 and 2) of a dataset folder",
-                       description="Run the pipeline over a dataset folder: semantic TSDF mesh, places, objects "
-                                   "(with LLM attributes when --llm is given); writes graph.json, mesh.ply and "
+    b = sub.add_parser("build", help="build the scene graph (all five layers) of a dataset folder",
+                       description="Run the pipeline over a dataset folder: semantic TSDF mesh, places, objects, "
+                                   "rooms, floors and the building (with object attributes, room labels by polling "
+                                   "and floor descriptions when --llm is given); writes graph.json, mesh.ply and "
                                    "objects/*.ply.")
     b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
     b.add_argument("--out", required=True, metavar="DIR", help="output folder")
@@ -353,7 +418,16 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--classes", metavar="NAME,NAME,...", help="class names of an ONNX model without metadata")
     b.add_argument("--descriptor", default="builtin", metavar="NAME", help="builtin or onnx:PATH (default builtin)")
     b.add_argument("--frame-stride", type=int, default=1, help="use every k-th frame (default 1)")
-    b.add_argument("--llm", metavar="NAME", help="LLM for object attributes: prior, replay:PATH, openai:MODEL, URL")
+    b.add_argument("--noisy", action="store_true",
+                   help="read the noisy variants (depth_noisy/, rgb_noisy/, poses_noisy.txt) where present")
+    b.add_argument("--rooms-rule", default="persistence", choices=["persistence", "plateau"],
+                   help="room selection of the filtration: persistence (each room at its own scale) or plateau "
+                        "(Hydra: one threshold per floor) (default persistence)")
+    b.add_argument("--room-method", default="polling", choices=["polling", "direct"],
+                   help="which method labels a room; the other is kept beside it (default polling)")
+    b.add_argument("--llm", metavar="NAME",
+                   help="LLM for object attributes, room labels and floor descriptions: prior, replay:PATH, "
+                        "openai:MODEL, URL")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_llm_options(b)
     b.set_defaults(func=cmd_build)
@@ -361,15 +435,65 @@ def build_parser() -> argparse.ArgumentParser:
     from simharness.scoring import ScoreConfig
 
     sc = sub.add_parser("score", help="score a graph.json against the ground truth",
-                        description="Score any pipeline's graph.json (layers 1 and 2) against scene.json: objects "
-                                    "precision, recall, F1, splits, label accuracy, point-cloud error; mesh accuracy "
-                                    "and completeness; places in free space.")
+                        description="Score any pipeline's graph.json against scene.json, every layer it has: "
+                                    "objects precision, recall, F1, splits, label accuracy, point-cloud error; mesh "
+                                    "accuracy and completeness; places in free space; room segmentation precision "
+                                    "and recall (Hydra's), room count, label accuracy and coverage (polling and "
+                                    "direct), object-to-room parents; floors.")
     sc.add_argument("--gt", required=True, metavar="SCENE", help="scene.json (or its folder, with scene.glb)")
     sc.add_argument("--pred", required=True, metavar="GRAPH", help="graph.json")
     sc.add_argument("--dataset", metavar="DIR", help="the dataset the graph was built from (which objects were seen)")
     sc.add_argument("--out", metavar="FILE", help="write metrics.json here")
     _add_dataclass_options(sc.add_argument_group("matching"), ScoreConfig)
     sc.set_defaults(func=cmd_score)
+
+    from simharness.run import RunConfig
+
+    defaults = RunConfig()
+    rn = sub.add_parser("run", help="the whole loop for one seed: generate, render, build, score, report",
+                        description="Generate an apartment, render it, build its scene graph, score every layer and "
+                                    "write OUT/report.md (metrics, room maps, confusion matrix, time per stage) and "
+                                    "OUT/metrics.json, which `simharness check` compares with a baseline.")
+    rn.add_argument("--seed", type=int, default=defaults.seed, help=f"apartment seed (default {defaults.seed})")
+    rn.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    rn.add_argument("--preset", default=defaults.preset, choices=sorted(PRESETS),
+                    help=f"apartment preset (default {defaults.preset})")
+    rn.add_argument("--size", type=_size, default=defaults.size, metavar="WxH",
+                    help="image size (default 320x240)")
+    rn.add_argument("--camera", default=defaults.camera, choices=sorted(CAMERAS),
+                    help=f"camera preset (default {defaults.camera})")
+    rn.add_argument("--fps", type=float, default=defaults.fps, help=f"frames per second (default {defaults.fps:g})")
+    rn.add_argument("--renderer", default="auto", choices=["auto", "egl", "osmesa", "tiny"],
+                    help="render backend (default auto)")
+    rn.add_argument("--noise", default="none", choices=sorted(NOISE_PRESETS), help="noise preset (default none)")
+    rn.add_argument("--llm", default=defaults.llm, metavar="NAME",
+                    help="oracle, prior, replay:PATH, openai:MODEL, an endpoint URL, or none (default prior)")
+    rn.add_argument("--segmenter", metavar="NAME", help="override the segmenter (gt, detector, onnx:PATH)")
+    rn.add_argument("--rooms-rule", default="persistence", choices=["persistence", "plateau"],
+                    help="room selection of the filtration (default persistence)")
+    rn.add_argument("--room-method", default="polling", choices=["polling", "direct"],
+                    help="which method labels a room (default polling)")
+    rn.add_argument("--resume", action="store_true", help="skip the stages an earlier run finished with these settings")
+    rn.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_llm_options(rn)
+    rn.set_defaults(func=cmd_run)
+
+    ck = sub.add_parser("check", help="compare metrics.json with a baseline; non-zero exit on regression",
+                        description="Compare a metrics.json with a baseline metrics.json. Exits 1 and names every "
+                                    "metric that got worse beyond its tolerance (or went missing), 0 otherwise.")
+    ck.add_argument("metrics", metavar="METRICS", help="metrics.json of this run")
+    ck.add_argument("--baseline", required=True, metavar="FILE", help="the baseline metrics.json")
+    ck.add_argument("--tolerance", action="append", metavar="X|KEY=X",
+                    help="absolute tolerance for every metric (0.05) or one metric (rooms.precision=0.05); repeatable")
+    ck.add_argument("--out", metavar="FILE", help="also write the comparison as JSON")
+    ck.set_defaults(func=cmd_check)
+
+    ex = sub.add_parser("export", help="export a graph.json to the Spark-DSG JSON format (Hydra's tools)",
+                        description="Export graph.json to Spark-DSG JSON (needs the spark-dsg package). Floors, "
+                                    "which Spark-DSG has no layer for, go into room and building metadata.")
+    ex.add_argument("graph", metavar="GRAPH", help="graph.json")
+    ex.add_argument("--spark", required=True, metavar="FILE.json", help="the Spark-DSG file to write")
+    ex.set_defaults(func=cmd_export)
 
     from simharness.eval_polling import EvalConfig
 

@@ -1,4 +1,4 @@
-"""Scoring a scene graph against the simulator's ground truth (layers 1 and 2).
+"""Scoring a scene graph against the simulator's ground truth, layer by layer.
 
 It reads only graph.json and the files it references, so it scores any pipeline that writes the
 format. Objects: a node matches a ground-truth object of its class within `match_radius` of the
@@ -6,6 +6,15 @@ object's centre (one to one, nearest first); recall counts the objects the robot
 dataset is given: at least `min_frames` frames with `min_pixels` pixels of the object). Mesh:
 accuracy is the share of mesh points within `surface_tolerance` of the true surface, completeness
 the share of the seen true surface (depth back-projected from the dataset) within it of the mesh.
+
+Rooms, Hydra's definition: on a grid of `room_cell` metres over each floor, a ground-truth room is
+the cells inside its polygon (the interior inside the wall faces, less the footprint of stair
+flights); a predicted room is the cells inside its ``polygon`` (or, for graphs without polygons,
+within the clearance of its places). Precision is the mean over predicted rooms of their largest
+overlap with one true room divided by their size; recall the mean over true rooms of their largest
+overlap with one predicted room divided by theirs. Each predicted room stands for the true room it
+overlaps most: labels are right when they equal that room's label, objects when their parent room
+stands for the room they are in. Floors match one to one by elevation within `floor_tolerance`.
 """
 
 from __future__ import annotations
@@ -17,6 +26,7 @@ from pathlib import Path
 
 import networkx as nx
 import numpy as np
+import shapely
 import trimesh
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
@@ -42,6 +52,10 @@ class ScoreConfig:
         ... with at least this many pixels each.
     samples_per_m2 : float
         Density of the points sampled on true and predicted surfaces.
+    room_cell : float
+        Edge in metres of the grid cells rooms are compared on.
+    floor_tolerance : float
+        A predicted floor matches a true one whose elevation is within this many metres.
     """
 
     match_radius: float = 0.3
@@ -49,6 +63,8 @@ class ScoreConfig:
     min_frames: int = 2
     min_pixels: int = 50
     samples_per_m2: float = 4000.0
+    room_cell: float = 0.05
+    floor_tolerance: float = 0.5
 
 
 def seen_objects(dataset, config: ScoreConfig) -> set[int]:
@@ -61,8 +77,18 @@ def seen_objects(dataset, config: ScoreConfig) -> set[int]:
     return {k for k, n in frames.items() if n >= config.min_frames}
 
 
-def score_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig,
-                  graph_dir: Path) -> dict:
+@dataclass
+class ObjectMatch:
+    """Predicted object nodes against the ground-truth objects they are scored against."""
+
+    gt: list  # scenes.model.SceneObject
+    nodes: list[dict]
+    dist: np.ndarray  # (nodes, gt) metres between centres
+    same: np.ndarray  # (nodes, gt) bool, same class
+    pairs: list[tuple[int, int]]  # (node index, gt index), one to one
+
+
+def match_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig) -> ObjectMatch:
     gt = [o for o in scene.objects if seen is None or o.instance_id in seen]
     nodes = graph.nodes(Layer.OBJECTS)
     gt_pos = np.array([o.T_world_object[:3, 3] for o in gt]).reshape(-1, 3)
@@ -71,11 +97,18 @@ def score_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config
         np.zeros((len(nodes), len(gt)))
     same = np.array([[n["label"] == o.category for o in gt] for n in nodes], dtype=bool).reshape(len(nodes), len(gt))
     ok = (dist <= config.match_radius) & same
-    cost = np.where(ok, dist, 1e6)
     pairs = []
     if len(nodes) and len(gt):
-        rows, cols = linear_sum_assignment(cost)
-        pairs = [(r, c) for r, c in zip(rows, cols) if ok[r, c]]
+        rows, cols = linear_sum_assignment(np.where(ok, dist, 1e6))
+        pairs = [(int(r), int(c)) for r, c in zip(rows, cols) if ok[r, c]]
+    return ObjectMatch(gt, nodes, dist, same, pairs)
+
+
+def score_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig,
+                  graph_dir: Path, match: ObjectMatch | None = None) -> dict:
+    m = match or match_objects(scene, graph, seen, config)
+    gt, nodes, dist, same, pairs = m.gt, m.nodes, m.dist, m.same, m.pairs
+    ok = (dist <= config.match_radius) & same
     tp = len(pairs)
     precision = tp / len(nodes) if nodes else 0.0
     recall = tp / len(gt) if gt else 0.0
@@ -141,9 +174,185 @@ def score_places(scene: Scene, graph: SceneGraph) -> dict | None:
             "min_clearance": float(min(p.get("clearance", 0.0) for p in places)), "connected_per_floor": connected}
 
 
+def match_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict[str, str]:
+    """Predicted floor id -> true floor id, one to one by elevation within `floor_tolerance`.
+
+    Without floor nodes, the graph's ``floor_heights`` (the places' floors) stand in, as ``F<i>``.
+    """
+    pred = [(f["id"], float(f.get("elevation", f["position"][2]))) for f in graph.nodes(Layer.FLOORS)]
+    if not pred:
+        pred = [(f"F{i}", float(h)) for i, h in enumerate(graph.g.graph.get("floor_heights", []))]
+    if not pred or not scene.floors:
+        return {}
+    cost = np.abs(np.array([h for _, h in pred])[:, None] - np.array([f.elevation for f in scene.floors])[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    return {pred[r][0]: scene.floors[c].id for r, c in zip(rows, cols) if cost[r, c] <= config.floor_tolerance}
+
+
+@dataclass
+class RoomOverlap:
+    """Predicted rooms against true rooms on the scoring grid.
+
+    Attributes
+    ----------
+    gt : list of scenes.model.Room
+    pred : list of dict
+        Room nodes of the graph.
+    overlap : (len(gt), len(pred)) int64
+        Shared cells.
+    gt_cells, pred_cells : (len(gt),), (len(pred),) int64
+        Cells of each room.
+    """
+
+    gt: list
+    pred: list[dict]
+    overlap: np.ndarray
+    gt_cells: np.ndarray
+    pred_cells: np.ndarray
+
+    def best_gt(self) -> dict[str, str | None]:
+        """Predicted room id -> id of the true room it overlaps most (None: none)."""
+        out = {}
+        for j, r in enumerate(self.pred):
+            col = self.overlap[:, j] if len(self.gt) else np.zeros(0)
+            out[r["id"]] = self.gt[int(np.argmax(col))].id if len(col) and col.max() > 0 else None
+        return out
+
+
+def room_overlap(scene: Scene, graph: SceneGraph, config: ScoreConfig = ScoreConfig()) -> RoomOverlap:
+    """Cell overlaps of every predicted room with every true room on the same floor."""
+    floor_map = match_floors(scene, graph, config)
+    pred = graph.nodes(Layer.ROOMS)
+    pred_floor = [_room_floor(graph, r, floor_map) for r in pred]
+    gt = list(scene.rooms)
+    overlap = np.zeros((len(gt), len(pred)), np.int64)
+    gt_cells = np.zeros(len(gt), np.int64)
+    pred_cells = np.zeros(len(pred), np.int64)
+    places = graph.nodes(Layer.PLACES)
+    for floor in scene.floors:
+        g_idx = [i for i, r in enumerate(gt) if r.floor == floor.id]
+        p_idx = [j for j, f in enumerate(pred_floor) if f == floor.id]
+        if not g_idx:
+            continue
+        xmin, ymin, xmax, ymax = shapely.union_all([shapely.Polygon(gt[i].polygon) for i in g_idx]).bounds
+        pad = 2.0  # predicted rooms may spill past the true ones: they count against precision
+        xs = np.arange(xmin - pad, xmax + pad, config.room_cell) + config.room_cell / 2
+        ys = np.arange(ymin - pad, ymax + pad, config.room_cell) + config.room_cell / 2
+        X, Y = np.meshgrid(xs, ys, indexing="ij")
+        X, Y = X.ravel(), Y.ravel()
+        # Stair flights rising from this floor are structure, not room, on both sides.
+        flight = np.zeros(len(X), bool)
+        for st in scene.stairs:
+            lo, hi = np.asarray(st.aabb[0]), np.asarray(st.aabb[1])
+            if lo[2] <= floor.elevation + 0.5 <= hi[2]:
+                flight |= (X >= lo[0]) & (X <= hi[0]) & (Y >= lo[1]) & (Y <= hi[1])
+        g_masks = np.array([shapely.contains_xy(shapely.Polygon(gt[i].polygon), X, Y) & ~flight for i in g_idx])
+        gt_cells[g_idx] = g_masks.sum(axis=1)
+        if not p_idx:
+            continue
+        p_masks = np.array([_pred_room_mask(pred[j], places, X, Y) & ~flight for j in p_idx])
+        pred_cells[p_idx] = p_masks.sum(axis=1)
+        overlap[np.ix_(g_idx, p_idx)] = g_masks.astype(np.int64) @ p_masks.T.astype(np.int64)
+    return RoomOverlap(gt, pred, overlap, gt_cells, pred_cells)
+
+
+def _room_floor(graph: SceneGraph, room: dict, floor_map: dict[str, str]) -> str | None:
+    """The true floor a predicted room's floor stands for."""
+    parents = [n for n in graph.g.neighbors(room["id"]) if graph.g.nodes[n]["layer"] == Layer.FLOORS]
+    if parents:
+        return floor_map.get(parents[0])
+    return floor_map.get(f"F{room.get('floor', 0)}")
+
+
+def _pred_room_mask(room: dict, places: list[dict], X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    poly = room.get("polygon")
+    if poly and len(poly) >= 3:
+        return shapely.contains_xy(shapely.Polygon(poly), X, Y)
+    # A graph without room polygons: the discs of clearance around the room's places.
+    mask = np.zeros(len(X), bool)
+    for p in places:
+        if p.get("room") == room["id"]:
+            x, y, _ = p["position"]
+            mask |= (X - x) ** 2 + (Y - y) ** 2 <= p.get("clearance", 0.5) ** 2
+    return mask
+
+
+def score_rooms(scene: Scene, graph: SceneGraph, config: ScoreConfig, match: ObjectMatch | None = None) -> dict | None:
+    """Room segmentation (Hydra's precision and recall), count, labels and object parents."""
+    pred = graph.nodes(Layer.ROOMS)
+    if not pred:
+        return None
+    ov = room_overlap(scene, graph, config)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        prec = np.where(ov.pred_cells > 0, ov.overlap.max(axis=0, initial=0) / np.maximum(ov.pred_cells, 1), 0.0)
+        rec = np.where(ov.gt_cells > 0, ov.overlap.max(axis=1, initial=0) / np.maximum(ov.gt_cells, 1), 0.0)
+    precision, recall = float(prec.mean()), float(rec.mean()) if len(rec) else 0.0
+    best = ov.best_gt()
+    gt_by_id = {r.id: r for r in scene.rooms}
+    labels = _label_metrics(pred, best, gt_by_id)
+    out = {"predicted": len(pred), "ground_truth": len(scene.rooms), "count_error": len(pred) - len(scene.rooms),
+           "precision": precision, "recall": recall,
+           "f1": 2 * precision * recall / (precision + recall) if precision + recall else 0.0, **labels}
+    out["object_parent_accuracy"] = _parent_accuracy(graph, match, best) if match is not None else None
+    out["per_room"] = [{"id": r["id"], "gt": best[r["id"]], "precision": float(p), "label": r.get("label"),
+                        "direct_label": r.get("direct_label")} for r, p in zip(pred, prec)]
+    out["per_gt_room"] = [{"id": g.id, "label": g.label, "recall": float(x)} for g, x in zip(ov.gt, rec)]
+    return out
+
+
+def _label_metrics(pred: list[dict], best: dict, gt_by_id: dict) -> dict:
+    out: dict = {}
+    confusion: dict[str, dict[str, int]] = {}
+    for key, field_ in (("label", "label"), ("direct_label", "direct_label")):
+        matched = [r for r in pred if best[r["id"]] is not None]
+        labeled = [r for r in matched if r.get(field_)]
+        correct = sum(r[field_] == gt_by_id[best[r["id"]]].label for r in labeled)
+        out[f"{key}_accuracy"] = correct / len(labeled) if labeled else None
+        out[f"{key}_coverage"] = len(labeled) / len(matched) if matched else None
+        out[f"{key}ed_rooms"] = len(labeled)
+    for r in pred:
+        if best[r["id"]] is not None:
+            row = confusion.setdefault(gt_by_id[best[r["id"]]].label, {})
+            got = r.get("label") or "(none)"
+            row[got] = row.get(got, 0) + 1
+    out["confusion"] = {k: dict(sorted(v.items())) for k, v in sorted(confusion.items())}
+    return out
+
+
+def _parent_accuracy(graph: SceneGraph, match: ObjectMatch, best: dict) -> float | None:
+    """Share of matched objects whose parent room stands for the room the object is in."""
+    if not match.pairs:
+        return None
+    ok = 0
+    for r, c in match.pairs:
+        nid = match.nodes[r]["id"]
+        parents = [n for n in graph.g.neighbors(nid) if graph.g.nodes[n]["layer"] == Layer.ROOMS
+                   and graph.g.edges[nid, n]["kind"] == "parent"]
+        ok += bool(parents) and best.get(parents[0]) == match.gt[c].room
+    return ok / len(match.pairs)
+
+
+def score_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict | None:
+    floors = graph.nodes(Layer.FLOORS)
+    if not floors:
+        return None
+    fmap = match_floors(scene, graph, config)
+    gt_elev = {f.id: f.elevation for f in scene.floors}
+    errors = [abs(float(f["elevation"]) - gt_elev[fmap[f["id"]]]) for f in floors if f["id"] in fmap]
+    ov = room_overlap(scene, graph, config)
+    best = ov.best_gt()
+    gt_floor = {r.id: r.floor for r in scene.rooms}
+    rooms = [r for r in ov.pred if best[r["id"]] is not None]
+    right = sum(_room_floor(graph, r, fmap) == gt_floor[best[r["id"]]] for r in rooms)
+    return {"predicted": len(floors), "ground_truth": len(scene.floors), "matched": len(fmap),
+            "accuracy": len(fmap) / max(len(floors), len(scene.floors)),
+            "room_floor_accuracy": right / len(rooms) if rooms else None,
+            "elevation_error": float(np.mean(errors)) if errors else None}
+
+
 def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.PathLike | None = None,
           config: ScoreConfig = ScoreConfig()) -> dict:
-    """metrics.json for layers 1 and 2."""
+    """metrics.json: every layer the graph has (rooms and floors are None for a graph without them)."""
     graph_path = Path(graph_path)
     if scene.objects and not scene.object_meshes:
         raise UsageError("scoring needs the ground-truth meshes: give --gt a scene.json with its scene.glb beside it")
@@ -156,10 +365,13 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
         if not dataset.has("instance"):
             raise UsageError(f"dataset {dataset_root} has no instance images to tell which objects were seen")
     seen = seen_objects(dataset, config) if dataset is not None else None
+    match = match_objects(scene, graph, seen, config)
     return {"schema": "simharness.metrics/1", "config": asdict(config),
-            "objects": score_objects(scene, graph, seen, config, graph_path.parent),
+            "objects": score_objects(scene, graph, seen, config, graph_path.parent, match),
             "mesh": score_mesh(scene, graph, graph_path.parent, dataset, config),
-            "places": score_places(scene, graph)}
+            "places": score_places(scene, graph),
+            "rooms": score_rooms(scene, graph, config, match),
+            "floors": score_floors(scene, graph, config)}
 
 
 def _sample(mesh: trimesh.Trimesh, per_m2: float) -> np.ndarray:
