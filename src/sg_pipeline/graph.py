@@ -68,7 +68,9 @@ class SceneGraph:
 
     def to_json(self) -> dict:
         doc = nx.node_link_data(self.g, edges="edges")
-        doc["nodes"] = sorted(doc["nodes"], key=lambda n: _order(n["id"]))
+        # "id" first, whatever order the attributes came in: a graph read back writes the same bytes.
+        doc["nodes"] = [{"id": n["id"], **{k: v for k, v in n.items() if k != "id"}}
+                        for n in sorted(doc["nodes"], key=lambda n: _order(n["id"]))]
         doc["edges"] = sorted(doc["edges"], key=lambda e: (_order(e["source"]), _order(e["target"]), e["kind"]))
         return _plain(doc)
 

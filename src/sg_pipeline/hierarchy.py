@@ -36,10 +36,12 @@ class HierarchySummary:
 
 
 def object_floor(bottom_z: np.ndarray, floor_heights: np.ndarray) -> np.ndarray:
-    """(k,) index of the floor each object stands on, from its (k,) bottom z in metres."""
-    heights = np.sort(np.asarray(floor_heights, np.float64))
-    f = np.searchsorted(heights, np.asarray(bottom_z, np.float64) + _FLOOR_TOLERANCE_M, side="right") - 1
-    return np.clip(f, 0, max(len(heights) - 1, 0))
+    """(k,) index into `floor_heights` (in its order) of the floor each object stands on: the
+    highest floor at most `_FLOOR_TOLERANCE_M` above the object's (k,) bottom z in metres."""
+    heights = np.asarray(floor_heights, np.float64).reshape(-1)
+    order = np.argsort(heights, kind="stable")
+    f = np.searchsorted(heights[order], np.asarray(bottom_z, np.float64) + _FLOOR_TOLERANCE_M, side="right") - 1
+    return order[np.clip(f, 0, max(len(heights) - 1, 0))] if len(heights) else np.zeros(len(f), np.int64)
 
 
 def add_hierarchy(graph: SceneGraph, seg: RoomSegmentation, floor_heights: np.ndarray,
@@ -60,7 +62,11 @@ def add_hierarchy(graph: SceneGraph, seg: RoomSegmentation, floor_heights: np.nd
     heights = []
     for old in used:
         r = seg.rooms[old]
-        heights.append(room_height(o_bottom[o_room == old], r.elevation, floors_config))
+        # The floor lies under everything in the room: the objects' low quantile, or, where the
+        # robot stood in the room, the floor found under its cameras if that is lower (a room
+        # holding only a picture on the wall must not float up to a storey of its own).
+        h = room_height(o_bottom[o_room == old], r.elevation, floors_config)
+        heights.append(min(h, r.elevation) if (p_room == old).any() else h)
     floors = cluster_floors(heights, floors_config)
     floor_of = {k: f.index for f in floors for k in f.rooms}
     for i, old in enumerate(used):

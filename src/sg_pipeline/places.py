@@ -238,7 +238,9 @@ def floor_map(free_space: VoxelGrid, floor_height: float, config: PlacesConfig =
         nx_, ny_ = free.shape[0] // k, free.shape[1] // k
         free = free[:nx_ * k, :ny_ * k].reshape(nx_, k, ny_, k).all(axis=(1, 3))
         res = vs * k
-    distance = ndimage.distance_transform_edt(free, sampling=res) if free.any() else np.zeros(free.shape)
+    # Padded: beyond the grid is unobserved, an obstacle like any unknown cell.
+    distance = ndimage.distance_transform_edt(np.pad(free, 1), sampling=res)[1:-1, 1:-1] if free.any() \
+        else np.zeros(free.shape)
     return FloorMap(origin, res, free, distance)
 
 

@@ -90,7 +90,8 @@ class RoomsConfig:
             raise ConfigError(f"RoomsConfig.band = {self.band!r}: need 0 <= low < high metres above the floor")
         if self.rule not in RULES:
             raise ConfigError(f"RoomsConfig.rule = {self.rule!r}: must be one of {', '.join(RULES)}")
-        if not isinstance(self.object_margin_voxels, int) or self.object_margin_voxels < 0:
+        m = self.object_margin_voxels
+        if not isinstance(m, (int, np.integer)) or isinstance(m, bool) or m < 0:
             raise ConfigError(f"RoomsConfig.object_margin_voxels = {self.object_margin_voxels!r}: "
                               f"must be an integer >= 0")
         for name in ("level_step",):
@@ -280,7 +281,9 @@ def segment_rooms(free_space: VoxelGrid, object_voxels: np.ndarray, floor_height
     for f, h in enumerate(np.asarray(floor_heights, np.float64).reshape(-1)):
         structure, seen = structure_map(free_space, object_voxels, float(h), config)
         region = seen & ~structure
-        D = ndimage.distance_transform_edt(region, sampling=vs) if region.any() else np.zeros(region.shape)
+        # Padded: beyond the grid is unobserved space, not open space.
+        D = ndimage.distance_transform_edt(np.pad(region, 1), sampling=vs)[1:-1, 1:-1] if region.any() \
+            else np.zeros(region.shape)
         fr, found = _floor_rooms(D, origin, vs, config)
         base = len(rooms)
         for k, (peak, birth, pers) in enumerate(found):

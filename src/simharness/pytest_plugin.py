@@ -123,6 +123,9 @@ def _simharness_store(request, tmp_path_factory) -> _Store:
 def sim_config(request) -> SimConfig:
     """The settings of the test's ``simharness`` marker (defaults where it has none)."""
     marker = request.node.get_closest_marker("simharness")
+    if marker and marker.args:
+        raise pytest.UsageError(f"@pytest.mark.simharness takes keyword settings only (seed=..., preset=...), "
+                                f"not {marker.args!r}")
     kwargs = dict(marker.kwargs) if marker else {}
     names = {f.name for f in fields(SimConfig)}
     unknown = sorted(set(kwargs) - names)
@@ -171,6 +174,7 @@ class Scorer:
 
         path = Path(baseline)
         if self.update:
+            path.parent.mkdir(parents=True, exist_ok=True)
             atomic_write(path, (json.dumps(metrics, indent=1) + "\n").encode())
             return None
         if not path.exists():

@@ -1,4 +1,4 @@
-"""Acceptance of layers 1 and 2 on a furnished 2-floor apartment (320x240, 2 frames a second).
+"""Acceptance of every layer on a furnished 2-floor, 12-room apartment (320x240, 2 frames a second).
 
 Rendering, building and scoring both datasets takes about two minutes: the fixtures are shared.
 """
@@ -55,6 +55,72 @@ def test_objects_from_the_yolov8_like_detector(scene, tmp_path_factory):
     assert o["recall"] > 0.8 and o["precision"] > 0.8, o
 
 
+def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
+    r, f = clean[1]["rooms"], clean[1]["floors"]
+    assert r["precision"] >= 0.9 and r["recall"] >= 0.9, r
+    assert r["predicted"] == r["ground_truth"] == 12 and r["count_error"] == 0
+    assert r["object_parent_accuracy"] >= 0.95
+    assert f["predicted"] == f["ground_truth"] == 2 and f["accuracy"] == 1.0 and f["room_floor_accuracy"] == 1.0
+    assert f["elevation_error"] < 0.05
+    # Without an LLM no room is labelled: coverage 0, accuracy undefined.
+    assert r["label_coverage"] == 0.0 and r["label_accuracy"] is None
+    # Every true room is some predicted room's best match.
+    assert {x["gt"] for x in r["per_room"]} == {room.id for room in scene.rooms}
+
+
+def test_oracle_labels_every_labeled_room_right(clean, scene, tmp_path):
+    from sg_pipeline.hierarchy import annotate_hierarchy
+    from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES
+    from simharness.run import oracle_factory
+
+    root = clean[0]
+    g = SceneGraph.read(root / "graph" / "graph.json")
+    annotate_hierarchy(g, oracle_factory(scene)(g))
+    g.write(root / "graph" / "oracle.json")
+    r = score(scene, root / "graph" / "oracle.json", root / "ds")["rooms"]
+    assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0
+    # Polling labels exactly the rooms whose true label is typical; the others get a description.
+    typical = sum(scene.room(x["gt"]).label in TYPICAL_ROOM_TYPES for x in r["per_room"])
+    assert r["labeled_rooms"] == typical and 0 < typical < 12
+    unlabeled = [n for n in g.nodes(Layer.ROOMS) if n["label"] is None]
+    assert unlabeled and all(n["description"] for n in unlabeled)
+    assert all(f["description"] for f in g.nodes(Layer.FLOORS))
+
+
+def test_the_scorer_sees_merged_rooms(clean, scene, tmp_path):
+    from sg_pipeline.rooms import RoomsConfig
+
+    root = clean[0]
+    # No saddle counts as a door: every floor becomes one room.
+    build(root / "ds", tmp_path / "g", BuildConfig(rooms=RoomsConfig(max_door_clearance=0.0)))
+    r = score(scene, tmp_path / "g" / "graph.json", root / "ds")["rooms"]
+    assert r["predicted"] == 2 and r["count_error"] == -10
+    # Hydra's definition: merging costs precision (each merged room is mostly other rooms), not
+    # recall (each true room lies whole inside one predicted room).
+    assert r["precision"] < 0.5 and r["recall"] > 0.9, r
+
+
+def test_graph_json_round_trips_and_exports_to_spark_dsg(clean, tmp_path):
+    import networkx as nx
+    import spark_dsg
+
+    from sg_pipeline.spark_export import export_spark
+
+    path = clean[0] / "graph" / "graph.json"
+    doc = json.loads(path.read_text())
+    g = nx.node_link_graph(doc, edges="edges")
+    back = SceneGraph.read(path)
+    assert g.number_of_nodes() == back.g.number_of_nodes() and g.number_of_edges() == back.g.number_of_edges()
+    back.write(tmp_path / "again.json")
+    assert (tmp_path / "again.json").read_bytes() == path.read_bytes()
+    export_spark(back, tmp_path / "dsg.json")
+    dsg = spark_dsg.DynamicSceneGraph.load(str(tmp_path / "dsg.json"))
+    layers = {name: dsg.get_layer(getattr(spark_dsg.DsgLayers, name)).num_nodes()
+              for name in ("PLACES", "OBJECTS", "ROOMS", "BUILDINGS")}
+    assert layers == {"PLACES": len(back.nodes(Layer.PLACES)), "OBJECTS": len(back.nodes(Layer.OBJECTS)),
+                      "ROOMS": len(back.nodes(Layer.ROOMS)), "BUILDINGS": 1}
+
+
 def test_graph_json_is_the_documented_format(clean):
     root = clean[0]
     doc = json.loads((root / "graph" / "graph.json").read_text())
@@ -67,7 +133,11 @@ def test_graph_json_is_the_documented_format(clean):
         assert (root / "graph" / n["pointcloud"]).exists()
     for a, b, d in g.g.edges(data=True):
         assert abs(g.g.nodes[a]["layer"] - g.g.nodes[b]["layer"]) <= 1 and d["kind"]
-    assert {d["kind"] for _, _, d in g.g.edges(data=True)} >= {"adjacent", "on"}
+    assert {d["kind"] for _, _, d in g.g.edges(data=True)} >= {"adjacent", "on", "parent"}
+    for n in g.nodes(Layer.ROOMS):
+        assert {"label", "votes", "description", "polygon", "floor", "area"} <= set(n)
+    assert all(p["room"] is None or p["room"].startswith("R") for p in places)
+    assert len(g.nodes(Layer.FLOORS)) == 2 and len(g.nodes(Layer.BUILDING)) == 1
 
 
 def test_frames_fed_one_by_one_give_the_same_graph(clean, tmp_path):

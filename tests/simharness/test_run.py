@@ -1,0 +1,129 @@
+"""`simharness run`, `check` and `export` on a small seeded apartment (one floor, six rooms, 160x120)."""
+
+import json
+import re
+
+import pytest
+
+from sg_pipeline.build import BuildConfig, build
+from sg_pipeline.graph import Layer, SceneGraph
+from sg_pipeline.rooms import RoomsConfig
+from simharness.cli import main
+from simharness.scoring import score
+
+ARGS = ["--seed", "3", "--preset", "small", "--size", "160x120", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    assert main(["run", *ARGS, "--out", str(out)]) == 0
+    return out
+
+
+def test_run_writes_every_output(small_run):
+    out = small_run
+    for rel in ("scene/scene.json", "scene/scene.glb", "scene/map.png", "dataset/poses.txt", "graph/graph.json",
+                "metrics.json", "report.md", "rooms.png", "confusion.png", "run.json"):
+        assert (out / rel).exists(), rel
+    assert (out / "rooms.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    report = (out / "report.md").read_text()
+    for heading in ("## Metrics", "## Rooms: ground truth and predicted", "## Confusion matrix of room labels",
+                    "## Time per stage"):
+        assert heading in report
+    for stage in ("generate", "render", "build", "score"):
+        assert re.search(rf"^\| {stage} \| \d+\.\d \|$", report, re.M), stage
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert f"| rooms: segmentation precision (Hydra) | {metrics['rooms']['precision']:.3f} |" in report
+    state = json.loads((out / "run.json").read_text())
+    assert state["schema"] == "simharness.run/1" and list(state["stages"]) == ["generate", "render", "build", "score",
+                                                                                "report"]
+
+
+def test_small_apartment_scores(small_run):
+    m = json.loads((small_run / "metrics.json").read_text())
+    r, f = m["rooms"], m["floors"]
+    assert r["predicted"] == r["ground_truth"] == 6
+    assert r["precision"] >= 0.9 and r["recall"] >= 0.9, r
+    assert r["object_parent_accuracy"] >= 0.95
+    assert f["accuracy"] == 1.0 and f["room_floor_accuracy"] == 1.0
+
+
+def test_polling_beats_direct_with_the_prior_mock_in_the_same_run(small_run):
+    r = json.loads((small_run / "metrics.json").read_text())["rooms"]
+    assert r["label_accuracy"] is not None and r["direct_label_accuracy"] is not None
+    assert r["label_accuracy"] > r["direct_label_accuracy"], r
+    # Polling buys its accuracy with coverage.
+    assert r["label_coverage"] < r["direct_label_coverage"]
+    g = SceneGraph.read(small_run / "graph" / "graph.json")
+    assert all(n["votes"] for n in g.nodes(Layer.ROOMS))
+
+
+def test_resume_skips_the_finished_stages(small_run, capsys):
+    before = (small_run / "metrics.json").read_bytes()
+    assert main(["run", *ARGS, "--out", str(small_run), "--resume"]) == 0
+    out = capsys.readouterr().out
+    for stage in ("generate", "render", "build", "score"):
+        assert f"{stage}: done before with the same settings, skipped" in out
+    assert (small_run / "metrics.json").read_bytes() == before
+    assert "(from an earlier run)" in (small_run / "report.md").read_text()
+
+
+def test_check_passes_on_the_baseline_and_fails_on_a_degraded_pipeline(small_run, tmp_path, capsys):
+    from scenes import read_scene
+
+    baseline = small_run / "metrics.json"
+    assert main(["check", str(baseline), "--baseline", str(baseline)]) == 0
+    assert "ok:" in capsys.readouterr().out
+    from simharness.mocks import PriorConfig, PriorLLM
+
+    # Degraded: no saddle counts as a door, so the floor becomes one room (same LLM as the run).
+    build(small_run / "dataset", tmp_path / "g", BuildConfig(rooms=RoomsConfig(max_door_clearance=0.0)),
+          PriorLLM(PriorConfig()))
+    metrics = score(read_scene(small_run / "scene"), tmp_path / "g" / "graph.json", small_run / "dataset")
+    (tmp_path / "metrics.json").write_text(json.dumps(metrics))
+    assert main(["check", str(tmp_path / "metrics.json"), "--baseline", str(baseline),
+                 "--out", str(tmp_path / "check.json")]) == 1
+    out = capsys.readouterr().out
+    assert "rooms.precision" in out and "rooms.count_error" in out and "FAILED" in out
+    doc = json.loads((tmp_path / "check.json").read_text())
+    assert doc["ok"] is False and {"rooms.precision", "rooms.count_error"} <= set(doc["regressed"])
+    # Wide tolerances let every change of value pass, but a metric that went missing still fails
+    # (here the merged room got no label, so label accuracy has no value).
+    wide = ["--tolerance", "1", "--tolerance", "rooms.count_error=10"]
+    assert main(["check", str(tmp_path / "metrics.json"), "--baseline", str(baseline), *wide]) == 1
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    missing = {k for k in ("rooms.label_accuracy", "rooms.direct_label_accuracy") if k in last}
+    assert missing and "rooms.precision" not in last
+    base = json.loads(baseline.read_text())
+    for key in missing:
+        metrics["rooms"][key.split(".")[1]] = base["rooms"][key.split(".")[1]]
+    (tmp_path / "metrics.json").write_text(json.dumps(metrics))
+    assert main(["check", str(tmp_path / "metrics.json"), "--baseline", str(baseline), *wide]) == 0
+
+
+def test_check_and_export_errors_name_the_file(tmp_path, capsys):
+    assert main(["check", str(tmp_path / "nope.json"), "--baseline", str(tmp_path / "b.json")]) == 2
+    assert "nope.json" in capsys.readouterr().err
+    (tmp_path / "bad.json").write_text("{}")
+    assert main(["export", str(tmp_path / "bad.json"), "--spark", str(tmp_path / "x.json")]) == 2
+    assert "graph.schema" in capsys.readouterr().err
+
+
+def test_export_command_writes_a_spark_dsg_file(small_run, tmp_path, capsys):
+    import spark_dsg
+
+    assert main(["export", str(small_run / "graph" / "graph.json"), "--spark", str(tmp_path / "dsg.json")]) == 0
+    assert "rooms" in capsys.readouterr().out
+    dsg = spark_dsg.DynamicSceneGraph.load(str(tmp_path / "dsg.json"))
+    assert dsg.get_layer(spark_dsg.DsgLayers.ROOMS).num_nodes() == 6
+
+
+def test_run_with_simulated_detections_uses_the_detector(tmp_path):
+    out = tmp_path / "det"
+    assert main(["run", "--seed", "2", "--preset", "tiny", "--size", "96x72", "--fps", "0.5", "--noise", "yolov8-like",
+                 "--llm", "none", "--quiet", "--out", str(out)]) == 0
+    g = SceneGraph.read(out / "graph" / "graph.json")
+    assert g.g.graph["config"]["segmenter"] == "detector"
+    assert g.nodes(Layer.ROOMS) and all(n["label"] is None for n in g.nodes(Layer.ROOMS))
+    assert json.loads((out / "run.json").read_text())["config"]["llm"] is None
