@@ -30,8 +30,9 @@ find_python() {
   return 1
 }
 
-# Off-screen rendering: EGL with Mesa's llvmpipe (CPU) or a GPU driver, and OSMesa as the fallback.
-apt_install libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libosmesa6
+# Off-screen rendering: EGL with Mesa's llvmpipe (CPU) or a GPU driver, and OSMesa as the fallback;
+# Open3D (TSDF fusion) loads libusb at import.
+apt_install libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libosmesa6 libusb-1.0-0
 
 PY=$(find_python || true)
 if [ -z "$PY" ]; then

@@ -13,6 +13,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import tempfile
 import time
 from collections import defaultdict
 from collections.abc import Callable
@@ -198,9 +199,11 @@ class Pipeline:
         graph.g.graph.update(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
                              frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
                              rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
-                                    "thresholds": [f.threshold for f in seg.floors]},
-                             seconds={k: round(v, 4) for k, v in sorted(self.seconds.items())}, **meta)
+                                    "thresholds": [f.threshold for f in seg.floors]}, **meta)
         graph.write(out / "graph.json")
+        # Timings beside the graph, not in it: the same frames give the same graph.json bytes.
+        _write_json(out / "timing.json", {"frames": self.frames,
+                                          "seconds": {k: round(v, 4) for k, v in sorted(self.seconds.items())}})
         return graph
 
     def _object_voxels(self) -> np.ndarray:
@@ -224,7 +227,8 @@ def _timed(seconds: dict[str, float], stage: str):
 def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig = BuildConfig(),
           llm: LLM | None = None, *, room_llm: RoomLLM | None = None,
           progress: Callable[[str, int], Callable[[int], None]] | None = None, class_names=None) -> BuildResult:
-    """Build the scene graph of `dataset_root` into `out_dir` (graph.json, mesh.ply, objects/)."""
+    """Build the scene graph of `dataset_root` into `out_dir` (graph.json, mesh.ply, objects/,
+    timing.json)."""
     if config.frame_stride < 1:
         raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
     reader = DatasetReader(dataset_root)
@@ -290,6 +294,14 @@ def _crops(reader: DatasetReader) -> Callable[[ObjectNode], list[bytes]]:
         return out
 
     return crops
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+    os.replace(tmp, path)
 
 
 def _plain_config(config: BuildConfig) -> dict:

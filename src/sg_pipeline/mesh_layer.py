@@ -394,6 +394,7 @@ class SemanticTSDF:
             vertices = m.vertex.positions.numpy().astype(np.float64)
             faces = m.triangle.indices.numpy().astype(np.int64).reshape(-1, 3)
             colors = np.clip(np.rint(m.vertex.colors.numpy() * 255), 0, 255).astype(np.uint8).reshape(-1, 3)
+        vertices, faces, colors = _canonical(vertices, faces, colors)
         labels, conf = self._vertex_labels(vertices)
         return LabelledMesh(vertices, faces, colors, labels, conf)
 
@@ -444,6 +445,23 @@ _PLY_VERTEX = np.dtype([("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("red", "u1"),
 _PLY_TYPES = {"double": "<f8", "float": "<f4", "float64": "<f8", "float32": "<f4", "uchar": "u1", "uint8": "u1",
               "char": "i1", "int8": "i1", "ushort": "<u2", "uint16": "<u2", "short": "<i2", "int16": "<i2",
               "uint": "<u4", "uint32": "<u4", "int": "<i4", "int32": "<i4"}
+
+
+def _canonical(vertices: np.ndarray, faces: np.ndarray, colors: np.ndarray):
+    """The mesh with vertices sorted by position and faces by their vertices: Open3D's parallel
+    marching cubes emits them in a different order each run, and the same frames must give the
+    same bytes (and the same surface samples when scored)."""
+    if not len(vertices):
+        return vertices, faces, colors
+    order = np.lexsort((vertices[:, 2], vertices[:, 1], vertices[:, 0]))
+    inverse = np.empty_like(order)
+    inverse[order] = np.arange(len(order))
+    faces = inverse[faces]
+    # Start each face at its smallest index (a rotation keeps its orientation), then sort them.
+    first = np.argmin(faces, axis=1)
+    faces = np.take_along_axis(faces, (first[:, None] + np.arange(3)) % 3, axis=1)
+    faces = faces[np.lexsort((faces[:, 2], faces[:, 1], faces[:, 0]))]
+    return vertices[order], faces, colors[order]
 
 
 def write_ply(mesh: LabelledMesh, path: str | os.PathLike) -> None:

@@ -399,16 +399,18 @@ def _grow(labels: np.ndarray, allowed: np.ndarray) -> None:
 
 
 def _plateau(levels: np.ndarray, counts: np.ndarray, search: tuple[float, float]) -> float | None:
-    """Lowest threshold of the longest run of equal, non-zero counts within `search` (ties: the
-    run with more components, then the lower one)."""
+    """Lowest threshold of the longest run of equal counts within `search` (ties: the run with more
+    components, then the lower one). Runs of one component count only where no threshold splits
+    the floor: one component is where every filtration starts and ends, not a segmentation."""
     sel = np.flatnonzero((levels >= search[0] - 1e-9) & (levels <= search[1] + 1e-9))
+    floor_count = 2 if (counts[sel] >= 2).any() else 1
     best: tuple[int, int, float] | None = None
     i = 0
     while i < len(sel):
         j = i
         while j + 1 < len(sel) and counts[sel[j + 1]] == counts[sel[i]]:
             j += 1
-        if counts[sel[i]] > 0:
+        if counts[sel[i]] >= floor_count:
             key = (j - i + 1, int(counts[sel[i]]), -float(levels[sel[j]]))
             if best is None or key > best:
                 best = key

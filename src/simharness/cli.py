@@ -371,7 +371,8 @@ def _add_room_source(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="simharness", description="A simulation-in-the-loop test harness for "
                                      "hierarchical 3D scene graph pipelines: generate apartments, render RGB-D "
-                                     "datasets, build and score scene graphs, evaluate LLM room polling.")
+                                     "datasets, build and score scene graphs, run the whole loop and check it "
+                                     "against a baseline, evaluate LLM room polling.")
     parser.add_argument("--version", action="version", version=f"simharness {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 

@@ -4,7 +4,7 @@ Layout of the output folder::
 
     scene/        scene.json, scene.glb, map.png (ground truth)
     dataset/      the RGB-D dataset (DESIGN.md format)
-    graph/        graph.json, mesh.ply, objects/ (the pipeline's scene graph)
+    graph/        graph.json, mesh.ply, objects/ (the pipeline's scene graph), timing.json
     cache/        LLM answers (a rerun asks nothing twice)
     metrics.json  every layer's scores (`simharness.scoring`)
     report.md     metrics, room maps, confusion matrix, time per stage
@@ -222,7 +222,8 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, llm_
         atomic_write(out / "metrics.json", (json.dumps(metrics, indent=1) + "\n").encode())
         finish("score", t0)
     if not build_seconds:
-        build_seconds = json.loads((graph_dir / "graph.json").read_text())["graph"].get("seconds", {})
+        timing = graph_dir / "timing.json"
+        build_seconds = json.loads(timing.read_text()).get("seconds", {}) if timing.exists() else {}
     t0 = time.perf_counter()
     # The report is always rewritten: it shows this run's timings (its own is in run.json).
     write_report(out, scene, graph_dir / "graph.json", metrics, config, dict(seconds), build_seconds, llm_info,

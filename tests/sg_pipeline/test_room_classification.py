@@ -89,3 +89,35 @@ def test_cache_key_changes_with_template_version_and_seed():
             ChatRequest(msgs, template="room_poll@1", seed=1).key("b"), base.key("other backend")}
     assert len(keys) == 4
     assert base.key("b") == ChatRequest(msgs, template="room_poll@1", seed=0).key("b")
+
+
+def test_the_pipelines_room_types_are_the_generators():
+    # sg_pipeline may not import scenes, so it keeps its own copy of the 19 types: they must agree.
+    from scenes.room_types import STANFORD_ROOM_TYPES
+    from sg_pipeline.room_classification import HOME_ROOM_TYPES, TYPICAL_ROOM_TYPES, RoomAnnotationConfig
+
+    assert HOME_ROOM_TYPES == STANFORD_ROOM_TYPES
+    assert set(TYPICAL_ROOM_TYPES) < set(HOME_ROOM_TYPES)
+    with pytest.raises(ValueError, match=r"typical room labels \['attic'\] are not among the labels"):
+        RoomAnnotationConfig(typical=("attic", "kitchen"))
+    with pytest.raises(ValueError, match="method 'vote': must be one of polling, direct"):
+        RoomAnnotationConfig(method="vote")
+
+
+def test_annotate_rooms_labels_by_one_method_and_keeps_the_other():
+    from sg_pipeline.room_classification import RoomAnnotationConfig, annotate_rooms
+
+    script = {"r1": ["bathroom"] * 5, "r2": ["bedroom", "home office"] * 3, "r3": ["kitchen"] * 5}
+    labels = ("bathroom", "bedroom", "home_office", "kitchen")
+    both = annotate_rooms(Scripted(script), ROOMS, RoomAnnotationConfig(labels=labels, typical=tuple(TYPICAL),
+                                                                       polling=PollingConfig(concurrency=1)))
+    assert [a.label for a in both] == ["bathroom", None, None]  # polling: r3's kitchen is no typical label
+    assert [a.direct.label for a in both] == ["bathroom", "bedroom", "kitchen"]
+    assert both[1].polled.description == "description of r2"
+    llm = Scripted(script)
+    direct = annotate_rooms(llm, ROOMS, RoomAnnotationConfig(method="direct", compare=False, labels=labels,
+                                                             typical=tuple(TYPICAL)))
+    assert [a.label for a in direct] == ["bathroom", "bedroom", "kitchen"]
+    assert all(a.polled is None and a.other is None for a in direct)
+    assert len(llm.asked) == 3  # one query per room, no polling rounds
+    assert annotate_rooms(llm, [], RoomAnnotationConfig()) == []

@@ -324,3 +324,15 @@ def test_clearance_is_zero_against_the_grid_edge():
     seg = segment_rooms(grid(states), NO_OBJECTS, [0.0])
     # The cell at x = 0 borders unobserved space (outside the grid): at most one cell of clearance.
     assert seg.floors[0].clearance[0, c(2.6)] <= VS + 1e-9
+
+
+def test_the_plateau_rule_skips_one_component_runs_where_the_floor_splits():
+    from sg_pipeline.rooms import _plateau
+
+    levels = np.round(np.arange(10, 0, -1) * 0.1, 9)  # 1.0 .. 0.1
+    counts = np.array([0, 2, 2, 1, 1, 1, 1, 1, 1, 1])
+    # The longest run is the single component below the doors' saddles; the rooms are the 2-run.
+    assert _plateau(levels, counts, (0.05, 1.0)) == pytest.approx(0.8)
+    # Where nothing ever splits, the single component is all there is.
+    assert _plateau(levels, np.array([0, 0, 1, 1, 1, 1, 1, 1, 1, 1]), (0.05, 1.0)) == pytest.approx(0.1)
+    assert _plateau(levels, np.zeros(10, int), (0.05, 1.0)) is None

@@ -127,3 +127,24 @@ def test_run_with_simulated_detections_uses_the_detector(tmp_path):
     assert g.g.graph["config"]["segmenter"] == "detector"
     assert g.nodes(Layer.ROOMS) and all(n["label"] is None for n in g.nodes(Layer.ROOMS))
     assert json.loads((out / "run.json").read_text())["config"]["llm"] is None
+
+
+def test_the_same_dataset_gives_the_same_graph_bytes(small_run, tmp_path):
+    from sg_pipeline.llm.cache import CachedLLM
+    from simharness.mocks import PriorConfig, PriorLLM
+
+    # The run's own settings and LLM answers: graph.json and mesh.ply come out byte for byte.
+    build(small_run / "dataset", tmp_path / "g", BuildConfig(), CachedLLM(PriorLLM(PriorConfig()), tmp_path / "c"))
+    for name in ("graph.json", "mesh.ply"):
+        assert (tmp_path / "g" / name).read_bytes() == (small_run / "graph" / name).read_bytes(), name
+    assert json.loads((tmp_path / "g" / "timing.json").read_text())["frames"] > 0
+
+
+def test_the_committed_ci_baseline_holds(small_run):
+    from pathlib import Path
+
+    from simharness.check import check, load_metrics
+
+    baseline = Path(__file__).parents[1] / "baselines" / "ci-small-prior.json"
+    result = check(load_metrics(small_run / "metrics.json"), load_metrics(baseline))
+    assert result.ok, result.format_table()
