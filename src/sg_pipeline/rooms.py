@@ -54,6 +54,11 @@ class RoomsConfig:
     object_margin_voxels : int
         Voxels by which object-labelled voxels are grown before they are taken out of structure
         (the surface voxels of an object carry its label, the ones just behind them may not).
+    min_structure_voxels : int
+        Occupied, unclaimed voxels a column needs in the band to be structure: walls fill it, while
+        depth noise leaves stray voxels in free space.
+    min_structure_area : float
+        Square metres below which a connected patch of structure cells is taken for noise and dropped.
     rule : str
         ``persistence`` (each room at its own scale) or ``plateau`` (Hydra: one threshold per floor).
     level_step : float
@@ -75,6 +80,8 @@ class RoomsConfig:
 
     band: tuple[float, float] = (0.1, 1.9)
     object_margin_voxels: int = 1
+    min_structure_voxels: int = 4
+    min_structure_area: float = 0.02
     rule: str = "persistence"
     level_step: float = 0.05
     min_persistence: float = 0.1
@@ -256,7 +263,14 @@ def structure_map(free_space: VoxelGrid, object_voxels: np.ndarray, elevation: f
         claimed = ndimage.binary_dilation(claimed, iterations=m)
     claimed = claimed[:, :, band[0] - z0:band[-1] + 1 - z0]
     occupied = (cols == OCCUPIED) & ~claimed
-    return occupied.any(axis=2), (cols != UNKNOWN).any(axis=2)
+    structure = occupied.sum(axis=2) >= config.min_structure_voxels
+    if config.min_structure_area > 0:
+        # Specks of depth noise in free space are small and alone; walls are long and joined.
+        lab, n = ndimage.label(structure, structure=np.ones((3, 3)))
+        if n:
+            sizes = np.bincount(lab.ravel()) * vs * vs
+            structure &= sizes[lab] >= config.min_structure_area
+    return structure, (cols != UNKNOWN).any(axis=2)
 
 
 def segment_rooms(free_space: VoxelGrid, object_voxels: np.ndarray, floor_heights: Sequence[float],
@@ -419,7 +433,7 @@ def _plateau(levels: np.ndarray, counts: np.ndarray, search: tuple[float, float]
 
 
 def _polygon(mask: np.ndarray, origin: np.ndarray, res: float) -> np.ndarray:
-    """Exterior ring of the largest part of a cell mask, as (k, 2) world metres."""
+    """Exterior ring of the largest part of a cell mask, grown by half a cell, as (k, 2) world metres."""
     boxes = []
     for x in np.flatnonzero(mask.any(axis=1)):
         row = np.r_[False, mask[x], False]
@@ -430,8 +444,10 @@ def _polygon(mask: np.ndarray, origin: np.ndarray, res: float) -> np.ndarray:
         return np.zeros((0, 2))
     shape = shapely.union_all(boxes)
     parts = list(shape.geoms) if hasattr(shape, "geoms") else [shape]
-    poly = shapely.orient_polygons(max(parts, key=lambda p: p.area)) if hasattr(shapely, "orient_polygons") \
-        else shapely.geometry.polygon.orient(max(parts, key=lambda p: p.area))
+    # Out by half a cell: the structure cells around a room hold the wall faces, on average in their
+    # middle, so the room's outline is half a cell beyond its last free cells.
+    poly = shapely.Polygon(max(parts, key=lambda p: p.area).exterior).buffer(0.5, join_style="mitre")
+    poly = shapely.geometry.polygon.orient(poly, 1.0)  # counter-clockwise
     ring = np.asarray(shapely.simplify(poly, 0).exterior.coords)[:-1]
     return np.round(origin + ring * res, 6)
 

@@ -361,6 +361,17 @@ def _add_llm_options(p: argparse.ArgumentParser) -> None:
                            names={"hallucination_rate": "--hallucination-rate", "malformed_rate": "--malformed-rate"})
 
 
+def _add_room_options(p: argparse.ArgumentParser) -> None:
+    from sg_pipeline.room_classification import METHODS
+    from sg_pipeline.rooms import RULES
+
+    p.add_argument("--rooms-rule", default=RULES[0], choices=RULES,
+                   help="room selection of the filtration: persistence (each room at its own scale) or plateau "
+                        "(Hydra: one threshold per floor) (default persistence)")
+    p.add_argument("--room-method", default=METHODS[0], choices=METHODS,
+                   help="which method labels a room; the other is kept beside it (default polling)")
+
+
 def _add_room_source(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-35")
     p.add_argument("--stanford", metavar="DIR", help="a Stanford 3D Scene Graph folder (.npz or .scn files)")
@@ -421,11 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--frame-stride", type=int, default=1, help="use every k-th frame (default 1)")
     b.add_argument("--noisy", action="store_true",
                    help="read the noisy variants (depth_noisy/, rgb_noisy/, poses_noisy.txt) where present")
-    b.add_argument("--rooms-rule", default="persistence", choices=["persistence", "plateau"],
-                   help="room selection of the filtration: persistence (each room at its own scale) or plateau "
-                        "(Hydra: one threshold per floor) (default persistence)")
-    b.add_argument("--room-method", default="polling", choices=["polling", "direct"],
-                   help="which method labels a room; the other is kept beside it (default polling)")
+    _add_room_options(b)
     b.add_argument("--llm", metavar="NAME",
                    help="LLM for object attributes, room labels and floor descriptions: prior, replay:PATH, "
                         "openai:MODEL, URL")
@@ -470,10 +477,7 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--llm", default=defaults.llm, metavar="NAME",
                     help="oracle, prior, replay:PATH, openai:MODEL, an endpoint URL, or none (default prior)")
     rn.add_argument("--segmenter", metavar="NAME", help="override the segmenter (gt, detector, onnx:PATH)")
-    rn.add_argument("--rooms-rule", default="persistence", choices=["persistence", "plateau"],
-                    help="room selection of the filtration (default persistence)")
-    rn.add_argument("--room-method", default="polling", choices=["polling", "direct"],
-                    help="which method labels a room (default polling)")
+    _add_room_options(rn)
     rn.add_argument("--resume", action="store_true", help="skip the stages an earlier run finished with these settings")
     rn.add_argument("--quiet", action="store_true", help="no progress bars")
     _add_llm_options(rn)

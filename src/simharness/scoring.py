@@ -8,11 +8,11 @@ accuracy is the share of mesh points within `surface_tolerance` of the true surf
 the share of the seen true surface (depth back-projected from the dataset) within it of the mesh.
 
 Rooms, Hydra's definition: on a grid of `room_cell` metres over each floor, a ground-truth room is
-the cells inside its polygon (the interior inside the wall faces, less the footprint of stair
-flights); a predicted room is the cells inside its ``polygon`` (or, for graphs without polygons,
+the cells inside its polygon (the interior inside the wall faces); a predicted room is the cells inside its ``polygon`` (or, for graphs without polygons,
 within the clearance of its places). Precision is the mean over predicted rooms of their largest
 overlap with one true room divided by their size; recall the mean over true rooms of their largest
-overlap with one predicted room divided by theirs. Each predicted room stands for the true room it
+overlap with one predicted room divided by theirs. Stair flights and stairwell openings (holes in
+the floor above a flight) belong to neither. Each predicted room stands for the true room it
 overlaps most: labels are right when they equal that room's label, objects when their parent room
 stands for the room they are in. Floors match one to one by elevation within `floor_tolerance`.
 """
@@ -240,12 +240,16 @@ def room_overlap(scene: Scene, graph: SceneGraph, config: ScoreConfig = ScoreCon
         ys = np.arange(ymin - pad, ymax + pad, config.room_cell) + config.room_cell / 2
         X, Y = np.meshgrid(xs, ys, indexing="ij")
         X, Y = X.ravel(), Y.ravel()
-        # Stair flights rising from this floor are structure, not room, on both sides.
+        # Stair flights rising from this floor are structure, and the stairwell opening above one is
+        # a hole in this floor: neither is room, on either side.
         flight = np.zeros(len(X), bool)
         for st in scene.stairs:
             lo, hi = np.asarray(st.aabb[0]), np.asarray(st.aabb[1])
             if lo[2] <= floor.elevation + 0.5 <= hi[2]:
                 flight |= (X >= lo[0]) & (X <= hi[0]) & (Y >= lo[1]) & (Y <= hi[1])
+            if scene.room(st.rooms[1]).floor == floor.id:
+                (ox0, oy0), (ox1, oy1) = st.opening
+                flight |= (X >= ox0) & (X <= ox1) & (Y >= oy0) & (Y <= oy1)
         g_masks = np.array([shapely.contains_xy(shapely.Polygon(gt[i].polygon), X, Y) & ~flight for i in g_idx])
         gt_cells[g_idx] = g_masks.sum(axis=1)
         if not p_idx:

@@ -94,9 +94,11 @@ def test_two_rooms_joined_by_a_door():
         # The polygon lies in the room (and its half of the doorway), counter-clockwise, of the room's area.
         p = r.polygon
         assert p.shape[1] == 2 and len(p) == 8  # a rectangle with a notch for the half doorway
-        assert np.all((p[:, 0] >= min(x0, 4.65) - 1e-9) & (p[:, 0] <= max(x1, 4.65) + 1e-9))
-        assert np.all((p[:, 1] >= y0 - 1e-9) & (p[:, 1] <= y1 + 1e-9))
-        assert shoelace(p) == pytest.approx(r.area)
+        # Its outline is half a cell out from its cells, into the wall faces' cells.
+        assert np.all((p[:, 0] >= min(x0, 4.65) - VS / 2 - 1e-9) & (p[:, 0] <= max(x1, 4.65) + VS / 2 + 1e-9))
+        assert np.all((p[:, 1] >= y0 - VS / 2 - 1e-9) & (p[:, 1] <= y1 + VS / 2 + 1e-9))
+        ring = shapely.Polygon(p)
+        assert shoelace(p) == pytest.approx(r.area + ring.length * VS / 2, rel=0.01)
         assert shapely.contains_xy(shapely.Polygon(p), *r.peak)
         np.testing.assert_allclose(r.position, [(x0 + x1) / 2, (y0 + y1) / 2, 0.0], atol=0.11)
     # The older room never merges; the other dies at the door's saddle, 0.45 m (half its width).
@@ -336,3 +338,19 @@ def test_the_plateau_rule_skips_one_component_runs_where_the_floor_splits():
     # Where nothing ever splits, the single component is all there is.
     assert _plateau(levels, np.array([0, 0, 1, 1, 1, 1, 1, 1, 1, 1]), (0.05, 1.0)) == pytest.approx(0.1)
     assert _plateau(levels, np.zeros(10, int), (0.05, 1.0)) is None
+
+
+def test_stray_voxels_of_depth_noise_are_not_structure():
+    states = two_rooms()
+    # Specks in room A, as depth noise leaves them: single voxels and tiny clumps at robot height.
+    for x, y in ((1.5, 1.5), (2.6, 3.3), (3.4, 1.2), (1.2, 3.8), (2.0, 2.6), (3.8, 2.6), (2.6, 1.0)):
+        states[c(x):c(x) + 2, c(y):c(y) + 2, c(0.5):c(0.6)] = OCCUPIED
+    clean = segment_rooms(grid(two_rooms()), NO_OBJECTS, [0.0])
+    noisy = segment_rooms(grid(states), NO_OBJECTS, [0.0])
+    assert len(clean.rooms) == len(noisy.rooms) == 2
+    assert [r.area for r in noisy.rooms] == pytest.approx([r.area for r in clean.rooms], abs=0.05)
+    # Taken for structure, the specks carve room A into pieces.
+    raw = segment_rooms(grid(states), NO_OBJECTS, [0.0], RoomsConfig(min_structure_voxels=1, min_structure_area=0.0))
+    assert len(raw.rooms) > 2
+    st, _ = structure_map(grid(states), NO_OBJECTS, 0.0, RoomsConfig(min_structure_voxels=1, min_structure_area=0.0))
+    assert st[c(1.5), c(1.5)] and not structure_map(grid(states), NO_OBJECTS, 0.0)[0][c(1.5), c(1.5)]
