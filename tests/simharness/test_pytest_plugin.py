@@ -172,10 +172,15 @@ def test_unknown_marker_setting_is_an_error_naming_it(pytester, sim_cache):
         @pytest.mark.simharness(seed=2)
         def test_fine(sim_config):
             assert sim_config.seed == 2
+
+        @pytest.mark.simharness(2)
+        def test_positional(sim_config):
+            pass
     """)
     result = run(pytester, sim_cache)
-    result.assert_outcomes(passed=1, errors=1)
-    result.stdout.fnmatch_lines(["*ERROR at setup of test_typo*"])
+    result.assert_outcomes(passed=1, errors=2)
+    result.stdout.fnmatch_lines(["*ERROR at setup of test_typo*", "*ERROR at setup of test_positional*"])
+    result.stdout.re_match_lines([r".*takes keyword settings only \(seed=\.\.\., preset=\.\.\.\), not \(2,\)"])
     # (a regex: fnmatch would read ['sead'] as a character class)
     result.stdout.re_match_lines([r".*@pytest\.mark\.simharness: unknown settings \['sead'\]; known: .*'seed'"])
 

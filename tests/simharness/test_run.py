@@ -148,3 +148,15 @@ def test_the_committed_ci_baseline_holds(small_run):
     baseline = Path(__file__).parents[1] / "baselines" / "ci-small-prior.json"
     result = check(load_metrics(small_run / "metrics.json"), load_metrics(baseline))
     assert result.ok, result.format_table()
+
+
+def test_run_with_the_oracle_labels_every_labeled_room_right(tmp_path):
+    from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES
+
+    out = tmp_path / "oracle"
+    assert main(["run", "--seed", "2", "--preset", "tiny", "--size", "96x72", "--fps", "0.5", "--llm", "oracle",
+                 "--quiet", "--out", str(out)]) == 0
+    r = json.loads((out / "metrics.json").read_text())["rooms"]
+    assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0, r
+    typical = [x for x in r["per_room"] if x["label"] is not None]
+    assert len(typical) == r["labeled_rooms"] and all(x["label"] in TYPICAL_ROOM_TYPES for x in typical)
