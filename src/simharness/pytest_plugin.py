@@ -24,6 +24,7 @@ import hashlib
 import json
 import os
 import shutil
+import tempfile
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
@@ -103,11 +104,22 @@ class _Store:
         from simharness.robot import RobotConfig
 
         out = self.root / f"seed{c.seed}-{c.preset}-{c.key()}"
-        # render.json is written last: a folder without it is an interrupted render.
-        if not (out / "render.json").exists():
-            shutil.rmtree(out, ignore_errors=True)
-            render_dataset(self.scene(c), out, camera(c.camera, tuple(c.size)),
+        if (out / "render.json").exists():
+            return out
+        # Rendered into a folder of its own, then renamed into place: an interrupted render leaves
+        # no half dataset, and workers (pytest-xdist) sharing the cache never see one.
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=self.root))
+        try:
+            render_dataset(self.scene(c), tmp, camera(c.camera, tuple(c.size)),
                            RenderConfig(renderer=c.renderer, noise=c.noise, seed=c.seed, robot=RobotConfig(fps=c.fps)))
+            try:
+                os.rename(tmp, out)
+            except OSError:
+                if not (out / "render.json").exists():  # a stale partial folder, not another worker's result
+                    shutil.rmtree(out, ignore_errors=True)
+                    os.rename(tmp, out)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
         return out
 
 
