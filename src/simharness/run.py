@@ -152,10 +152,7 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, llm_
     out.mkdir(parents=True, exist_ok=True)
     keys = _stage_keys(config)
     state_path = out / "run.json"
-    state = _read_state(state_path) if resume else {}
-    done = state.get("stages", {})
-    if not resume:
-        done = {}
+    done = _read_state(state_path).get("stages", {}) if resume else {}
     seconds: dict[str, float] = {}
     skipped = []
 
