@@ -382,14 +382,31 @@ class DatasetReader:
         With `noisy`, depth, rgb and pose come from depth_noisy/, rgb_noisy/ and poses_noisy.txt,
         each where the folder has it (else the clean one).
         """
-        if not 0 <= i < len(self):
-            raise IndexError(f"frame {i}: the dataset has {len(self)} frames (0..{len(self) - 1})")
+        self._check_index(i)
         rgb_dir = "rgb_noisy" if noisy and self.has("rgb_noisy") else "rgb"
         depth_dir = "depth_noisy" if noisy and self.has("depth_noisy") else "depth"
         T = (self.noisy_poses() if noisy and self.has("poses_noisy.txt") else self.poses)[i].copy()
-        labels = {k: self._image(f"{k}/{i:06d}.png", k) if self.has(k) else None for k in _LABEL_KINDS}
         return Frame(i, float(self.timestamps[i]), self._image(f"{rgb_dir}/{i:06d}.png", "rgb"),
-                     self.depth(i, folder=depth_dir), labels["semantic"], labels["instance"], T, self.intrinsics.K)
+                     self.depth(i, folder=depth_dir), self.label(i, "semantic"), self.label(i, "instance"), T,
+                     self.intrinsics.K)
+
+    # One image of a frame: a PNG decode is most of a frame's cost, and scoring or cropping needs one kind.
+    def rgb(self, i: int, *, noisy: bool = False) -> np.ndarray:
+        """(H, W, 3) uint8 colour of frame `i` (from rgb_noisy/ with `noisy`, where the folder has it)."""
+        self._check_index(i)
+        folder = "rgb_noisy" if noisy and self.has("rgb_noisy") else "rgb"
+        return self._image(f"{folder}/{i:06d}.png", "rgb")
+
+    def label(self, i: int, kind: str) -> np.ndarray | None:
+        """(H, W) uint16 `kind` ("semantic" or "instance") of frame `i`; None where the folder has none."""
+        if kind not in _LABEL_KINDS:
+            raise DatasetError(f"label kind {kind!r}: expected one of {', '.join(_LABEL_KINDS)}")
+        self._check_index(i)
+        return self._image(f"{kind}/{i:06d}.png", kind) if self.has(kind) else None
+
+    def _check_index(self, i: int) -> None:
+        if not 0 <= i < len(self):
+            raise IndexError(f"frame {i}: the dataset has {len(self)} frames (0..{len(self) - 1})")
 
     def depth(self, i: int, *, folder: str = "depth") -> np.ndarray:
         """(H, W) float32 metres of frame `i` from `folder` (depth or depth_noisy); 0 = invalid."""

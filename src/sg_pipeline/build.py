@@ -246,7 +246,7 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
         pipe.add(frame)
         if tick:
             tick(1)
-    graph = pipe.finish(out_dir, llm, _crops(reader), room_llm=room_llm, progress=progress,
+    graph = pipe.finish(out_dir, llm, _crops(reader, config.noisy), room_llm=room_llm, progress=progress,
                         dataset=str(dataset_root))
     return BuildResult(Path(out_dir) / "graph.json", len(frames), len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
@@ -282,12 +282,13 @@ def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGrap
     return g
 
 
-def _crops(reader: DatasetReader) -> Callable[[ObjectNode], list[bytes]]:
+def _crops(reader: DatasetReader, noisy: bool) -> Callable[[ObjectNode], list[bytes]]:
+    # The LLM sees the colour the pipeline saw: noisy where the build reads noisy frames.
     def crops(node: ObjectNode) -> list[bytes]:
         out = []
         for v in node.best_views:
             x0, y0, x1, y1 = v.box
-            rgb = reader.frame(v.frame).rgb[y0:y1, x0:x1]
+            rgb = reader.rgb(v.frame, noisy=noisy)[y0:y1, x0:x1]
             buf = io.BytesIO()
             Image.fromarray(rgb).save(buf, format="PNG")
             out.append(buf.getvalue())

@@ -181,6 +181,9 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, llm_
         scene = generate(spec)
         write_scene(scene, scene_dir)
         write_map(scene, scene_dir / "map.png")
+        # Go on with the scene as written (float32 meshes in scene.glb): render and score see the same
+        # truth as `simharness score --gt scene.json` and a resumed run, so their metrics are the same.
+        scene = read_scene(scene_dir)
         finish("generate", t0)
         say(f"generate: {len(scene.floors)} floors, {len(scene.rooms)} rooms, {len(scene.objects)} objects "
             f"({seconds['generate']:.1f} s)")

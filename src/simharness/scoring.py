@@ -71,7 +71,7 @@ def seen_objects(dataset, config: ScoreConfig) -> set[int]:
     """Instance ids visible in at least `min_frames` frames with `min_pixels` pixels."""
     frames: Counter[int] = Counter()
     for i in range(len(dataset)):
-        inst = dataset.frame(i).instance
+        inst = dataset.label(i, "instance")
         ids, counts = np.unique(inst, return_counts=True)
         frames.update(int(k) for k, n in zip(ids, counts) if k > 0 and n >= config.min_pixels)
     return {k for k, n in frames.items() if n >= config.min_frames}
@@ -136,7 +136,7 @@ def _cloud_accuracy(scene, gt, nodes, pairs, graph_dir: Path, config: ScoreConfi
         if len(pts) == 0:
             continue
         surface = _sample(scene.world_mesh(gt[c].id), config.samples_per_m2 * 4)
-        errors.append(float(cKDTree(surface).query(pts)[0].mean()))
+        errors.append(float(_tree(surface).query(pts, workers=-1)[0].mean()))
     return float(np.mean(errors)) if errors else None
 
 
@@ -148,11 +148,11 @@ def score_mesh(scene: Scene, graph: SceneGraph, graph_dir: Path, dataset, config
     truth = [scene.world_mesh(o.id) for o in scene.objects] + list(scene.structure_meshes.values())
     true_pts = _sample(trimesh.util.concatenate(truth), config.samples_per_m2)
     pred_pts = _sample(mesh, config.samples_per_m2) if len(mesh.faces) else np.asarray(mesh.vertices)
-    acc = float(np.mean(cKDTree(true_pts).query(np.asarray(mesh.vertices))[0] <= config.surface_tolerance))
+    acc = _within(true_pts, np.asarray(mesh.vertices), config.surface_tolerance)
     out = {"vertices": int(len(mesh.vertices)), "accuracy": acc, "completeness": None}
     if dataset is not None:
         seen = _seen_surface(dataset)
-        out["completeness"] = float(np.mean(cKDTree(pred_pts).query(seen)[0] <= config.surface_tolerance))
+        out["completeness"] = _within(pred_pts, seen, config.surface_tolerance)
     return out
 
 
@@ -390,16 +390,30 @@ def _seen_surface(dataset, max_points: int = 400_000) -> np.ndarray:
     chunks = []
     step = max(1, len(dataset) // 60)
     for i in range(0, len(dataset), step):
-        f = dataset.frame(i)
-        v, u = np.nonzero(f.depth[::4, ::4] > 0)
-        z = f.depth[::4, ::4][v, u]
+        depth, T = dataset.depth(i)[::4, ::4], dataset.poses[i]
+        v, u = np.nonzero(depth > 0)
+        z = depth[v, u]
         u, v = u * 4, v * 4
         p = np.stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z], -1)
-        chunks.append(p @ f.T_world_camera[:3, :3].T + f.T_world_camera[:3, 3])
+        chunks.append(p @ T[:3, :3].T + T[:3, 3])
     pts = np.concatenate(chunks) if chunks else np.zeros((0, 3))
     if len(pts) > max_points:
         pts = pts[np.random.default_rng(0).choice(len(pts), max_points, replace=False)]
     return pts
+
+
+def _tree(points: np.ndarray) -> cKDTree:
+    # Unbalanced, uncompacted trees build about three times faster on millions of surface samples;
+    # queries are exact either way, so the metrics do not move.
+    return cKDTree(points, balanced_tree=False, compact_nodes=False)
+
+
+def _within(surface: np.ndarray, points: np.ndarray, tolerance: float) -> float:
+    """Fraction of `points` within `tolerance` of the nearest of `surface`'s points."""
+    # The bound only prunes the search (farther neighbours come back as inf), so the answer is the
+    # unbounded one; the tiny margin keeps a distance of exactly `tolerance` inside.
+    d = _tree(surface).query(points, distance_upper_bound=tolerance * (1 + 1e-9), workers=-1)[0]
+    return float(np.mean(d <= tolerance))
 
 
 def _read_points(path: Path) -> np.ndarray:

@@ -82,6 +82,12 @@ def test_round_trip(tmp_path):
         assert np.array_equal(g.instance, f.instance) and g.instance.dtype == np.uint16
         assert np.abs(g.T_world_camera - f.T_world_camera).max() < 1e-6
         assert np.array_equal(g.K, CAM.K)
+    # One image at a time, as scoring and the LLM's crops read them.
+    assert np.array_equal(ds.rgb(2), frames[2].rgb) and np.array_equal(ds.rgb(2, noisy=True), 255 - frames[2].rgb)
+    assert np.array_equal(ds.label(2, "instance"), frames[2].instance)
+    assert np.array_equal(ds.label(2, "semantic"), frames[2].semantic)
+    with pytest.raises(DatasetError, match="label kind 'depth': expected one of semantic, instance"):
+        ds.label(0, "depth")
     noisy = ds.frame(1, noisy=True)
     assert np.array_equal(noisy.rgb, 255 - frames[1].rgb)
     assert np.abs(noisy.depth - (frames[1].depth + 0.01)).max() <= 0.0005 + 1e-6
@@ -102,12 +108,14 @@ def test_real_robot_data_without_labels(tmp_path):
     assert not (tmp_path / "robot" / "semantic").exists()
     ds = DatasetReader(tmp_path / "robot")
     assert ds.frame(0).semantic is None and ds.frame(0).instance is None and not ds.has("semantic")
+    assert ds.label(0, "instance") is None and ds.rgb(0, noisy=True).shape == (CAM.height, CAM.width, 3)
     with pytest.raises(DatasetError, match="missing poses_noisy.txt"):
         ds.noisy_poses()
     with pytest.raises(DatasetError, match="missing detections file detections/000000.json"):
         ds.detections(0)
-    with pytest.raises(IndexError, match=r"frame 3: the dataset has 3 frames \(0..2\)"):
-        ds.frame(3)
+    for read in (ds.frame, ds.rgb, lambda i: ds.label(i, "instance")):
+        with pytest.raises(IndexError, match=r"frame 3: the dataset has 3 frames \(0..2\)"):
+            read(3)
 
 
 def test_output_bytes_are_identical_and_resume_rewrites_them(tmp_path):

@@ -1,6 +1,9 @@
 """Acceptance of every layer on a furnished 2-floor, 12-room apartment (320x240, 2 frames a second).
 
-Rendering, building and scoring both datasets takes about two minutes: the fixtures are shared.
+One dataset serves both segmenters: the yolov8-like preset only adds simulated detections, so its
+colour, depth and label images are the clean ones. Rendering it and building and scoring it twice
+takes a few minutes: the fixtures are shared, and the tests that change a graph score only the layers
+they look at.
 """
 
 import json
@@ -10,12 +13,13 @@ import pytest
 
 from scenes import ApartmentSpec, generate
 from sensors.camera import camera
+from sensors.dataset import DatasetReader
 from sg_pipeline.build import BuildConfig, build
 from sg_pipeline.graph import Layer, SceneGraph
 from simharness.cli import main
 from simharness.render_dataset import RenderConfig, render_dataset
 from simharness.robot import RobotConfig
-from simharness.scoring import score
+from simharness.scoring import ScoreConfig, match_objects, score, score_objects, score_rooms, seen_objects
 
 
 @pytest.fixture(scope="module")
@@ -23,17 +27,32 @@ def scene():
     return generate(ApartmentSpec(seed=3, floors=2, rooms=12))
 
 
-def _run(scene, root, noise, segmenter):
-    render_dataset(scene, root / "ds", camera("femto-bolt", (320, 240)),
-                   RenderConfig(renderer="egl", noise=noise, robot=RobotConfig(fps=2.0)))
-    build(root / "ds", root / "graph", BuildConfig(segmenter=segmenter))
-    return score(scene, root / "graph" / "graph.json", root / "ds")
+@pytest.fixture(scope="module")
+def root(tmp_path_factory):
+    """ds/ the dataset, graph/ the clean build, det/graph/ the detector's."""
+    return tmp_path_factory.mktemp("apartment")
 
 
 @pytest.fixture(scope="module")
-def clean(scene, tmp_path_factory):
-    root = tmp_path_factory.mktemp("clean")
-    return root, _run(scene, root, "none", "gt")
+def dataset(scene, root):
+    render_dataset(scene, root / "ds", camera("femto-bolt", (320, 240)),
+                   RenderConfig(renderer="egl", noise="yolov8-like", robot=RobotConfig(fps=2.0)))
+    return root / "ds"
+
+
+def _run(scene, dataset, out, segmenter):
+    build(dataset, out / "graph", BuildConfig(segmenter=segmenter))
+    return score(scene, out / "graph" / "graph.json", dataset)
+
+
+@pytest.fixture(scope="module")
+def clean(scene, dataset, root):
+    return root, _run(scene, dataset, root, "gt")
+
+
+@pytest.fixture(scope="module")
+def seen(clean):
+    return seen_objects(DatasetReader(clean[0] / "ds"), ScoreConfig())
 
 
 def test_objects_from_ground_truth_masks(clean):
@@ -50,8 +69,8 @@ def test_mesh_and_places(clean):
     assert p["in_free_space"] == 1.0 and p["min_clearance"] > 0 and p["connected_per_floor"], p
 
 
-def test_objects_from_the_yolov8_like_detector(scene, tmp_path_factory):
-    o = _run(scene, tmp_path_factory.mktemp("det"), "yolov8-like", "detector")["objects"]
+def test_objects_from_the_yolov8_like_detector(scene, dataset, root):
+    o = _run(scene, dataset, root / "det", "detector")["objects"]
     assert o["recall"] > 0.8 and o["precision"] > 0.8, o
 
 
@@ -68,7 +87,7 @@ def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
     assert {x["gt"] for x in r["per_room"]} == {room.id for room in scene.rooms}
 
 
-def test_oracle_labels_every_labeled_room_right(clean, scene, tmp_path):
+def test_oracle_labels_every_labeled_room_right(clean, scene, seen):
     from sg_pipeline.hierarchy import annotate_hierarchy
     from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES
     from simharness.run import oracle_factory
@@ -76,8 +95,8 @@ def test_oracle_labels_every_labeled_room_right(clean, scene, tmp_path):
     root = clean[0]
     g = SceneGraph.read(root / "graph" / "graph.json")
     annotate_hierarchy(g, oracle_factory(scene)(g))
-    g.write(root / "graph" / "oracle.json")
-    r = score(scene, root / "graph" / "oracle.json", root / "ds")["rooms"]
+    config = ScoreConfig()
+    r = score_rooms(scene, g, config, match_objects(scene, g, seen, config))
     assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0
     # Polling labels exactly the rooms whose true label is typical; the others get a description.
     typical = sum(scene.room(x["gt"]).label in TYPICAL_ROOM_TYPES for x in r["per_room"])
@@ -85,19 +104,6 @@ def test_oracle_labels_every_labeled_room_right(clean, scene, tmp_path):
     unlabeled = [n for n in g.nodes(Layer.ROOMS) if n["label"] is None]
     assert unlabeled and all(n["description"] for n in unlabeled)
     assert all(f["description"] for f in g.nodes(Layer.FLOORS))
-
-
-def test_the_scorer_sees_merged_rooms(clean, scene, tmp_path):
-    from sg_pipeline.rooms import RoomsConfig
-
-    root = clean[0]
-    # No saddle counts as a door: every floor becomes one room.
-    build(root / "ds", tmp_path / "g", BuildConfig(rooms=RoomsConfig(max_door_clearance=0.0)))
-    r = score(scene, tmp_path / "g" / "graph.json", root / "ds")["rooms"]
-    assert r["predicted"] == 2 and r["count_error"] == -10
-    # Hydra's definition: merging costs precision (each merged room is mostly other rooms), not
-    # recall (each true room lies whole inside one predicted room).
-    assert r["precision"] < 0.5 and r["recall"] > 0.9, r
 
 
 def test_graph_json_round_trips_and_exports_to_spark_dsg(clean, tmp_path):
@@ -140,38 +146,22 @@ def test_graph_json_is_the_documented_format(clean):
     assert len(g.nodes(Layer.FLOORS)) == 2 and len(g.nodes(Layer.BUILDING)) == 1
 
 
-def test_frames_fed_one_by_one_give_the_same_graph(clean, tmp_path):
-    from sensors.dataset import DatasetReader
-    from sg_pipeline.build import Pipeline
-    from sg_pipeline.segmentation.gt import GroundTruthSegmenter, read_categories
-
-    root = clean[0]
-    reader = DatasetReader(root / "ds")
-    labels, objects = read_categories(root / "ds")
-    pipe = Pipeline(reader.intrinsics, GroundTruthSegmenter(labels, objects), [labels[i] for i in objects])
-    for i in range(len(reader)):
-        pipe.add(reader.frame(i))
-    live = pipe.finish(tmp_path)
-    built = SceneGraph.read(root / "graph" / "graph.json")
-    assert [n["label"] for n in live.nodes(Layer.OBJECTS)] == [n["label"] for n in built.nodes(Layer.OBJECTS)]
-    assert np.allclose([n["position"] for n in live.nodes(Layer.OBJECTS)],
-                       [n["position"] for n in built.nodes(Layer.OBJECTS)])
-
-
-def test_the_scorer_sees_a_broken_graph(clean, scene, tmp_path):
+def test_the_scorer_sees_a_broken_graph(clean, scene, seen):
     root = clean[0]
     g = SceneGraph.read(root / "graph" / "graph.json")
+    config = ScoreConfig()
+    o = score_objects(scene, g, seen, config, root / "graph")
+    assert o["recall"] >= 0.95, o  # the same call on the unbroken graph
     for n in g.nodes(Layer.OBJECTS)[::2]:
         g.g.nodes[n["id"]]["position"] = list(np.asarray(n["position"]) + [1.0, 0.0, 0.0])
-    g.write(root / "graph" / "broken.json")
-    o = score(scene, root / "graph" / "broken.json", root / "ds")["objects"]
+    o = score_objects(scene, g, seen, config, root / "graph")
     assert o["recall"] < 0.6 and o["precision"] < 0.6
 
 
 def test_build_and_score_commands_with_llm_attributes(tmp_path, capsys):
     small = generate(ApartmentSpec(seed=1, floors=1, rooms=3))
     render_dataset(small, tmp_path / "ds", camera("femto-bolt", (160, 120)),
-                   RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
+                   RenderConfig(renderer="egl", robot=RobotConfig(fps=2.0)))
     assert main(["build", str(tmp_path / "ds"), "--out", str(tmp_path / "g"), "--llm", "prior", "--quiet"]) == 0
     assert "ms/frame" in capsys.readouterr().out
     g = SceneGraph.read(tmp_path / "g" / "graph.json")

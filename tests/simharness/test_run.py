@@ -3,6 +3,7 @@
 import json
 import re
 
+import numpy as np
 import pytest
 
 from sg_pipeline.build import BuildConfig, build
@@ -59,6 +60,14 @@ def test_polling_beats_direct_with_the_prior_mock_in_the_same_run(small_run):
     assert all(n["votes"] for n in g.nodes(Layer.ROOMS))
 
 
+def test_score_command_gives_the_runs_metrics(small_run, tmp_path):
+    # The run scores the scene as written, so `score` on its files reproduces metrics.json exactly.
+    assert main(["score", "--gt", str(small_run / "scene" / "scene.json"), "--pred",
+                 str(small_run / "graph" / "graph.json"), "--dataset", str(small_run / "dataset"),
+                 "--out", str(tmp_path / "m.json")]) == 0
+    assert json.loads((tmp_path / "m.json").read_text()) == json.loads((small_run / "metrics.json").read_text())
+
+
 def test_resume_skips_the_finished_stages(small_run, capsys):
     before = (small_run / "metrics.json").read_bytes()
     assert main(["run", *ARGS, "--out", str(small_run), "--resume"]) == 0
@@ -81,6 +90,11 @@ def test_check_passes_on_the_baseline_and_fails_on_a_degraded_pipeline(small_run
     build(small_run / "dataset", tmp_path / "g", BuildConfig(rooms=RoomsConfig(max_door_clearance=0.0)),
           PriorLLM(PriorConfig()))
     metrics = score(read_scene(small_run / "scene"), tmp_path / "g" / "graph.json", small_run / "dataset")
+    r = metrics["rooms"]
+    assert r["predicted"] == 1 and r["count_error"] == -5
+    # Hydra's definition: merging costs precision (the merged room is mostly other rooms), not recall
+    # (each true room lies whole inside the predicted one).
+    assert r["precision"] < 0.5 and r["recall"] > 0.9, r
     (tmp_path / "metrics.json").write_text(json.dumps(metrics))
     assert main(["check", str(tmp_path / "metrics.json"), "--baseline", str(baseline),
                  "--out", str(tmp_path / "check.json")]) == 1
@@ -160,3 +174,23 @@ def test_run_with_the_oracle_labels_every_labeled_room_right(tmp_path):
     assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0, r
     typical = [x for x in r["per_room"] if x["label"] is not None]
     assert len(typical) == r["labeled_rooms"] and all(x["label"] in TYPICAL_ROOM_TYPES for x in typical)
+
+
+def test_frames_fed_one_by_one_give_the_same_graph(small_run, tmp_path):
+    from sensors.dataset import DatasetReader
+    from sg_pipeline.build import Pipeline
+    from sg_pipeline.segmentation.gt import GroundTruthSegmenter, read_categories
+
+    ds = small_run / "dataset"
+    reader = DatasetReader(ds)
+    labels, objects = read_categories(ds)
+    pipe = Pipeline(reader.intrinsics, GroundTruthSegmenter(labels, objects), [labels[i] for i in objects])
+    for i in range(len(reader)):
+        pipe.add(reader.frame(i))
+    live = pipe.finish(tmp_path)
+    built = SceneGraph.read(small_run / "graph" / "graph.json")
+    assert len(live.nodes(Layer.OBJECTS)) == len(built.nodes(Layer.OBJECTS)) > 20
+    assert [n["label"] for n in live.nodes(Layer.OBJECTS)] == [n["label"] for n in built.nodes(Layer.OBJECTS)]
+    assert np.allclose([n["position"] for n in live.nodes(Layer.OBJECTS)],
+                       [n["position"] for n in built.nodes(Layer.OBJECTS)])
+    assert np.allclose([n["area"] for n in live.nodes(Layer.ROOMS)], [n["area"] for n in built.nodes(Layer.ROOMS)])
