@@ -246,8 +246,10 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
         pipe.add(frame)
         if tick:
             tick(1)
+    # The dataset is named relative to graph.json's folder: the bytes do not depend on where a run
+    # lives, and a run folder moved whole still points at its dataset.
     graph = pipe.finish(out_dir, llm, _crops(reader, config.noisy), room_llm=room_llm, progress=progress,
-                        dataset=str(dataset_root))
+                        dataset=Path(os.path.relpath(dataset_root, out_dir)).as_posix())
     return BuildResult(Path(out_dir) / "graph.json", len(frames), len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
                        dict(pipe.seconds))

@@ -147,11 +147,16 @@ def test_the_same_dataset_gives_the_same_graph_bytes(small_run, tmp_path):
     from sg_pipeline.llm.cache import CachedLLM
     from simharness.mocks import PriorConfig, PriorLLM
 
-    # The run's own settings and LLM answers: graph.json and mesh.ply come out byte for byte.
-    build(small_run / "dataset", tmp_path / "g", BuildConfig(), CachedLLM(PriorLLM(PriorConfig()), tmp_path / "c"))
+    import shutil
+
+    # The run's own settings and LLM answers, in another folder: graph.json and mesh.ply come out
+    # byte for byte (the dataset is named relative to the graph).
+    shutil.copytree(small_run / "dataset", tmp_path / "dataset")
+    build(tmp_path / "dataset", tmp_path / "graph", BuildConfig(), CachedLLM(PriorLLM(PriorConfig()), tmp_path / "c"))
     for name in ("graph.json", "mesh.ply"):
-        assert (tmp_path / "g" / name).read_bytes() == (small_run / "graph" / name).read_bytes(), name
-    assert json.loads((tmp_path / "g" / "timing.json").read_text())["frames"] > 0
+        assert (tmp_path / "graph" / name).read_bytes() == (small_run / "graph" / name).read_bytes(), name
+    assert SceneGraph.read(tmp_path / "graph" / "graph.json").g.graph["dataset"] == "../dataset"
+    assert json.loads((tmp_path / "graph" / "timing.json").read_text())["frames"] > 0
 
 
 def test_the_committed_ci_baseline_holds(small_run):
