@@ -383,10 +383,9 @@ class DatasetReader:
         each where the folder has it (else the clean one).
         """
         self._check_index(i)
-        rgb_dir = "rgb_noisy" if noisy and self.has("rgb_noisy") else "rgb"
         depth_dir = "depth_noisy" if noisy and self.has("depth_noisy") else "depth"
         T = (self.noisy_poses() if noisy and self.has("poses_noisy.txt") else self.poses)[i].copy()
-        return Frame(i, float(self.timestamps[i]), self._image(f"{rgb_dir}/{i:06d}.png", "rgb"),
+        return Frame(i, float(self.timestamps[i]), self.rgb(i, noisy=noisy),
                      self.depth(i, folder=depth_dir), self.label(i, "semantic"), self.label(i, "instance"), T,
                      self.intrinsics.K)
 

@@ -119,3 +119,22 @@ def test_lenient_parsing_and_nearby_labels():
     assert parse_answer("no json here") is None and parse_answer("{broken") is None
     assert nearby_labels(NODES)[1] == ["dining table", "chair", "refrigerator"]
     assert nearby_labels(NODES[:1]) == [[]]
+
+
+def test_crops_come_from_the_colour_the_build_read(tmp_path):
+    from sensors.camera import Intrinsics
+    from sensors.dataset import DatasetReader, DatasetWriter
+    from sensors.frame import Frame
+    from sg_pipeline.build import _crops
+
+    cam = Intrinsics(16, 12, fx=15.0, fy=15.0, cx=7.5, cy=5.5, depth_min=0.2, depth_max=6.0, name="test")
+    writer = DatasetWriter(tmp_path / "ds", cam)
+    rgb = np.full((12, 16, 3), 40, np.uint8)
+    for i in range(3):
+        writer.write(Frame(i, 0.1 * i, rgb, np.ones((12, 16), np.float32), None, None, np.eye(4), cam.K))
+        writer.write_noisy(i, rgb=rgb + 100)
+    writer.close(np.stack([np.eye(4)] * 3), np.array([0.0, 0.1, 0.2]))
+    reader, n = DatasetReader(tmp_path / "ds"), NODES[0]
+    for noisy, value in ((False, 40), (True, 140)):
+        images = [np.asarray(Image.open(io.BytesIO(b))) for b in _crops(reader, noisy)(n)]
+        assert len(images) == 3 and all(im.shape == (8, 8, 3) and (im == value).all() for im in images), noisy
