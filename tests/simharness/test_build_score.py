@@ -51,8 +51,8 @@ def clean(scene, dataset, root):
 
 
 @pytest.fixture(scope="module")
-def seen(clean):
-    return seen_objects(DatasetReader(clean[0] / "ds"), ScoreConfig())
+def seen(dataset):
+    return seen_objects(DatasetReader(dataset), ScoreConfig())
 
 
 def test_objects_from_ground_truth_masks(clean):
