@@ -11,7 +11,8 @@ import numpy as np
 from scenes.catalog import CATEGORIES, COLORS, category
 from scenes.collision import verify
 from scenes.errors import PlacementError
-from scenes.floorplan import Layout, layout, sample_program
+from scenes.floorplan import Layout, layout
+from scenes.program import sample_program
 from scenes.model import Building, Floor, Room, Scene, SceneObject
 from scenes.placement import Placed, RoomSite, furnish
 from scenes.room_types import room_type

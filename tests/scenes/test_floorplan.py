@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from scenes import ApartmentSpec
-from scenes.floorplan import layout, sample_program
+from scenes.floorplan import layout
+from scenes.program import sample_program
 from scenes.room_types import room_type
 
 
