@@ -92,7 +92,8 @@ _TYPES: tuple[RoomType, ...] = (
     RoomType("bathroom", 3.0, 1.5, (4.0, 8.0), 7, (
         _r("toilet", 0.95), _r("sink", 0.95), _r("bathtub", 0.45), _r("cabinet", 0.2),
         _r("toothbrush", 0.5, 1, 2, True), _r("bottle", 0.5, 1, 3, True), _r("hair drier", 0.25, clutter=True),
-        _r("cup", 0.2, clutter=True))),
+        _r("cup", 0.2, clutter=True)),
+        hosts=("bedroom", "childs_room")),
     RoomType("bedroom", 8.0, 2.5, (10.0, 16.0), 14, (
         _r("bed", 1.0), _r("nightstand", 0.6, 1, 2), _r("wardrobe", 0.6), _r("chair", 0.3), _r("desk", 0.15),
         _r("tv", 0.2), _r("book", 0.4, 1, 2, True), _r("clock", 0.3, clutter=True), _r("laptop", 0.2, clutter=True),
