@@ -12,6 +12,7 @@ from scenes.catalog import CATEGORIES, COLORS, category
 from scenes.collision import verify
 from scenes.errors import PlacementError
 from scenes.floorplan import Layout, layout
+from scenes.materials import floor_material, object_material, wall_material
 from scenes.program import sample_program
 from scenes.model import Building, Floor, Room, Scene, SceneObject
 from scenes.placement import Placed, RoomSite, furnish
@@ -19,7 +20,7 @@ from scenes.room_types import room_type
 from scenes.spec import ApartmentSpec
 from scenes.structure import Structure, build_structure
 
-_PLAN, _STRUCTURE, _FURNISH = 1, 2, 3
+_PLAN, _STRUCTURE, _FURNISH, _MATERIALS = 1, 2, 3, 4
 
 
 def generate(spec: ApartmentSpec, *, check: bool = True) -> Scene:
@@ -40,6 +41,9 @@ def generate(spec: ApartmentSpec, *, check: bool = True) -> Scene:
     for fl in plan.floors:
         room_ids.append([f"R{n + i}" for i in range(len(fl.rooms))])
         n += len(fl.rooms)
+    finish_rng = np.random.default_rng([spec.seed, _MATERIALS])
+    finishes = [[(floor_material(r.type, finish_rng), wall_material(r.type, finish_rng)) for r in fl.rooms]
+                for fl in plan.floors]
     structure = build_structure(spec, plan, room_ids, np.random.default_rng([spec.seed, _STRUCTURE]))
 
     floors, rooms, objects, meshes = [], [], [], {}
@@ -53,15 +57,16 @@ def generate(spec: ApartmentSpec, *, check: bool = True) -> Scene:
             poly = tuple((round(x, 6), round(y, 6)) for x, y in
                          ((inner.x0, inner.y0), (inner.x1, inner.y0), (inner.x1, inner.y1), (inner.x0, inner.y1)))
             rooms.append(Room(rid, fid, r.type, labels, poly, r.secondary is not None,
-                              _describe(r.type, r.secondary, fl, i, plan)))
+                              _describe(r.type, r.secondary, fl, i, plan), *finishes[fl.index][i]))
             site = RoomSite(
                 rid, r.type, r.secondary, inner, fl.elevation, spec.floor_height,
                 keepouts=structure.keepouts[(fl.index, i)], approaches=structure.approaches[(fl.index, i)],
                 openings=_openings(structure, fid, rid))
             placed = furnish(site, spec.clutter, np.random.default_rng([spec.seed, _FURNISH, fl.index, i]))
             first = len(objects) + 1
+            made_of = np.random.default_rng([spec.seed, _MATERIALS, fl.index, i])
             for k, p in enumerate(placed):
-                obj = _record(p, first + k, rid, first)
+                obj = _record(p, first + k, rid, first, object_material(p.category, made_of))
                 objects.append(obj)
                 meshes[obj.id] = p.model.mesh
     scene = Scene(
@@ -88,7 +93,7 @@ def _openings(structure: Structure, fid: str, rid: str) -> list[tuple[str, float
     return out
 
 
-def _record(p: Placed, n: int, room_id: str, first: int) -> SceneObject:
+def _record(p: Placed, n: int, room_id: str, first: int, material: str) -> SceneObject:
     cat = category(p.category)
     T = p.T_world_object
     v = p.model.mesh.vertices @ T[:3, :3].T + T[:3, 3]
@@ -97,7 +102,7 @@ def _record(p: Placed, n: int, room_id: str, first: int) -> SceneObject:
         id=f"O{n}", instance_id=n, category=p.category, room=room_id, T_world_object=T,
         extents=np.asarray(p.extents, float), aabb=np.array([v.min(axis=0), v.max(axis=0)]),
         support=support, relation=p.relation, color=p.color, rgb=COLORS[p.color],
-        affordances=cat.affordances, operable=cat.operable, state=p.state, placement=p.mode)
+        affordances=cat.affordances, operable=cat.operable, state=p.state, placement=p.mode, material=material)
 
 
 def _describe(kind: str, secondary: str | None, fl, i: int, plan: Layout) -> str:

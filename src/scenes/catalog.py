@@ -254,9 +254,13 @@ OBJECTS: dict[str, ObjectCategory] = {}
 for _i, _c in enumerate(_TABLE):
     OBJECTS[_c.name] = ObjectCategory(**{**_c.__dict__, "id": len(STRUCTURE) + 1 + _i})
 
+#: Structure categories added after the object table: ids are append-only, so they follow the objects.
+LATER_STRUCTURE = ("window",)
+
 CATEGORIES: tuple[Category, ...] = tuple(
     [Category(i + 1, n, "structure") for i, n in enumerate(STRUCTURE)]
     + [Category(c.id, c.name, "object") for c in OBJECTS.values()]
+    + [Category(len(STRUCTURE) + len(OBJECTS) + 1 + i, n, "structure") for i, n in enumerate(LATER_STRUCTURE)]
 )
 CATEGORY_IDS: dict[str, int] = {c.name: c.id for c in CATEGORIES}
 

@@ -123,6 +123,8 @@ class Layout:
             "footprint": [round(self.width, 4), round(self.depth, 4)],
             "corridor": self.corridor,
             "rooms_per_floor": [len(f.rooms) for f in self.floors],
+            "outlines": [[[0.0, 0.0], [round(self.width, 4), 0.0], [round(self.width, 4), round(self.depth, 4)],
+                          [0.0, round(self.depth, 4)]] for _ in self.floors],
         }
 
 

@@ -18,7 +18,7 @@ import trimesh
 
 from scenes.catalog import Category
 from scenes.errors import SceneFormatError
-from scenes.model import Building, Door, Floor, Room, Scene, SceneObject, Stair, Wall
+from scenes.model import Building, Door, Floor, Room, Scene, SceneObject, Stair, Wall, Window
 
 SCHEMA = "simharness.scene/1"
 DECIMALS = 6
@@ -36,9 +36,12 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         "floors": [{"id": f.id, "index": f.index, "elevation": f.elevation, "height": f.height} for f in scene.floors],
         "rooms": [{"id": r.id, "floor": r.floor, "label": r.label, "labels": list(r.labels),
                    "polygon": [list(p) for p in r.polygon], "multifunctional": r.multifunctional,
-                   "description": r.description} for r in scene.rooms],
+                   "description": r.description, "floor_material": r.floor_material,
+                   "wall_material": r.wall_material} for r in scene.rooms],
         "doors": [{"id": d.id, "rooms": list(d.rooms), "center": list(d.center), "width": d.width,
-                   "height": d.height, "axis": d.axis, "floor": d.floor} for d in scene.doors],
+                   "height": d.height, "axis": d.axis, "floor": d.floor, "kind": d.kind} for d in scene.doors],
+        "windows": [{"id": w.id, "room": w.room, "floor": w.floor, "center": list(w.center), "width": w.width,
+                     "height": w.height, "sill": w.sill, "axis": w.axis} for w in scene.windows],
         "stairs": [{"id": s.id, "rooms": list(s.rooms), "aabb": [list(s.aabb[0]), list(s.aabb[1])],
                     "opening": [list(s.opening[0]), list(s.opening[1])]} for s in scene.stairs],
         "walls": [{"floor": w.floor, "aabb": [list(w.aabb[0]), list(w.aabb[1])]} for w in scene.walls],
@@ -49,7 +52,7 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
             "T_world_object": o.T_world_object.tolist(), "extents": o.extents.tolist(),
             "aabb": o.aabb.tolist(), "support": o.support, "relation": o.relation, "color": o.color,
             "rgb": list(o.rgb), "affordances": list(o.affordances), "operable": o.operable, "state": o.state,
-            "placement": o.placement} for o in scene.objects],
+            "placement": o.placement, "material": o.material} for o in scene.objects],
     }
 
 
@@ -109,9 +112,12 @@ def read_scene(path: str | os.PathLike, *, meshes: bool = True) -> Scene:
         building=Building(doc["building"]["id"], doc["building"]["label"]),
         floors=tuple(Floor(f["id"], f["index"], f["elevation"], f["height"]) for f in doc["floors"]),
         rooms=tuple(Room(r["id"], r["floor"], r["label"], tuple(r["labels"]), tuple(map(tuple, r["polygon"])),
-                         r["multifunctional"], r["description"]) for r in doc["rooms"]),
+                         r["multifunctional"], r["description"], r.get("floor_material", "oak_parquet"),
+                         r.get("wall_material", "white_paint")) for r in doc["rooms"]),
         doors=tuple(Door(d["id"], tuple(d["rooms"]), tuple(d["center"]), d["width"], d["height"], d["axis"],
-                         d["floor"]) for d in doc["doors"]),
+                         d["floor"], d.get("kind", "door")) for d in doc["doors"]),
+        windows=tuple(Window(w["id"], w["room"], w["floor"], tuple(w["center"]), w["width"], w["height"], w["sill"],
+                             w["axis"]) for w in doc.get("windows", [])),
         stairs=tuple(Stair(s["id"], tuple(s["rooms"]), tuple(map(tuple, s["aabb"])), tuple(map(tuple, s["opening"])))
                      for s in doc.get("stairs", [])),
         walls=tuple(Wall(w["floor"], tuple(map(tuple, w["aabb"]))) for w in doc.get("walls", [])),
@@ -120,7 +126,8 @@ def read_scene(path: str | os.PathLike, *, meshes: bool = True) -> Scene:
             T_world_object=np.array(o["T_world_object"], float), extents=np.array(o["extents"], float),
             aabb=np.array(o["aabb"], float), support=o["support"], relation=o["relation"], color=o["color"],
             rgb=tuple(o.get("rgb", (128, 128, 128))), affordances=tuple(o["affordances"]), operable=o["operable"],
-            state=o["state"], placement=o.get("placement", "")) for o in doc["objects"]),
+            state=o["state"], placement=o.get("placement", ""), material=o.get("material", "plastic"))
+            for o in doc["objects"]),
     )
     glb = json_path.parent / "scene.glb"
     if meshes and glb.exists():

@@ -1,8 +1,8 @@
 """The ground-truth scene: typed records that mirror scene.json one to one.
 
 All coordinates are in the world frame (right-handed, z up, metres). Ids say what they name:
-``B0`` building, ``F0`` floor, ``R3`` room, ``D2`` door, ``S0`` stair flight, ``O17`` object
-(whose ``instance_id`` is 17, the value its pixels carry in instance images).
+``B0`` building, ``F0`` floor, ``R3`` room, ``D2`` door, ``W4`` window, ``S0`` stair flight, ``O17``
+object (whose ``instance_id`` is 17, the value its pixels carry in instance images).
 """
 
 from __future__ import annotations
@@ -38,11 +38,16 @@ class Room:
     Attributes
     ----------
     polygon : tuple of (x, y)
-        Counter-clockwise outline of the free interior (inside the wall faces), metres, world.
+        Counter-clockwise outline of the free interior, metres, world: any simple rectilinear
+        polygon (an L-shaped living/dining area). Walled sides lie on the wall faces; an open-plan
+        side (a door of kind ``"opening"`` with no wall) lies on the boundary line itself.
     label : str
         Its main type (a Stanford 3DSG scene category).
     labels : tuple of str
         Every function it serves: ``(label,)``, or two types for a multi-functional room.
+    floor_material, wall_material : str
+        Names of `scenes.materials.MATERIALS`: its floor finish and the paint (or tiles) of its
+        side of its walls.
     """
 
     id: str
@@ -52,6 +57,8 @@ class Room:
     polygon: tuple[tuple[float, float], ...]
     multifunctional: bool
     description: str
+    floor_material: str = "oak_parquet"
+    wall_material: str = "white_paint"
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -68,16 +75,22 @@ class Room:
 
 @dataclass(frozen=True)
 class Door:
-    """An opening between two rooms of a floor.
+    """An opening between two rooms of a floor, or from outside into a room.
 
     Attributes
     ----------
+    rooms : (str, str)
+        The two room ids; for an entrance ``(room id, "outside")``.
     center : (x, y, z)
         Centre of the opening at its mid height, metres, world.
     width : float
-        Clear width of the opening (m).
+        Clear width of the opening (m); for an open-plan ``"opening"``, the whole gap.
     axis : str
         ``"x"`` when the wall runs along x (the door is crossed along y), else ``"y"``.
+    kind : str
+        ``"door"`` (a framed door with an open leaf), ``"opening"`` (open plan: a wide gap or no
+        wall at all, a virtual boundary between the two rooms) or ``"entrance"`` (the front door
+        from outside, closed).
     """
 
     id: str
@@ -87,6 +100,33 @@ class Door:
     height: float
     axis: str
     floor: str
+    kind: str = "door"
+
+
+@dataclass(frozen=True)
+class Window:
+    """A window in an exterior wall of a room: an opening with a frame; its glass is not modelled.
+
+    Attributes
+    ----------
+    center : (x, y, z)
+        Centre of the opening, metres, world (z at its mid height).
+    width, height : float
+        Clear size of the opening (m).
+    sill : float
+        Height of the opening's bottom above the room's floor (m).
+    axis : str
+        ``"x"`` when the wall runs along x, else ``"y"``.
+    """
+
+    id: str
+    room: str
+    floor: str
+    center: tuple[float, float, float]
+    width: float
+    height: float
+    sill: float
+    axis: str
 
 
 @dataclass(frozen=True)
@@ -127,6 +167,8 @@ class SceneObject:
         Name of its main colour (`scenes.catalog.COLORS`); `rgb` is its value.
     placement : str
         How it was placed: ``"wall"``, ``"free"``, ``"on"`` or ``"wall_mounted"``.
+    material : str
+        What it is made of (`scenes.materials.object_material`): ``"wood"``, ``"fabric"``, ...
     """
 
     id: str
@@ -144,6 +186,7 @@ class SceneObject:
     operable: bool
     state: str | None
     placement: str
+    material: str = "plastic"
 
 
 @dataclass
@@ -151,7 +194,10 @@ class Scene:
     """A generated apartment: the records of scene.json and the meshes of scene.glb.
 
     `object_meshes` are in their object frames (place them with ``T_world_object``);
-    `structure_meshes` are in the world frame, keyed ``"F0/wall"``, ``"F0/floor"``, ...
+    `structure_meshes` are in the world frame, keyed ``"F0/wall"``, ``"F0/floor/oak_parquet"``, ...:
+    floor id, category, and for finished surfaces the material's name.
+    `plan` holds, beside the layout's summary, ``outlines``: per floor index the footprint's
+    outline [[x, y], ...], counter-clockwise on the wall centre lines.
     """
 
     seed: int
@@ -165,6 +211,7 @@ class Scene:
     stairs: tuple[Stair, ...]
     walls: tuple[Wall, ...]
     objects: tuple[SceneObject, ...]
+    windows: tuple[Window, ...] = ()
     object_meshes: dict[str, trimesh.Trimesh] = field(default_factory=dict, repr=False)
     structure_meshes: dict[str, trimesh.Trimesh] = field(default_factory=dict, repr=False)
 
@@ -187,5 +234,5 @@ class Scene:
         return m
 
     def structure_category(self, node: str) -> str:
-        """Category of a structure mesh from its key: ``"F0/wall"`` -> ``"wall"``."""
-        return node.split("/", 1)[1]
+        """Category of a structure mesh from its key: ``"F0/wall"`` and ``"F0/wall/sage_paint"`` -> ``"wall"``."""
+        return node.split("/")[1]
