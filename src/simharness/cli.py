@@ -135,7 +135,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     intrinsics = camera(args.camera, args.size)
     robot = _dataclass_from(args, RobotConfig, prefix="robot-")
     config = RenderConfig(renderer=args.renderer, noise=args.noise, seed=scene.seed, robot=robot)
-    summary = render_dataset(scene, args.out, intrinsics, config, progress=None if args.quiet else stage)
+    summary = render_dataset(scene, args.out, intrinsics, config, progress=None if args.quiet else stage,
+                             force=args.force)
     print(f"rendered {summary.frames} frames of seed {scene.seed} with {summary.renderer} at "
           f"{intrinsics.width}x{intrinsics.height} ({intrinsics.name}), noise {args.noise}")
     for seg in summary.segments:
@@ -148,6 +149,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_build(args: argparse.Namespace) -> int:
     from sg_pipeline.build import BuildConfig, build
     from simharness.llm_backends import LLMOptions, make_llm
+    from simharness.outdir import writable_dir
     from simharness.progress import stage
 
     from sg_pipeline.room_classification import RoomAnnotationConfig
@@ -165,6 +167,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 
         llm = CachedLLM(make_llm(args.llm, _dataclass_from(args, LLMOptions, prefix="llm-")), Path(args.out) / "cache")
     classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
+    writable_dir(args.out)
     result = build(args.dataset, args.out, config, llm, progress=None if args.quiet else stage, class_names=classes)
     per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
     print(f"built {result.objects} objects, {result.places} places, {result.rooms} rooms and {result.floors} floors "
@@ -177,8 +180,11 @@ def cmd_build(args: argparse.Namespace) -> int:
 def cmd_score(args: argparse.Namespace) -> int:
     from scenes import read_scene
     from scenes.io import atomic_write
+    from simharness.outdir import writable_file
     from simharness.scoring import ScoreConfig, score
 
+    if args.out:
+        writable_file(args.out)  # before the work, not after it
     scene = read_scene(args.gt)
     metrics = score(scene, args.pred, args.dataset, _dataclass_from(args, ScoreConfig))
     text = json.dumps(metrics, indent=1) + "\n"
@@ -227,21 +233,32 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     config = RunConfig(seed=args.seed, preset=args.preset, size=args.size, camera=args.camera, fps=args.fps,
                        renderer=args.renderer, noise=args.noise, llm=None if args.llm == "none" else args.llm,
-                       segmenter=args.segmenter, rooms_rule=args.rooms_rule, room_method=args.room_method)
-    result = run(config, args.out, resume=args.resume, llm_options=_dataclass_from(args, LLMOptions, prefix="llm-"),
-                 progress=None if args.quiet else stage, log=print)
+                       segmenter=args.segmenter, rooms_rule=args.rooms_rule, room_method=args.room_method,
+                       llm_options=_dataclass_from(args, LLMOptions, prefix="llm-"),
+                       max_llm_failures=args.max_llm_failures)
+    result = run(config, args.out, resume=args.resume, force=args.force, progress=None if args.quiet else stage,
+                 log=print)
     o = result.metrics["objects"]
     print(f"objects: precision {o['precision']:.3f} recall {o['recall']:.3f} ({o['matched']} of {o['ground_truth']})")
     _print_rooms(result.metrics)
+    counts = result.metrics.get("llm") or {}
+    if counts:
+        print(f"LLM: {counts['calls']} calls, {counts['failed']} failed after retries")
     print("time per stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
           + f"; total {sum(result.seconds.values()):.1f} s")
     print(f"wrote {result.out / 'report.md'} and {result.out / 'metrics.json'}")
+    if result.gate:
+        print(f"simharness run: quality gate failed: {result.gate}", file=sys.stderr)
+        return 1
     return 0
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     from simharness.check import check, config_from_tolerances, load_metrics
+    from simharness.outdir import writable_file
 
+    if args.out:
+        writable_file(args.out)
     result = check(load_metrics(args.metrics), load_metrics(args.baseline), config_from_tolerances(args.tolerance or []))
     print(result.format_table())
     print(result.summary())
@@ -253,7 +270,9 @@ def cmd_check(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from sg_pipeline.graph import SceneGraph
     from sg_pipeline.spark_export import export_spark
+    from simharness.outdir import writable_file
 
+    writable_file(args.spark, "--spark")
     summary = export_spark(SceneGraph.read(args.graph), args.spark)
     print(f"wrote {summary.path}: {summary.places} places, {summary.objects} objects, {summary.rooms} rooms, "
           f"{summary.buildings} building, {summary.edges} edges (floors in metadata: {summary.floors})")
@@ -302,13 +321,14 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     from simharness import eval_polling
     from simharness.llm_backends import LLMOptions, make_llm
     from simharness.mocks import RecordingLLM
+    from simharness.outdir import writable_dir
     from simharness.progress import stage
 
     rooms, labels = _eval_rooms(args)
     typical = tuple(t.strip() for t in args.typical.split(",")) if args.typical else None
     config = _dataclass_from(args, eval_polling.EvalConfig, typical=typical)
     llm = make_llm(args.llm, _dataclass_from(args, LLMOptions, prefix="llm-"), truth=eval_polling.truth_table(rooms))
-    out = Path(args.out or f"out/eval-polling-{args.llm.split(':')[0].replace('/', '_')}")
+    out = writable_dir(args.out or f"out/eval-polling-{args.llm.split(':')[0].replace('/', '_')}")
     inner = RecordingLLM(llm, args.record) if args.record else llm
     cached = CachedLLM(inner, args.cache or out / "cache") if not args.no_cache else None
     t0 = time.perf_counter()
@@ -415,6 +435,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render backend (default auto: the first that works, in that order)")
     r.add_argument("--noise", default="none", choices=sorted(NOISE_PRESETS), help="noise preset (default none)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--force", action="store_true",
+                   help="clear DATASET first when it holds a dataset of other settings (or anything else)")
     _add_dataclass_options(r.add_argument_group("robot"), RobotConfig, prefix="robot-")
     _add_spec_options(r)
     r.set_defaults(func=cmd_render)
@@ -478,7 +500,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="oracle, prior, replay:PATH, openai:MODEL, an endpoint URL, or none (default prior)")
     rn.add_argument("--segmenter", metavar="NAME", help="override the segmenter (gt, detector, onnx:PATH)")
     _add_room_options(rn)
-    rn.add_argument("--resume", action="store_true", help="skip the stages an earlier run finished with these settings")
+    rn.add_argument("--resume", action="store_true",
+                    help="go on with the earlier run in OUT: skip the stages it finished with these settings, redo "
+                         "the others")
+    rn.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
+    rn.add_argument("--max-llm-failures", type=float, default=defaults.max_llm_failures, metavar="SHARE",
+                    help="exit 1 when more than this share of LLM calls failed after retries "
+                         f"(default {defaults.max_llm_failures:g})")
     rn.add_argument("--quiet", action="store_true", help="no progress bars")
     _add_llm_options(rn)
     rn.set_defaults(func=cmd_run)
@@ -546,6 +574,20 @@ def main(argv: list[str] | None = None) -> int:
     except ERRORS as e:
         print(f"simharness {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:
+        # A path the user gave that cannot be read or written (a file where a folder goes, no
+        # permission, a full disk): bad input, named, never 1, which says "regression".
+        where = f" {e.filename}" if e.filename else ""
+        print(f"simharness {args.command}: error:{where}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except Exception:
+        # A bug of ours: its traceback helps the report, and 3 keeps it apart from 1 (a regression).
+        import traceback
+
+        traceback.print_exc()
+        print(f"simharness {args.command}: internal error (a bug: please report it with the traceback above)",
+              file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -3,8 +3,14 @@
 One tour per floor, frames numbered on across floors (the robot is carried between floors; the
 `segments` of render.json say which frames belong to which floor). Clean ground truth is always
 written; the noise preset adds its noisy variants beside it. The exact settings of the run go to
-render.json, the label map of the semantic images to categories.json, and scene.json is copied
-in for scoring with its scene.glb (pipelines must not read them).
+render.json (with the sha256 of the scene rendered, `simharness.scene_hash`, which scoring
+checks), the label map of the semantic images to categories.json, and scene.json is copied in for
+scoring with its scene.glb (pipelines must not read them).
+
+A folder is written whole for one scene and one setting: rendering into a folder that holds a
+dataset of other settings (or anything else) is refused unless `force` clears it, and one of the
+same settings is rendered again from scratch, so no frame of an earlier, longer or noisier render
+is left behind. A lock keeps a second writer out while frames are written.
 """
 
 from __future__ import annotations
@@ -25,7 +31,9 @@ from sensors.detector import detect
 from sensors.frame import Frame
 from sensors.noise import noise_preset
 from sensors.render.registry import make_renderer
+from simharness.outdir import clear, locked, prepare
 from simharness.robot import RobotConfig
+from simharness.scene_hash import scene_sha256
 from simharness.scene_render import render_meshes, room_lights
 from simharness.trajectory import plan_tours
 from simharness.world import World
@@ -61,12 +69,52 @@ class RenderSummary:
     segments: list[dict]
 
 
+#: Written first and removed last: a folder holding it is a render that did not finish, of these settings.
+PARTIAL_NAME = ".render-partial.json"
+
+
+def render_settings(scene: Scene, intrinsics: Intrinsics, config: RenderConfig) -> dict:
+    """Everything a dataset's bytes depend on: the scene's sha256, the camera and `config`."""
+    doc = {"scene_sha256": scene_sha256(scene), "intrinsics": asdict(intrinsics), "renderer": config.renderer,
+           "noise": config.noise, "seed": config.seed, "robot": asdict(config.robot)}
+    return json.loads(json.dumps(doc))  # as render.json holds them, to compare with one read back
+
+
+def _recorded_settings(out: Path) -> dict | None:
+    """The settings of the dataset in `out` (finished or not), None when it records none."""
+    for name, key in (("render.json", "settings"), (PARTIAL_NAME, None)):
+        try:
+            doc = json.loads((out / name).read_text())
+        except (OSError, ValueError):
+            continue
+        got = doc.get(key) if key and isinstance(doc, dict) else doc
+        if isinstance(got, dict):
+            return got
+    return None
+
+
 def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics, config: RenderConfig = RenderConfig(),
-                   *, progress: Callable[[str, int], Callable[[int], None]] | None = None) -> RenderSummary:
-    """Render `scene` into the dataset folder `out` and return what was written."""
+                   *, progress: Callable[[str, int], Callable[[int], None]] | None = None,
+                   force: bool = False) -> RenderSummary:
+    """Render `scene` into the dataset folder `out` and return what was written.
+
+    Raises `UsageError` when `out` holds something other than a dataset of these settings and
+    `force` is not set, or another process is writing into it.
+    """
     noise = noise_preset(config.noise)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    settings = render_settings(scene, intrinsics, config)
+    with locked(out) as folder:
+        recorded = _recorded_settings(folder)
+        prepare(folder, records="render.json", same=None if recorded is None else recorded == settings, force=force)
+        clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives
+        atomic_write(folder / PARTIAL_NAME, (json.dumps(settings, indent=1) + "\n").encode())
+        summary = _render(scene, folder, intrinsics, config, noise, settings, progress)
+        (folder / PARTIAL_NAME).unlink()
+    return summary
+
+
+def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig, noise, settings: dict,
+            progress) -> RenderSummary:
     with World(scene) as world:
         tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
     renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene))
@@ -114,7 +162,8 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
     atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
     meta = {"schema": "simharness.render/1", "renderer": renderer.name, "camera": intrinsics.name,
             "size": [intrinsics.width, intrinsics.height], "noise": config.noise, "seed": config.seed,
-            "robot": asdict(config.robot), "frames": index, "segments": segments}
+            "robot": asdict(config.robot), "frames": index, "segments": segments,
+            "scene_sha256": settings["scene_sha256"], "settings": settings}
     atomic_write(out / "render.json", (json.dumps(meta, indent=1) + "\n").encode())
     return RenderSummary(out, renderer.name, index, segments)
 

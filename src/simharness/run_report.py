@@ -115,8 +115,11 @@ def plot_confusion(confusion: dict[str, dict[str, int]]) -> bytes:
 
 
 def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics: dict, config, seconds: dict,
-                 build_seconds: dict, llm: dict, skipped: tuple[str, ...] = ()) -> Path:
-    """Write report.md, rooms.png and confusion.png into `out`; returns the report's path."""
+                 build_seconds: dict, llm: dict, skipped: tuple[str, ...] = (), gate: str | None = None) -> Path:
+    """Write report.md, rooms.png and confusion.png into `out`; returns the report's path.
+
+    LLM calls and failures come from ``metrics["llm"]`` (the run's one count); `gate` says why the
+    run failed its quality gate, if it did."""
     from simharness.scoring import room_overlap
 
     out = Path(out)
@@ -159,9 +162,14 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         lines += [f"| {k} | {v:.2f} |" for k, v in build_seconds.items()]
     if llm:
         lines += ["", f"LLM `{llm['backend']}`: {llm['sent']} requests sent, {llm['cached']} answered from the cache."]
-    failed = sum(int(r.get("failed") or 0) for r in graph.nodes(Layer.ROOMS))
-    if failed:
-        lines += ["", f"{failed} room LLM calls failed after retries (recorded on the rooms in graph.json)."]
+    counts = metrics.get("llm") or {}
+    if counts.get("failed"):
+        per = ", ".join(f"{t or 'untitled'} {c['failed']} of {c['calls']}"
+                        for t, c in (counts.get("by_template") or {}).items() if c.get("failed"))
+        lines += ["", f"{counts['failed']} of {counts['calls']} LLM calls failed after retries ({per}); each is "
+                      f"recorded on its node in graph.json."]
+    if gate:
+        lines += ["", f"**Quality gate failed**: {gate}."]
     path = out / "report.md"
     atomic_write(path, ("\n".join(lines) + "\n").encode())
     return path
