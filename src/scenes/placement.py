@@ -1,24 +1,39 @@
-"""Furnishing rooms: which objects a room holds and where each one stands.
+"""Furnishing rooms: which objects a room holds, and where each one stands, arranged by use.
 
-Furniture is placed by rejection sampling of 2D footprints inside the room's interior: never over
-another footprint, a door's approach zone, an open door leaf or a stairwell, and never so that a
-robot (a disc of `ROBOT_RADIUS`) could no longer walk from every door into the room. Small items
-stand on the support surfaces that the meshes of tables, shelves and counters expose. Furniture
-that belongs together is tried together first: chairs at tables and desks, nightstands beside
-beds, a coffee table before the couch. `scenes.collision` then verifies the result in 3D.
+A room's interior is any simple rectilinear polygon (an L-shaped living/dining area as well as a
+box). Its walls are the polygon's edges less its door openings and its open-plan edges; furniture
+that stands against a wall has its back (-y of its frame, see `scenes.meshes`) to one of them and
+its front facing into the room, so every yaw is a multiple of 90 degrees on a rectilinear room
+(small free things such as plants and bags excepted).
+
+Furniture is arranged in groups, each tried as a whole at several poses and kept at the first pose
+where all of it fits (else at the pose where most of it did): a bed with its head to a wall and
+nightstands at its sides; a couch against a wall facing a TV (on a stand or wall-mounted) on the
+opposite wall across a coffee table, armchairs at the coffee table's ends; a desk against a wall
+with its chair; a dining table in the open with its chairs around it, each turned to the table.
+Cabinets, shelves, counters, appliances and bathroom fixtures stand against walls (counters and
+kitchen appliances side by side where they can). A piece against a wall stretch with a window
+stays below the window's sill. Nothing covers a door's approach zone, an open door leaf or a
+stairwell, and a robot (a disc of `ROBOT_RADIUS`) can still walk from every door into the room.
+Small items stand on the support surfaces that the meshes of tables, shelves and counters expose.
+`scenes.collision` then verifies the result in 3D.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
 from scipy import ndimage
-from shapely.geometry import Polygon, box
+from shapely.geometry import LineString, MultiLineString, Polygon, box
+from shapely.geometry.polygon import orient
 
 from scenes.catalog import COLORS, ObjectCategory, Placement, category
+from scenes.errors import ScenesError
 from scenes.floorplan import Rect
 from scenes.meshes import ObjectModel, Surface, build_object
 from scenes.room_types import room_type
@@ -28,22 +43,65 @@ GRID = 0.1  # walkability grid cell (m)
 GAP = 0.001  # objects float this far above their support, so exact collision checks stay clean
 WALL_GAP = 0.01  # furniture stands this far off the wall face
 CLEAR = 0.02  # minimum gap between footprints of furniture
-TRIES = 40
+TRIES = 40  # random poses tried per single item
+GROUP_TRIES = 16  # poses tried per furniture group
+LINE_TOL = 0.3  # a door or window record at most this far from a polygon edge (wall centre line vs face) is in it
+DOOR_MARGIN = 0.1  # wall kept free beside a door opening (frame, and a leaf folded flat against the wall)
+WINDOW_REACH = 0.3  # how far into the room a window keeps tall furniture off
+SILL_GAP = 0.03  # furniture below a window stays this far under its sill
+MAX_HEADING = math.radians(25)  # grouped furniture faces its partner's centre at least this well
+VIEW = (1.2, 6.0)  # (min, max) free distance from the couch's front to the TV's front (m)
+CHAIR_KEEP = 0.8  # chairs that do not belong to a dining table keep this far from it (m)
+
+# Free-standing things that stand at any angle; all other furniture is aligned to the walls.
+_ANY_YAW = frozenset({"potted plant", "backpack", "teddy bear", "sports ball", "suitcase", "umbrella", "handbag",
+                      "box", "skateboard", "tennis racket", "baseball bat"})
+# Big furniture of which a room holds one at most, whatever its functions ask for.
+_SINGLE = frozenset({"bed", "couch", "dining table", "coffee table", "desk", "tv", "tv stand", "bathtub", "toilet",
+                     "refrigerator", "oven", "washing machine", "treadmill", "car"})
+# Wall furniture that lines up side by side (a kitchen run, a utility wall).
+_LINE_UP = frozenset({"counter", "oven", "refrigerator", "sink", "washing machine", "cabinet"})
+# Wall furniture that prefers a corner.
+_CORNER = frozenset({"bathtub", "wardrobe", "refrigerator", "bookshelf", "shelf"})
+
+Pose = tuple[float, float, float]  # (x, y, yaw): world centre (m) and yaw about z (rad)
 
 
 @dataclass
 class RoomSite:
-    """What placement needs to know about one room (world frame)."""
+    """What placement needs to know about one room (world frame, metres).
+
+    Attributes
+    ----------
+    interior : Polygon or Rect
+        The free interior inside the wall faces: a simple rectilinear shapely Polygon (any
+        orientation; counter-clockwise is what scene.json stores), or a Rect, taken as a box.
+    keepouts : list of Rect
+        Open door leaves, stair flights and stairwells: no furniture, no robot.
+    approaches : list of Rect
+        The zone in front of each door or opening: no furniture, and they must stay connected.
+    openings : list of (axis, coord, lo, hi)
+        Doors and open-plan openings in its walls. axis "x": the wall runs along x at y = coord
+        (the opening spans x in [lo, hi]); "y": along y at x = coord. coord is the wall's centre
+        line, within `LINE_TOL` of the interior's edge.
+    open_edges : list of ((x, y), (x, y))
+        Boundary segments with no wall (open plan): nothing stands with its back to them.
+    windows : list of (axis, coord, lo, hi, sill)
+        Windows in its walls, axes as for openings; sill is the sill's height above the floor (m).
+        Furniture against that wall stretch stays below the sill.
+    """
 
     room_id: str
     type: str
     secondary: str | None
-    interior: Rect
+    interior: Polygon | Rect
     elevation: float
     height: float
     keepouts: list[Rect]
-    approaches: list[Rect]  # door approach zones: must stay connected to each other
-    openings: list[tuple[str, float, float, float]]  # (axis, coord, lo, hi) door openings in its walls
+    approaches: list[Rect]
+    openings: list[tuple[str, float, float, float]]
+    open_edges: list[tuple[tuple[float, float], tuple[float, float]]] = field(default_factory=list)
+    windows: list[tuple[str, float, float, float, float]] = field(default_factory=list)
 
 
 @dataclass
@@ -71,9 +129,113 @@ class Placed:
         T[:3, 3] = self.center
         return T
 
+    @property
+    def front(self) -> np.ndarray:
+        """(2,) unit vector, world frame: the way the object faces (its +y axis)."""
+        return np.array([-math.sin(self.yaw), math.cos(self.yaw)])
+
+
+@dataclass(frozen=True)
+class WallRun:
+    """A straight stretch of wall face inside a room, without doors or open-plan gaps.
+
+    Attributes
+    ----------
+    p0 : (2,) float
+        Start point on the wall face, world frame (m).
+    t : (2,) float
+        Unit direction of the run (the interior polygon's edge direction, counter-clockwise).
+    n : (2,) float
+        Unit normal pointing into the room.
+    length : float
+        Length of the run (m).
+    """
+
+    p0: np.ndarray
+    t: np.ndarray
+    n: np.ndarray
+    length: float
+
+    @property
+    def yaw(self) -> float:
+        """Yaw of an object whose back is to this wall (its +y along `n`)."""
+        return math.atan2(-self.n[0], self.n[1])
+
+    def pose(self, s: float, depth: float) -> Pose:
+        """Pose of an object of `depth` whose centre lies `s` m along the run, its back `WALL_GAP` off the face."""
+        c = self.p0 + self.t * s + self.n * (WALL_GAP + depth / 2)
+        return float(c[0]), float(c[1]), self.yaw
+
+    def along(self, p: np.ndarray) -> float:
+        """Distance of point `p` (2,) along the run from its start."""
+        return float((np.asarray(p) - self.p0) @ self.t)
+
+
+def interior_polygon(site: RoomSite) -> Polygon:
+    """The site's interior as a counter-clockwise shapely Polygon; a Rect becomes a box."""
+    r = site.interior
+    poly = box(r.x0, r.y0, r.x1, r.y1) if isinstance(r, Rect) else r
+    if not isinstance(poly, Polygon) or poly.is_empty or not poly.is_valid or poly.interiors:
+        raise ScenesError(f"room {site.room_id}: interior {poly!r} is not a simple polygon (a Rect or a valid "
+                          "shapely Polygon without holes)")
+    return orient(poly, 1.0)
+
+
+def wall_runs(site: RoomSite, poly: Polygon | None = None) -> tuple[list[WallRun], list[tuple[Polygon, float]]]:
+    """The room's wall runs, and its windows as (zone in front of the window, sill height).
+
+    A run is an edge of the interior polygon less its door and open-plan openings (each widened
+    by `DOOR_MARGIN`) and less its open edges; runs shorter than 0.2 m are left out.
+    """
+    poly = interior_polygon(site) if poly is None else poly
+    pts = np.asarray(poly.exterior.coords, float)
+    runs, windows = [], []
+    for p, q in zip(pts[:-1], pts[1:]):
+        length = float(np.linalg.norm(q - p))
+        if length < 1e-9:
+            continue
+        t = (q - p) / length
+        n = np.array([-t[1], t[0]])
+        axis = "x" if abs(t[1]) < 1e-9 else "y" if abs(t[0]) < 1e-9 else None
+        cuts: list[tuple[float, float]] = []
+        if axis is not None:
+            k = 0 if axis == "x" else 1  # the world coordinate that runs along the edge
+            line = p[1 - k]
+
+            def span(lo: float, hi: float) -> tuple[float, float]:
+                a, b = (lo - p[k]) * t[k], (hi - p[k]) * t[k]
+                return min(a, b), max(a, b)
+
+            for ax, coord, lo, hi in site.openings:
+                if ax == axis and abs(coord - line) <= LINE_TOL:
+                    cuts.append(span(lo - DOOR_MARGIN, hi + DOOR_MARGIN))
+            for ax, coord, lo, hi, sill in site.windows:
+                if ax == axis and abs(coord - line) <= LINE_TOL:
+                    a, b = span(lo, hi)
+                    a, b = max(a, 0.0), min(b, length)
+                    if b > a:
+                        e0, e1 = p + t * a, p + t * b
+                        zone = Polygon([e0, e1, e1 + n * WINDOW_REACH, e0 + n * WINDOW_REACH])
+                        windows.append((zone, float(sill)))
+        for a, b in site.open_edges:
+            a, b = np.asarray(a, float), np.asarray(b, float)
+            if abs((a - p) @ n) <= 0.05 and abs((b - p) @ n) <= 0.05:
+                s0, s1 = sorted(((a - p) @ t, (b - p) @ t))
+                cuts.append((float(s0), float(s1)))
+        lo = 0.0
+        for a, b in sorted(cuts) + [(length, length)]:
+            if a - lo >= 0.2:
+                runs.append(WallRun(p + t * lo, t, n, a - lo))
+            lo = max(lo, b)
+    return runs, windows
+
 
 def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[str]:
-    """The categories a room holds, one entry per instance, from its type's distribution(s)."""
+    """The categories a room holds, one entry per instance, from its type's distribution(s).
+
+    A room holds one of each of the big furniture in `_SINGLE` at most (one bed, one dining
+    table), even where both of its functions ask for one.
+    """
     # A multi-functional room holds much of the furniture of both of its functions.
     share = 1.0 if site.secondary is None else 0.85
     rules = [(r, share) for r in room_type(site.type).objects]
@@ -83,7 +245,10 @@ def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) ->
     for rule, scale in rules:
         p = rule.p * scale * (2.0 * clutter if rule.clutter else 1.0)
         if rng.random() < min(p, 1.0):
-            out += [rule.category] * int(rng.integers(rule.count[0], rule.count[1] + 1))
+            n = int(rng.integers(rule.count[0], rule.count[1] + 1))
+            if rule.category in _SINGLE:
+                n = min(n, 1 - out.count(rule.category))
+            out += [rule.category] * n
     cap = room_type(site.type).max_objects
     if cap is not None and len(out) > cap:
         keep = np.sort(rng.choice(len(out), size=cap, replace=False))
@@ -92,30 +257,19 @@ def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) ->
 
 
 def furnish(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[Placed]:
-    """Place a room's sampled contents; items that find no valid pose are left out."""
+    """Place a room's sampled contents, arranged by use; items that find no valid pose are left out."""
     wanted = sample_contents(site, clutter, rng)
     room = _Room(site)
-    # Big floor furniture first, wall-standing before free, then items on supports, then walls.
-    order = sorted(range(len(wanted)), key=lambda i: (_rank(category(wanted[i])), -_area(category(wanted[i])), i))
-    for i in order:
-        room.place(category(wanted[i]), rng)
+    room.arrange(wanted, rng)
     return room.placed
-
-
-# Furniture placed after what it goes with (a nightstand after the bed, a coffee table after the couch).
-_FOLLOWERS = ("dining table", "coffee table", "desk", "tv stand", "nightstand")
 
 
 def _rank(c: ObjectCategory) -> int:
     modes = {p.mode for p in c.placements}
-    if c.name in _FOLLOWERS:
-        return 1
     if "wall" in modes:
         return 0
-    if c.name == "chair":
-        return 3  # after the tables and desks it is drawn up to
     if "free" in modes:
-        return 4 if "on" in modes else 2
+        return 2 if "on" not in modes else 4
     return 5 if "on" in modes else 6
 
 
@@ -128,29 +282,306 @@ class _Room:
     def __init__(self, site: RoomSite) -> None:
         self.site = site
         self.placed: list[Placed] = []
-        r = site.interior
-        self.poly = box(r.x0, r.y0, r.x1, r.y1)
+        self.poly = interior_polygon(site)
+        self.runs, self.windows = wall_runs(site, self.poly)
         self.keep = [box(k.x0, k.y0, k.x1, k.y1) for k in site.keepouts] + \
                     [box(a.x0, a.y0, a.x1, a.y1) for a in site.approaches]
-        nx_, ny_ = max(1, int(r.w / GRID)), max(1, int(r.h / GRID))
-        xs = r.x0 + (np.arange(nx_) + 0.5) * r.w / nx_
-        ys = r.y0 + (np.arange(ny_) + 0.5) * r.h / ny_
+        x0, y0, x1, y1 = self.poly.bounds
+        nx_, ny_ = max(1, int((x1 - x0) / GRID)), max(1, int((y1 - y0) / GRID))
+        self.origin, self.cell = (x0, y0), ((x1 - x0) / nx_, (y1 - y0) / ny_)
+        xs = x0 + (np.arange(nx_) + 0.5) * self.cell[0]
+        ys = y0 + (np.arange(ny_) + 0.5) * self.cell[1]
         self.gx, self.gy = np.meshgrid(xs, ys)
-        margin = np.minimum.reduce([self.gx - r.x0, r.x1 - self.gx, self.gy - r.y0, r.y1 - self.gy])
-        self.free = margin > ROBOT_RADIUS
+        # The robot's centre keeps ROBOT_RADIUS off every wall face; across an open edge it walks on.
+        walls = LineString(self.poly.exterior.coords)
+        if site.open_edges:
+            walls = walls.difference(MultiLineString([list(e) for e in site.open_edges]).buffer(0.02))
+        self.free = shapely.contains_xy(self.poly, self.gx, self.gy)
+        if not walls.is_empty:
+            self.free &= ~shapely.contains_xy(walls.buffer(ROBOT_RADIUS), self.gx, self.gy)
         for k in site.keepouts:
             self.free &= ~_in_rect(self.gx, self.gy, k, ROBOT_RADIUS)
         self.doors = [_in_rect(self.gx, self.gy, a, 0.0) for a in site.approaches]
         self.floor_items: list[int] = []
+        self.mounted: list[int] = []
         self.on_surface: dict[tuple[int, int], list[Polygon]] = {}
 
-    # -- candidates ---------------------------------------------------------------------------
+    # -- the arrangement ----------------------------------------------------------------------
 
-    def place(self, cat: ObjectCategory, rng: np.random.Generator) -> None:
-        placements = list(cat.placements)
-        weights = np.array([p.weight for p in placements])
-        first = int(rng.choice(len(placements), p=weights / weights.sum()))
-        tried = [placements[first]] + [p for j, p in enumerate(placements) if j != first]
+    def arrange(self, wanted: list[str], rng: np.random.Generator) -> None:
+        """Groups first (the room's main furniture), then walls, the dining table, the rest."""
+        todo = Counter(wanted)
+        chairs = todo.pop("chair", 0)
+        n_desk = min(chairs, 1) if todo["desk"] else 0
+        n_dining = min(chairs - n_desk, 6) if todo["dining table"] else 0
+        n_lounge = min(chairs - n_desk - n_dining, 2) if todo["couch"] else 0
+        spare = chairs - n_desk - n_dining - n_lounge
+        if todo.pop("bed", 0):
+            n = todo.pop("nightstand", 0)
+            self._bed_group(n, rng)
+        if todo.pop("couch", 0):
+            tv, stand, coffee = todo.pop("tv", 0), todo.pop("tv stand", 0), todo.pop("coffee table", 0)
+            spare += n_lounge - self._lounge(tv > 0, stand > 0, coffee > 0, n_lounge, rng)
+        if todo.pop("desk", 0):
+            spare += n_desk - self._desk_group(n_desk, rng)
+        dining = todo.pop("dining table", 0)
+        if dining and self.site.type == "dining_room":
+            spare += n_dining - self._dining_group(n_dining, rng)
+            dining = 0
+        rest = [c for c in wanted if c in todo]
+        order = sorted(range(len(rest)), key=lambda i: (_rank(category(rest[i])), -_area(category(rest[i])), i))
+        walls = [rest[i] for i in order if _rank(category(rest[i])) == 0]
+        for name in walls:
+            self.place(category(name), rng)
+        if dining:
+            spare += n_dining - self._dining_group(n_dining, rng)
+        for i in order:
+            if _rank(category(rest[i])) == 2:
+                self.place(category(rest[i]), rng)
+        for _ in range(spare):
+            self._spare_chair(rng)
+        for i in order:
+            if _rank(category(rest[i])) > 2:
+                self.place(category(rest[i]), rng)
+
+    # -- groups -------------------------------------------------------------------------------
+
+    def _best_of(self, attempts: Iterable[Callable[[], int]], full: int) -> int:
+        """Run group attempts (each returns how much of its group it placed, < 1: nothing kept).
+
+        The first attempt that places `full` stays; otherwise the best one is placed again (an
+        attempt draws no random numbers, so it replays exactly). Returns the count kept.
+        """
+        best, best_attempt = 0, None
+        for attempt in attempts:
+            mark = self._mark()
+            got = attempt()
+            if got >= full:
+                return got
+            if got > best:
+                best, best_attempt = got, attempt
+            self._undo(mark)
+        if best_attempt is None:
+            return 0
+        return best_attempt()
+
+    def _mark(self) -> tuple[int, int, int, int, np.ndarray]:
+        return len(self.placed), len(self.floor_items), len(self.mounted), len(self.keep), self.free.copy()
+
+    def _undo(self, mark: tuple[int, int, int, int, np.ndarray]) -> None:
+        n, nf, nm, nk, free = mark
+        del self.placed[n:], self.floor_items[nf:], self.mounted[nm:], self.keep[nk:]
+        for key in [k for k in self.on_surface if k[0] >= n]:
+            del self.on_surface[key]
+        self.free = free
+
+    def _bed_group(self, nightstands: int, rng: np.random.Generator) -> None:
+        """A bed with its head against a wall, nightstands at its sides, their backs to the same wall."""
+        for _, bed in self._variants(category("bed"), rng):
+            stands = [item for item in (self._first(category("nightstand"), rng) for _ in range(nightstands)) if item]
+            poses = [p for p in (self._wall_pose(bed, rng, corner=k < 2) for k in range(GROUP_TRIES)) if p]
+
+            def attempt(pose: Pose, sides: tuple[float, float]) -> Callable[[], int]:
+                def run() -> int:
+                    if not self._try_floor(bed, *pose):
+                        return 0
+                    got, free_sides = 1, list(sides)
+                    for item in stands:
+                        for sgn in free_sides:
+                            if self._try_floor(item, *_beside(bed, item, sgn, 0.05)):
+                                got += 1
+                                free_sides.remove(sgn)
+                                break
+                    return got
+                return run
+
+            sides = [(1.0, -1.0) if rng.random() < 0.5 else (-1.0, 1.0) for _ in poses]
+            if self._best_of((attempt(p, s) for p, s in zip(poses, sides)), 1 + len(stands)):
+                return
+
+    def _lounge(self, tv: bool, stand: bool, coffee: bool, n_chairs: int, rng: np.random.Generator) -> int:
+        """A couch facing a TV on the opposite wall across a coffee table; armchairs at the table's ends.
+
+        Without a TV pose facing the couch, the TV is left out (the stand then stands against a
+        wall elsewhere). Returns the number of armchairs placed.
+        """
+        couch = self._first(category("couch"), rng, "wall")
+        if couch is None:
+            return 0
+        screen = self._first(category("tv"), rng, "on" if stand else "wall_mounted") if tv else None
+        base = self._first(category("tv stand"), rng) if stand else None
+        table = self._first(category("coffee table"), rng) if coffee else None
+        chairs = [self._first(category("chair"), rng) for _ in range(n_chairs)]
+        gap = float(rng.choice([0.45, 0.4, 0.55]))
+        z_tv = 1.3 + float(rng.uniform(-0.1, 0.1))
+        counted: dict[str, int] = {}
+
+        def members() -> int:
+            """Coffee table and armchairs in front of the placed couch; returns how many stood."""
+            got = 0
+            if table is not None:
+                x, y = _local_to_world(couch, 0.0, couch.extents[1] / 2 + gap + table.extents[1] / 2)
+                if self._try_floor(table, x, y, couch.yaw):
+                    got += 1
+            placed_chairs = 0
+            for k, chair in enumerate(chairs):
+                sgn = 1.0 if k == 0 else -1.0
+                if table is not None and any(p is table for p in self.placed):
+                    lx = sgn * (table.extents[0] / 2 + 0.3 + chair.extents[1] / 2)
+                    x, y = _local_to_world(table, lx, 0.0)
+                    cand = (x, y, table.yaw + sgn * math.pi / 2)
+                else:
+                    cand = _beside(couch, chair, sgn, 0.15)
+                if self._try_floor(chair, *cand):
+                    placed_chairs += 1
+            counted["chairs"] = placed_chairs
+            return got + placed_chairs
+
+        def facing(a: WallRun, b: WallRun, u: float) -> Callable[[], int]:
+            def run() -> int:
+                counted["chairs"] = 0
+                far = base if base is not None else screen
+                w_far, d_far = far.extents[0], far.extents[1]
+                s_couch = WALL_GAP + couch.extents[0] / 2 + u * (a.length - couch.extents[0] - 2 * WALL_GAP)
+                c = a.pose(s_couch, couch.extents[1])
+                s_far = min(max(b.along(np.array(c[:2])), WALL_GAP + w_far / 2), b.length - WALL_GAP - w_far / 2)
+                f = b.pose(s_far, d_far)
+                sep = float((np.array(f[:2]) - np.array(c[:2])) @ a.n)
+                off = float(abs((np.array(f[:2]) - np.array(c[:2])) @ a.t))
+                view = sep - couch.extents[1] / 2 - d_far / 2
+                if not VIEW[0] <= view <= VIEW[1] or math.atan2(off, sep) > MAX_HEADING:
+                    return 0
+                lo = min(s_couch - couch.extents[0] / 2, a.along(b.p0 + b.t * (s_far - w_far / 2)),
+                         a.along(b.p0 + b.t * (s_far + w_far / 2)))
+                hi = max(s_couch + couch.extents[0] / 2, a.along(b.p0 + b.t * (s_far - w_far / 2)),
+                         a.along(b.p0 + b.t * (s_far + w_far / 2)))
+                front = a.p0 + a.n * (WALL_GAP + couch.extents[1])
+                span = [front + a.t * lo, front + a.t * hi]
+                corridor = Polygon([*span, span[1] + a.n * (view - 0.02), span[0] + a.n * (view - 0.02)])
+                if not self.poly.contains(corridor):
+                    return 0  # a wall corner stands between them
+                if base is not None and screen is not None and not self._below_sills(
+                        _footprint(*f, base.extents), 2 * GAP + base.extents[2] + screen.extents[2]):
+                    return 0  # the TV on its stand would stand in front of a window
+                if not self._try_floor(couch, *c):
+                    return 0
+                if base is not None and not self._try_floor(base, *f):
+                    return 0
+                if screen is not None and not (self._on_support(screen, base) if base is not None
+                                               else self._hang(screen, f[0], f[1], f[2], z_tv)):
+                    return 0
+                got = 2 + (base is not None) + members()
+                self.keep.append(corridor)
+                return got
+
+            return run
+
+        full = 1 + (screen is not None) + (base is not None) + (table is not None) + len(chairs)
+        if screen is not None or base is not None:
+            pairs = [(a, b) for a in self.runs for b in self.runs
+                     if a.length >= couch.extents[0] + 2 * WALL_GAP and float(a.n @ b.n) < -0.99
+                     and float((b.p0 - a.p0) @ a.n) > 0]
+            if pairs:
+                picks = rng.integers(len(pairs), size=GROUP_TRIES)
+                us = rng.random(GROUP_TRIES)
+                if self._best_of((facing(*pairs[k], float(u)) for k, u in zip(picks, us)), full):
+                    return counted.get("chairs", 0)
+        # No TV faces the couch: a couch alone against a wall; its stand goes elsewhere, its TV nowhere.
+        poses = [p for p in (self._wall_pose(couch, rng) for _ in range(GROUP_TRIES)) if p]
+
+        def alone(pose: Pose) -> Callable[[], int]:
+            def run() -> int:
+                counted["chairs"] = 0
+                if not self._try_floor(couch, *pose):
+                    return 0
+                return 1 + members()
+            return run
+
+        self._best_of((alone(p) for p in poses), 1 + (table is not None) + len(chairs))
+        if base is not None:
+            self.place(category("tv stand"), rng)
+        return counted.get("chairs", 0)
+
+    def _desk_group(self, n_chairs: int, rng: np.random.Generator) -> int:
+        """A desk against a wall with its chair drawn up, facing it; returns the chairs placed (0 or 1)."""
+        desk = self._first(category("desk"), rng)
+        chair = self._first(category("chair"), rng) if n_chairs else None
+        if desk is None:
+            return 0
+        poses = [p for p in (self._wall_pose(desk, rng) for _ in range(GROUP_TRIES)) if p]
+
+        def attempt(pose: Pose) -> Callable[[], int]:
+            def run() -> int:
+                if not self._try_floor(desk, *pose):
+                    return 0
+                if chair is None:
+                    return 1
+                x, y = _local_to_world(desk, 0.0, desk.extents[1] / 2 + 0.04 + chair.extents[1] / 2)
+                return 1 + self._try_floor(chair, x, y, desk.yaw + math.pi)
+            return run
+
+        got = self._best_of((attempt(p) for p in poses), 1 + (chair is not None))
+        return max(got - 1, 0)
+
+    def _dining_group(self, n_chairs: int, rng: np.random.Generator) -> int:
+        """A dining table in the open, aligned to the walls, its chairs around it turned to it.
+
+        Returns the number of chairs placed. Chairs sit square to the table's edges, at most as
+        far off its middle as keeps each one facing the table's centre within `MAX_HEADING`.
+        """
+        table = self._first(category("dining table"), rng)
+        if table is None:
+            return 0
+        look = self._look(category("chair"), rng)  # a dining set: chairs alike
+        chairs = [self._build(category("chair"), category("chair").placements[0], look, rng) for _ in range(n_chairs)]
+        slots = _dining_slots(table, chairs[0]) if chairs else []
+        reach = table.extents[1] / 2 + (0.6 if chairs else 0.0)
+        spots = self._open_spots(reach, GROUP_TRIES, rng)
+        counted = {"chairs": 0}
+
+        def attempt(x: float, y: float, yaw: float, order: list[int]) -> Callable[[], int]:
+            def run() -> int:
+                counted["chairs"] = 0
+                others = [p.footprint for p in self.placed if p.category == "chair"]
+                if not self._try_floor(table, x, y, yaw):
+                    return 0
+                if any(table.footprint.distance(f) < CHAIR_KEEP for f in others):
+                    return 0
+                free_slots = list(order)
+                for chair in chairs:
+                    for k in free_slots:
+                        lx, ly, turn = slots[k]
+                        if self._try_floor(chair, *_local_to_world(table, lx, ly), table.yaw + turn):
+                            free_slots.remove(k)
+                            counted["chairs"] += 1
+                            break
+                return 1 + counted["chairs"]
+            return run
+
+        attempts = [attempt(x, y, float(rng.integers(2)) * math.pi / 2, _slot_order(slots, rng)) for x, y in spots]
+        self._best_of(attempts, 1 + len(chairs))
+        return counted["chairs"]
+
+    def _spare_chair(self, rng: np.random.Generator) -> None:
+        """A chair that belongs to no table: back to a wall, facing into the room, clear of the dining table."""
+        chair = self._first(category("chair"), rng)
+        if chair is None:
+            return
+        tables = [p.footprint for p in self.placed if p.category == "dining table"]
+        for _ in range(TRIES):
+            pose = self._wall_pose(chair, rng)
+            if pose is None:
+                continue
+            fp = _footprint(*pose, chair.extents)
+            if any(fp.distance(t) < CHAIR_KEEP for t in tables):
+                continue
+            if self._try_floor(chair, *pose):
+                return
+
+    # -- single items -------------------------------------------------------------------------
+
+    def _look(self, cat: ObjectCategory, rng: np.random.Generator) -> tuple[str, str, str | None]:
+        """(colour, secondary colour, state) of one instance."""
         color = str(rng.choice(cat.colors))
         secondary = str(rng.choice(cat.secondary))
         state = None
@@ -158,102 +589,99 @@ class _Room:
             p = np.full(len(cat.states), 0.3 / max(len(cat.states) - 1, 1))
             p[0] = 0.7 if len(cat.states) > 1 else 1.0
             state = str(cat.states[int(rng.choice(len(cat.states), p=p / p.sum()))])
-        for pl in tried:
-            extents = np.array(pl.extents) * (1.0 + rng.uniform(-cat.jitter, cat.jitter, 3))
-            if cat.name == "laptop" and state == "closed":
-                extents[2] = 0.02
-            model = build_object(cat.name, extents, COLORS[color], COLORS[secondary], state)
-            item = Placed(cat.name, pl.mode, model, extents, 0.0, np.zeros(3), "floor", None, color, secondary,
-                          state, Polygon())
-            ok = {"wall": self._wall, "free": self._free, "on": self._on, "wall_mounted": self._mounted}[pl.mode](
-                item, pl, rng)
-            if ok:
-                return
+        return color, secondary, state
 
-    def _wall(self, item: Placed, pl: Placement, rng: np.random.Generator) -> bool:
-        for cand in self._beside_bed(item) + [None] * TRIES:
-            if cand is None:
-                side = int(rng.integers(4))
-                cand = self._against(item, side, float(rng.random()))
-            if cand is not None and self._try_floor(item, *cand, support="floor"):
+    def _build(self, cat: ObjectCategory, pl: Placement, look: tuple[str, str, str | None],
+               rng: np.random.Generator) -> Placed:
+        color, secondary, state = look
+        extents = np.array(pl.extents) * (1.0 + rng.uniform(-cat.jitter, cat.jitter, 3))
+        if cat.name == "laptop" and state == "closed":
+            extents[2] = 0.02
+        model = build_object(cat.name, extents, COLORS[color], COLORS[secondary], state)
+        return Placed(cat.name, pl.mode, model, extents, 0.0, np.zeros(3), "floor", None, color, secondary, state,
+                      Polygon())
+
+    def _variants(self, cat: ObjectCategory, rng: np.random.Generator,
+                  mode: str | None = None) -> Iterator[tuple[Placement, Placed]]:
+        """One instance in each of its ways of standing (of `mode` only, if given), the weighted pick first."""
+        placements = [p for p in cat.placements if mode is None or p.mode == mode]
+        if not placements:
+            return
+        weights = np.array([p.weight for p in placements])
+        first = int(rng.choice(len(placements), p=weights / weights.sum()))
+        look = self._look(cat, rng)
+        for pl in [placements[first]] + [p for j, p in enumerate(placements) if j != first]:
+            yield pl, self._build(cat, pl, look, rng)
+
+    def _first(self, cat: ObjectCategory, rng: np.random.Generator, mode: str | None = None) -> Placed | None:
+        """One instance in its weighted pick of its ways of standing (of `mode` only, if given)."""
+        return next((item for _, item in self._variants(cat, rng, mode)), None)
+
+    def place(self, cat: ObjectCategory, rng: np.random.Generator) -> bool:
+        """Place one instance of `cat` on its own: its ways of standing in turn until one fits."""
+        for pl, item in self._variants(cat, rng):
+            mode = {"wall": self._wall, "free": self._free, "on": self._on, "wall_mounted": self._mounted}[pl.mode]
+            if mode(item, pl, rng):
                 return True
         return False
 
-    def _against(self, item: Placed, side: int, u: float) -> tuple[float, float, float] | None:
-        """Pose with the item's back to wall `side` (0 S, 1 N, 2 W, 3 E) at relative position u."""
-        r = self.site.interior
-        w, d = item.extents[0], item.extents[1]
-        length = r.w if side < 2 else r.h
-        if length < w + 2 * WALL_GAP:
+    def _wall_pose(self, item: Placed, rng: np.random.Generator, corner: bool = False) -> Pose | None:
+        """A random pose with the item's back to a wall run long enough for it (in a corner if asked)."""
+        fits = [r for r in self.runs if r.length >= item.extents[0] + 2 * WALL_GAP]
+        if not fits:
             return None
-        along = WALL_GAP + w / 2 + u * (length - w - 2 * WALL_GAP)
-        off = WALL_GAP + d / 2
-        return {0: (r.x0 + along, r.y0 + off, 0.0), 1: (r.x0 + along, r.y1 - off, math.pi),
-                2: (r.x0 + off, r.y0 + along, -math.pi / 2), 3: (r.x1 - off, r.y0 + along, math.pi / 2)}[side]
+        weights = np.array([r.length for r in fits])
+        run = fits[int(rng.choice(len(fits), p=weights / weights.sum()))]
+        u = float(rng.integers(2)) if corner else float(rng.random())
+        return run.pose(WALL_GAP + item.extents[0] / 2 + u * (run.length - item.extents[0] - 2 * WALL_GAP),
+                        item.extents[1])
 
-    def _beside_bed(self, item: Placed) -> list[tuple[float, float, float]]:
-        if item.category != "nightstand":
-            return []
+    def _wall(self, item: Placed, pl: Placement, rng: np.random.Generator) -> bool:
+        snug = self._lined_up(item) if item.category in _LINE_UP else []
+        corner = item.category in _CORNER
+        for k in range(len(snug) + TRIES):
+            pose = snug[k] if k < len(snug) else self._wall_pose(item, rng, corner and k - len(snug) < 4)
+            if pose is not None and self._try_floor(item, *pose):
+                return True
+        return False
+
+    def _lined_up(self, item: Placed) -> list[Pose]:
+        """Poses flush beside wall furniture of a kitchen or utility run, backs to the same wall."""
         out = []
-        for b in self.placed:
-            if b.category == "bed":
-                for sgn in (-1.0, 1.0):
-                    dx = sgn * (b.extents[0] / 2 + 0.05 + item.extents[0] / 2)
-                    back = -b.extents[1] / 2 + item.extents[1] / 2  # backs flush against one wall
-                    x, y = _local_to_world(b, dx, back)
-                    out.append((x, y, b.yaw))
+        for other in self.placed:
+            if other.category in _LINE_UP and other.support == "floor":
+                out += [_beside(other, item, sgn, CLEAR + 0.005) for sgn in (1.0, -1.0)]
         return out
 
     def _free(self, item: Placed, pl: Placement, rng: np.random.Generator) -> bool:
-        for cand in self._companions(item, rng) + [None] * TRIES:
-            if cand is None:
-                r = self.site.interior
-                yaw = float(rng.integers(4)) * math.pi / 2
-                if item.category in ("chair", "potted plant", "backpack", "teddy bear", "sports ball", "suitcase",
-                                     "umbrella", "handbag", "box", "skateboard", "tennis racket", "baseball bat"):
-                    yaw = float(rng.uniform(-math.pi, math.pi))
-                half = 0.5 * math.hypot(item.extents[0], item.extents[1])
-                if r.w < 2 * half or r.h < 2 * half:
-                    half = 0.5 * max(item.extents[0], item.extents[1])
-                    if r.w < 2 * half or r.h < 2 * half:
-                        return False
-                cand = (float(rng.uniform(r.x0 + half, r.x1 - half)), float(rng.uniform(r.y0 + half, r.y1 - half)), yaw)
-            if self._try_floor(item, *cand, support="floor"):
+        x0, y0, x1, y1 = self.poly.bounds
+        half = 0.5 * max(item.extents[0], item.extents[1])
+        if x1 - x0 < 2 * half or y1 - y0 < 2 * half:
+            return False
+        for _ in range(TRIES):
+            yaw = float(rng.integers(4)) * math.pi / 2
+            if item.category in _ANY_YAW:
+                yaw = float(rng.uniform(-math.pi, math.pi))
+            cand = (float(rng.uniform(x0 + half, x1 - half)), float(rng.uniform(y0 + half, y1 - half)), yaw)
+            if self._try_floor(item, *cand):
                 return True
         return False
 
-    def _companions(self, item: Placed, rng: np.random.Generator) -> list[tuple[float, float, float]]:
-        """Poses that pair the item with furniture already placed."""
-        out = []
-        if item.category == "chair":
-            for t in self.placed:
-                if t.category == "dining table":
-                    slots = []
-                    n = max(1, int(t.extents[0] / 0.62))
-                    for k in range(n):
-                        x = (k + 0.5) * t.extents[0] / n - t.extents[0] / 2
-                        for sgn in (-1.0, 1.0):
-                            slots.append((x, sgn * (t.extents[1] / 2 + 0.04 + item.extents[1] / 2), 0 if sgn < 0 else math.pi))
-                    for sgn in (-1.0, 1.0):
-                        slots.append((sgn * (t.extents[0] / 2 + 0.04 + item.extents[1] / 2), 0.0,
-                                      -math.pi / 2 if sgn < 0 else math.pi / 2))
-                    order = rng.permutation(len(slots))
-                    for k in order:
-                        lx, ly, yaw = slots[k]
-                        x, y = _local_to_world(t, lx, ly)
-                        out.append((x, y, t.yaw + yaw))
-                if t.category == "desk":
-                    x, y = _local_to_world(t, 0.0, t.extents[1] / 2 + 0.04 + item.extents[1] / 2)
-                    out.append((x, y, t.yaw + math.pi))
-        if item.category == "coffee table":
-            for c in self.placed:
-                if c.category == "couch":
-                    for gap in (0.45, 0.35, 0.6):
-                        x, y = _local_to_world(c, 0.0, c.extents[1] / 2 + gap + item.extents[1] / 2)
-                        out.append((x, y, c.yaw))
-        return out
+    def _open_spots(self, reach: float, n: int, rng: np.random.Generator) -> list[tuple[float, float]]:
+        """Up to `n` points of the free floor, the most open first-drawn: sampled by clearance^4."""
+        clearance = ndimage.distance_transform_edt(self.free) * min(self.cell) + ROBOT_RADIUS
+        ok = self.free & (clearance >= reach)
+        if not ok.any():
+            ok = self.free
+        if not ok.any():
+            return []
+        w = (clearance[ok] ** 4).astype(float)
+        idx = rng.choice(int(ok.sum()), size=n, p=w / w.sum())
+        xs, ys = self.gx[ok][idx], self.gy[ok][idx]
+        jitter = rng.uniform(-0.5, 0.5, (n, 2)) * self.cell
+        return [(float(x + dx), float(y + dy)) for x, y, (dx, dy) in zip(xs, ys, jitter)]
 
-    def _try_floor(self, item: Placed, x: float, y: float, yaw: float, support: str) -> bool:
+    def _try_floor(self, item: Placed, x: float, y: float, yaw: float, support: str = "floor") -> bool:
         fp = _footprint(x, y, yaw, item.extents)
         if not self.poly.contains(fp):
             return False
@@ -262,7 +690,14 @@ class _Room:
             return False
         if any(fp.intersects(k) for k in self.keep):
             return False
-        blocked = shapely.contains_xy(fp.buffer(ROBOT_RADIUS), self.gx, self.gy)
+        top = GAP + item.extents[2]
+        if not self._below_sills(fp, top):
+            return False
+        lo = np.array([*fp.bounds[:2], self.site.elevation])
+        hi = np.array([*fp.bounds[2:], self.site.elevation + top])
+        if any(_boxes_overlap(lo, hi, self.placed[j]) for j in self.mounted):
+            return False
+        blocked = self._cells(fp.buffer(ROBOT_RADIUS))
         free = self.free & ~blocked
         if not self._walkable(free):
             return False
@@ -272,6 +707,22 @@ class _Room:
         self.floor_items.append(len(self.placed))
         self.placed.append(item)
         return True
+
+    def _below_sills(self, fp: Polygon, top: float) -> bool:
+        """Whether something of footprint `fp` reaching `top` m above the floor keeps below every window it stands at."""
+        return not any(top > sill - SILL_GAP and fp.intersects(zone) for zone, sill in self.windows)
+
+    def _cells(self, geom: Polygon) -> np.ndarray:
+        """(ny, nx) bool: the grid cells whose centres lie in `geom` (only its bounding window is tested)."""
+        out = np.zeros(self.gx.shape, bool)
+        bx0, by0, bx1, by1 = geom.bounds
+        j0 = max(0, int((bx0 - self.origin[0]) / self.cell[0]))
+        j1 = min(out.shape[1], int((bx1 - self.origin[0]) / self.cell[0]) + 1)
+        i0 = max(0, int((by0 - self.origin[1]) / self.cell[1]))
+        i1 = min(out.shape[0], int((by1 - self.origin[1]) / self.cell[1]) + 1)
+        if i1 > i0 and j1 > j0:
+            out[i0:i1, j0:j1] = shapely.contains_xy(geom, self.gx[i0:i1, j0:j1], self.gy[i0:i1, j0:j1])
+        return out
 
     def _walkable(self, free: np.ndarray) -> bool:
         """Every door reaches the others and most of the room's free floor."""
@@ -291,9 +742,10 @@ class _Room:
         reach = np.isin(labels, list(common)).sum()
         return reach >= 0.5 * free.sum()
 
-    def _on(self, item: Placed, pl: Placement, rng: np.random.Generator) -> bool:
-        candidates: list[tuple[int, int, Surface]] = []
-        for name in pl.supports:
+    def _fits_on(self, item: Placed, names: Iterable[str]) -> list[tuple[int, int, Surface]]:
+        """(placed index, surface index, surface) of every surface of the named supports the item fits on."""
+        out: list[tuple[int, int, Surface]] = []
+        for name in names:
             for j, s in enumerate(self.placed):
                 if s.category != name:
                     continue
@@ -301,70 +753,111 @@ class _Room:
                     rect_w, rect_d = surf.rect[2] - surf.rect[0], surf.rect[3] - surf.rect[1]
                     if surf.clearance >= item.extents[2] + 0.01 and min(rect_w, rect_d) >= min(item.extents[:2]) \
                             and max(rect_w, rect_d) >= max(item.extents[:2]):
-                        candidates.append((j, k, surf))
-            if candidates:
+                        out.append((j, k, surf))
+            if out:
                 break
+        return out
+
+    def _on(self, item: Placed, pl: Placement, rng: np.random.Generator) -> bool:
+        candidates = self._fits_on(item, pl.supports)
         if not candidates:
             return False
         for _ in range(TRIES):
             j, k, surf = candidates[int(rng.integers(len(candidates)))]
-            sup = self.placed[j]
-            turn = float(rng.integers(4)) * math.pi / 2
+            # A TV faces the way its stand does; other small things lie at any right angle.
+            turn = 0.0 if item.category == "tv" else float(rng.integers(4)) * math.pi / 2
             w, d = (item.extents[0], item.extents[1]) if turn % math.pi == 0 else (item.extents[1], item.extents[0])
             x0, y0, x1, y1 = surf.rect
             if x1 - x0 < w or y1 - y0 < d:
                 continue
             lx, ly = float(rng.uniform(x0 + w / 2, x1 - w / 2)), float(rng.uniform(y0 + d / 2, y1 - d / 2))
-            x, y = _local_to_world(sup, lx, ly)
-            yaw = sup.yaw + turn
-            fp = _footprint(x, y, yaw, item.extents)
-            z = sup.center[2] + surf.z + GAP + item.extents[2] / 2
-            taken = self.on_surface.setdefault((j, k), [])
-            if any(fp.buffer(0.01).intersects(o) for o in taken):
-                continue
-            taken.append(fp)
-            item.yaw, item.footprint, item.support = yaw, fp, f"#{j}"
-            item.relation = surf.relation
-            item.center = np.array([x, y, z])
-            self.placed.append(item)
-            return True
+            if self._set_on(item, j, k, lx, ly, turn):
+                return True
         return False
+
+    def _on_support(self, item: Placed, support: Placed) -> bool:
+        """Stand `item` in the middle of `support`'s first surface it fits on, facing the way the support does."""
+        j = next(i for i, p in enumerate(self.placed) if p is support)
+        for jj, k, surf in self._fits_on(item, [support.category]):
+            x0, y0, x1, y1 = surf.rect
+            if jj == j and x1 - x0 >= item.extents[0] and y1 - y0 >= item.extents[1]:
+                return self._set_on(item, j, k, (x0 + x1) / 2, (y0 + y1) / 2, 0.0)
+        return False
+
+    def _set_on(self, item: Placed, j: int, k: int, lx: float, ly: float, turn: float) -> bool:
+        sup, surf = self.placed[j], self.placed[j].model.surfaces[k]
+        x, y = _local_to_world(sup, lx, ly)
+        yaw = sup.yaw + turn
+        fp = _footprint(x, y, yaw, item.extents)
+        taken = self.on_surface.setdefault((j, k), [])
+        if any(fp.buffer(0.01).intersects(o) for o in taken):
+            return False
+        taken.append(fp)
+        item.yaw, item.footprint, item.support = yaw, fp, f"#{j}"
+        item.relation = surf.relation
+        item.center = np.array([x, y, sup.center[2] + surf.z + GAP + item.extents[2] / 2])
+        self.placed.append(item)
+        return True
 
     def _mounted(self, item: Placed, pl: Placement, rng: np.random.Generator) -> bool:
         for _ in range(TRIES):
-            side = int(rng.integers(4))
-            cand = self._against(item, side, float(rng.random()))
-            if cand is None:
-                continue
-            x, y, yaw = cand
+            pose = self._wall_pose(item, rng)
+            if pose is None:
+                return False
             z_mid = {"tv": 1.35, "clock": 1.85}.get(item.category, 1.6) + float(rng.uniform(-0.1, 0.1))
-            z = self.site.elevation + z_mid
-            if z + item.extents[2] / 2 > self.site.elevation + self.site.height - 0.05:
-                continue
-            fp = _footprint(x, y, yaw, item.extents)
-            lo = np.array([*fp.bounds[:2], z - item.extents[2] / 2])
-            hi = np.array([*fp.bounds[2:], z + item.extents[2] / 2])
-            if self._above_door(fp, side) or any(fp.intersects(k) for k in self.keep):
-                continue  # door leaves fold flat against the wall up to door height
-            if any(_boxes_overlap(lo, hi, o) for o in self.placed):
-                continue
-            item.yaw, item.footprint, item.support = yaw, fp, "wall"
-            item.center = np.array([x, y, z])
-            self.placed.append(item)
-            return True
+            if self._hang(item, *pose, z_mid):
+                return True
         return False
 
-    def _above_door(self, fp: Polygon, side: int) -> bool:
-        x0, y0, x1, y1 = fp.bounds
-        r = self.site.interior
-        for axis, coord, lo, hi in self.site.openings:
-            if axis == "x" and side in (0, 1) and abs(coord - (r.y0 if side == 0 else r.y1)) < 0.5:
-                if x0 < hi + 0.1 and x1 > lo - 0.1:
-                    return True
-            if axis == "y" and side in (2, 3) and abs(coord - (r.x0 if side == 2 else r.x1)) < 0.5:
-                if y0 < hi + 0.1 and y1 > lo - 0.1:
-                    return True
-        return False
+    def _hang(self, item: Placed, x: float, y: float, yaw: float, z_mid: float) -> bool:
+        """Mount the item on the wall behind pose (x, y, yaw), its centre `z_mid` above the floor."""
+        z = self.site.elevation + z_mid
+        if z + item.extents[2] / 2 > self.site.elevation + self.site.height - 0.05:
+            return False
+        fp = _footprint(x, y, yaw, item.extents)
+        if not self.poly.contains(fp) or any(fp.intersects(k) for k in self.keep):
+            return False
+        if any(fp.intersects(zone) for zone, _ in self.windows):
+            return False
+        lo = np.array([*fp.bounds[:2], z - item.extents[2] / 2])
+        hi = np.array([*fp.bounds[2:], z + item.extents[2] / 2])
+        if any(_boxes_overlap(lo, hi, o) for o in self.placed):
+            return False
+        item.yaw, item.footprint, item.support = yaw, fp, "wall"
+        item.center = np.array([x, y, z])
+        self.mounted.append(len(self.placed))
+        self.placed.append(item)
+        return True
+
+
+def _dining_slots(table: Placed, chair: Placed) -> list[Pose]:
+    """Chair poses around a dining table, in its frame: (x, y, yaw relative to the table)."""
+    w, d = table.extents[0], table.extents[1]
+    cw, cd = chair.extents[0], chair.extents[1]
+    off = d / 2 + 0.04 + cd / 2
+    # Two chairs a side where they fit and both still face the table's centre well enough.
+    x2 = min(w / 4, math.tan(MAX_HEADING) * off)
+    xs = [-x2, x2] if 2 * x2 >= cw + CLEAR + 0.01 else [0.0]
+    slots = [(x, sgn * off, 0.0 if sgn < 0 else math.pi) for x in xs for sgn in (-1.0, 1.0)]
+    end = w / 2 + 0.04 + cd / 2
+    slots += [(sgn * end, 0.0, -math.pi / 2 if sgn < 0 else math.pi / 2) for sgn in (-1.0, 1.0)]
+    return slots
+
+
+def _slot_order(slots: list[Pose], rng: np.random.Generator) -> list[int]:
+    """The order chairs take the slots: opposite pairs along the long sides first, then the ends."""
+    sides = [k for k, s in enumerate(slots) if s[2] in (0.0, math.pi)]
+    ends = [k for k in range(len(slots)) if k not in sides]
+    pairs = [sides[i:i + 2] for i in range(0, len(sides), 2)]
+    order = [k for i in rng.permutation(len(pairs)) for k in (pairs[i] if rng.random() < 0.5 else pairs[i][::-1])]
+    return order + [ends[i] for i in rng.permutation(len(ends))]
+
+
+def _beside(anchor: Placed, item: Placed, sgn: float, gap: float) -> Pose:
+    """Pose of `item` at the `sgn` side (+1: the anchor's +x) of `anchor`, facing the same way, backs flush."""
+    dx = sgn * (anchor.extents[0] / 2 + gap + item.extents[0] / 2)
+    x, y = _local_to_world(anchor, dx, -anchor.extents[1] / 2 + item.extents[1] / 2)
+    return x, y, anchor.yaw
 
 
 def _footprint(x: float, y: float, yaw: float, extents: np.ndarray) -> Polygon:
