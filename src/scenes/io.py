@@ -24,6 +24,16 @@ SCHEMA = "simharness.scene/1"
 DECIMALS = 6
 
 
+def _umask_mode() -> int:
+    mask = os.umask(0o022)  # read the umask by setting it, and put it back at once (at import)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+#: The mode a plain open() gives a new file; written files get it, not mkstemp's 0600.
+_FILE_MODE = _umask_mode()
+
+
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
     """The scene.json document of `scene`."""
     return {
@@ -85,6 +95,7 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
     """Write `data` to `path` through a temporary file in the same folder and a rename."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.fchmod(fd, _FILE_MODE)  # the user's umask, not mkstemp's 0600
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)

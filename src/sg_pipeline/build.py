@@ -25,7 +25,7 @@ import numpy as np
 import trimesh
 from PIL import Image
 
-from sensors.dataset import DatasetReader
+from sensors.dataset import DatasetReader, file_mode
 from sg_pipeline.attributes import annotate
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
@@ -301,6 +301,7 @@ def _crops(reader: DatasetReader, noisy: bool) -> Callable[[ObjectNode], list[by
 
 def _write_json(path: Path, doc: dict) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.fchmod(fd, file_mode())  # the user's umask, not mkstemp's 0600
     with os.fdopen(fd, "w") as f:
         json.dump(doc, f, indent=1)
         f.write("\n")

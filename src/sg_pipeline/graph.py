@@ -10,8 +10,8 @@ relative path.
 from __future__ import annotations
 
 import json
+import math
 import os
-import tempfile
 from enum import IntEnum
 from pathlib import Path
 from typing import Any
@@ -19,6 +19,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from sensors.dataset import atomic_write
 from sg_pipeline.errors import PipelineError
 
 SCHEMA = "sg_pipeline.graph/1"
@@ -36,7 +37,7 @@ _PREFIX = {Layer.PLACES: "P", Layer.OBJECTS: "O", Layer.ROOMS: "R", Layer.FLOORS
 
 
 class GraphError(PipelineError, ValueError):
-    """A graph that breaks the format: bad layer, an edge across non-adjacent layers, bad file."""
+    """A graph that breaks the format (`validate`): bad layer, an edge across non-adjacent layers, bad file."""
 
 
 class SceneGraph:
@@ -78,31 +79,151 @@ class SceneGraph:
         """graph.json, atomically and byte-stable (rounded floats, sorted nodes and edges)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".graph.", dir=path.parent)
-        with os.fdopen(fd, "w") as f:
-            json.dump(self.to_json(), f, indent=1)
-            f.write("\n")
-        os.replace(tmp, path)
+        atomic_write(path, (json.dumps(self.to_json(), indent=1) + "\n").encode())
 
     @classmethod
     def read(cls, path: str | os.PathLike) -> SceneGraph:
+        """Read and check a graph.json (`validate`); `GraphError` names the file and what is wrong."""
         path = Path(path)
         try:
-            doc = json.loads(path.read_text())
+            doc = json.loads(path.read_bytes())
         except FileNotFoundError:
             raise GraphError(f"no graph file at {path}") from None
-        except json.JSONDecodeError as e:
+        except IsADirectoryError:
+            raise GraphError(f"{path} is a folder; give its graph.json") from None
+        except OSError as e:
+            raise GraphError(f"cannot read {path}: {e.strerror or e}") from None
+        except ValueError as e:  # JSONDecodeError, or UnicodeDecodeError for bytes that are not text
             raise GraphError(f"{path} is not JSON: {e}") from None
-        schema = doc.get("graph", {}).get("schema")
-        if schema != SCHEMA:
-            raise GraphError(f"{path}: graph.schema {schema!r} is not {SCHEMA!r}")
+        validate(doc, path)
         g = nx.node_link_graph(doc, edges="edges")
         for n, d in g.nodes(data=True):
             d["id"] = n  # node_link_graph keeps the id as the node key only
-            for key in ("layer", "kind", "position"):
-                if key not in d:
-                    raise GraphError(f"{path}: node {n!r} has no {key!r}")
         return cls(g)
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _point(v: Any, n: int) -> bool:
+    return isinstance(v, list) and len(v) == n and all(_finite(x) for x in v)
+
+
+def _file_inside(rel: Any, folder: Path) -> bool:
+    """Whether `rel` is a relative path that stays inside `folder` (no absolute path, no way out by ..)."""
+    if not isinstance(rel, str) or not rel or Path(rel).is_absolute():
+        return False
+    root = folder.resolve()
+    return (root / rel).resolve().is_relative_to(root)
+
+
+def validate(doc: Any, path: str | os.PathLike = "graph.json") -> None:
+    """Check a graph.json document against the format (DESIGN.md); `GraphError` names the first fault.
+
+    The one check of graph.json that scoring, export and every reader go through: the schema;
+    ``nodes`` and ``edges`` lists; unique string ids whose prefix says their layer; layers 1-5;
+    a kind; positions of 3 finite numbers; an object's label (a string) and bbox.aabb (min <= max);
+    a room's label (a string or null) and polygon (3 or more finite [x, y] points); finite place
+    clearances and floor elevations; edges between existing nodes of the same or adjacent layers;
+    and files (``graph.mesh``, an object's ``pointcloud``) named relative to the graph's folder,
+    inside it.
+    """
+    path = Path(path)
+    where = str(path)
+    if not isinstance(doc, dict):
+        raise GraphError(f"{where} holds a JSON {type(doc).__name__}, not a graph object "
+                         f"(NetworkX node-link JSON with graph.schema {SCHEMA!r})")
+    meta = doc.get("graph")
+    schema = meta.get("schema") if isinstance(meta, dict) else None
+    if schema != SCHEMA:
+        raise GraphError(f"{where}: graph.schema {schema!r} is not {SCHEMA!r}")
+    for key in ("nodes", "edges"):
+        if not isinstance(doc.get(key), list):
+            raise GraphError(f"{where}: {key!r} is {type(doc.get(key)).__name__}; expected a list "
+                             f"(node-link JSON with 'nodes' and 'edges')")
+    folder = path.parent
+    if "mesh" in meta and meta["mesh"] is not None and not _file_inside(meta["mesh"], folder):
+        raise GraphError(f"{where}: graph.mesh {meta['mesh']!r} must be a path relative to the graph's folder, "
+                         f"inside it")
+    heights = meta.get("floor_heights", [])
+    if not (isinstance(heights, list) and all(_finite(h) for h in heights)):
+        raise GraphError(f"{where}: graph.floor_heights {heights!r} must be a list of finite numbers (m)")
+    layers: dict[str, int] = {}
+    for i, n in enumerate(doc["nodes"]):
+        _check_node(n, i, where, folder, layers)
+    for i, e in enumerate(doc["edges"]):
+        if not isinstance(e, dict):
+            raise GraphError(f"{where}: edges[{i}] is {type(e).__name__} {e!r}; expected an object")
+        a, b = e.get("source"), e.get("target")
+        for end in (a, b):
+            if not isinstance(end, str) or end not in layers:
+                raise GraphError(f"{where}: edges[{i}] joins {a!r} and {b!r}: {end!r} is no node of the graph")
+        if a == b:
+            raise GraphError(f"{where}: edges[{i}] joins {a!r} to itself")
+        if not isinstance(e.get("kind"), str) or not e["kind"]:
+            raise GraphError(f"{where}: edge {a}-{b} has kind {e.get('kind')!r}; expected a name such as "
+                             f"'parent' or 'adjacent'")
+        if abs(layers[a] - layers[b]) > 1:
+            raise GraphError(f"{where}: edge {a}-{b} ({e['kind']}) joins layers {layers[a]} and {layers[b]}: only "
+                             f"the same or adjacent layers")
+
+
+def _check_node(n: Any, i: int, where: str, folder: Path, layers: dict[str, int]) -> None:
+    if not isinstance(n, dict):
+        raise GraphError(f"{where}: nodes[{i}] is {type(n).__name__} {n!r}; expected an object")
+    node_id = n.get("id")
+    if not isinstance(node_id, str) or not node_id:
+        raise GraphError(f"{where}: nodes[{i}] has id {node_id!r}; expected a string such as 'O3'")
+    if node_id in layers:
+        raise GraphError(f"{where}: node id {node_id!r} appears twice; ids must be unique")
+    layer = n.get("layer")
+    if isinstance(layer, bool) or not isinstance(layer, int) or layer not in set(Layer):
+        raise GraphError(f"{where}: node {node_id!r} has layer {layer!r}; valid layers are 1 (places), 2 (objects), "
+                         f"3 (rooms), 4 (floors) and 5 (building)")
+    prefix = _PREFIX[Layer(layer)]
+    if not node_id.startswith(prefix):
+        raise GraphError(f"{where}: node {node_id!r} is in layer {layer}, whose ids start with {prefix!r}")
+    layers[node_id] = layer
+    if not isinstance(n.get("kind"), str):
+        raise GraphError(f"{where}: node {node_id!r} has kind {n.get('kind')!r}; expected a string")
+    if not _point(n.get("position"), 3):
+        raise GraphError(f"{where}: node {node_id!r} has position {n.get('position')!r}; expected 3 finite numbers "
+                         f"[x, y, z] (m)")
+    if layer == Layer.OBJECTS:
+        if not isinstance(n.get("label"), str):
+            raise GraphError(f"{where}: object {node_id!r} has label {n.get('label')!r}; expected a class name")
+        aabb = (n.get("bbox") or {}).get("aabb") if isinstance(n.get("bbox") or {}, dict) else None
+        if "bbox" in n and not (isinstance(aabb, list) and len(aabb) == 2 and all(_point(c, 3) for c in aabb)
+                                and all(lo <= hi for lo, hi in zip(*aabb))):
+            raise GraphError(f"{where}: object {node_id!r} has bbox.aabb {aabb!r}; expected [[minx, miny, minz], "
+                             f"[maxx, maxy, maxz]] of finite numbers, max >= min")
+        cloud = n.get("pointcloud")
+        if cloud is not None and not _file_inside(cloud, folder):
+            raise GraphError(f"{where}: object {node_id!r} has pointcloud {cloud!r}; expected a path relative to the "
+                             f"graph's folder, inside it")
+    elif layer == Layer.ROOMS:
+        if n.get("label") is not None and not isinstance(n["label"], str):
+            raise GraphError(f"{where}: room {node_id!r} has label {n['label']!r}; expected a room type or null")
+        poly = n.get("polygon")
+        if poly is not None and not (isinstance(poly, list) and len(poly) >= 3 and all(_point(p, 2) for p in poly)):
+            raise GraphError(f"{where}: room {node_id!r} has polygon {poly!r}; expected 3 or more finite [x, y] "
+                             f"points (m), or none")
+        votes = n.get("votes")
+        if votes is not None and not (isinstance(votes, dict) and all(
+                isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in votes.values())):
+            raise GraphError(f"{where}: room {node_id!r} has votes {votes!r}; expected label -> count")
+    elif layer == Layer.PLACES:
+        c = n.get("clearance")
+        if c is not None and not (_finite(c) and c >= 0):
+            raise GraphError(f"{where}: place {node_id!r} has clearance {c!r}; expected a finite number >= 0 (m)")
+        f = n.get("floor")
+        if f is not None and (isinstance(f, bool) or not isinstance(f, int)):
+            raise GraphError(f"{where}: place {node_id!r} has floor {f!r}; expected a floor index (an integer)")
+    elif layer == Layer.FLOORS:
+        e = n.get("elevation")
+        if e is not None and not _finite(e):
+            raise GraphError(f"{where}: floor {node_id!r} has elevation {e!r}; expected a finite number (m)")
 
 
 def _order(node_id: str) -> tuple[int, int, str]:

@@ -26,6 +26,7 @@ import open3d as o3d
 import open3d.core as o3c
 
 from sensors.camera import Intrinsics
+from sensors.dataset import file_mode
 from sensors.frame import Frame
 from sg_pipeline.errors import ConfigError, PipelineError
 
@@ -491,6 +492,7 @@ def write_ply(mesh: LabelledMesh, path: str | os.PathLike) -> None:
               f"element face {m}\nproperty list uchar int vertex_indices\nend_header\n")
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.fchmod(fd, file_mode())  # the user's umask, not mkstemp's 0600
     try:
         with os.fdopen(fd, "wb") as out:
             out.write(header.encode("ascii"))

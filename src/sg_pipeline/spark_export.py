@@ -56,6 +56,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sensors.dataset import file_mode
 from sg_pipeline.errors import PipelineError
 from sg_pipeline.graph import SCHEMA, Layer, SceneGraph
 
@@ -318,6 +319,7 @@ def export_spark(graph: SceneGraph, path: str | os.PathLike) -> SparkExportSumma
     path.parent.mkdir(parents=True, exist_ok=True)
     # The ".json" suffix of the temporary file is what makes spark_dsg write JSON.
     fd, tmp = tempfile.mkstemp(prefix=".spark.", suffix=".json", dir=path.parent)
+    os.fchmod(fd, file_mode())  # the user's umask, not mkstemp's 0600
     os.close(fd)
     try:
         dsg.save(tmp, include_mesh=False)

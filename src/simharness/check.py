@@ -3,8 +3,12 @@
 Each metric in `CHECKED` is compared with its baseline value in its better direction, with an
 absolute tolerance (`DEFAULT_TOLERANCES`, overridden by a `CheckConfig`): a metric regresses when
 it gets worse by more than its tolerance, or when the baseline has it and the new metrics do not.
-Metrics the baseline lacks are reported ("new" or "skipped") but can never fail the check, so a
-baseline written before a layer was scored still checks the layers it has.
+A layer the baseline lacks (its section absent or null) is reported ("new" or "skipped") but can
+never fail the check, so a baseline written before a layer was scored still checks the layers it
+has. A baseline that cannot guard a metric it should (the key gone from its section, NaN, or null
+where the new metrics have a value) is a damaged or outdated baseline: `check` raises `UsageError`
+(exit 2) naming the keys, rather than letting the metric pass unguarded. NaN in the new metrics is
+a damaged file too (the scorer never writes one).
 """
 
 from __future__ import annotations
@@ -237,28 +241,36 @@ def _fmt(value: float | bool | None, signed: bool = False) -> str:
     return f"{value:+.4f}" if signed else f"{value:.4f}"
 
 
-def _value(doc: dict, key: str, side: str) -> float | int | bool | None:
-    """The value at dotted `key` of `doc`, None when its section or value is absent or null."""
+#: Why `_value` found no value: the whole section is absent or null (a layer not scored), or the
+#: section is there and the key is absent or null.
+_NO_SECTION, _NO_KEY, _NULL = "no section", "no key", "null"
+
+
+def _value(doc: dict, key: str, side: str) -> tuple[float | int | bool | None, str | None]:
+    """(value at dotted `key` of `doc`, None; or None and why there is none: `_NO_SECTION`, ...)."""
     section, name = key.split(".", 1)
     part = doc.get(section)
     if part is None:
-        return None
+        return None, _NO_SECTION
     if not isinstance(part, dict):
         raise UsageError(f"{side} section {section!r} is {type(part).__name__} {part!r}: must be an object or null")
-    value = part.get(name)
+    if name not in part:
+        return None, _NO_KEY
+    value = part[name]
     if value is None:
-        return None
+        return None, _NULL
     if CHECKED[key] == "stays_true":
         if not isinstance(value, bool):
             raise UsageError(f"{side} {key} = {value!r}: must be true, false or null")
-        return value
+        return value, None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise UsageError(f"{side} {key} = {value!r}: must be a number or null")
-    # json reads NaN (what json.dumps writes for float("nan")), and NaN compares false with everything,
-    # so it would pass any check: it is no value, like null.
-    if isinstance(value, float) and math.isnan(value):
-        return None
-    return value
+    # json reads NaN and Infinity (what json.dumps writes for such floats); NaN compares false with
+    # everything, so it would pass any check. The scorer writes neither: the file is damaged.
+    if isinstance(value, float) and not math.isfinite(value):
+        raise UsageError(f"{side} {key} = {value!r}: not a finite number, so the file is damaged; "
+                         f"{'regenerate the baseline' if side == 'baseline' else 'score the graph again'}")
+    return value, None
 
 
 def _judge(direction: Direction, baseline, current, tolerance: float | None) -> tuple[float | int | None, Status]:
@@ -280,12 +292,18 @@ def _judge(direction: Direction, baseline, current, tolerance: float | None) -> 
 def check(metrics: dict, baseline: dict, config: CheckConfig = CheckConfig()) -> CheckResult:
     """Compare `metrics` with `baseline` (both metrics.json documents) on every key of `CHECKED`.
 
-    Raises `UsageError` when a section is not an object or a value has the wrong type.
+    Raises `UsageError` when a section is not an object, a value has the wrong type or is not
+    finite, or the baseline lacks a value it should have (see the module docstring).
     """
     checks = []
+    unguarded = []
     for key, direction in CHECKED.items():
-        b, c = _value(baseline, key, "baseline"), _value(metrics, key, "metrics")
+        (b, b_why), (c, _) = _value(baseline, key, "baseline"), _value(metrics, key, "metrics")
         tol = config.tolerance_of(key)
+        if b is None and (b_why == _NO_KEY or (b_why == _NULL and c is not None)):
+            unguarded.append(f"{key} ({'absent from its section' if b_why == _NO_KEY else 'null'}"
+                             f"{'' if c is None else f', now {c!r}'})")
+            continue
         if b is None:
             delta, status = None, "skipped" if c is None else "new"
         elif c is None:
@@ -293,6 +311,10 @@ def check(metrics: dict, baseline: dict, config: CheckConfig = CheckConfig()) ->
         else:
             delta, status = _judge(direction, b, c, tol)
         checks.append(MetricCheck(key, direction, b, c, delta, tol, status))
+    if unguarded:
+        raise UsageError(f"the baseline cannot guard {len(unguarded)} metric(s) it should: "
+                         f"{'; '.join(unguarded)}. A damaged or outdated baseline: regenerate it from a "
+                         f"good run (a layer the baseline never scored is absent or null as a whole section)")
     return CheckResult(tuple(checks))
 
 

@@ -144,7 +144,7 @@ def score_mesh(scene: Scene, graph: SceneGraph, graph_dir: Path, dataset, config
     rel = graph.g.graph.get("mesh")
     if not rel:
         return None
-    mesh = trimesh.load(graph_dir / rel, force="mesh", process=False)
+    mesh = _load(graph_dir / rel, "graph.mesh", force="mesh")
     truth = [scene.world_mesh(o.id) for o in scene.objects] + list(scene.structure_meshes.values())
     true_pts = _sample(trimesh.util.concatenate(truth), config.samples_per_m2)
     pred_pts = _sample(mesh, config.samples_per_m2) if len(mesh.faces) else np.asarray(mesh.vertices)
@@ -342,7 +342,8 @@ def score_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict |
         return None
     fmap = match_floors(scene, graph, config)
     gt_elev = {f.id: f.elevation for f in scene.floors}
-    errors = [abs(float(f["elevation"]) - gt_elev[fmap[f["id"]]]) for f in floors if f["id"] in fmap]
+    errors = [abs(float(f.get("elevation", f["position"][2])) - gt_elev[fmap[f["id"]]]) for f in floors
+              if f["id"] in fmap]
     ov = room_overlap(scene, graph, config)
     best = ov.best_gt()
     gt_floor = {r.id: r.floor for r in scene.rooms}
@@ -352,6 +353,32 @@ def score_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict |
             "accuracy": len(fmap) / max(len(floors), len(scene.floors)),
             "room_floor_accuracy": right / len(rooms) if rooms else None,
             "elevation_error": float(np.mean(errors)) if errors else None}
+
+
+def check_dataset_scene(scene: Scene, dataset_root: str | os.PathLike) -> None:
+    """Raise `UsageError` unless the dataset was rendered from `scene` (render.json's scene_sha256).
+
+    A dataset without render.json, or whose render.json predates the hash, is another tool's and
+    is taken as it is.
+    """
+    import json
+
+    from simharness.scene_hash import scene_sha256
+
+    path = Path(dataset_root) / "render.json"
+    if not path.exists():
+        return
+    try:
+        doc = json.loads(path.read_bytes())
+    except (OSError, ValueError) as e:
+        raise UsageError(f"{path} is not readable JSON ({e}): the dataset is damaged; render it again") from None
+    recorded = doc.get("scene_sha256") if isinstance(doc, dict) else None
+    if recorded is None:
+        return
+    if recorded != scene_sha256(scene):
+        raise UsageError(f"dataset {dataset_root} was rendered from another scene (render.json scene_sha256 "
+                         f"{str(recorded)[:12]}..., seed {doc.get('seed')!r}) than --gt (sha256 "
+                         f"{scene_sha256(scene)[:12]}..., seed {scene.seed}): give the dataset of this scene")
 
 
 def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.PathLike | None = None,
@@ -368,6 +395,7 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
         dataset = DatasetReader(dataset_root)
         if not dataset.has("instance"):
             raise UsageError(f"dataset {dataset_root} has no instance images to tell which objects were seen")
+        check_dataset_scene(scene, dataset_root)
     seen = seen_objects(dataset, config) if dataset is not None else None
     match = match_objects(scene, graph, seen, config)
     return {"schema": "simharness.metrics/1", "config": asdict(config),
@@ -417,5 +445,17 @@ def _within(surface: np.ndarray, points: np.ndarray, tolerance: float) -> float:
 
 
 def _read_points(path: Path) -> np.ndarray:
-    cloud = trimesh.load(path, process=False)
-    return np.asarray(cloud.vertices)
+    pts = np.asarray(getattr(_load(path, "pointcloud"), "vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
+    if not np.isfinite(pts).all():
+        raise UsageError(f"pointcloud {path}: holds points that are not finite numbers")
+    return pts
+
+
+def _load(path: Path, what: str, **kwargs):
+    """A mesh or point-cloud file that graph.json names; `UsageError` naming it when it cannot be read."""
+    if not path.is_file():
+        raise UsageError(f"{what} {path}: no such file beside graph.json")
+    try:
+        return trimesh.load(path, process=False, **kwargs)
+    except Exception as e:  # trimesh raises whatever its parsers do on a damaged file
+        raise UsageError(f"{what} {path}: cannot be read as a mesh or point cloud ({type(e).__name__}: {e})") from None

@@ -136,22 +136,39 @@ def test_metric_missing_from_current_regresses():
     assert _keys(check(no_rooms, _metrics()).regressed) == [k for k in CHECKED if k.startswith("rooms.")]
 
 
-def test_nan_counts_as_no_value():
-    result = check(_with(_metrics(), mesh__accuracy=float("nan")), _metrics())
-    assert _keys(result.regressed) == ["mesh.accuracy"] and result.regressed[0].status == "missing"
+@pytest.mark.parametrize("side", ["metrics", "baseline"])
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_a_value_that_is_not_finite_is_a_damaged_file(side, value):
+    # NaN compares false with everything: once it counted as "no value", and a NaN in the baseline
+    # made the metric "new", which passes, so a damaged baseline silently stopped guarding it.
+    damaged = _with(_metrics(), mesh__accuracy=value)
+    args = (damaged, _metrics()) if side == "metrics" else (_metrics(), damaged)
+    with pytest.raises(UsageError, match=rf"{side} mesh.accuracy = {value!r}: not a finite number"):
+        check(*args)
 
 
-def test_null_in_baseline_is_skipped_or_new():
-    baseline = _with(_metrics(), objects__pointcloud_mean_error=None) | {"floors": None}
+def test_a_baseline_that_cannot_guard_a_metric_is_refused():
+    gone = _metrics()
+    del gone["rooms"]["recall"]
+    null = _with(_metrics(), objects__pointcloud_mean_error=None)
+    for baseline, named in ((gone, "rooms.recall (absent from its section, now 0.8)"),
+                            (null, "objects.pointcloud_mean_error (null, now 0.01)")):
+        with pytest.raises(UsageError, match=re.escape(named)) as e:
+            check(_metrics(), baseline)
+        assert "regenerate it" in str(e.value)
+    # Terrible values cannot pass through a damaged baseline either.
+    with pytest.raises(UsageError, match="pointcloud_mean_error"):
+        check(_with(_metrics(), objects__pointcloud_mean_error=9.0), null)
+
+
+def test_a_layer_the_baseline_never_scored_is_new():
+    baseline = _metrics() | {"floors": None}
     del baseline["rooms"]
     result = check(_metrics(), baseline)
     assert result.ok
-    assert _status(result, "objects.pointcloud_mean_error") == "new"
     assert [c.status for c in result.checks if c.key.startswith(("rooms.", "floors."))] == ["new"] * 11
     both_null = _with(_metrics(), mesh__completeness=None)
     assert _status(check(both_null, both_null), "mesh.completeness") == "skipped"
-    # Even a terrible value passes when there is nothing to compare it with.
-    assert check(_with(_metrics(), objects__pointcloud_mean_error=9.0), baseline).ok
 
 
 def test_global_tolerance_overrides_the_defaults():
@@ -227,7 +244,7 @@ def test_wrong_value_types_raise_naming_the_key():
 
 
 def test_format_table_lists_every_metric_aligned():
-    current = _with(_metrics(), rooms__precision=0.85, places__connected_per_floor=False)
+    current = _with(_metrics(), rooms__precision=0.85, places__connected_per_floor=False, mesh__completeness=None)
     baseline = _with(_metrics(), mesh__completeness=None)
     lines = check(current, baseline).format_table().splitlines()
     assert lines[0].split() == ["metric", "baseline", "current", "delta", "tolerance", "status"]
@@ -236,7 +253,7 @@ def test_format_table_lists_every_metric_aligned():
     assert rows["rooms.precision"] == ["rooms.precision", "0.9000", "0.8500", "-0.0500", "0.0200", "regressed"]
     assert rows["places.connected_per_floor"] == ["places.connected_per_floor", "true", "false", "-", "-",
                                                   "regressed"]
-    assert rows["mesh.completeness"] == ["mesh.completeness", "-", "0.8800", "-", "0.0200", "new"]
+    assert rows["mesh.completeness"] == ["mesh.completeness", "-", "-", "-", "0.0200", "skipped"]
     assert rows["rooms.count_error"] == ["rooms.count_error", "-1", "-1", "+0", "0", "ok"]
     # Numbers are right-aligned under their headers: each column ends where its header ends.
     for header in ("baseline", "current", "delta", "tolerance"):

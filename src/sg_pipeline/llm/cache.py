@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from sensors.dataset import atomic_write
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Usage
 
 
@@ -60,8 +60,5 @@ class CachedLLM:
                 "text": response.text,
                 "usage": {"prompt_tokens": response.usage.prompt_tokens,
                           "completion_tokens": response.usage.completion_tokens}}
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
-        with os.fdopen(fd, "w") as f:
-            json.dump(body, f, sort_keys=True)
-        os.replace(tmp, path)
+        atomic_write(path, json.dumps(body, sort_keys=True).encode())
         return response
