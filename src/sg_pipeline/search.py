@@ -177,6 +177,7 @@ class GraphView:
                 self.relations.setdefault(subject, {})[kind] = other
         for lst in (*self.floor_rooms.values(), *self.room_objects.values(), *self.adjacent.values()):
             lst.sort(key=_order)
+        self._pieces: dict[tuple, str] = {}
 
     def expandable(self, node: str) -> list[str]:
         """The rooms that expanding `node` opens: the room itself, or every room of a floor (or of
@@ -190,40 +191,58 @@ class GraphView:
         return []
 
     def serialise(self, expanded: set[str], config: SearchConfig) -> str:
-        """The graph as compact JSON, rooms in `expanded` with their objects."""
-        g = self.graph.g
+        """The graph as compact JSON, rooms in `expanded` with their objects.
 
-        def obj(oid: str) -> dict:
-            d = g.nodes[oid]
+        Built from per-room pieces that are made once per view (a search sends the same rooms
+        over and over), byte for byte what ``json.dumps`` of the whole would give.
+        """
+        flags = (config.object_descriptions, config.room_descriptions)
+        floors = []
+        for fid in [*self.floors, *([None] if self.floor_rooms.get(None) else [])]:
+            label = self.graph.g.nodes[fid].get("label") if fid is not None else None
+            rooms = ",".join(self._room(r, r in expanded, flags) for r in self.floor_rooms[fid])
+            floors.append(f'{{"id":{_dump(fid)},"label":{_dump(label)},"rooms":[{rooms}]}}')
+        text = f'{{"id":{_dump(self.building)},"floors":[{",".join(floors)}]'
+        loose = self.room_objects.get(None) or []
+        if loose:
+            objs = f'[{",".join(self._object(o, flags[0]) for o in loose)}]' if self.building in expanded \
+                else '"collapsed"'
+            text += f',"objects without a room":{objs}'
+        return text + "}"
+
+    def _room(self, rid: str, open_: bool, flags: tuple[bool, bool]) -> str:
+        key = (rid, open_, flags)
+        if key not in self._pieces:
+            d = self.rooms[rid]
+            out = {"id": rid, "label": d.get("label")}
+            if flags[1] and d.get("description"):
+                out["description"] = d["description"]
+            out["adjacent"] = self.adjacent[rid]
+            text = _dump(out)[:-1]
+            objs = f'[{",".join(self._object(o, flags[0]) for o in self.room_objects.get(rid, []))}]' if open_ \
+                else '"collapsed"'
+            self._pieces[key] = f'{text},"objects":{objs}}}'
+        return self._pieces[key]
+
+    def _object(self, oid: str, described: bool) -> str:
+        key = (oid, described)
+        if key not in self._pieces:
+            d = self.graph.g.nodes[oid]
             out = {"id": oid, "label": d.get("label")}
             out.update(self.relations.get(oid, {}))
-            if config.object_descriptions:
+            if described:
                 a = d.get("attributes") or {}
                 if d.get("description"):
                     out["description"] = d["description"]
-                for key in ("state", "affordances", "attributes"):
-                    if a.get(key):
-                        out[key] = a[key]
-            return out
+                for k in ("state", "affordances", "attributes"):
+                    if a.get(k):
+                        out[k] = a[k]
+            self._pieces[key] = _dump(out)
+        return self._pieces[key]
 
-        def room(rid: str) -> dict:
-            d = self.rooms[rid]
-            out = {"id": rid, "label": d.get("label")}
-            if config.room_descriptions and d.get("description"):
-                out["description"] = d["description"]
-            out["adjacent"] = self.adjacent[rid]
-            out["objects"] = [obj(o) for o in self.room_objects.get(rid, [])] if rid in expanded else "collapsed"
-            return out
 
-        floors = []
-        for fid in [*self.floors, *([None] if self.floor_rooms.get(None) else [])]:
-            d = g.nodes[fid] if fid is not None else {}
-            floors.append({"id": fid, "label": d.get("label"), "rooms": [room(r) for r in self.floor_rooms[fid]]})
-        doc = {"id": self.building, "floors": floors}
-        loose = self.room_objects.get(None) or []
-        if loose:
-            doc["objects without a room"] = [obj(o) for o in loose] if self.building in expanded else "collapsed"
-        return json.dumps(doc, separators=(",", ":"))
+def _dump(x) -> str:
+    return json.dumps(x, separators=(",", ":"))
 
 
 def _order(node_id: str) -> tuple[str, int]:

@@ -65,6 +65,8 @@ CHECKED: dict[str, Direction] = {
     "floors.accuracy": "higher",
     "floors.room_floor_accuracy": "higher",
     "floors.elevation_error": "lower",
+    "queries.success": "higher",
+    "queries.success_gt": "higher",
 }
 
 # Two points of a rate or fraction: about two objects in a hundred-object apartment flipping, which is

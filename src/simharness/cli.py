@@ -235,7 +235,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                        renderer=args.renderer, noise=args.noise, llm=None if args.llm == "none" else args.llm,
                        segmenter=args.segmenter, rooms_rule=args.rooms_rule, room_method=args.room_method,
                        llm_options=_dataclass_from(args, LLMOptions, prefix="llm-"),
-                       max_llm_failures=args.max_llm_failures)
+                       max_llm_failures=args.max_llm_failures, queries=args.queries)
     result = run(config, args.out, resume=args.resume, force=args.force, progress=None if args.quiet else stage,
                  log=print)
     o = result.metrics["objects"]
@@ -352,6 +352,52 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
     if hasattr(llm, "close"):
         llm.close()
+    return 0
+
+
+def cmd_eval_queries(args: argparse.Namespace) -> int:
+    from simharness.llm_backends import LLMOptions
+    from simharness.progress import stage
+    from simharness.queries import study
+    from simharness.queries.report import effect_lines, write_report
+
+    variants = tuple(v.strip() for v in args.variants.split(",")) if args.variants else tuple(study.VARIANTS)
+    config = _dataclass_from(args, study.QueryStudyConfig, variants=variants)
+    if bool(args.seeds) == bool(args.scene):
+        raise UsageError("give exactly one of --seeds RANGE (generated apartments) or --scene SCENE (a scene.json)")
+    if args.graph and not args.scene:
+        raise UsageError("--graph goes with --scene: the scene the graph was built from")
+    if args.build and not args.seeds:
+        raise UsageError("--build goes with --seeds: it renders and builds each generated apartment")
+    out = Path(args.out or f"out/eval-queries-{args.llm.split(':')[0].replace('/', '_')}")
+    options = _dataclass_from(args, LLMOptions, prefix="llm-")
+    t0 = time.perf_counter()
+    if args.scene:
+        cases = [study.case_from_files(args.scene, args.graph, config)]
+    elif args.build:
+        cases = study.built_cases(parse_seeds(args.seeds), out, config, preset=args.preset, size=args.size,
+                                  build_llm=None if args.build_llm == "none" else args.build_llm,
+                                  log=None if args.quiet else print)
+    else:
+        cases = study.cases_from_seeds(parse_seeds(args.seeds), config, PRESETS[args.preset])
+    backend = study.SearchBackend(args.llm, options, None if args.no_cache else (args.cache or out / "cache"),
+                                  args.record)
+    try:
+        result = study.run_study(cases, backend, config, progress=None if args.quiet else stage)
+    finally:
+        backend.close()
+    doc = result.to_dict()
+    paths = write_report(doc, out)
+    for g, per in doc["summary"].items():
+        print(f"{g} graph: " + ", ".join(f"{v} {s['success']:.3f}" for v, s in per.items()))
+    for line in effect_lines(doc["effects"]):
+        print(line[2:])
+    if doc["gap"]:
+        print(f"built vs ground-truth graph: gap {doc['gap']['gap']:+.3f}")
+    print(f"{doc['queries']} queries in {len(cases)} scenes, {time.perf_counter() - t0:.1f} s; LLM calls: "
+          f"{result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
+    for path in paths.values():
+        print(f"wrote {path}")
     return 0
 
 
@@ -507,6 +553,9 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--max-llm-failures", type=float, default=defaults.max_llm_failures, metavar="SHARE",
                     help="exit 1 when more than this share of LLM calls failed after retries "
                          f"(default {defaults.max_llm_failures:g})")
+    rn.add_argument("--queries", action="store_true",
+                    help="also run the query study (semantic search and task queries, see eval-queries) on the "
+                         "built graph beside the ground-truth graph: metrics.json queries, a section of report.md")
     rn.add_argument("--quiet", action="store_true", help="no progress bars")
     _add_llm_options(rn)
     rn.set_defaults(func=cmd_run)
@@ -546,6 +595,39 @@ def build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(e.add_argument_group("study"), EvalConfig, skip=("typical",))
     _add_llm_options(e)
     e.set_defaults(func=cmd_eval_polling)
+
+    from simharness.queries.study import VARIANTS, QueryStudyConfig
+
+    eq = sub.add_parser("eval-queries", help="the paper's semantic-search study: task queries over the scene graph",
+                        description="Query sets generated from ground truth (10 types: object, attribute, affordance, "
+                                    "relation, hierarchical, count, none, task, room, plan), searched SayPlan-style "
+                                    "over the ground-truth graph (and a built one) with and without object and room "
+                                    "descriptions, scored: success per type, R@k, MRR, hierarchy levels, correct "
+                                    "none, planning, LLM calls and tokens, stability. Writes results.json, "
+                                    "report.md and plots. Resumable: answers are cached in OUT/cache.")
+    eq.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-35")
+    eq.add_argument("--scene", metavar="SCENE", help="or one scene.json (or its folder)")
+    eq.add_argument("--graph", metavar="GRAPH", help="with --scene: a graph.json built from it, searched beside the "
+                                                     "ground-truth graph")
+    eq.add_argument("--preset", default="two-floor", choices=sorted(PRESETS), help="apartment preset (default two-floor)")
+    eq.add_argument("--build", action="store_true",
+                    help="with --seeds: also render and build each apartment (simharness run into OUT/built) and "
+                         "search the built graph beside the ground-truth one")
+    eq.add_argument("--size", type=_size, default=(160, 120), metavar="WxH", help="image size of --build (default 160x120)")
+    eq.add_argument("--build-llm", default="prior", metavar="NAME",
+                    help="LLM of the --build pipeline (object attributes, room labels), or none (default prior)")
+    eq.add_argument("--llm", required=True, metavar="NAME",
+                    help="the search model: oracle, prior, replay:PATH, openai:MODEL, or an OpenAI-compatible "
+                         "endpoint URL")
+    eq.add_argument("--variants", metavar="NAME,NAME,...", help=f"description variants (default all: {', '.join(VARIANTS)})")
+    eq.add_argument("--out", metavar="DIR", help="output folder (default out/eval-queries-<backend>)")
+    eq.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
+    eq.add_argument("--no-cache", action="store_true", help="send every request, store nothing")
+    eq.add_argument("--record", metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
+    eq.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_dataclass_options(eq.add_argument_group("study"), QueryStudyConfig, skip=("variants",))
+    _add_llm_options(eq)
+    eq.set_defaults(func=cmd_eval_queries)
 
     from simharness.mock_server import FaultConfig
 

@@ -78,6 +78,10 @@ class RunConfig:
     max_llm_failures : float
         The quality gate on the LLM: a run whose share of LLM calls that failed after retries is
         above this, in [0, 1], exits 1 (its outputs are still written).
+    queries : bool
+        Also run the query study (`simharness.queries`) on the built graph beside the ground-truth
+        graph, searched by the `llm` backend's search model: metrics.json ``queries``, a section of
+        report.md.
     """
 
     seed: int = 1
@@ -93,6 +97,7 @@ class RunConfig:
     room_method: str = "polling"
     llm_options: LLMOptions = field(default_factory=LLMOptions)
     max_llm_failures: float = 0.1
+    queries: bool = False
 
     def __post_init__(self) -> None:
         from scenes.spec import PRESETS
@@ -175,7 +180,7 @@ def stage_inputs(config: RunConfig) -> dict[str, dict]:
     inputs = {"generate": {"spec": asdict(spec)},
               "render": {"intrinsics": asdict(intrinsics), "render": asdict(render)},
               "build": {"build": asdict(build_config_for(config)), "llm": llm},
-              "score": {"score": asdict(ScoreConfig())},
+              "score": {"score": asdict(ScoreConfig()), **({"queries": True} if config.queries else {})},
               "report": {"max_llm_failures": config.max_llm_failures}}
     return json.loads(json.dumps(inputs, default=str))
 
@@ -335,6 +340,11 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
             metrics = score(scene, graph_dir / "graph.json", data_dir)
             # The one count of the run's LLM calls and failures: report.md and the gate read it from here.
             metrics["llm"] = {k: v for k, v in llm_info.items() if k not in ("cached", "sent")} or None
+            if config.queries:
+                from simharness.queries.study import study_for_run
+
+                metrics["queries"] = study_for_run(scene_dir, graph_dir / "graph.json", config.llm,
+                                                   config.llm_options, out / "cache")
             atomic_write(out / "metrics.json", (json.dumps(metrics, indent=1) + "\n").encode())
             finish("score", t0)
         if not build_seconds:

@@ -153,6 +153,10 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         if conf:
             atomic_write(out / "confusion.png", plot_confusion(conf))
             lines += ["## Confusion matrix of room labels (polling)", "", "![confusion](confusion.png)", ""]
+    if metrics.get("queries"):
+        from simharness.queries.report import run_section
+
+        lines += run_section(metrics["queries"])
     lines += ["## Time per stage", "", "| stage | seconds |", "|---|---:|"]
     for stage, s in seconds.items():
         lines.append(f"| {stage}{' (from an earlier run)' if stage in skipped else ''} | {s:.1f} |")

@@ -314,3 +314,55 @@ def run_study(cases: Sequence[SceneCase], backend: SearchBackend, config: QueryS
                         rows.append({"scene": case.key, "graph": graph_name, "variant": variant, "repeat": r,
                                      **score_result(q, res, resolver, truth)})
     return QueryStudyResult(config, list(cases), rows, backend.stats(calls))
+
+
+def cases_from_seeds(seeds: Sequence[int], config: QueryStudyConfig, base=None) -> list[SceneCase]:
+    """A case per generated apartment: its scene.json as written, and its ground-truth graph."""
+    import json
+
+    from scenes import ApartmentSpec, generate
+    from scenes.io import dumps
+
+    base = base or ApartmentSpec()
+    # Geometry is not looked at here, so the exact collision check is skipped (as eval-polling does).
+    return [case_from_doc(f"seed{s}", json.loads(dumps(generate(base.with_seed(s), check=False))), config)
+            for s in seeds]
+
+
+def case_from_files(scene_path: str | os.PathLike, graph_path: str | os.PathLike | None,
+                    config: QueryStudyConfig) -> SceneCase:
+    """A case from a scene.json (or its folder) and, if given, a graph.json built from that scene."""
+    from scenes import read_scene
+    from simharness.gt_graph import read_scene_doc
+
+    doc = read_scene_doc(scene_path)
+    key = f"seed{doc.get('seed')}"
+    if graph_path is None:
+        return case_from_doc(key, doc, config)
+    return case_from_doc(key, doc, config, SceneGraph.read(graph_path), read_scene(scene_path, meshes=False))
+
+
+def built_cases(seeds: Sequence[int], out: str | os.PathLike, config: QueryStudyConfig, *, preset: str,
+                size: tuple[int, int], build_llm: str | None, log=None) -> list[SceneCase]:
+    """A case per seed with the graph `simharness run` builds of it (resumed where it was built before)."""
+    from simharness.run import RunConfig, run
+
+    cases = []
+    for s in seeds:
+        run_dir = Path(out) / "built" / f"seed-{s}"
+        run(RunConfig(seed=s, preset=preset, size=tuple(size), llm=build_llm), run_dir, resume=True, log=log)
+        cases.append(case_from_files(run_dir / "scene", run_dir / "graph" / "graph.json", config))
+    return cases
+
+
+def study_for_run(scene_dir: str | os.PathLike, graph_path: str | os.PathLike, llm: str | None,
+                  options: LLMOptions, cache: str | os.PathLike) -> dict:
+    """The query study of one run (its built graph beside the ground truth): the ``queries`` entry of
+    its metrics.json. Without an LLM the simulated search model searches."""
+    config = QueryStudyConfig()
+    backend = SearchBackend(llm or "prior", options, cache)
+    try:
+        result = run_study([case_from_files(scene_dir, graph_path, config)], backend, config)
+    finally:
+        backend.close()
+    return {**result.metrics(), "llm": result.llm}
