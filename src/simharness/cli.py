@@ -81,18 +81,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
     from scenes.io import write_scene
 
     if args.stats:
-        from scenes.stats import SceneStats, format_stats
-
-        seeds = parse_seeds(args.seeds or "1-100")
-        stats = SceneStats()
-        t0 = time.perf_counter()
-        for seed in seeds:
-            stats.add(generate(_spec_from(args, seed)))
-        print(format_stats(stats))
-        print(f"\n{len(seeds)} apartments in {time.perf_counter() - t0:.1f} s")
-        return 0
-    if args.seeds:
-        raise UsageError("--seeds goes with --stats; to write one apartment give --seed N")
+        return _generate_stats(args)
+    if args.seeds or args.stats_json:
+        flag = "--seeds" if args.seeds else "--stats-json"
+        raise UsageError(f"{flag} goes with --stats; to write one apartment give --seed N")
     spec = _spec_from(args, args.seed)
     out = Path(args.out or f"out/seed-{args.seed}")
     t0 = time.perf_counter()
@@ -112,6 +104,35 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"  {r.id:>4} {r.floor} {' + '.join(r.labels):<30} {r.area:5.1f} m^2  {n:2d} objects")
     for name, path in paths.items():
         print(f"wrote {path}")
+    return 0
+
+
+def _generate_stats(args: argparse.Namespace) -> int:
+    from scenes.io import atomic_write
+    from scenes.stats import format_realism, format_stats, gather, realism, realism_json
+
+    seeds = parse_seeds(args.seeds or "1-100")
+    if args.jobs < 1:
+        raise UsageError(f"--jobs {args.jobs}: must be 1 or more")
+    out = Path(args.stats_json).absolute() if args.stats_json else None
+    if out is not None and not out.parent.is_dir():
+        raise UsageError(f"--stats-json {args.stats_json}: folder {out.parent} does not exist")
+    specs = [_spec_from(args, seed) for seed in seeds]
+    t0 = time.perf_counter()
+
+    def progress(k: int, n: int) -> None:
+        if k == n or k % 10 == 0:
+            print(f"generated {k}/{n} apartments ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+
+    stats = gather(specs, jobs=args.jobs, progress=progress)
+    figures = realism(stats)
+    print(format_stats(stats))
+    print()
+    print(format_realism(figures))
+    if out is not None:
+        atomic_write(out, (json.dumps(realism_json(stats, figures), indent=1) + "\n").encode())
+        print(f"wrote {args.stats_json}")
+    print(f"\n{len(seeds)} apartments in {time.perf_counter() - t0:.1f} s")
     return 0
 
 
@@ -459,8 +480,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     g.add_argument("--out", metavar="DIR", help="output folder (default out/seed-N)")
     g.add_argument("--no-map", action="store_true", help="skip the top-down PNG map")
-    g.add_argument("--stats", action="store_true", help="print room and object statistics over --seeds instead")
+    g.add_argument("--stats", action="store_true",
+                   help="instead: generate --seeds (unverified) and print their statistics and the realism table "
+                        "against the Stanford 3D Scene Graph homes, each figure beside its target")
     g.add_argument("--seeds", metavar="RANGE", help="seeds for --stats: N, N-M or a comma list (default 1-100)")
+    g.add_argument("--stats-json", metavar="FILE", help="with --stats: also write the realism table as JSON")
+    g.add_argument("--jobs", type=int, default=1, help="with --stats: worker processes (default 1)")
     _add_spec_options(g)
     g.set_defaults(func=cmd_generate)
 
