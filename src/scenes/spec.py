@@ -96,7 +96,10 @@ class ApartmentSpec:
         if self.program is not None:
             if not self.program:
                 raise SpecError("program", self.program, "must name at least one room type")
-            for name in self.program:
+            for i, name in enumerate(self.program):
+                if not isinstance(name, str) or not name.strip():
+                    raise SpecError("program", self.program, f"entry {i + 1} is empty: name one room type per "
+                                                             f"entry, separated by single commas (kitchen,bedroom)")
                 if name not in ROOM_TYPES:
                     raise SpecError("program", self.program, f"unknown room type {name!r}."
                                     f"{suggest(name, ROOM_TYPES)} Known: {', '.join(sorted(ROOM_TYPES))}")

@@ -49,7 +49,8 @@ def _footprint(text: str) -> tuple[float, float]:
 
 
 def _program(text: str) -> tuple[str, ...]:
-    return tuple(p.strip() for p in text.split(",") if p.strip())
+    # Empty entries are kept, for ApartmentSpec to refuse: ",,kitchen,," is a typo, not a kitchen.
+    return tuple(p.strip() for p in text.split(","))
 
 
 def _add_spec_options(p: argparse.ArgumentParser) -> None:
@@ -339,6 +340,7 @@ def _eval_rooms(args: argparse.Namespace):
 
 def cmd_eval_polling(args: argparse.Namespace) -> int:
     from sg_pipeline.llm.cache import CachedLLM
+    from sg_pipeline.llm.counting import CountingLLM
     from simharness import eval_polling
     from simharness.llm_backends import LLMOptions, make_llm
     from simharness.mocks import RecordingLLM
@@ -353,8 +355,9 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     inner = RecordingLLM(llm, args.record) if args.record else llm
     cached = CachedLLM(inner, args.cache or out / "cache") if not args.no_cache else None
     t0 = time.perf_counter()
-    result = eval_polling.run(cached or inner, rooms, labels, config, progress=None if args.quiet else stage)
-    calls = len(rooms) * (1 + config.rounds) + sum(r.label is None for r in result.polling)
+    counted = CountingLLM(cached or inner)
+    result = eval_polling.run(counted, rooms, labels, config, progress=None if args.quiet else stage)
+    calls = counted.counts()["calls"]
     result.llm = {"backend": llm.name, "calls": calls,
                   "cached": cached.stats.hits if cached else 0, "sent": cached.stats.misses if cached else calls,
                   "seconds": round(time.perf_counter() - t0, 3)}
@@ -369,10 +372,15 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     print(f"typical labels: {', '.join(result.typical)}; multi-functional rooms unlabeled: "
           f"{mf['unlabeled']} / {mf['rooms']}; failed calls: {result.failures()['failed_calls']}")
     print(f"LLM calls: {calls}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
+    for note in result.notes:
+        print(f"note: {note}")
     for path in paths.values():
         print(f"wrote {path}")
     if hasattr(llm, "close"):
         llm.close()
+    if result.gate():
+        print(f"simharness eval-polling: quality gate failed: {result.gate()}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -69,6 +69,9 @@ class EvalConfig:
         A fixed typical label set, instead of selecting it from the direct run.
     concurrency : int
         LLM requests in flight at once.
+    max_llm_failures : float
+        The quality gate: a study whose share of LLM calls that failed after retries is above
+        this, in [0, 1], exits 1 (its report is still written).
     """
 
     rounds: int = 5
@@ -78,10 +81,13 @@ class EvalConfig:
     min_rooms: int = 1
     typical: tuple[str, ...] | None = None
     concurrency: int = 8
+    max_llm_failures: float = 0.1
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
             raise UsageError(f"threshold = {self.threshold!r}: must be in [0, 1]")
+        if not 0.0 <= self.max_llm_failures <= 1.0:
+            raise UsageError(f"max_llm_failures = {self.max_llm_failures!r}: must be a share in [0, 1]")
         if self.min_rooms < 1:
             raise UsageError(f"min_rooms = {self.min_rooms!r}: must be >= 1")
 
@@ -98,6 +104,15 @@ class EvalResult:
     typical: tuple[str, ...]
     direct_by_type: dict[str, float] = field(default_factory=dict)
     llm: dict = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def gate(self) -> str | None:
+        """Why the study fails its quality gate (too many failed LLM calls), None when it passes."""
+        calls, failed = int(self.llm.get("calls") or 0), self.failures()["failed_calls"]
+        if not calls or failed / calls <= self.config.max_llm_failures:
+            return None
+        return (f"{failed} of {calls} LLM calls failed after retries ({failed / calls:.0%}), more than "
+                f"max_llm_failures {self.config.max_llm_failures:g}")
 
     def table(self) -> list[dict]:
         """Table I: one row per method."""
@@ -171,6 +186,7 @@ class EvalResult:
             "table": self.table(), "curve": self.curve(), "per_type": self.per_type(),
             "per_object": self.per_object(), "unlabeled": self.unlabeled(),
             "multifunctional": self.multifunctional(), "failures": self.failures(), "llm": self.llm,
+            "notes": list(self.notes), "gate": self.gate(),
             "rooms": [{"room": r.key, "truth": r.label, "labels": list(r.labels), "objects": list(r.objects),
                        "direct": d.label, "direct_answer": d.answers[0] if d.answers else "",
                        "polling": p.label, "votes": p.votes, "invalid": p.invalid, "failed": p.failed,
@@ -207,14 +223,20 @@ def run(llm: LLM, rooms: Sequence[EvalRoom], labels: Sequence[str], config: Eval
         if unknown:
             raise UsageError(f"typical labels {unknown} are not room types; known: {', '.join(labels)}")
         typical = tuple(config.typical)
-    if not typical:
-        raise UsageError(f"no room type reached direct accuracy {config.threshold:g} over {config.min_rooms}+ rooms "
-                         f"(accuracies: {', '.join(f'{t} {a:.2f}' for t, a in by_type.items())}); lower --threshold")
-    pc = PollingConfig(rounds=config.rounds, temperature=config.temperature, seed=config.seed,
-                       concurrency=config.concurrency)
-    tick = progress("polling", len(rooms) * config.rounds) if progress else None
-    polling = classify_polling(llm, queries, typical, pc, progress=tick)
-    return EvalResult(config, tuple(labels), list(rooms), direct, polling, typical, by_type)
+    notes = []
+    if typical:
+        pc = PollingConfig(rounds=config.rounds, temperature=config.temperature, seed=config.seed,
+                           concurrency=config.concurrency)
+        tick = progress("polling", len(rooms) * config.rounds) if progress else None
+        polling = classify_polling(llm, queries, typical, pc, progress=tick)
+    else:
+        # A finding, not a usage error: under a failing or poor LLM no type may qualify, and the
+        # report (with its failed calls) is what the user needs to see why.
+        notes.append(f"No room type reached direct accuracy {config.threshold:g} over {config.min_rooms}+ rooms "
+                     f"(accuracies: {', '.join(f'{t} {a:.2f}' for t, a in by_type.items())}), so polling had no "
+                     f"typical labels and left every room unlabeled; lower --threshold or give --typical.")
+        polling = [RoomLabel(q.key, "polling", None) for q in queries]
+    return EvalResult(config, tuple(labels), list(rooms), direct, polling, typical, by_type, notes=notes)
 
 
 def truth_table(rooms: Sequence[EvalRoom]) -> dict[str, RoomTruth]:
@@ -284,7 +306,7 @@ def markdown(doc: dict) -> str:
     lines = ["# Room polling evaluation", "",
              f"{doc['table'][0]['rooms']} rooms with objects; {len(doc['labels'])} room types; L = {c['rounds']}, "
              f"temperature {c['temperature']:g}; typical labels (direct accuracy >= {c['threshold']:g}): "
-             f"{', '.join(doc['typical'])}.", "",
+             f"{', '.join(doc['typical']) or 'none'}.", "",
              "## Table I: accuracy and coverage", "",
              "| method | accuracy | rooms annotated | coverage |", "|---|---:|---:|---:|"]
     for row in doc["table"]:
@@ -294,6 +316,10 @@ def markdown(doc: dict) -> str:
     if mf["rooms"]:
         lines += ["", f"Multi-functional rooms: {mf['rooms']}, left unlabeled by polling: {mf['unlabeled']} "
                       f"({mf['unlabeled'] / mf['rooms']:.0%})."]
+    for note in doc.get("notes") or []:
+        lines += ["", f"**Note**: {note}"]
+    if doc.get("gate"):
+        lines += ["", f"**Quality gate failed**: {doc['gate']}."]
     f = doc["failures"]
     llm = doc.get("llm") or {}
     if llm:

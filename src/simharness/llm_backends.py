@@ -27,11 +27,13 @@ class LLMOptions:
     model : str or None
         Model name sent to a backend given by its URL.
     api_key_env : str or None
-        Name of the environment variable that holds the API key; never the key itself.
+        Name of the environment variable that holds the API key; never the key itself ('' for none).
     timeout_s : float
         Per-request timeout of the HTTP client, seconds.
     max_retries : int
         Retries of a failed HTTP request (429, 5xx, timeouts, garbage) before it counts as failed.
+    max_backoff_s : float
+        Longest wait between retries in seconds, also for a server's Retry-After on 429 and 503.
     hallucination_rate : float
         `prior` mock: share of answers naming a label outside the allowed set.
     malformed_rate : float
@@ -43,6 +45,7 @@ class LLMOptions:
     api_key_env: str | None = "OPENAI_API_KEY"
     timeout_s: float = 60.0
     max_retries: int = 4
+    max_backoff_s: float = 20.0
     hallucination_rate: float = 0.02
     malformed_rate: float = 0.02
 
@@ -69,16 +72,18 @@ def _openai(arg: str, o: LLMOptions, truth) -> LLM:
     if not arg:
         raise UsageError("openai needs a model: --llm openai:MODEL")
     return OpenAIChatClient(OpenAIConfig(base_url=o.base_url or "https://api.openai.com/v1", model=arg,
-                                         api_key_env=o.api_key_env, timeout_s=o.timeout_s, max_retries=o.max_retries))
+                                         api_key_env=o.api_key_env, timeout_s=o.timeout_s, max_retries=o.max_retries,
+                                         max_backoff_s=o.max_backoff_s))
 
 
 def _url(arg: str, o: LLMOptions, truth) -> LLM:
-    from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig
+    from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig, safe_url
 
     if not o.model:
-        raise UsageError(f"a backend given by URL ({arg}) needs --llm-model")
+        raise UsageError(f"a backend given by URL ({safe_url(arg)}) needs --llm-model")
     return OpenAIChatClient(OpenAIConfig(base_url=arg, model=o.model, api_key_env=o.api_key_env,
-                                         timeout_s=o.timeout_s, max_retries=o.max_retries))
+                                         timeout_s=o.timeout_s, max_retries=o.max_retries,
+                                         max_backoff_s=o.max_backoff_s))
 
 
 BACKENDS: dict[str, Callable[[str, LLMOptions, Mapping[str, RoomTruth] | None], LLM]] = {

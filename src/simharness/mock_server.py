@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, fields
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from types import TracebackType
 
+from sg_pipeline.llm.openai_client import env_name_text
 from sg_pipeline.llm.port import LLM, ChatRequest, Message
 from simharness.errors import UsageError
 
@@ -221,8 +222,8 @@ class MockLLMServer:
         if api_key_env is not None:
             self._key = os.environ.get(api_key_env)
             if not self._key:
-                raise UsageError(f"api_key_env={api_key_env!r}: the environment variable {api_key_env} "
-                                 "is unset or empty; set it to the key clients must send")
+                raise UsageError(f"api_key_env={env_name_text(api_key_env)}: that environment variable is unset "
+                                 "or empty; set it to the key clients must send")
         self._seen: dict[bytes, int] = {}
         self._seen_lock = threading.Lock()
         # Wakes stalled handlers on stop, so stopping never waits out a stall.

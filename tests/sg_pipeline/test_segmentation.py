@@ -203,6 +203,24 @@ def test_onnx_yolo_boxes_labels_scores_and_masks(yolo_path):
     assert [m.label for m in renamed] == ["b", "c"]
 
 
+def test_onnx_yolo_warns_once_when_its_outputs_are_not_finite(tmp_path, caplog):
+    det, protos = yolo_outputs()
+    det[0, :, :2] = np.nan  # the chair and its duplicate: NaN boxes, scores and coefficients
+    seg = OnnxYoloSegmenter(constant_model(tmp_path / "nan.onnx", [det, protos], metadata={"names": NAMES_META}))
+    frame = make_frame(shape=(240, 320))
+    with caplog.at_level("WARNING", logger="sg_pipeline.segmentation.onnx_yolo"):
+        assert [m.label for m in seg.segment(frame)] == ["table"]  # the finite detection still counts
+        seg.segment(frame)
+    warned = [r.getMessage() for r in caplog.records]
+    assert len(warned) == 1 and "nan.onnx: frame 0: 2 of 4 detections have NaN or infinite" in warned[0]
+    det[:] = np.nan
+    all_nan = OnnxYoloSegmenter(constant_model(tmp_path / "all.onnx", [det, protos], metadata={"names": NAMES_META}))
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="sg_pipeline.segmentation.onnx_yolo"):
+        assert all_nan.segment(frame) == []
+    assert "4 of 4 detections" in caplog.records[0].getMessage()
+
+
 def test_onnx_yolo_dynamic_input_uses_640(tmp_path):
     path = constant_model(tmp_path / "dyn.onnx", list(yolo_outputs()), input_shape=("batch", 3, "height", "width"),
                           output_shapes=[("batch", "rows", "anchors"), ("batch", 2, 160, 160)],

@@ -26,6 +26,7 @@ def _metrics() -> dict:
                   "per_room": [{"id": "room_0", "label": "kitchen"}]},
         "floors": {"predicted": 2, "ground_truth": 2, "accuracy": 1.0, "room_floor_accuracy": 0.95,
                    "elevation_error": 0.02},
+        "queries": {"success": 0.8, "success_gt": 0.9},
     }
 
 

@@ -14,6 +14,7 @@ import json
 import logging
 import math
 import os
+import re
 import threading
 import time
 from collections.abc import Callable
@@ -81,20 +82,25 @@ class OpenAIConfig:
     def __post_init__(self) -> None:
         url = urlsplit(self.base_url) if isinstance(self.base_url, str) else None
         if url is None or url.scheme not in ("http", "https") or not url.hostname:
-            raise ConfigError(f"base_url={self.base_url!r}: expected an http:// or https:// URL with a host, "
-                              "e.g. 'http://127.0.0.1:8000/v1'")
+            raise ConfigError(f"base_url={safe_url(self.base_url)!r}: expected an http:// or https:// URL with a "
+                              "host, e.g. 'http://127.0.0.1:8000/v1'")
         if url.username is not None or url.password is not None:
             # The URL goes into `name` and from there into cache files; credentials must not.
             raise ConfigError("base_url: must not carry credentials (user:password@); "
                               "put the key in an environment variable and name it in api_key_env")
         if url.query or url.fragment:
-            raise ConfigError(f"base_url={self.base_url!r}: must not have a query or fragment, "
-                              "since '/chat/completions' is appended to it")
+            # A query is where keys end up by mistake (?key=...): it is never echoed.
+            raise ConfigError(f"base_url={safe_url(self.base_url)!r}: must not have a query or fragment (not "
+                              "shown), since '/chat/completions' is appended to it; put a key in an environment "
+                              "variable and name it in api_key_env")
         if not isinstance(self.model, str) or not self.model.strip():
             raise ConfigError(f"model={self.model!r}: expected a non-empty model name")
-        if self.api_key_env is not None and (not isinstance(self.api_key_env, str) or not self.api_key_env):
+        if self.api_key_env == "":
+            # An empty name is how a command line says "no key" (a local server without authentication).
+            object.__setattr__(self, "api_key_env", None)
+        if self.api_key_env is not None and not isinstance(self.api_key_env, str):
             raise ConfigError(f"api_key_env={self.api_key_env!r}: expected an environment variable name, "
-                              "or None for no key")
+                              "or None (or '') for no key")
         if not _positive(self.timeout_s):
             raise ConfigError(f"timeout_s={self.timeout_s!r}: expected a number of seconds > 0")
         if not _whole(self.max_retries) or self.max_retries < 0:
@@ -105,6 +111,35 @@ class OpenAIConfig:
             raise ConfigError(f"max_backoff_s={self.max_backoff_s!r}: expected a number of seconds >= 0")
         if not _whole(self.max_concurrency) or self.max_concurrency < 1:
             raise ConfigError(f"max_concurrency={self.max_concurrency!r}: expected an integer >= 1")
+
+
+#: What an environment variable name looks like by convention; anything else may be a key pasted
+#: in its place, and is not echoed.
+_ENV_NAME = re.compile(r"[A-Z_][A-Z0-9_]{0,63}")
+
+
+def env_name_text(name: str) -> str:
+    """`name` quoted for a message if it looks like a variable name, else a note that hides it."""
+    if _ENV_NAME.fullmatch(name):
+        return repr(name)
+    return ("(not shown: not an UPPER_CASE variable name, so perhaps the key itself; give the NAME of the "
+            "variable that holds the key)")
+
+
+def safe_url(url: object) -> str:
+    """`url` without what may hold a secret (user:password@, query, fragment), for messages."""
+    if not isinstance(url, str):
+        return repr(url)
+    parts = urlsplit(url)
+    host = parts.hostname or ""
+    try:
+        port = parts.port
+    except ValueError:  # a port that is not a number
+        port = None
+    if port is not None:
+        host = f"{host}:{port}"
+    scheme = f"{parts.scheme}://" if parts.scheme else ""
+    return f"{scheme}{host}{parts.path}" if (scheme or host) else url.split("?", 1)[0].split("#", 1)[0].split("@")[-1]
 
 
 def _whole(x: object) -> bool:
@@ -207,9 +242,9 @@ class OpenAIChatClient:
         if config.api_key_env is not None:
             self._key = os.environ.get(config.api_key_env, "")
             if not self._key:
-                raise ConfigError(f"api_key_env={config.api_key_env!r}: the environment variable "
-                                  f"{config.api_key_env} is unset or empty; set it to the API key, "
-                                  "or use api_key_env=None for a server without authentication")
+                raise ConfigError(f"api_key_env={env_name_text(config.api_key_env)}: that environment variable is "
+                                  "unset or empty; set it to the API key, or use api_key_env=None (--llm-api-key-env "
+                                  "'') for a server without authentication")
         headers = {"Content-Type": "application/json", "Accept": "application/json"}
         if self._key:
             headers["Authorization"] = f"Bearer {self._key}"

@@ -14,6 +14,7 @@ convention: ``"{0: 'person', 1: 'bicycle', ...}"``).
 from __future__ import annotations
 
 import ast
+import logging
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -29,6 +30,8 @@ from sg_pipeline.errors import ConfigError, PipelineError
 from sg_pipeline.segmentation.base import Mask
 
 #: Input size (H, W) used when the model's input height or width is dynamic (YOLOv8's export size).
+log = logging.getLogger(__name__)
+
 DEFAULT_INPUT_SIZE = (640, 640)
 #: Letterbox padding grey, as Ultralytics pads.
 PAD_VALUE = 114
@@ -223,6 +226,7 @@ class OnnxYoloSegmenter:
         self.path = Path(path)
         self.name = f"onnx:{self.path.name}"
         self.conf, self.iou, self.max_det = float(conf), float(iou), max_det
+        self._warned_nonfinite = False
         self.session = load_session(self.path, providers)
         self.input_name, self.input_size, self.input_dtype = image_input(self.session, self.path, DEFAULT_INPUT_SIZE)
         outputs = self.session.get_outputs()
@@ -291,6 +295,15 @@ class OnnxYoloSegmenter:
         self._check_class_count(nc)
         pred = det[0].T.astype(np.float32)  # (N, 4 + nc + nm)
         scores_all = pred[:, 4:4 + nc]
+        finite = np.isfinite(pred[:, :4 + nc]).all(axis=1)
+        if not finite.all() and not self._warned_nonfinite:
+            # NaN scores compare false with the threshold, so a broken model would give no objects
+            # and look like an empty scene; say it once per model.
+            self._warned_nonfinite = True
+            log.warning("%s: frame %d: %d of %d detections have NaN or infinite boxes or scores (a broken or "
+                        "wrongly exported model?); they are dropped", self.path, frame.index,
+                        int((~finite).sum()), len(pred))
+        scores_all = np.where(finite[:, None], scores_all, -np.inf)
         cls = scores_all.argmax(axis=1)
         scores = scores_all[np.arange(len(pred)), cls]
         cand = np.flatnonzero(scores > self.conf)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -206,7 +207,7 @@ class PriorLLM:
         elif p.task == "summarise_object":
             text = _summarise_object(p)
         elif p.task == "describe_floor":
-            text = "A floor of the home with " + (p.text.split("rooms:", 1)[-1].strip().rstrip(".") or "rooms") + "."
+            text = _describe_floor(p)
         else:
             text = "I can help with questions about rooms and objects in a home."
         return respond(text, request, self.model)
@@ -267,6 +268,13 @@ def _word(label: str, rng: np.random.Generator) -> str:
     if style == 6:
         return f'"{human}"'
     return human
+
+
+def _describe_floor(p: ReadPrompt) -> str:
+    # The rooms' line only: the instruction that follows it in the prompt is not the floor's content.
+    m = re.search(r"has these rooms: (.*?)\.?$", p.text, re.M)
+    rooms = m.group(1).strip() if m else ""
+    return f"A floor of the home with {rooms or 'rooms'}."
 
 
 def _describe_object(p: ReadPrompt) -> str:
