@@ -20,7 +20,8 @@ Stanford 3D Scene Graph reference (`scenes.reference`). Definitions:
   a TV in a room with a couch faces the nearest couch, each within `FACING_TOLERANCE_DEG`; a bed
   has its back (the head end, -y of its frame) within `BED_WALL_GAP` of a wall box.
 
-Figures whose records the scenes lack (door kinds, windows, floor outlines) are None: "n/a".
+Figures whose records the scenes lack (door kinds, windows, floor outlines) are None: "n/a". A
+spec that fails to generate is counted (the ``failed_seeds`` row) rather than ending the table.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ import numpy as np
 from shapely.geometry import LineString, Point, Polygon, box
 
 from scenes.apartment import generate
+from scenes.errors import ScenesError
 from scenes.model import Scene
 from scenes.reference import REFERENCE_CLASSES, Reference, reference
 from scenes.spec import ApartmentSpec
@@ -89,6 +91,7 @@ class SceneStats:
     tvs_off: int = 0
     beds: int = 0
     beds_off_wall: int = 0
+    failed: list[tuple[int, str]] = field(default_factory=list)  # (seed, error) of specs that did not generate
 
     def add(self, scene: Scene) -> None:
         self.scenes += 1
@@ -330,7 +333,11 @@ def realism(stats: SceneStats, ref: Reference | None = None) -> list[Figure]:
     empty = sum(c == 0 for c in stats.counted_per_room)
     full = sum(c >= FULL_ROOM for c in stats.counted_per_room)
     door_kinds = stats.have_door_kinds
+    attempted = stats.scenes + len(stats.failed)
     return [
+        Figure("failed_seeds", "generation", "specs that failed to generate", float(len(stats.failed)), "==", 0.0,
+               unit="count", detail=", ".join(f"seed {seed}: {msg}" for seed, msg in stats.failed[:3])
+               or f"all {attempted} generated"),
         Figure("floors_non_rectangular", "layout", "floor outlines not rectangular",
                share(stats.floors_non_rect, stats.floors_with_outline), ">=", 0.40,
                detail=f"{stats.floors_non_rect} of {stats.floors_with_outline} floors"),
@@ -401,7 +408,10 @@ def gather(specs: Sequence[ApartmentSpec], jobs: int = 1,
 
 
 def _one(spec: ApartmentSpec) -> SceneStats:
-    return collect([generate(spec, check=False)])
+    try:
+        return collect([generate(spec, check=False)])
+    except ScenesError as e:  # a seed the generator cannot build is a finding of the table, not its end
+        return SceneStats(failed=[(spec.seed, str(e))])
 
 
 def _merge_all(stats: SceneStats, parts: Iterable[SceneStats], n: int,
@@ -435,6 +445,7 @@ def realism_json(stats: SceneStats, figures: list[Figure], ref: Reference | None
         "reference": ref.source,
         "scenes": stats.scenes,
         "rooms": stats.rooms,
+        "failed": [{"seed": seed, "error": msg} for seed, msg in stats.failed],
         "floors_per_building": {str(k): v for k, v in sorted(stats.floors.items())},
         "rooms_per_building_mean": float(np.mean(stats.room_counts)) if stats.room_counts else None,
         "figures": [f.to_dict() for f in figures],

@@ -181,7 +181,7 @@ def test_realism_json_holds_every_figure():
     stats = collect([_star(), _loop()])
     data = json.loads(json.dumps(realism_json(stats, realism(stats))))
     keys = [f["key"] for f in data["figures"]]
-    assert len(keys) == 17 and len(set(keys)) == 17
+    assert len(keys) == 18 and len(set(keys)) == 18
     assert {"room_type_tvd", "empty_rooms", "full_rooms", "top_object_rooms", "floors_with_loop",
             "beds_off_wall"} <= set(keys)
     assert data["scenes"] == 2 and data["rooms"] == 8
@@ -232,6 +232,14 @@ def test_gather_on_two_processes_matches_one(calibration):
     assert one.counted_per_room == two.counted_per_room
 
 
+def test_a_spec_that_cannot_generate_is_a_row_of_the_table():
+    specs = [ApartmentSpec(seed=1, floors=1, rooms=8, footprint=(3.0, 3.0)), ApartmentSpec(seed=2, floors=1, rooms=3)]
+    stats = gather(specs, jobs=2)  # the error crosses the process boundary as text
+    assert stats.scenes == 1 and [seed for seed, _ in stats.failed] == [1]
+    row = {f.key: f for f in realism(stats)}["failed_seeds"]
+    assert row.value == 1 and row.passed is False and row.detail.startswith("seed 1: spec field 'footprint'")
+
+
 def test_cli_writes_the_realism_table(tmp_path, capsys):
     out = tmp_path / "realism.json"
     assert main(["generate", "--stats", "--seeds", "1-3", "--preset", "small", "--stats-json", str(out)]) == 0
@@ -239,7 +247,7 @@ def test_cli_writes_the_realism_table(tmp_path, capsys):
     assert "room-type total variation distance" in text.out and "generated 3/3 apartments" in text.err
     data = json.loads(out.read_text())
     assert data["scenes"] == 3 and data["floors_per_building"] == {"1": 3}
-    assert len(data["figures"]) == 17
+    assert len(data["figures"]) == 18 and data["failed"] == []
 
 
 @pytest.mark.parametrize("argv, text", [
