@@ -350,6 +350,9 @@ def _step(view: GraphView, s: _State, reply: ChatResponse | LLMError, config: Se
 
 def _answer(view: GraphView, s: _State, action: dict) -> None:
     form = s.task.form
+    if form == "nodes" and "nodes" not in action:
+        s.finish(failure=f"bad_answer: {_clip(json.dumps(action))} has no nodes (use [] for none)")
+        return
     nodes = action.get("nodes", [])
     if not isinstance(nodes, list) or not all(isinstance(n, str) for n in nodes):
         s.finish(failure=f"bad_answer: nodes {_clip(json.dumps(nodes))} is not a list of node ids")

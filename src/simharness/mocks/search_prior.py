@@ -30,7 +30,7 @@ from simharness.errors import UsageError
 from simharness.mocks.prior import KNOWLEDGE
 from simharness.mocks.reading import request_rng, respond, singular
 
-SEARCH_KNOWLEDGE_VERSION = 1
+SEARCH_KNOWLEDGE_VERSION = 2
 
 #: Which classes the model believes serve an affordance, most likely first (for graphs without
 #: object descriptions). Written from common sense, not from the generator's catalog.
@@ -290,28 +290,38 @@ class _Searcher:
         desc = (o.get("description") or "").lower()
         affs = [a.lower() for a in o.get("affordances") or []]
         shown = bool(desc or affs or o.get("state") or o.get("attributes"))
-        if it.kind == "affordance":
-            if shown:
-                return 1.0 if (it.affordance in affs if affs else it.affordance in desc) else 0.0
-            known = AFFORDS.get(it.affordance, ())
-            return 1.0 - 0.1 * known.index(label) if label in known else 0.0
-        if it.kind == "need":
-            _, words, classes, _ = it.need
-            if shown:
-                texts = affs or [desc]
-                return 1.0 if any(w in a for w in words for a in texts) else 0.0
-            return 1.0 - 0.1 * classes.index(label) if label in classes else 0.0
+        if it.kind in ("affordance", "need"):
+            words, known = ((it.affordance,), AFFORDS.get(it.affordance, ())) if it.kind == "affordance" \
+                else it.need[1:3]
+            guess = 1.0 - 0.1 * known.index(label) if label in known else 0.0
+            if not shown:
+                return guess
+            if it.kind == "affordance":
+                said = it.affordance in affs if affs else it.affordance in desc
+            else:
+                said = any(w in a for w in words for a in (affs or [desc]))
+            # What the graph says wins; where it is silent or vague the model still knows what a
+            # microwave is for, but trusts that less.
+            return 2.0 if said else 0.5 * guess
         if label != it.category:
             return 0.0
         if it.relation and not self._support_is(o, *it.relation):
             return 0.0
+        score = 1.0
         if shown:
-            colours = " ".join(o.get("attributes") or []).lower() + " " + desc
-            if it.color and not re.search(rf"(?<![a-z]){re.escape(it.color)}(?![a-z])", colours):
-                return 0.0
-            if it.state and (o.get("state") or "").lower() != it.state.lower() and it.state.lower() not in desc:
-                return 0.0
-        return 1.0
+            said = " ".join(o.get("attributes") or []).lower() + " " + desc
+            if it.color:
+                if re.search(rf"(?<![a-z]){re.escape(it.color)}(?![a-z])", said):
+                    score = 2.0
+                elif any(re.search(rf"(?<![a-z]){re.escape(c)}(?![a-z])", said) for c in _COLOURS):
+                    return 0.0  # another colour: not this one
+            if it.state:
+                state = (o.get("state") or "").lower()
+                if state == it.state.lower() or it.state.lower() in desc:
+                    score = 2.0
+                elif state:
+                    return 0.0
+        return score
 
     def classes(self) -> tuple[str, ...]:
         it = self.intent
@@ -356,10 +366,12 @@ class _Searcher:
         scope = self.scope()
         cats = self.classes()
         matches = [o for r in scope if isinstance(r.get("objects"), list) for o in r["objects"] if self.score(o) > 0]
-        if matches:
-            return {"action": "answer", "nodes": self.ranked(matches)}
         todo = [r for r in scope if not isinstance(r.get("objects"), list)]
         todo.sort(key=lambda r: (-self.association(r, cats), self.rooms.index(r)))
+        # Only guesses against what the graph says: look on while there are likely rooms and steps.
+        unsure = matches and max(self.score(o) for o in matches) < 1.0
+        if matches and not (unsure and todo and steps_left > 2 and self.association(todo[0], cats) > 0):
+            return {"action": "answer", "nodes": self.ranked(matches)}
         if self.intent.kind == "need" and self.intent.need[3] and (not todo or steps_left <= 1):
             rooms = self.matching_rooms(self.intent.need[3], None)
             if rooms:
