@@ -51,6 +51,7 @@ WINDOW_REACH = 0.3  # how far into the room a window keeps tall furniture off
 SILL_GAP = 0.03  # furniture below a window stays this far under its sill
 MAX_HEADING = math.radians(25)  # grouped furniture faces its partner's centre at least this well
 VIEW = (1.2, 6.0)  # (min, max) free distance from the couch's front to the TV's front (m)
+VIEW_BEST = 3.3  # the wall-to-wall distance a couch and its TV are most often found at (m)
 CHAIR_KEEP = 0.8  # chairs that do not belong to a dining table keep this far from it (m)
 
 # Free-standing things that stand at any angle; all other furniture is aligned to the walls.
@@ -258,9 +259,16 @@ def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) ->
 
 def furnish(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[Placed]:
     """Place a room's sampled contents, arranged by use; items that find no valid pose are left out."""
-    wanted = sample_contents(site, clutter, rng)
+    return arrange(site, sample_contents(site, clutter, rng), rng)
+
+
+def arrange(site: RoomSite, contents: list[str], rng: np.random.Generator) -> list[Placed]:
+    """Place the given categories (one entry per instance) in the room, arranged by use.
+
+    Items that find no valid pose are left out, and so is a TV that cannot face the room's couch.
+    """
     room = _Room(site)
-    room.arrange(wanted, rng)
+    room.arrange(contents, rng)
     return room.placed
 
 
@@ -388,7 +396,8 @@ class _Room:
                     got, free_sides = 1, list(sides)
                     for item in stands:
                         for sgn in free_sides:
-                            if self._try_floor(item, *_beside(bed, item, sgn, 0.05)):
+                            side = _beside(bed, item, sgn, 0.05)
+                            if self._backed(item, side) and self._try_floor(item, *side):
                                 got += 1
                                 free_sides.remove(sgn)
                                 break
@@ -437,14 +446,21 @@ class _Room:
             counted["chairs"] = placed_chairs
             return got + placed_chairs
 
-        def facing(a: WallRun, b: WallRun, u: float) -> Callable[[], int]:
+        def facing(a: WallRun, b: WallRun, u: float, v: float) -> Callable[[], int]:
             def run() -> int:
                 counted["chairs"] = 0
-                far = base if base is not None else screen
                 w_far, d_far = far.extents[0], far.extents[1]
-                s_couch = WALL_GAP + couch.extents[0] / 2 + u * (a.length - couch.extents[0] - 2 * WALL_GAP)
+                c_lo, c_hi = self._couch_span(a, b, couch, far)
+                s_couch = c_lo + u * (c_hi - c_lo)
                 c = a.pose(s_couch, couch.extents[1])
-                s_far = min(max(b.along(np.array(c[:2])), WALL_GAP + w_far / 2), b.length - WALL_GAP - w_far / 2)
+                # The TV anywhere along its wall that still faces the couch (v: where in that stretch).
+                reach = math.tan(MAX_HEADING) * (float((b.p0 - a.p0) @ a.n) - couch.extents[1] / 2 - d_far / 2)
+                s_proj = b.along(np.array(c[:2]))
+                s_lo = max(s_proj - reach, WALL_GAP + w_far / 2)
+                s_hi = min(s_proj + reach, b.length - WALL_GAP - w_far / 2)
+                if s_hi < s_lo:
+                    return 0
+                s_far = s_lo + v * (s_hi - s_lo)
                 f = b.pose(s_far, d_far)
                 sep = float((np.array(f[:2]) - np.array(c[:2])) @ a.n)
                 off = float(abs((np.array(f[:2]) - np.array(c[:2])) @ a.t))
@@ -478,13 +494,18 @@ class _Room:
 
         full = 1 + (screen is not None) + (base is not None) + (table is not None) + len(chairs)
         if screen is not None or base is not None:
+            far = base if base is not None else screen
             pairs = [(a, b) for a in self.runs for b in self.runs
-                     if a.length >= couch.extents[0] + 2 * WALL_GAP and float(a.n @ b.n) < -0.99
-                     and float((b.p0 - a.p0) @ a.n) > 0]
+                     if float(a.n @ b.n) < -0.99 and self._couch_span(a, b, couch, far) is not None]
             if pairs:
-                picks = rng.integers(len(pairs), size=GROUP_TRIES)
-                us = rng.random(GROUP_TRIES)
-                if self._best_of((facing(*pairs[k], float(u)) for k, u in zip(picks, us)), full):
+                # A couch looks at a TV a few metres away, not across a whole open-plan floor.
+                sep = np.array([float((b.p0 - a.p0) @ a.n) for a, b in pairs])
+                weights = np.exp(-(((sep - VIEW_BEST) / 1.0) ** 2)) + 1e-9
+                # Most tries near the usual distance, the last ones at any (an odd room may have no such pair).
+                picks = np.concatenate([rng.choice(len(pairs), size=GROUP_TRIES, p=weights / weights.sum()),
+                                        rng.integers(len(pairs), size=GROUP_TRIES // 2)])
+                uv = rng.random((len(picks), 2))
+                if self._best_of((facing(*pairs[k], float(u), float(v)) for k, (u, v) in zip(picks, uv)), full):
                     return counted.get("chairs", 0)
         # No TV faces the couch: a couch alone against a wall; its stand goes elsewhere, its TV nowhere.
         poses = [p for p in (self._wall_pose(couch, rng) for _ in range(GROUP_TRIES)) if p]
@@ -501,6 +522,19 @@ class _Room:
         if base is not None:
             self.place(category("tv stand"), rng)
         return counted.get("chairs", 0)
+
+    @staticmethod
+    def _couch_span(a: WallRun, b: WallRun, couch: Placed, far: Placed) -> tuple[float, float] | None:
+        """Where along run `a` the couch's centre may lie to face `far` (a TV or its stand) on run `b`."""
+        sep = float((b.p0 - a.p0) @ a.n)
+        if sep <= 0 or a.length < couch.extents[0] + 2 * WALL_GAP or b.length < far.extents[0] + 2 * WALL_GAP:
+            return None
+        reach = math.tan(MAX_HEADING) * (sep - couch.extents[1] / 2 - far.extents[1] / 2)
+        ends = sorted(a.along(b.p0 + b.t * s) for s in (WALL_GAP + far.extents[0] / 2,
+                                                        b.length - WALL_GAP - far.extents[0] / 2))
+        lo = max(WALL_GAP + couch.extents[0] / 2, ends[0] - reach)
+        hi = min(a.length - WALL_GAP - couch.extents[0] / 2, ends[1] + reach)
+        return (lo, hi) if hi >= lo else None
 
     def _desk_group(self, n_chairs: int, rng: np.random.Generator) -> int:
         """A desk against a wall with its chair drawn up, facing it; returns the chairs placed (0 or 1)."""
@@ -535,7 +569,7 @@ class _Room:
         look = self._look(category("chair"), rng)  # a dining set: chairs alike
         chairs = [self._build(category("chair"), category("chair").placements[0], look, rng) for _ in range(n_chairs)]
         slots = _dining_slots(table, chairs[0]) if chairs else []
-        reach = table.extents[1] / 2 + (0.6 if chairs else 0.0)
+        reach = table.extents[1] / 2 + (0.04 + chairs[0].extents[1] + 0.1 if chairs else 0.1)
         spots = self._open_spots(reach, GROUP_TRIES, rng)
         counted = {"chairs": 0}
 
@@ -651,7 +685,17 @@ class _Room:
         for other in self.placed:
             if other.category in _LINE_UP and other.support == "floor":
                 out += [_beside(other, item, sgn, CLEAR + 0.005) for sgn in (1.0, -1.0)]
-        return out
+        return [p for p in out if self._backed(item, p)]
+
+    def _backed(self, item: Placed, pose: Pose) -> bool:
+        """Whether the item's whole back, at `pose`, stands against one wall run (not an open edge or a doorway)."""
+        x, y, yaw = pose
+        front, right = np.array([-math.sin(yaw), math.cos(yaw)]), np.array([math.cos(yaw), math.sin(yaw)])
+        back = np.array([x, y]) - front * item.extents[1] / 2
+        corners = [back - right * item.extents[0] / 2, back + right * item.extents[0] / 2]
+        return any(float(r.n @ front) > 0.99 and all(abs(float((c - r.p0) @ r.n) - WALL_GAP) < 1e-6 and
+                                                     -1e-6 <= r.along(c) <= r.length + 1e-6 for c in corners)
+                   for r in self.runs)
 
     def _free(self, item: Placed, pl: Placement, rng: np.random.Generator) -> bool:
         x0, y0, x1, y1 = self.poly.bounds
@@ -668,11 +712,14 @@ class _Room:
         return False
 
     def _open_spots(self, reach: float, n: int, rng: np.random.Generator) -> list[tuple[float, float]]:
-        """Up to `n` points of the free floor, the most open first-drawn: sampled by clearance^4."""
-        clearance = ndimage.distance_transform_edt(self.free) * min(self.cell) + ROBOT_RADIUS
-        ok = self.free & (clearance >= reach)
+        """`n` points of the floor that furniture may cover, drawn by clearance^4 among those `reach` m clear."""
+        room = shapely.contains_xy(self.poly, self.gx, self.gy)
+        for geom in self.keep + [self.placed[j].footprint for j in self.floor_items]:
+            room &= ~self._cells(geom)
+        clearance = ndimage.distance_transform_edt(np.pad(room, 1))[1:-1, 1:-1] * min(self.cell)
+        ok = room & (clearance >= reach)
         if not ok.any():
-            ok = self.free
+            ok = room
         if not ok.any():
             return []
         w = (clearance[ok] ** 4).astype(float)

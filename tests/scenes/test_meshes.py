@@ -371,3 +371,22 @@ def test_couch_seat_is_between_the_armrests():
     assert seat.z + h / 2 == pytest.approx(0.53 * h)
     assert seat.rect[0] > -w / 2 + 0.1 * w and seat.rect[2] < w / 2 - 0.1 * w
     assert seat.rect[1] > -d / 2 + 0.2 * d
+
+
+@pytest.mark.parametrize("category", ["chair", "couch", "bed", "toilet"])
+def test_backs_are_at_minus_y(category):
+    # Placement turns an object's +y toward what it faces (a chair to its table, a couch to its TV).
+    e = np.array(NOMINAL[category])
+    v = build_object(category, e, PRIMARY, SECONDARY, None).mesh.vertices
+    tall = v[:, 2] > v[:, 2].min() + 0.85 * e[2]  # backrest, headboard, cistern
+    assert v[tall, 1].mean() < -0.5 * e[1] / 2
+
+
+@pytest.mark.parametrize("extents", [NOMINAL["tv"], VARIANTS["tv"]])
+def test_tv_screens_face_plus_y(extents):
+    e = np.array(extents)
+    mesh = build_object("tv", e, PRIMARY, SECONDARY, "off").mesh
+    v, rgb = mesh.vertices, mesh.visual.vertex_colors[:, :3]
+    screen = np.all(rgb == (14, 15, 18), axis=1)  # the switched-off screen's colour
+    panel = v[:, 2] > v[:, 2].min() + 0.1 * e[2]  # above the foot of a standing TV
+    assert screen.any() and v[screen, 1].max() >= v[panel & ~screen, 1].max()
