@@ -398,12 +398,20 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
         check_dataset_scene(scene, dataset_root)
     seen = seen_objects(dataset, config) if dataset is not None else None
     match = match_objects(scene, graph, seen, config)
-    return {"schema": "simharness.metrics/1", "config": asdict(config),
-            "objects": score_objects(scene, graph, seen, config, graph_path.parent, match),
-            "mesh": score_mesh(scene, graph, graph_path.parent, dataset, config),
-            "places": score_places(scene, graph),
-            "rooms": score_rooms(scene, graph, config, match),
-            "floors": score_floors(scene, graph, config)}
+    metrics = {"schema": "simharness.metrics/1", "config": asdict(config),
+               "objects": score_objects(scene, graph, seen, config, graph_path.parent, match),
+               "mesh": score_mesh(scene, graph, graph_path.parent, dataset, config),
+               "places": score_places(scene, graph),
+               "rooms": score_rooms(scene, graph, config, match),
+               "floors": score_floors(scene, graph, config)}
+    # A layer the graph does not have is not scored (null), never scored as zero; say which.
+    metrics["not_scored"] = [k for k in NOT_SCORED_REASON if metrics[k] is None]
+    return metrics
+
+
+#: Layers that are None in metrics.json when the graph lacks them, and what it lacks then.
+NOT_SCORED_REASON = {"mesh": "no mesh file", "places": "no place nodes", "rooms": "no room nodes",
+                     "floors": "no floor nodes"}
 
 
 def _sample(mesh: trimesh.Trimesh, per_m2: float) -> np.ndarray:
