@@ -5,8 +5,8 @@ from prompts.templates_io import PromptError
 
 
 def test_every_template_loads_and_names_its_version():
-    assert prompts.names() == ["floor_annotate", "object_describe", "object_summary", "room_classify",
-                               "room_describe", "room_poll"]
+    assert prompts.names() == ["floor_annotate", "graph_search", "object_describe", "object_summary",
+                               "room_classify", "room_describe", "room_poll"]
     for name in prompts.names():
         t = prompts.load(name)
         assert t.id == f"{name}@{t.version}" and t.system and "Task:" in t.user
