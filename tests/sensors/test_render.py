@@ -6,6 +6,7 @@ so it renders in a subprocess that hands its images back through an .npz file.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import textwrap
@@ -63,20 +64,24 @@ def pixel_mask(K: Intrinsics, u0, u1, v0, v1) -> np.ndarray:
 
 
 _CHILD = textwrap.dedent("""
+    import json
     import sys
     import numpy as np
     from sensors.camera import Intrinsics
-    from sensors.render.base import Light, RenderMesh
+    from sensors.render.base import Light, RenderMesh, Texture
     from sensors.render.registry import RENDERERS
 
     kind, src, dst = sys.argv[1:]
     d = np.load(src)
     bounds_v, bounds_f = np.cumsum([0, *d["n_vertices"]]), np.cumsum([0, *d["n_faces"]])
+    textures = [None if t is None else Texture(t[0], t[1], tuple(t[2]), t[3], t[4])
+                for t in json.loads(str(d["textures"]))]
     meshes = [RenderMesh(str(i), d["vertices"][bounds_v[i]:bounds_v[i + 1]], d["faces"][bounds_f[i]:bounds_f[i + 1]],
-                         d["colors"][bounds_v[i]:bounds_v[i + 1]], int(d["ids"][i, 0]), int(d["ids"][i, 1]))
+                         d["colors"][bounds_v[i]:bounds_v[i + 1]], int(d["ids"][i, 0]), int(d["ids"][i, 1]),
+                         textures[i])
               for i in range(len(d["n_vertices"]))]
     K = Intrinsics(int(d["size"][0]), int(d["size"][1]), *map(float, d["pinhole"]))
-    lights = [Light(tuple(map(float, row[:3])), float(row[3])) for row in d["lights"]]
+    lights = [Light(tuple(map(float, row[:3])), float(row[3]), tuple(map(float, row[4:]))) for row in d["lights"]]
     r = RENDERERS[kind](meshes, K, lights)
     outs = [r.render(T) for T in d["poses"]]
     r.close()
@@ -93,7 +98,10 @@ def render_in_subprocess(kind, meshes, K, lights, poses, tmp_path) -> list[Rende
              n_vertices=[len(m.vertices) for m in meshes], n_faces=[len(m.faces) for m in meshes],
              ids=[(m.semantic, m.instance) for m in meshes], size=[K.width, K.height],
              pinhole=[K.fx, K.fy, K.cx, K.cy], poses=np.stack(poses),
-             lights=np.array([[*light.position, light.intensity] for light in lights]).reshape(-1, 4))
+             textures=json.dumps([None if m.texture is None else [m.texture.name, m.texture.pattern, m.texture.rgb,
+                                                                  m.texture.scale, m.texture.contrast]
+                                  for m in meshes]),
+             lights=np.array([[*light.position, light.intensity, *light.color] for light in lights]).reshape(-1, 7))
     proc = subprocess.run([sys.executable, "-c", _CHILD, kind, str(src), str(dst)], capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr[-3000:]

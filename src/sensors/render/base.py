@@ -6,12 +6,59 @@ into `RenderMesh` records (one per object, structure merged per floor and catego
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+
+@dataclass(frozen=True)
+class Texture:
+    """A procedural surface pattern, drawn by the backends that draw textures (EGL, OSMesa).
+
+    The texels are made by `sensors.render.textures` from these fields alone, so a texture needs
+    no image file and the same record gives the same texels in every process. The pattern
+    modulates the mesh's vertex colours around their mean (it averages to 1), so a backend that
+    draws no texture (TinyRenderer) shows the surface's mean colour.
+
+    Attributes
+    ----------
+    name : str
+        Seeds the pattern's randomness (a material name, e.g. ``"oak_parquet"``).
+    pattern : str
+        A name of `sensors.render.textures.PATTERNS`: ``"planks"``, ``"tiles"``, ``"noise"`` or
+        ``"plain"`` (no pattern).
+    rgb : (int, int, int)
+        The surface's mean sRGB colour, 0-255 (the vertex colour it was made for); fixed colours
+        of the pattern, such as grout, are drawn relative to it.
+    scale : float
+        One repeat of the pattern, metres (a plank's length, a tile's side, a blotch of noise).
+    contrast : float
+        Strength of the pattern around the mean, in [0, 1].
+    """
+
+    name: str
+    pattern: str
+    rgb: tuple[int, int, int]
+    scale: float = 0.5
+    contrast: float = 0.0
+
+    def __post_init__(self) -> None:
+        from sensors.errors import SensorsError
+        from sensors.render.textures import PATTERNS
+
+        if self.pattern not in PATTERNS:
+            close = difflib.get_close_matches(str(self.pattern), list(PATTERNS), n=1)
+            hint = f" Did you mean {close[0]!r}?" if close else ""
+            raise SensorsError(f"texture {self.name!r}: unknown pattern {self.pattern!r}.{hint} "
+                               f"Known: {', '.join(PATTERNS)}")
+        if not (0.01 <= self.scale <= 100.0 and 0.0 <= self.contrast <= 1.0):
+            raise SensorsError(f"texture {self.name!r}: scale {self.scale!r} m and contrast {self.contrast!r}: "
+                               "need scale in [0.01, 100] and contrast in [0, 1]")
+        if len(self.rgb) != 3 or not all(0 <= c <= 255 for c in self.rgb):
+            raise SensorsError(f"texture {self.name!r}: rgb {self.rgb!r}, expected three values in 0-255")
 
 
 @dataclass(frozen=True)
@@ -32,6 +79,9 @@ class RenderMesh:
         Category id written into semantic images (1..65535).
     instance : int
         Instance id written into instance images (0 for structure).
+    texture : Texture or None
+        The pattern drawn over its colours (texture coordinates come from world positions, by
+        planar projection along each face's dominant normal axis), or None for flat colour.
     """
 
     name: str
@@ -40,14 +90,27 @@ class RenderMesh:
     colors: np.ndarray
     semantic: int
     instance: int
+    texture: Texture | None = None
 
 
 @dataclass(frozen=True)
 class Light:
-    """A point light (a ceiling lamp), world frame; `intensity` is relative (1 = a room lamp)."""
+    """A point light (a ceiling lamp, or daylight just inside a window), world frame.
+
+    Attributes
+    ----------
+    position : (x, y, z)
+        World frame, metres.
+    intensity : float
+        Relative strength (1 = a room lamp).
+    color : (r, g, b)
+        Relative tint multiplying the albedo per channel, (1, 1, 1) white; see
+        `sensors.render.lighting.color_temperature` for the tint of a colour temperature.
+    """
 
     position: tuple[float, float, float]
     intensity: float = 1.0
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
 
 @dataclass
@@ -83,8 +146,6 @@ class Renderer(Protocol):
         ...
 
 
-
-
 def check_meshes(meshes: Sequence[RenderMesh]) -> None:
     """Validate meshes before any backend uploads them (clear errors, not GL crashes)."""
     from sensors.errors import SensorsError
@@ -98,3 +159,6 @@ def check_meshes(meshes: Sequence[RenderMesh]) -> None:
         if not (0 < m.semantic < 65536 and 0 <= m.instance < 65536):
             raise SensorsError(f"mesh {m.name!r}: semantic {m.semantic} / instance {m.instance} outside uint16 "
                                "(semantic must be >= 1)")
+        if m.texture is not None and not isinstance(m.texture, Texture):
+            raise SensorsError(f"mesh {m.name!r}: texture is a {type(m.texture).__name__}, expected "
+                               "sensors.render.base.Texture or None")

@@ -5,12 +5,16 @@ unlit (flat-colour) pass several times faster than pyrender's lit shader, and Ti
 no point lights at all. `bake` merges all meshes, cuts their triangles along an axis-aligned
 grid of 0.5 m cells (so a 10 m wall face gets a lit gradient rather than one colour), and lights
 every corner with Lambertian point lights with distance falloff plus a hemispheric ambient term,
-rolled off softly towards white. Each lamp lights only the corners it can see: a shadow ray from
+rolled off softly towards white, per colour channel (lamps have a tint: `color_temperature`).
+Each lamp lights only the corners it can see: a shadow ray from
 the lamp to the corner is tested against the scene's larger triangles, so light does not leak
 through walls, floors or ceilings (shadow edges are as soft as a cell is wide).
 
 The cut is conforming (a new vertex on an edge is shared by both triangles of that edge), so
-the soup has no T-junctions and rasterises without cracks.
+the soup has no T-junctions and rasterises without cracks. Because every piece lies within one
+cell, and the cell divides the texture period (`sensors.render.textures.PERIOD`), every piece
+also lies within one repeat of its mesh's texture: the baked scene keeps each face's texture
+and the backends that draw textures map it into a tile of one atlas (one draw call).
 """
 
 from __future__ import annotations
@@ -21,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensors.errors import SensorsError
-from sensors.render.base import Light, RenderMesh, check_meshes
+from sensors.render.base import Light, RenderMesh, Texture, check_meshes
+from sensors.render.textures import PERIOD
 
 #: Vertices closer than this to a cutting plane (metres) count as lying on it, so no sliver is made.
 _ON_PLANE = 1e-6
@@ -44,17 +49,24 @@ class BakedScene:
     positions : (3 m, 3) float32
         Corner positions, world frame, metres; faces wind counter-clockwise seen from outside.
     colors : (3 m, 4) uint8
-        Lit RGBA per corner (albedo times irradiance), to be interpolated across each face.
+        Lit RGBA per corner (albedo times irradiance), to be interpolated across each face; for a
+        textured mesh the albedo is its vertex colour, the texture's mean.
     face_group : (m,) int32
         Per face, its row in `groups`.
     groups : (g, 2) int64
         The distinct (semantic, instance) pairs of the meshes.
+    face_texture : (m,) int32
+        Per face, its index into `textures`, or -1 for a mesh without one.
+    textures : tuple of Texture
+        The distinct textures of the meshes, in the order they first appear.
     """
 
     positions: np.ndarray
     colors: np.ndarray
     face_group: np.ndarray
     groups: np.ndarray
+    face_texture: np.ndarray
+    textures: tuple[Texture, ...] = ()
 
     @property
     def n_faces(self) -> int:
@@ -68,7 +80,8 @@ class LightingModel:
     Attributes
     ----------
     cell : float
-        Edge of the grid the triangles are cut along, metres (the resolution of the lighting).
+        Edge of the grid the triangles are cut along, metres (the resolution of the lighting); it
+        divides the texture period (2 m), so that no triangle spans two repeats of a texture.
     ambient : float
         Irradiance every corner gets, as a fraction of full brightness (upward faces get up to
         `ambient * (1 + sky)`, downward ones `ambient * (1 - sky)`).
@@ -94,8 +107,10 @@ class LightingModel:
     white: float = 1.1
 
     def __post_init__(self) -> None:
-        if not 0.05 <= self.cell <= 10.0:
-            raise SensorsError(f"lighting cell {self.cell!r} m: must be in [0.05, 10]")
+        repeats = PERIOD / self.cell if self.cell > 0 else 0.0
+        if not (0.05 <= self.cell <= PERIOD and abs(repeats - round(repeats)) < 1e-9):
+            raise SensorsError(f"lighting cell {self.cell!r} m: must lie in [0.05, {PERIOD:g}] and divide the texture "
+                               f"period of {PERIOD:g} m (e.g. 0.25, 0.5, 1)")
         if not (0 <= self.ambient and 0 <= self.sky <= 1 and 0 <= self.gain and self.falloff > 0
                 and self.reach > 0 and self.white > 0):
             raise SensorsError(f"lighting model {self}: need ambient >= 0, sky in [0, 1], gain >= 0, "
@@ -111,17 +126,18 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
     meshes : sequence of RenderMesh
         World-frame meshes with per-vertex albedo.
     lights : sequence of Light
-        Point lamps, world frame; none leaves the ambient term only.
+        Point lamps, world frame, with their tints; none leaves the ambient term only.
     model : LightingModel
         Lighting parameters.
 
     Returns
     -------
     BakedScene
-        The lit soup, with each face's (semantic, instance) group.
+        The lit soup, with each face's (semantic, instance) group and texture.
     """
     check_meshes(meshes)
-    V, F, C, G, groups = _merge(meshes)
+    _check_lights(lights)
+    V, F, C, G, groups, textures = _merge(meshes)
     occluders = _occluders(V, F)
     V, F, C, G = cut_along_grid(V, F, C, G, model.cell)
     tri = V[F]
@@ -130,15 +146,52 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
     n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
     corner_normal = np.repeat(n, 3, axis=0)
     corner_vertex = F.ravel()
-    irradiance = model.ambient * (1.0 + model.sky * corner_normal[:, 2])
+    irradiance = np.repeat((model.ambient * (1.0 + model.sky * corner_normal[:, 2]))[:, None], 3, axis=1)
     for light in lights:
-        irradiance += _lamp(light, V, corner_vertex, corner_normal, occluders, model)
+        irradiance += _lamp(light, V, corner_vertex, corner_normal, occluders, model)[:, None] * light.color
     irradiance = model.white * np.tanh(irradiance / model.white)
     albedo = C[corner_vertex]
-    rgb = np.clip(albedo[:, :3] * irradiance[:, None], 0.0, 255.0)
+    rgb = np.clip(albedo[:, :3] * irradiance, 0.0, 255.0)
     colors = np.concatenate([rgb, albedo[:, 3:]], axis=1)
     return BakedScene(np.ascontiguousarray(tri.reshape(-1, 3), np.float32), np.round(colors).astype(np.uint8),
-                      G.astype(np.int32), groups)
+                      G[:, 0].astype(np.int32), groups, G[:, 1].astype(np.int32), textures)
+
+
+def color_temperature(kelvin: float, white_balance: float = 4500.0) -> tuple[float, float, float]:
+    """The tint of a light of colour temperature `kelvin`, seen by a camera balanced for `white_balance`.
+
+    The black-body colour (Tanner Helland's fit of the CIE data, 1000-40000 K) divided by that
+    of the white balance, scaled to unit luminance (Rec. 709 weights), so a 2700 K lamp looks
+    warm and 6500 K daylight cool without either changing how bright it is.
+
+    Raises
+    ------
+    SensorsError
+        For a temperature outside [1000, 40000] K.
+    """
+    for k in (kelvin, white_balance):
+        if not (np.isfinite(k) and 1000.0 <= k <= 40000.0):
+            raise SensorsError(f"colour temperature {k!r} K: must lie in [1000, 40000]")
+    tint = _blackbody(kelvin) / _blackbody(white_balance)
+    return tuple(float(c) for c in tint / (tint @ [0.2126, 0.7152, 0.0722]))
+
+
+def _blackbody(kelvin: float) -> np.ndarray:
+    """(3,) float64 sRGB of a black body at `kelvin`, 0-255 (Tanner Helland's fit)."""
+    t = kelvin / 100.0
+    r = 255.0 if t <= 66 else 329.698727446 * (t - 60) ** -0.1332047592
+    g = 99.4708025861 * np.log(t) - 161.1195681661 if t <= 66 else 288.1221695283 * (t - 60) ** -0.0755148492
+    b = 255.0 if t >= 66 else (0.0 if t <= 19 else 138.5177312231 * np.log(t - 10) - 305.0447927307)
+    return np.clip([r, g, b], 1.0, 255.0)
+
+
+def _check_lights(lights: Sequence[Light]) -> None:
+    for light in lights:
+        values = [*light.position, light.intensity, *light.color]
+        if (len(light.position) != 3 or len(light.color) != 3 or not np.all(np.isfinite(values))
+                or light.intensity < 0 or min(light.color) < 0):
+            raise SensorsError(f"light {light}: need a finite (x, y, z) position, intensity >= 0 and three colour "
+                               "factors >= 0")
 
 
 def cut_along_grid(V: np.ndarray, F: np.ndarray, C: np.ndarray, G: np.ndarray, cell: float
@@ -159,8 +212,8 @@ def cut_along_grid(V: np.ndarray, F: np.ndarray, C: np.ndarray, G: np.ndarray, c
         crack-free.
     C : (n, 4) float64
         Per-vertex attributes interpolated onto new vertices (colours).
-    G : (m,) int64
-        Per-face attribute copied to the pieces (the face's group).
+    G : (m,) or (m, k) int64
+        Per-face attributes copied to the pieces (the face's group and texture).
     cell : float
         Grid spacing, metres.
 
@@ -254,9 +307,12 @@ def _slice(V, P, count, C, G, axis: int, cell: float):
 
 
 def _merge(meshes: Sequence[RenderMesh]):
-    """One indexed mesh of all `meshes`, with a per-face group index and the group table."""
+    """One indexed mesh of all `meshes`, with per-face (group, texture) indices, the group table and
+    the textures (-1: none)."""
     pairs = sorted({(m.semantic, m.instance) for m in meshes})
     group_of = {p: i for i, p in enumerate(pairs)}
+    textures = tuple(dict.fromkeys(m.texture for m in meshes if m.texture is not None))
+    texture_of = {t: i for i, t in enumerate(textures)}
     Vs, Fs, Cs, Gs = [], [], [], []
     offset = 0
     for m in meshes:
@@ -269,12 +325,14 @@ def _merge(meshes: Sequence[RenderMesh]):
         Vs.append(np.asarray(m.vertices, np.float64))
         Fs.append(faces + offset)
         Cs.append(np.asarray(m.colors, np.float64))
-        Gs.append(np.full(len(faces), group_of[(m.semantic, m.instance)], np.int64))
+        key = (group_of[(m.semantic, m.instance)], texture_of.get(m.texture, -1))
+        Gs.append(np.tile(np.array(key, np.int64), (len(faces), 1)))
         offset += len(m.vertices)
     groups = np.array(pairs, np.int64).reshape(-1, 2)
     if not Vs:
-        return np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 4)), np.zeros(0, np.int64), groups
-    return np.concatenate(Vs), np.concatenate(Fs), np.concatenate(Cs), np.concatenate(Gs), groups
+        return (np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 4)), np.zeros((0, 2), np.int64), groups,
+                textures)
+    return np.concatenate(Vs), np.concatenate(Fs), np.concatenate(Cs), np.concatenate(Gs), groups, textures
 
 
 def _occluders(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -5,6 +5,11 @@ pyrender's unlit shader (`RenderFlags.FLAT`, which applies no sRGB or gamma tran
 colours): one pass draws the lit colours and gives rgb and depth, a second pass draws the same
 soup with each face's label group encoded in its colour and gives semantic and instance ids.
 
+Textures (`sensors.render.textures`) are drawn by the first pass only: a textured face's colour
+is its baked vertex colour times a texel of one atlas that holds every texture of the scene (the
+relative albedo of each material), so all textured faces are one draw call whatever their
+materials, and the label pass, which draws no texture, stays exact.
+
 Two things make the ids exact:
 
 - pyrender renders into a 4x multisampled framebuffer, whose resolve averages colours along
@@ -36,6 +41,7 @@ from sensors.camera import Intrinsics
 from sensors.errors import RendererUnavailable, SensorsError
 from sensors.render.base import Light, RenderMesh, RenderOutput
 from sensors.render.lighting import BakedScene, bake
+from sensors.render.textures import COLOR_FACTOR, atlas_uv, build_atlas
 
 #: Maps OpenCV camera axes to OpenGL camera axes (right-multiply a camera-to-world pose).
 CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -206,8 +212,7 @@ class PyrenderRenderer:
             # Back faces are culled, as TinyRenderer does, so all backends draw the same fragments.
             material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[1.0, 1.0, 1.0, 1.0], doubleSided=False)
             positions = self.baked.positions
-            self._lit = self._scene.add(pyrender.Mesh([pyrender.Primitive(
-                positions=positions, color_0=self.baked.colors, material=material)]))
+            self._lit = self._scene.add(pyrender.Mesh(self._lit_primitives(pyrender, material)))
             self._codes = self._scene.add(pyrender.Mesh([pyrender.Primitive(
                 positions=positions, color_0=_code_colors(self.baked), material=material)]))
         try:
@@ -216,6 +221,31 @@ class PyrenderRenderer:
             raise RendererUnavailable(f"{title} rendering is unavailable: creating an off-screen context failed "
                                       f"({type(exc).__name__}: {exc}); it needs {SYSTEM_PACKAGES[self.platform]}"
                                       ) from exc
+
+    def _lit_primitives(self, pyrender, plain) -> list:
+        """The lit soup: faces without a texture in their baked colours, textured faces times the atlas.
+
+        Two draw calls rather than one atlas over every face: on llvmpipe a texture sample for each
+        fragment of the (mostly painted) walls and ceilings costs more than a second draw call.
+        """
+        baked = self.baked
+        textured = np.repeat(baked.face_texture >= 0, 3)
+        out = []
+        if not textured.all():
+            out.append(pyrender.Primitive(positions=baked.positions[~textured], color_0=baked.colors[~textured],
+                                          material=plain))
+        if textured.any():
+            atlas = build_atlas(baked.textures)
+            corners = baked.positions[textured].reshape(-1, 3, 3)
+            uv = atlas_uv(corners, baked.face_texture[baked.face_texture >= 0], atlas).reshape(-1, 2)
+            texture = pyrender.Texture(source=atlas.image, source_channels="RGB", sampler=pyrender.Sampler(
+                magFilter=pyrender.GLTF.LINEAR, minFilter=pyrender.GLTF.LINEAR_MIPMAP_LINEAR))
+            material = pyrender.MetallicRoughnessMaterial(
+                baseColorFactor=[COLOR_FACTOR, COLOR_FACTOR, COLOR_FACTOR, 1.0], baseColorTexture=texture,
+                doubleSided=False)
+            out.append(pyrender.Primitive(positions=baked.positions[textured], color_0=baked.colors[textured],
+                                          texcoord_0=uv, material=material))
+        return out
 
     def render(self, T_world_camera: np.ndarray) -> RenderOutput:
         """Render one frame.

@@ -8,6 +8,12 @@ corner colours interpolated, which under TinyRenderer's nearest-texel sampling a
 colour interpolation of the OpenGL backends in eight steps per face. TinyRenderer's own lighting
 is switched off (ambient coefficient 1, diffuse and specular 0).
 
+Material textures (`RenderMesh.texture`) are not drawn here, by choice: every face shows its
+baked colour, which for a textured mesh is the texture's mean colour. The colour atlas already
+spends TinyRenderer's one texture per body on lighting, and multiplying a pattern in would mean
+baking it per face into that atlas at far more than 8 x 8 texels. Depth and labels do not depend
+on textures, so they agree with the OpenGL backends all the same.
+
 TinyRenderer samples pixel column u at window x = u and row v at window y = H - 1 - v (where
 OpenGL samples at half-integers), so its projection matrix is OpenGL's for the intrinsics with
 the principal point moved by (0, +1) pixel; depth is read back from its OpenGL-style z-buffer.

@@ -1,0 +1,286 @@
+"""Textures and lights: patterns that show, labels and depth untouched by them, lights that vary.
+
+OSMesa renders in a subprocess (see test_render.py, whose helpers these tests share).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+import trimesh
+
+from scenes.errors import UnknownNameError
+from scenes.model import Window
+from sensors.camera import Intrinsics
+from sensors.errors import SensorsError
+from sensors.render.base import Light, RenderMesh, Texture
+from sensors.render.lighting import LightingModel, bake, color_temperature
+from sensors.render.registry import available
+from sensors.render.textures import NEUTRAL, PERIOD, PATTERNS, TILE_PX, atlas_uv, build_atlas, texels
+from simharness.scene_render import render_meshes, room_lights, texture
+from test_render import QVGA, pose, render_in_subprocess
+
+BACKENDS = ["egl", "osmesa", "tiny"]
+OAK = Texture("oak_parquet", "planks", (182, 136, 88), 0.9, 0.35)
+TILES = Texture("white_tiles", "tiles", (228, 228, 222), 0.3, 0.3)
+CARPET = Texture("beige_carpet", "noise", (196, 178, 150), 0.2, 0.2)
+# Looking down at the floor from 1.2 m, so the lower half of the image is all floor.
+DOWN = pose([0.3, 0.2, 1.2], 20.0, -35.0)
+
+
+def floor_box(tex: Texture | None, rgb=(182, 136, 88), semantic=2) -> RenderMesh:
+    m = trimesh.creation.box(bounds=[[-5.0, -5.0, -0.1], [5.0, 5.0, 0.0]])
+    colors = np.tile(np.array([*rgb, 255], np.uint8), (len(m.vertices), 1))
+    return RenderMesh("F0/floor", np.asarray(m.vertices), np.asarray(m.faces, np.int64), colors, semantic, 0, tex)
+
+
+@pytest.fixture(scope="module")
+def render_with(tmp_path_factory):
+    """render_with(kind, meshes, K, lights, poses) -> outputs (OSMesa in a subprocess)."""
+    from sensors.render.pyrender_backend import EGLRenderer
+    from sensors.render.tiny import TinyRenderer
+
+    reasons = available()
+
+    def render(kind, meshes, K, lights, poses):
+        if reasons[kind] is not None:
+            pytest.skip(f"{kind} cannot run here: {reasons[kind]}")
+        if kind == "osmesa":
+            return render_in_subprocess(kind, meshes, K, lights, poses, tmp_path_factory.mktemp(kind))
+        with {"egl": EGLRenderer, "tiny": TinyRenderer}[kind](meshes, K, lights) as r:
+            return [r.render(T) for T in poses]
+
+    return render
+
+
+# --- the patterns ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("tex", [OAK, TILES, CARPET], ids=lambda t: t.pattern)
+def test_a_tile_keeps_the_mean_colour_and_wraps_around(tex):
+    tile = texels(tex)
+    assert tile.shape == (TILE_PX, TILE_PX, 3) and tile.dtype == np.uint8
+    np.testing.assert_allclose(tile.reshape(-1, 3).mean(axis=0), NEUTRAL, atol=0.5)
+    assert tile.std() > 5.0
+    # Periodic: the step from the last column (row) to the first is no bigger than a typical step.
+    t = tile.astype(np.float64)
+    for axis in (0, 1):
+        steps = np.abs(np.diff(t, axis=axis)).mean()
+        wrap = np.abs(np.take(t, 0, axis=axis) - np.take(t, -1, axis=axis)).mean()
+        assert wrap < 3 * steps + 1, (axis, wrap, steps)
+
+
+def test_a_texture_is_the_same_bytes_in_every_process():
+    # Seeded by the material's name through crc32, not Python's salted hash().
+    code = textwrap.dedent("""
+        import hashlib
+        from sensors.render.base import Texture
+        from sensors.render.textures import texels
+        print(hashlib.sha256(texels(Texture("oak_parquet", "planks", (182, 136, 88), 0.9, 0.35)).tobytes()).hexdigest())
+    """)
+    runs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                           env={**os.environ, "PYTHONHASHSEED": str(seed)}).stdout.strip() for seed in (1, 2)}
+    assert runs == {hashlib.sha256(texels(OAK).tobytes()).hexdigest()}
+    other = dataclasses.replace(OAK, name="walnut_parquet")
+    assert not np.array_equal(texels(other), texels(OAK))
+
+
+def test_unknown_pattern_and_bad_values_are_named():
+    with pytest.raises(SensorsError, match=r"unknown pattern 'plank'\. Did you mean 'planks'\? Known: plain, planks"):
+        Texture("x", "plank", (1, 2, 3))
+    with pytest.raises(SensorsError, match=r"scale 0.0 m and contrast 0.2"):
+        Texture("x", "tiles", (1, 2, 3), 0.0, 0.2)
+    with pytest.raises(SensorsError, match=r"rgb \(1, 2, 300\)"):
+        Texture("x", "tiles", (1, 2, 300))
+    with pytest.raises(SensorsError, match=r"lighting cell 0.3 m: must lie in \[0.05, 2\] and divide the texture"):
+        LightingModel(cell=0.3)
+    assert set(PATTERNS) == {"plain", "planks", "tiles", "noise"}
+
+
+def test_uv_maps_each_face_into_its_own_tile_by_its_normal():
+    atlas = build_atlas([OAK, TILES])
+    h, w = atlas.image.shape[:2]
+    # A floor triangle in the period [2, 4) x [0, 2) and a wall triangle (normal x) in y, z.
+    floor = np.array([[[2.0, 0.0, 0.0], [2.5, 0.0, 0.0], [2.5, 0.5, 0.0]]])
+    wall = np.array([[[1.0, 4.5, 0.0], [1.0, 5.0, 0.0], [1.0, 5.0, 0.5]]])
+    uv = atlas_uv(np.concatenate([floor, wall]), np.array([0, 1]), atlas)
+    col, row = uv[..., 0] * w, (1.0 - uv[..., 1]) * h
+    x0, y0 = atlas.origins[0]
+    np.testing.assert_allclose(col[0], x0 + np.array([0.0, 0.25, 0.25]) * TILE_PX, atol=1e-3)
+    np.testing.assert_allclose(row[0], y0 + (1.0 - np.array([0.0, 0.0, 0.25])) * TILE_PX, atol=1e-3)
+    x1, y1 = atlas.origins[1]
+    np.testing.assert_allclose(col[1], x1 + np.array([0.25, 0.5, 0.5]) * TILE_PX, atol=1e-3)
+    np.testing.assert_allclose(row[1], y1 + (1.0 - np.array([0.0, 0.0, 0.25])) * TILE_PX, atol=1e-3)
+    assert np.array_equal(atlas.image[y1:y1 + TILE_PX, x1:x1 + TILE_PX], texels(TILES))
+
+
+def test_the_bake_cuts_textured_faces_within_one_period():
+    baked = bake([floor_box(OAK), floor_box(None, semantic=3)], [])
+    assert baked.textures == (OAK,)
+    tri = baked.positions.reshape(-1, 3, 3).astype(np.float64)
+    cell = np.floor(tri.mean(axis=1) / PERIOD)
+    assert np.all((tri >= cell[:, None] * PERIOD - 1e-6) & (tri <= (cell[:, None] + 1) * PERIOD + 1e-6))
+    group_semantic = baked.groups[baked.face_group, 0]
+    assert set(baked.face_texture[group_semantic == 2]) == {0} and set(baked.face_texture[group_semantic == 3]) == {-1}
+
+
+# --- rendering ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kind", ["egl", "osmesa"])
+@pytest.mark.parametrize("tex", [OAK, TILES, CARPET], ids=lambda t: t.pattern)
+def test_a_textured_floor_shows_its_pattern(kind, tex, render_with):
+    # No lamps: the untextured floor is one flat colour, so all variance is the pattern's.
+    (flat,) = render_with(kind, [floor_box(None, tex.rgb)], QVGA, [], [DOWN])
+    (textured,) = render_with(kind, [floor_box(tex, tex.rgb)], QVGA, [], [DOWN])
+    region = (slice(QVGA.height // 2, None), slice(None))
+    assert np.all(flat.semantic[region] == 2)
+    luma = [o.rgb[region].astype(np.float64) @ [0.299, 0.587, 0.114] for o in (flat, textured)]
+    print(f"{kind} {tex.pattern}: luma std flat {luma[0].std():.2f}, textured {luma[1].std():.2f}, "
+          f"means {luma[0].mean():.1f} / {luma[1].mean():.1f}")
+    assert len(np.unique(flat.rgb[region].reshape(-1, 3), axis=0)) == 1 and luma[1].std() > 4.0
+    assert abs(luma[1].mean() - luma[0].mean()) < 6.0  # the pattern keeps the mean colour
+    assert np.array_equal(flat.depth, textured.depth) and np.array_equal(flat.semantic, textured.semantic)
+
+
+def test_tiny_draws_the_mean_colour_of_a_texture(render_with):
+    (flat,) = render_with("tiny", [floor_box(None)], QVGA, [], [DOWN])
+    (textured,) = render_with("tiny", [floor_box(OAK)], QVGA, [], [DOWN])
+    assert np.array_equal(flat.rgb, textured.rgb) and np.array_equal(flat.depth, textured.depth)
+
+
+@pytest.fixture(scope="module")
+def textured_apartment(two_floor):
+    """The 2-floor apartment with its floors keyed by material as LAYOUT writes them
+    ("F0/floor/<material>"), the poses of test_render's apartment, and flat copies of its meshes."""
+    scene = dataclasses.replace(two_floor)
+    first = {}
+    for r in scene.rooms:
+        first.setdefault(r.floor, r.floor_material)
+    scene.structure_meshes = {
+        (f"{k}/{first[k.split('/')[0]]}" if len(k.split("/")) == 2 and k.endswith("/floor") else k): v
+        for k, v in two_floor.structure_meshes.items()}
+    floors = {f.id: f for f in scene.floors}
+    poses = []
+    for room, yaw in zip(scene.rooms[::3], [0, 90, 180, 270]):
+        x0, y0, x1, y1 = room.bounds
+        poses.append(pose([(x0 + x1) / 2, (y0 + y1) / 2, floors[room.floor].elevation + 1.2], yaw, -25.0))
+    meshes = render_meshes(scene)
+    return scene, meshes, [dataclasses.replace(m, texture=None) for m in meshes], room_lights(scene), poses
+
+
+def test_render_meshes_gives_floors_and_objects_their_materials(textured_apartment):
+    scene, meshes, _, _, _ = textured_apartment
+    by_name = {m.name: m for m in meshes}
+    floor = next(k for k in scene.structure_meshes if "/floor/" in k)
+    assert by_name[floor].texture == texture(floor.split("/")[2]) and by_name[floor].texture is not None
+    wall = next(k for k in scene.structure_meshes if k.split("/")[1] == "wall")
+    assert by_name[wall].texture is None
+    for o in scene.objects:
+        assert by_name[o.id].texture == texture(o.material)
+    assert texture("oak_parquet") == Texture("oak_parquet", "planks", (182, 136, 88), 0.9, 0.35)
+    assert texture("sage_paint") is None and texture("metal") is None
+    with pytest.raises(UnknownNameError, match="oak_parqet"):
+        texture("oak_parqet")
+
+
+@pytest.mark.parametrize("kind", BACKENDS)
+def test_labels_and_depth_are_the_same_with_and_without_textures(kind, textured_apartment, render_with):
+    _, meshes, flat, lights, poses = textured_apartment
+    textured, plain = render_with(kind, meshes, QVGA, lights, poses), render_with(kind, flat, QVGA, lights, poses)
+    floor = next(m.semantic for m in meshes if m.texture is not None and m.instance == 0)
+    changed = seen = 0
+    for a, b in zip(textured, plain):
+        assert np.array_equal(a.semantic, b.semantic) and np.array_equal(a.instance, b.instance)
+        assert np.array_equal(a.depth, b.depth)
+        on_floor = a.semantic == floor
+        changed += np.count_nonzero(np.any(a.rgb != b.rgb, axis=-1)[on_floor])
+        seen += np.count_nonzero(on_floor)
+    print(f"{kind}: the texture changed the colour of {changed} of {seen} floor pixels")
+    assert seen > 10000
+    if kind == "tiny":
+        assert changed == 0
+    else:
+        assert changed > 0.5 * seen
+
+
+@pytest.mark.parametrize("other", ["osmesa", "tiny"])
+def test_backends_agree_on_the_textured_apartment(other, textured_apartment, render_with):
+    _, meshes, _, lights, poses = textured_apartment
+    for a, b in zip(render_with("egl", meshes, QVGA, lights, poses), render_with(other, meshes, QVGA, lights, poses)):
+        assert np.mean(a.instance == b.instance) >= 0.97 and np.mean(a.semantic == b.semantic) >= 0.97
+        assert np.mean(np.abs(a.depth - b.depth) <= 0.01) >= 0.95
+        if other == "osmesa":
+            # Both are Mesa: the same textured colours, up to rounding along edges.
+            assert np.mean(np.abs(a.rgb.astype(int) - b.rgb).max(axis=-1) <= 2) >= 0.97
+
+
+@pytest.mark.parametrize("kind", ["egl", "tiny"])
+def test_rgb_is_the_same_bytes_for_the_same_scene(kind, textured_apartment, render_with):
+    _, meshes, _, lights, poses = textured_apartment
+    first, second = (render_with(kind, meshes, QVGA, lights, poses[:2]) for _ in range(2))
+    for a, b in zip(first, second):
+        assert a.rgb.tobytes() == b.rgb.tobytes()
+
+
+# --- lights ------------------------------------------------------------------------------------
+
+def test_colour_temperature_is_warm_or_cool_at_unit_luminance():
+    warm, white, cool = color_temperature(2700.0), color_temperature(4500.0), color_temperature(6500.0)
+    np.testing.assert_allclose(white, (1.0, 1.0, 1.0), atol=1e-9)
+    assert warm[0] > warm[1] > warm[2] and cool[2] > cool[1] > cool[0]
+    for tint in (warm, cool):
+        assert np.dot(tint, [0.2126, 0.7152, 0.0722]) == pytest.approx(1.0)
+    with pytest.raises(SensorsError, match=r"colour temperature 500.0 K: must lie in \[1000, 40000\]"):
+        color_temperature(500.0)
+
+
+def test_a_lamp_colour_tints_what_it_lights():
+    floor = floor_box(None, (200, 200, 200))
+    warm = bake([floor], [Light((0.0, 0.0, 2.0), 1.0, color_temperature(2700.0))]).colors.astype(int)
+    cool = bake([floor], [Light((0.0, 0.0, 2.0), 1.0, color_temperature(6500.0))]).colors.astype(int)
+    p = bake([floor], []).positions
+    near = (p[:, 2] > -0.05) & (np.linalg.norm(p[:, :2], axis=1) < 3.0)
+    assert near.sum() > 100
+    assert np.all(warm[near, 0] > warm[near, 2] + 10) and np.all(cool[near, 2] > cool[near, 0] + 5)
+    with pytest.raises(SensorsError, match="intensity >= 0"):
+        bake([floor], [Light((0.0, 0.0, 2.0), -1.0)])
+
+
+def test_lights_differ_between_rooms_and_repeat_for_a_scene(two_floor):
+    lamps = room_lights(two_floor)
+    assert len(lamps) == len(two_floor.rooms) + len(two_floor.windows)
+    assert room_lights(two_floor) == lamps
+    colours = {lamp.color for lamp in lamps[:len(two_floor.rooms)]}
+    per_area = {round(lamp.intensity / float(np.clip(r.area / 12.0, 0.6, 2.0)), 6)
+                for lamp, r in zip(lamps, two_floor.rooms)}
+    assert len(colours) == len(two_floor.rooms) and len(per_area) == len(two_floor.rooms)
+    for lamp in lamps[:len(two_floor.rooms)]:
+        assert lamp.color[0] >= lamp.color[2]  # warm to neutral, never cool
+        assert 0.75 * 0.6 <= lamp.intensity <= 1.3 * 2.0
+    other = room_lights(dataclasses.replace(two_floor, seed=two_floor.seed + 1))
+    assert [lamp.color for lamp in other] != [lamp.color for lamp in lamps]
+
+
+def test_a_window_lets_cool_daylight_into_its_room(two_floor):
+    room = two_floor.rooms[0]
+    x0, y0, x1, y1 = room.bounds
+    elevation = next(f.elevation for f in two_floor.floors if f.id == room.floor)
+    # A window in the room's south wall (along x at y = y0 - half a wall), and one in its east wall.
+    south = Window("W0", room.id, room.floor, ((x0 + x1) / 2, y0 - 0.05, elevation + 1.5), 1.2, 1.2, 0.9, "x")
+    east = Window("W1", room.id, room.floor, (x1 + 0.05, (y0 + y1) / 2, elevation + 1.5), 1.0, 1.2, 0.9, "y")
+    scene = dataclasses.replace(two_floor, windows=(south, east))
+    lights = room_lights(scene)
+    daylight = lights[len(scene.rooms):]
+    assert len(daylight) == 2
+    assert daylight[0].position == pytest.approx(((x0 + x1) / 2, y0 - 0.05 + 0.45, elevation + 1.5))
+    assert daylight[1].position == pytest.approx((x1 + 0.05 - 0.45, (y0 + y1) / 2, elevation + 1.5))
+    for light in daylight:
+        assert light.color[2] > light.color[0]
+    assert daylight[0].intensity > daylight[1].intensity  # the larger opening lets in more
+    assert lights[:len(scene.rooms)] == room_lights(two_floor)
