@@ -153,6 +153,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     if (args.seed is None) == (args.scene is None):
         raise UsageError("give exactly one of --seed N (generate an apartment) or --scene DIR (a scene folder)")
+    rrd = _rerun_path(args)
     scene = read_scene(args.scene) if args.scene else generate(_spec_from(args, args.seed))
     intrinsics = camera(args.camera, args.size)
     robot = _dataclass_from(args, RobotConfig, prefix="robot-")
@@ -165,7 +166,33 @@ def cmd_render(args: argparse.Namespace) -> int:
         print(f"  floor {seg['floor']}: frames {seg['first']}-{seg['first'] + seg['count'] - 1}, "
               f"rooms {', '.join(seg['rooms'])}")
     print(f"wrote {summary.out}")
+    _record(rrd, scene=scene, dataset=summary.out)
     return 0
+
+
+def _add_rerun_option(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--rerun", metavar="FILE.rrd",
+                   help=f"also write a rerun recording of the frames, depth, poses, camera path and {what}; "
+                        "view it with `rerun FILE.rrd` (needs the [rerun] extra)")
+
+
+def _rerun_path(args: argparse.Namespace):
+    """--rerun FILE.rrd checked (suffix, rerun SDK installed) before the work; None without it."""
+    if not getattr(args, "rerun", None):
+        return None
+    from simharness.interop.recording import check_rrd_path
+
+    return check_rrd_path(args.rerun)
+
+
+def _record(rrd, **inputs) -> None:
+    if rrd is None:
+        return
+    from simharness.interop.recording import write_recording
+
+    rec = write_recording(rrd, **inputs)
+    print(f"wrote {rec.path}: rerun recording of {rec.frames} frames and {len(rec.entities)} entities "
+          f"(open it with: rerun {rec.path})")
 
 
 def cmd_build(args: argparse.Namespace) -> int:
@@ -189,6 +216,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 
         llm = CachedLLM(make_llm(args.llm, _dataclass_from(args, LLMOptions, prefix="llm-")), Path(args.out) / "cache")
     classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
+    rrd = _rerun_path(args)
     writable_dir(args.out)
     result = build(args.dataset, args.out, config, llm, progress=None if args.quiet else stage, class_names=classes)
     per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
@@ -196,6 +224,7 @@ def cmd_build(args: argparse.Namespace) -> int:
           f"from {result.frames} frames; "
           + ", ".join(f"{k} {v:.1f} ms/frame" for k, v in per.items() if k in ("segmentation", "tsdf", "objects")))
     print(f"wrote {result.graph_path}")
+    _record(rrd, dataset=args.dataset, graph=result.graph_path)
     return 0
 
 
@@ -203,12 +232,14 @@ def cmd_score(args: argparse.Namespace) -> int:
     from scenes import read_scene
     from scenes.io import atomic_write
     from simharness.outdir import writable_file
-    from simharness.scoring import ScoreConfig, score
+    from simharness.interop.imports import read_label_map, score_prediction
+    from simharness.scoring import NOT_SCORED_REASON, ScoreConfig
 
     if args.out:
         writable_file(args.out)  # before the work, not after it
     scene = read_scene(args.gt)
-    metrics = score(scene, args.pred, args.dataset, _dataclass_from(args, ScoreConfig))
+    metrics = score_prediction(scene, args.pred, args.pred_format, args.dataset, _dataclass_from(args, ScoreConfig),
+                               read_label_map(args.label_map))
     text = json.dumps(metrics, indent=1) + "\n"
     if args.out:
         atomic_write(args.out, text.encode())
@@ -226,7 +257,11 @@ def cmd_score(args: argparse.Namespace) -> int:
         p = metrics["places"]
         print(f"places: {p['places']}, in free space {p['in_free_space']:.3f}, connected per floor "
               f"{p['connected_per_floor']}")
+    if o.get("room_label_accuracy") is not None:
+        print(f"objects' room labels: accuracy {o['room_label_accuracy']:.3f}")
     _print_rooms(metrics)
+    for layer in metrics["not_scored"]:
+        print(f"{layer}: not scored ({metrics['prediction']['format']} prediction has {NOT_SCORED_REASON[layer]})")
     if args.out:
         print(f"wrote {args.out}")
     return 0
@@ -258,6 +293,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                        segmenter=args.segmenter, rooms_rule=args.rooms_rule, room_method=args.room_method,
                        llm_options=_dataclass_from(args, LLMOptions, prefix="llm-"),
                        max_llm_failures=args.max_llm_failures, queries=args.queries)
+    rrd = _rerun_path(args)
     result = run(config, args.out, resume=args.resume, force=args.force, progress=None if args.quiet else stage,
                  log=print)
     o = result.metrics["objects"]
@@ -269,6 +305,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     print("time per stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
           + f"; total {sum(result.seconds.values()):.1f} s")
     print(f"wrote {result.out / 'report.md'} and {result.out / 'metrics.json'}")
+    if rrd is not None:
+        from scenes import read_scene
+
+        _record(rrd, scene=read_scene(result.out / "scene"), dataset=result.out / "dataset",
+                graph=result.out / "graph" / "graph.json")
     if result.gate:
         print(f"simharness run: quality gate failed: {result.gate}", file=sys.stderr)
         return 1
@@ -298,6 +339,28 @@ def cmd_export(args: argparse.Namespace) -> int:
     summary = export_spark(SceneGraph.read(args.graph), args.spark)
     print(f"wrote {summary.path}: {summary.places} places, {summary.objects} objects, {summary.rooms} rooms, "
           f"{summary.buildings} building, {summary.edges} edges (floors in metadata: {summary.floors})")
+    return 0
+
+
+def cmd_export_dataset(args: argparse.Namespace) -> int:
+    from simharness.interop.datasets import export_dataset
+
+    summary = export_dataset(args.dataset, args.format, args.out)
+    print(f"wrote {summary.frames} frames in the {summary.format} layout to {summary.out} "
+          f"({', '.join(summary.files)})")
+    return 0
+
+
+def cmd_export_gt(args: argparse.Namespace) -> int:
+    from scenes import read_scene
+    from simharness.interop.ground_truth import export_gt
+    from simharness.outdir import writable_file
+
+    writable_file(args.out)
+    scene = read_scene(args.scene)  # a dataset folder holds its scene's copy, read like a scene folder
+    paths = export_gt(scene, args.format, args.out)
+    print(f"wrote {', '.join(str(p) for p in paths)}: {len(scene.rooms)} rooms, {len(scene.objects)} objects "
+          f"on {len(scene.floors)} floors ({args.format})")
     return 0
 
 
@@ -514,6 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render backend (default auto: the first that works, in that order)")
     r.add_argument("--noise", default="none", choices=sorted(NOISE_PRESETS), help="noise preset (default none)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_rerun_option(r, "scene mesh, objects and rooms")
     r.add_argument("--force", action="store_true",
                    help="clear DATASET first when it holds a dataset of other settings (or anything else)")
     _add_dataclass_options(r.add_argument_group("robot"), RobotConfig, prefix="robot-")
@@ -538,6 +602,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="LLM for object attributes, room labels and floor descriptions: prior, replay:PATH, "
                         "openai:MODEL, URL")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_rerun_option(b, "mesh, objects, rooms and graph edges")
     _add_llm_options(b)
     b.set_defaults(func=cmd_build)
 
@@ -550,7 +615,15 @@ def build_parser() -> argparse.ArgumentParser:
                                     "and recall (Hydra's), room count, label accuracy and coverage (polling and "
                                     "direct), object-to-room parents; floors.")
     sc.add_argument("--gt", required=True, metavar="SCENE", help="scene.json (or its folder, with scene.glb)")
-    sc.add_argument("--pred", required=True, metavar="GRAPH", help="graph.json")
+    sc.add_argument("--pred", required=True, metavar="FILE",
+                    help="the prediction: graph.json, a Spark-DSG JSON (Hydra's) or an objects JSON")
+    from simharness.interop.imports import PRED_FORMATS
+
+    sc.add_argument("--pred-format", choices=list(PRED_FORMATS),
+                    help="format of --pred (default: told from its content): " + "; ".join(
+                        f"{f.name}: {f.description}" for f in PRED_FORMATS.values()).replace("%", "%%"))
+    sc.add_argument("--label-map", metavar="FILE.json",
+                    help="JSON object {their label: our category} applied to imported object and room labels")
     sc.add_argument("--dataset", metavar="DIR", help="the dataset the graph was built from (which objects were seen)")
     sc.add_argument("--out", metavar="FILE", help="write metrics.json here")
     _add_dataclass_options(sc.add_argument_group("matching"), ScoreConfig)
@@ -590,6 +663,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also run the query study (semantic search and task queries, see eval-queries) on the "
                          "built graph beside the ground-truth graph: metrics.json queries, a section of report.md")
     rn.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_rerun_option(rn, "mesh, objects, rooms and graph edges")
     _add_llm_options(rn)
     rn.set_defaults(func=cmd_run)
 
@@ -609,6 +683,26 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("graph", metavar="GRAPH", help="graph.json")
     ex.add_argument("--spark", required=True, metavar="FILE.json", help="the Spark-DSG file to write")
     ex.set_defaults(func=cmd_export)
+
+    from simharness.interop.datasets import DATASET_FORMATS
+    from simharness.interop.ground_truth import GT_FORMATS
+
+    ed = sub.add_parser("export-dataset", help="a dataset folder in the layout another pipeline reads",
+                        description="Copy a dataset folder (simharness render) into the layout of another "
+                                    "pipeline's loader, with its axis conventions and camera config: "
+                                    + "; ".join(f"{f.name}: {f.description}" for f in DATASET_FORMATS.values()))
+    ed.add_argument("dataset", metavar="DATASET", help="a dataset folder written by simharness render")
+    ed.add_argument("--format", required=True, choices=list(DATASET_FORMATS), help="the layout to write")
+    ed.add_argument("--out", required=True, metavar="DIR", help="a new (or empty) folder")
+    ed.set_defaults(func=cmd_export_dataset)
+
+    eg = sub.add_parser("export-gt", help="ground truth in the format of another tool's evaluator",
+                        description="Write a scene's ground truth for another evaluator: "
+                                    + "; ".join(f"{f.name}: {f.description}" for f in GT_FORMATS.values()))
+    eg.add_argument("scene", metavar="SCENE_OR_DATASET", help="scene.json, its folder, or a dataset folder")
+    eg.add_argument("--format", required=True, choices=list(GT_FORMATS), help="the evaluator's format")
+    eg.add_argument("--out", required=True, metavar="FILE", help="the file to write (rooms.yaml, scene_info.json)")
+    eg.set_defaults(func=cmd_export_gt)
 
     from simharness.eval_polling import EvalConfig
 
