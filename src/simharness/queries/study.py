@@ -136,28 +136,35 @@ def oracle_answers(case: SceneCase, graph: str) -> dict[str, dict]:
     return out
 
 
+def _prior(options: LLMOptions) -> LLM:
+    from simharness.mocks.search_prior import SearchPriorConfig, SearchPriorLLM
+
+    return SearchPriorLLM(SearchPriorConfig(options.hallucination_rate, options.malformed_rate))
+
+
+#: The search mocks by name (None: the oracle, made per scene from its ground truth by
+#: `oracle_answers`); every other name is a backend of `simharness.llm_backends.make_llm`.
+SEARCH_MOCKS: dict[str, Callable[[LLMOptions], LLM] | None] = {"oracle": None, "prior": _prior}
+
+
 class SearchBackend:
     """The search model by name, behind the response cache (and a recorder), with its call counts."""
 
     def __init__(self, name: str, options: LLMOptions = LLMOptions(), cache: str | os.PathLike | None = None,
                  record: str | os.PathLike | None = None) -> None:
         from simharness.mocks.replay import RecordingLLM
-        from simharness.mocks.search_prior import SearchPriorConfig, SearchPriorLLM
 
         self.name = name
         # The mocks answer in-process: threads would only add their start-up to every round.
-        self.in_process = name in ("oracle", "prior") or name.startswith("replay")
+        self.in_process = name in SEARCH_MOCKS or name.startswith("replay")
         self.cache = Path(cache) if cache else None
         self.wrappers: list = []
         self._shared: LLM | None = None
-        if name == "oracle":
+        if name in SEARCH_MOCKS and SEARCH_MOCKS[name] is None:
             if record:
                 raise UsageError("--record needs a backend that answers by itself, not the oracle")
             return
-        if name == "prior":
-            inner: LLM = SearchPriorLLM(SearchPriorConfig(options.hallucination_rate, options.malformed_rate))
-        else:
-            inner = make_llm(name, options)
+        inner = SEARCH_MOCKS[name](options) if name in SEARCH_MOCKS else make_llm(name, options)
         self._inner = inner
         self._shared = self._wrap(RecordingLLM(inner, record) if record else inner)
 
