@@ -732,10 +732,9 @@ class _Room:
         fp = _footprint(x, y, yaw, item.extents)
         if not self.poly.contains(fp):
             return False
-        grown = fp.buffer(CLEAR, join_style="mitre")
-        if any(grown.intersects(self.placed[j].footprint) for j in self.floor_items):
+        if self.floor_items and shapely.dwithin(fp, [self.placed[j].footprint for j in self.floor_items], CLEAR).any():
             return False
-        if any(fp.intersects(k) for k in self.keep):
+        if self.keep and shapely.intersects(fp, self.keep).any():
             return False
         top = GAP + item.extents[2]
         if not self._below_sills(fp, top):
