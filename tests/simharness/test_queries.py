@@ -321,3 +321,11 @@ def test_eval_queries_bad_input_exits_2_naming_the_value(args, message, tmp_path
     assert main(["eval-queries", *args, "--out", str(tmp_path / "x"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_every_search_mock_of_the_registry_searches(docs):
+    from simharness.queries.study import SEARCH_MOCKS
+
+    for name in SEARCH_MOCKS:
+        s = study(docs, name, seeds=(1,), variants=("full",), per_type=2).summary("gt", "full")
+        assert s["queries"] == 20 and s["success"] > 0.5, name
