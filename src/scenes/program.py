@@ -8,7 +8,7 @@ calibrated against the Stanford 3D Scene Graph homes (`scenes.reference`, checke
 dwelling.
 
 Default buildings: 1 to 4 floors (40%, 40%, 17%, 3%), 4 to 10 rooms on a one-floor flat and 5 to
-9 per floor of a house, so a typical default scene has 6 to 20 rooms (12.8 on average, against
+9 per floor of a house, so a typical default scene has 6 to 20 rooms (12.7 on average, against
 20.8 in the reference buildings: smaller homes keep a default scene cheap to render and tour).
 """
 
