@@ -81,7 +81,7 @@ def _noise(texture, rng, u, v, texel) -> np.ndarray:
     blotch = _periodic_noise(rng, n, texture.scale / 3, texture.scale / 3)
     grain = _periodic_noise(rng, n, texel * 0.7, texel * 0.7)
     tint = 1.0 + 0.06 * _periodic_noise(rng, n, texture.scale / 2, texture.scale / 2)
-    lum = 1.0 + texture.contrast * (0.35 * blotch + 0.45 * grain)
+    lum = 1.0 + texture.contrast * (0.25 * blotch + 0.45 * grain)
     return lum[..., None] * np.stack([tint, np.ones_like(tint), 2.0 - tint], axis=-1) ** texture.contrast
 
 
@@ -96,7 +96,7 @@ def _planks(texture, rng, u, v, texel) -> np.ndarray:
     offset = rng.uniform(0.0, length, rows)
     along = np.mod(u - offset[row], PERIOD)
     board = row * per_row + np.minimum((along / length).astype(np.int64), per_row - 1)
-    shade = 1.0 + texture.contrast * 0.3 * rng.standard_normal(rows * per_row)
+    shade = 1.0 + texture.contrast * 0.22 * rng.standard_normal(rows * per_row)
     warmth = 1.0 + texture.contrast * 0.08 * rng.standard_normal(rows * per_row)
     grain = _periodic_noise(rng, n, length / 3, texel * 1.2)
     shift = rng.integers(0, n, rows * per_row)
