@@ -96,7 +96,7 @@ class SceneGraph:
         except ValueError as e:  # JSONDecodeError, or UnicodeDecodeError for bytes that are not text
             raise GraphError(f"{path} is not JSON: {e}") from None
         validate(doc, path)
-        g = nx.node_link_graph(doc, edges="edges")
+        g = nx.node_link_graph(doc, directed=False, multigraph=False, edges="edges")
         for n, d in g.nodes(data=True):
             d["id"] = n  # node_link_graph keeps the id as the node key only
         return cls(g)
@@ -122,7 +122,7 @@ def validate(doc: Any, path: str | os.PathLike = "graph.json") -> None:
     """Check a graph.json document against the format (DESIGN.md); `GraphError` names the first fault.
 
     The one check of graph.json that scoring, export and every reader go through: the schema;
-    ``nodes`` and ``edges`` lists; unique string ids whose prefix says their layer; layers 1-5;
+    an undirected simple graph; ``nodes`` and ``edges`` lists; unique string ids whose prefix says their layer; layers 1-5;
     a kind; positions of 3 finite numbers; an object's label (a string) and bbox.aabb (min <= max);
     a room's label (a string or null) and polygon (3 or more finite [x, y] points); finite place
     clearances and floor elevations; edges between existing nodes of the same or adjacent layers;
@@ -138,6 +138,10 @@ def validate(doc: Any, path: str | os.PathLike = "graph.json") -> None:
     schema = meta.get("schema") if isinstance(meta, dict) else None
     if schema != SCHEMA:
         raise GraphError(f"{where}: graph.schema {schema!r} is not {SCHEMA!r}")
+    for key in ("directed", "multigraph"):
+        if doc.get(key, False) is not False:
+            raise GraphError(f"{where}: {key!r} is {doc[key]!r}; a scene graph is an undirected simple graph "
+                             f"({key}: false)")
     for key in ("nodes", "edges"):
         if not isinstance(doc.get(key), list):
             raise GraphError(f"{where}: {key!r} is {type(doc.get(key)).__name__}; expected a list "

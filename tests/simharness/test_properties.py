@@ -1,0 +1,275 @@
+"""Property-based tests (issue 12): random corruptions of every input a user hands the commands.
+
+graph.json (to score and export), metrics.json (to check, as the metrics or the baseline),
+apartment specs (to generate) and dataset files (to score --dataset) are corrupted at random,
+structurally (a value replaced, a key dropped or added, an entry duplicated) or byte-wise
+(truncated, overwritten, deleted). Whatever the corruption, the command must either succeed with
+a valid result or exit 2 with a one-line message: never a traceback, never another code.
+
+The commands run in-process on tiny inputs made once (a 3-room apartment rendered at 64x48, a
+3-frame dataset, its graph with light point-cloud sampling), so 200 examples per input kind stay
+fast. Examples are derandomized: the same corruptions every run, as any test here.
+"""
+
+import contextlib
+import copy
+import io
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+from scenes.spec import ApartmentSpec
+from simharness.cli import main
+
+EXAMPLES = 200
+SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
+                                           HealthCheck.data_too_large])
+#: Light surface sampling: the scorer's work per example stays small, its code paths the same.
+SAMPLING = ["--samples-per-m2", "10"]
+#: Keys the format has, so that added keys hit what readers look at, not only noise.
+KEYS = ["mesh", "pointcloud", "polygon", "layer", "position", "label", "id", "kind", "nodes", "edges", "graph",
+        "schema", "floor_heights", "bbox", "aabb", "clearance", "elevation", "votes", "source", "target", "floor",
+        "room", "objects", "rooms", "floors", "mesh", "places", "precision", "recall", "connected_per_floor",
+        "scene_sha256", "width", "height", "fx", "depth_scale", "segments", "frames"]
+
+LEAF = st.one_of(st.none(), st.booleans(), st.integers(-10**9, 10**9), st.floats(allow_nan=True, allow_infinity=True),
+                 st.text(max_size=6), st.sampled_from(["", "..", "../../etc/passwd", "/etc/passwd", "mesh.ply",
+                                                       "objects/O0.ply", "sg_pipeline.graph/1",
+                                                       "simharness.metrics/1", "two", "O0", "R0", "F0"]))
+VALUE = st.recursive(LEAF, lambda inner: st.one_of(st.lists(inner, max_size=4),
+                                                   st.dictionaries(st.sampled_from(KEYS) | st.text(max_size=4),
+                                                                   inner, max_size=4)),
+                     max_leaves=6)
+
+
+def _containers(doc, path=()):
+    """(path, container) of every dict and list inside `doc`, `doc` first."""
+    yield path, doc
+    items = doc.items() if isinstance(doc, dict) else enumerate(doc) if isinstance(doc, list) else ()
+    for k, v in items:
+        if isinstance(v, (dict, list)):
+            yield from _containers(v, path + (k,))
+
+
+@st.composite
+def corrupted_json(draw, doc):
+    """`doc` with 1-3 structural corruptions, serialised; or its text damaged byte-wise."""
+    doc = copy.deepcopy(doc)
+    if draw(st.integers(0, 4)) == 0:
+        text = json.dumps(doc).encode()
+        how = draw(st.sampled_from(["truncate", "overwrite", "empty", "not utf-8"]))
+        if how == "truncate":
+            return text[:draw(st.integers(0, len(text) - 1))]
+        if how == "overwrite":
+            at = draw(st.integers(0, len(text) - 1))
+            return text[:at] + draw(st.binary(min_size=1, max_size=4)) + text[at + 4:]
+        return b"" if how == "empty" else b"\xff\xfe" + text
+    for _ in range(draw(st.integers(1, 3))):
+        containers = list(_containers(doc))
+        # Shallow containers are as likely as deep ones: the top level holds what readers check first.
+        depth = draw(st.integers(0, max(len(p) for p, _ in containers)))
+        at = [c for p, c in containers if len(p) == depth] or [doc]
+        target = draw(st.sampled_from(at))
+        op = draw(st.sampled_from(["replace", "delete", "add", "duplicate"]))
+        if isinstance(target, dict):
+            keys = sorted(target, key=str)
+            if op == "add" or not keys:
+                target[draw(st.sampled_from(KEYS))] = draw(VALUE)
+            elif op == "delete":
+                del target[draw(st.sampled_from(keys))]
+            else:
+                target[draw(st.sampled_from(keys))] = draw(VALUE)
+        elif isinstance(target, list):
+            if not target or op == "add":
+                target.append(draw(VALUE))
+            else:
+                i = draw(st.integers(0, len(target) - 1))
+                if op == "delete":
+                    del target[i]
+                elif op == "duplicate":
+                    target.append(copy.deepcopy(target[i]))
+                else:
+                    target[i] = draw(VALUE)
+        else:
+            doc = draw(VALUE)
+    return json.dumps(doc).encode()
+
+
+def command(argv: list[str]) -> tuple[int, str, str]:
+    """(exit code, stdout, stderr) of the CLI in-process; argparse's own exit counts as its code."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(argv)
+        except SystemExit as e:  # argparse refuses an option value: usage and exit 2
+            rc = e.code
+    return rc, out.getvalue(), err.getvalue()
+
+
+def assert_clean(rc: int, out: str, err: str, ok: tuple[int, ...] = (0,)) -> None:
+    event(f"exit {rc}")  # the share of valid and refused inputs, in --hypothesis-show-statistics
+    assert "Traceback" not in err, err[-3000:]
+    assert rc in ok + (2,), (rc, err[-3000:])
+    if rc == 2:
+        assert "error:" in err and err.strip(), err[-3000:]
+
+
+class Inputs(dict):
+    """The tiny inputs, with a short repr for hypothesis's failure reports."""
+
+    def __repr__(self) -> str:
+        return "<tiny inputs>"
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """A run of a 3-room apartment at 64x48 without an LLM; its dataset cut to 3 frames."""
+    root = tmp_path_factory.mktemp("properties")
+    run = root / "run"
+    rc, _, err = command(["run", "--seed", "3", "--preset", "tiny", "--size", "64x48", "--fps", "0.5", "--llm", "none",
+                          "--quiet", "--out", str(run)])
+    assert rc == 0, err
+    dataset = root / "dataset"
+    shutil.copytree(run / "dataset", dataset)
+    (dataset / "poses.txt").write_text("".join((dataset / "poses.txt").read_text().splitlines(True)[:3]))
+    for folder in (p for p in dataset.iterdir() if p.is_dir()):
+        for f in folder.iterdir():
+            if int(f.stem) >= 3:
+                f.unlink()
+    graph = json.loads((run / "graph" / "graph.json").read_text())
+    for n in graph["nodes"]:
+        # Long arrays no reader checks: corruptions land on what the format defines instead.
+        for key in ("descriptor", "class_distribution", "best_views", "frames", "centroid", "errors"):
+            n.pop(key, None)
+    graph["graph"].pop("config", None)
+    corrupt = root / "graph"  # where corrupted graphs go, beside copies of the files the graph names
+    shutil.copytree(run / "graph", corrupt)
+    assert command(["score", "--gt", str(run / "scene" / "scene.json"), "--pred", str(run / "graph" / "graph.json"),
+                    "--dataset", str(dataset), *SAMPLING])[0] == 0
+    return Inputs(scene=run / "scene" / "scene.json", graph=graph, corrupt=corrupt / "graph.json",
+                  good=run / "graph" / "graph.json", dataset=dataset,
+                  metrics=json.loads((run / "metrics.json").read_text()))
+
+
+@SETTINGS
+@given(data=st.data())
+def test_a_corrupted_graph_is_scored_or_refused(tiny, data):
+    path = tiny["corrupt"]
+    path.write_bytes(data.draw(corrupted_json(tiny["graph"])))
+    rc, out, err = command(["score", "--gt", str(tiny["scene"]), "--pred", str(path), *SAMPLING])
+    assert_clean(rc, out, err)
+    if rc == 0:
+        assert out.startswith("objects: precision ")
+    with tempfile.TemporaryDirectory() as tmp:
+        rc_export, out, err = command(["export", str(path), "--spark", f"{tmp}/dsg.json"])
+        assert_clean(rc_export, out, err)
+        # One validator: what score refuses as a graph, export refuses too.
+        if rc == 2 and "graph" in err.split("error:", 1)[1]:
+            assert rc_export == 2
+
+
+@SETTINGS
+@given(data=st.data(), side=st.sampled_from(["metrics", "baseline"]))
+def test_a_corrupted_metrics_file_is_checked_or_refused(tiny, data, side):
+    with tempfile.TemporaryDirectory() as tmp:
+        good, bad = Path(tmp) / "good.json", Path(tmp) / "bad.json"
+        good.write_text(json.dumps(tiny["metrics"]))
+        bad.write_bytes(data.draw(corrupted_json(tiny["metrics"])))
+        metrics, baseline = (bad, good) if side == "metrics" else (good, bad)
+        rc, out, err = command(["check", str(metrics), "--baseline", str(baseline)])
+    assert_clean(rc, out, err, ok=(0, 1))
+    if rc in (0, 1):
+        assert out.splitlines()[-1].startswith("ok:" if rc == 0 else "FAILED:")
+
+
+SPEC_FIELDS = [f.name for f in ApartmentSpec.__dataclass_fields__.values() if f.name != "seed"]
+CORRUPT_SPEC_VALUES = st.one_of(
+    st.integers(-3, 12).map(str), st.floats(allow_nan=True, allow_infinity=True).map(str), st.text(max_size=12),
+    st.sampled_from(["kitchen,,bedroom", ",,kitchen,,", "kitchen,kitchen", "12x9", "-3x4", "nanxnan", "0x0", "1e9x2",
+                     "bathroom", " ", "x"]))
+#: Values near the valid ones, so that some corrupted specs are still valid and get generated.
+PLAUSIBLE = {"floors": ["1", "2"], "rooms": ["3", "4", "6"], "program": ["kitchen,bathroom,bedroom", "living_room"],
+             "footprint": ["10x8", "7x6"]}
+
+
+def _plausible(name: str) -> st.SearchStrategy[str]:
+    if name in PLAUSIBLE:
+        return st.sampled_from(PLAUSIBLE[name])
+    default = getattr(ApartmentSpec(), name)
+    return st.sampled_from([f"{default:g}", f"{default * 0.8:g}", f"{default * 1.2:g}"])
+
+
+@SETTINGS
+@given(data=st.data())
+def test_a_corrupted_spec_generates_or_is_refused(data):
+    names = data.draw(st.lists(st.sampled_from(SPEC_FIELDS), min_size=1, max_size=3, unique=True))
+    argv = ["generate", "--stats", "--seeds", "1", "--preset", "tiny"]
+    for name in names:
+        value = data.draw(st.one_of(_plausible(name), CORRUPT_SPEC_VALUES))
+        argv.append(f"--{name.replace('_', '-')}={value}")
+    rc, out, err = command(argv)
+    assert_clean(rc, out, err)
+    if rc == 0:
+        assert "1 apartments in" in out
+
+
+def _dataset_files(root: Path) -> list[str]:
+    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file())
+
+
+@st.composite
+def corrupted_dataset(draw, root: Path, into: Path) -> str:
+    """A copy of the dataset at `root` in `into` with one file corrupted; returns what was done."""
+    shutil.copytree(root, into)
+    rel = draw(st.sampled_from(_dataset_files(root)))
+    path = into / rel
+    ops = ["delete", "truncate", "overwrite", "extra frame"]
+    if path.suffix == ".json":
+        ops += ["json"] * 3
+    if path.suffix == ".png":
+        ops += ["8-bit", "resized", "rgba"]
+    if path.suffix == ".txt":
+        ops += ["token"] * 3
+    op = draw(st.sampled_from(ops))
+    data = path.read_bytes()
+    if op == "delete":
+        path.unlink()
+    elif op == "truncate":
+        path.write_bytes(data[:draw(st.integers(0, max(len(data) - 1, 0)))])
+    elif op == "overwrite":
+        at = draw(st.integers(0, max(len(data) - 1, 0)))
+        path.write_bytes(data[:at] + draw(st.binary(min_size=1, max_size=8)) + data[at + 8:])
+    elif op == "extra frame":
+        shutil.copy(path, path.with_name(f"000003{path.suffix}") if path.stem.isdigit() else path.parent / "000099.png")
+    elif op == "json":
+        path.write_bytes(draw(corrupted_json(json.loads(data))))
+    elif op == "token":
+        tokens = data.decode().split(" ")
+        i = draw(st.integers(0, len(tokens) - 1))
+        tokens[i] = draw(st.sampled_from(["nan", "inf", "x", "", "1e308", "-0", "0 0", "\n"]) | st.text(max_size=4))
+        path.write_text(" ".join(tokens))
+    else:
+        image = Image.open(io.BytesIO(data))
+        image = {"8-bit": lambda: image.convert("L"), "rgba": lambda: image.convert("RGBA"),
+                 "resized": lambda: image.resize((image.width + 1, image.height))}[op]()
+        image.save(path)
+    return f"{op} {rel}"
+
+
+@SETTINGS
+@given(data=st.data())
+def test_a_corrupted_dataset_is_scored_or_refused(tiny, data):
+    with tempfile.TemporaryDirectory() as tmp:
+        what = data.draw(corrupted_dataset(tiny["dataset"], Path(tmp) / "dataset"))
+        rc, out, err = command(["score", "--gt", str(tiny["scene"]), "--pred", str(tiny["good"]),
+                                "--dataset", f"{tmp}/dataset", *SAMPLING])
+    assert_clean(rc, out, err)
+    if what.startswith(("delete poses.txt", "delete intrinsics.json", "extra frame rgb/", "extra frame depth/")):
+        assert rc == 2, what
