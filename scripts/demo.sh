@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 seed=${1:-1}
 out=${2:-out/demo}
-.venv/bin/simharness run --seed "$seed" --preset two-floor --size 320x240 --llm prior --out "$out" --quiet
+# --resume: a second demo into the same folder goes on with it (an output folder is never overwritten).
+.venv/bin/simharness run --seed "$seed" --preset two-floor --size 320x240 --llm prior --out "$out" --quiet --resume
 .venv/bin/simharness export "$out/graph/graph.json" --spark "$out/graph/spark_dsg.json"
 .venv/bin/simharness eval-polling --seeds 1-35 --llm prior --out "$out/polling" --quiet
 echo "open $out/report.md: metrics of every layer, true and predicted rooms side by side, the confusion matrix"
