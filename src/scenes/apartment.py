@@ -11,11 +11,12 @@ import numpy as np
 from scenes.catalog import CATEGORIES, COLORS, category
 from scenes.collision import verify
 from scenes.errors import PlacementError
-from scenes.floorplan import Layout, layout
+from scenes.floorplan import Layout, layout, room_polygon
 from scenes.materials import floor_material, object_material, wall_material
 from scenes.program import sample_program
 from scenes.model import Building, Floor, Room, Scene, SceneObject
 from scenes.placement import Placed, RoomSite, furnish
+from shapely.geometry import Polygon
 from scenes.room_types import room_type
 from scenes.spec import ApartmentSpec
 from scenes.structure import Structure, build_structure
@@ -44,24 +45,27 @@ def generate(spec: ApartmentSpec, *, check: bool = True) -> Scene:
     finish_rng = np.random.default_rng([spec.seed, _MATERIALS])
     finishes = [[(floor_material(r.type, finish_rng), wall_material(r.type, finish_rng)) for r in fl.rooms]
                 for fl in plan.floors]
-    structure = build_structure(spec, plan, room_ids, np.random.default_rng([spec.seed, _STRUCTURE]))
+    structure = build_structure(spec, plan, room_ids, np.random.default_rng([spec.seed, _STRUCTURE]),
+                                [[f for f, _ in fl] for fl in finishes])
 
     floors, rooms, objects, meshes = [], [], [], {}
     for fl in plan.floors:
         fid = f"F{fl.index}"
         floors.append(Floor(fid, fl.index, round(fl.elevation, 6), spec.floor_height))
         for i, r in enumerate(fl.rooms):
-            inner = r.cell.shrink(spec.wall_thickness / 2)
             rid = room_ids[fl.index][i]
             labels = (r.type,) if r.secondary is None else (r.type, r.secondary)
-            poly = tuple((round(x, 6), round(y, 6)) for x, y in
-                         ((inner.x0, inner.y0), (inner.x1, inner.y0), (inner.x1, inner.y1), (inner.x0, inner.y1)))
+            poly = tuple((round(x, 6), round(y, 6)) for x, y in room_polygon(fl, i, spec.wall_thickness))
             rooms.append(Room(rid, fid, r.type, labels, poly, r.secondary is not None,
                               _describe(r.type, r.secondary, fl, i, plan), *finishes[fl.index][i]))
             site = RoomSite(
-                rid, r.type, r.secondary, inner, fl.elevation, spec.floor_height,
+                rid, r.type, r.secondary, Polygon(poly), fl.elevation, spec.floor_height,
                 keepouts=structure.keepouts[(fl.index, i)], approaches=structure.approaches[(fl.index, i)],
-                openings=_openings(structure, fid, rid))
+                openings=_openings(structure, fid, rid), open_edges=_open_edges(structure, fid, rid, poly),
+                windows=[(w.axis, w.center[1] if w.axis == "x" else w.center[0],
+                          (w.center[0] if w.axis == "x" else w.center[1]) - w.width / 2,
+                          (w.center[0] if w.axis == "x" else w.center[1]) + w.width / 2, w.sill)
+                         for w in structure.windows if w.room == rid])
             placed = furnish(site, spec.clutter, np.random.default_rng([spec.seed, _FURNISH, fl.index, i]))
             first = len(objects) + 1
             made_of = np.random.default_rng([spec.seed, _MATERIALS, fl.index, i])
@@ -73,7 +77,7 @@ def generate(spec: ApartmentSpec, *, check: bool = True) -> Scene:
         seed=spec.seed, spec=spec.to_dict(), plan=plan.to_dict(), categories=CATEGORIES,
         building=Building("B0", "house" if len(floors) > 1 else "apartment"),
         floors=tuple(floors), rooms=tuple(rooms), doors=tuple(structure.doors), stairs=tuple(structure.stairs),
-        walls=tuple(structure.walls), objects=tuple(objects), object_meshes=meshes,
+        walls=tuple(structure.walls), objects=tuple(objects), windows=tuple(structure.windows), object_meshes=meshes,
         structure_meshes=structure.meshes)
     if check:
         problems = verify(scene, spec.wall_thickness)
@@ -90,6 +94,22 @@ def _openings(structure: Structure, fid: str, rid: str) -> list[tuple[str, float
             along = d.center[0] if d.axis == "x" else d.center[1]
             coord = d.center[1] if d.axis == "x" else d.center[0]
             out.append((d.axis, coord, along - d.width / 2, along + d.width / 2))
+    return out
+
+
+def _open_edges(structure: Structure, fid: str, rid: str,
+                polygon) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The boundary segments of room `rid` where an open-plan opening leaves no wall at all (its
+    polygon reaches the wall's centre line there; a wide gap in a wall leaves the polygon on the face)."""
+    out = []
+    for d in structure.doors:
+        if d.floor == fid and rid in d.rooms and d.kind == "opening":
+            x, y = d.center[0], d.center[1]
+            line = y if d.axis == "x" else x
+            if not any(abs((py if d.axis == "x" else px) - line) < 1e-6 for px, py in polygon):
+                continue
+            half = d.width / 2
+            out.append(((x - half, y), (x + half, y)) if d.axis == "x" else ((x, y - half), (x, y + half)))
     return out
 
 
@@ -110,7 +130,8 @@ def _describe(kind: str, secondary: str | None, fl, i: int, plan: Layout) -> str
     if secondary is not None:
         return f"A {t.title} that also serves as a {room_type(secondary).title}."
     if kind == "corridor":
-        return f"A corridor that connects {len(fl.rooms) - 1} rooms of floor {fl.index}."
+        n = sum(1 for d in fl.doors if i in (d.a, d.b) and d.b >= 0)
+        return f"A corridor that connects {n} rooms of floor {fl.index}."
     if kind == "staircase":
         ends = [f for f in (fl.index - 1, fl.index + 1) if 0 <= f < len(plan.floors)]
         return f"A staircase between floors {' and '.join(map(str, sorted(ends + [fl.index])))}."

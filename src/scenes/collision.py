@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 import trimesh
 
 from scenes.model import Scene
@@ -68,16 +69,22 @@ def doorway_blockers(scene: Scene, wall_thickness: float) -> list[Problem]:
 
 
 def containment(scene: Scene, tol: float = 1e-6) -> list[Problem]:
-    """Objects outside their room's polygon, or not resting on their support."""
+    """Objects whose outline (the convex hull of their mesh from above) leaves their room's polygon,
+    or that do not rest on their support."""
     out = []
     by_id = {o.id: o for o in scene.objects}
     floors = {f.id: f for f in scene.floors}
+    areas = {r.id: shapely.Polygon(r.polygon).buffer(tol, join_style="mitre") for r in scene.rooms}
     for o in scene.objects:
         room = scene.room(o.room)
-        x0, y0, x1, y1 = room.bounds
         lo, hi = o.aabb
-        if lo[0] < x0 - tol or lo[1] < y0 - tol or hi[0] > x1 + tol or hi[1] > y1 + tol:
-            out.append(Problem("outside_room", o.id, o.room, f"aabb {np.round(o.aabb, 3).tolist()} vs {room.bounds}"))
+        # The mesh's outline seen from above, exactly: an L-shaped room's bounding box is no test.
+        v = scene.object_meshes[o.id].vertices @ o.T_world_object[:3, :3].T + o.T_world_object[:3, 3]
+        hull = shapely.MultiPoint(v[:, :2]).convex_hull
+        if not areas[o.room].covers(hull):
+            outside = hull.difference(areas[o.room]).area
+            out.append(Problem("outside_room", o.id, o.room, f"{outside:.4f} m^2 of its outline (aabb "
+                               f"{np.round(o.aabb, 3).tolist()}) lies outside the room's polygon"))
         bottom = lo[2]
         if o.support == "floor":
             want = floors[room.floor].elevation

@@ -1,25 +1,37 @@
-"""Floorplans: a room program split into rectilinear rooms with walls, doors and stairs.
+"""Floorplans: a room program laid out as rectilinear rooms with walls, doors, windows and stairs.
 
-Every floor of a building shares one rectangular footprint ``[0, W] x [0, D]``. Rooms stand in
-bands along x: a south band and, for bigger floors, a north band with a corridor between them
-that every band room opens onto. A small room (closet, pantry, storage) may be carved off the
-back of its host and open into it instead. Without a corridor, doors follow a spanning tree of
-the room adjacency graph rooted at the most public room. Multi-floor buildings get a staircase
-room at the same place on every floor, so its flights line up.
+Every floor of a building shares one rectilinear footprint. Rooms stand in bands along x: a south
+band and, for bigger floors, a north band, with a corridor between them that the band rooms open
+onto. The north band may be shorter than the south one and sit at either end or in the middle, so
+the footprint is an L or a T; a one-band flat of one floor steps its rooms' depths. A corridor may
+grow a leg into the north band (an L- or T-shaped corridor, the ground floor's entrance hall).
 
-Cells are the rooms' rectangles between wall centre lines; a room's interior is its cell shrunk
-by half a wall thickness. All lengths in metres, world frame.
+Rooms are unions of cells (rectangles between wall centre lines). A small room may be carved out
+of a corner of its host (a walk-in closet or an en-suite bathroom off a bedroom, a pantry off a
+kitchen), which leaves the host L-shaped; the back corner opens only into the host, the front
+corner also onto the corridor. Other small rooms are stacked two deep in one slot, so nothing is a
+long strip. Doors: every room with a corridor wall opens onto the corridor; the rest join the
+floor's doors by a growing tree from the most public room; then kitchens, dining and living rooms
+side by side get an open-plan opening (no wall at all between them), some living rooms open wide
+onto the corridor, and some neighbours get a second door (loops). The ground floor gets an entrance
+from outside, and rooms get windows in their exterior walls. Multi-floor buildings get a staircase
+room at the same place on every floor (the west or the east end of the south band), so its flights
+line up.
+
+A room's interior polygon is the union of its cells shrunk by half a wall thickness on walled
+sides; on an open-plan side it reaches the boundary line itself. All lengths in metres, world frame.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import networkx as nx
 import numpy as np
+import shapely
+from shapely.geometry import Polygon, box
 
 from scenes.errors import FloorplanError, SpecError
-from scenes.room_types import ROOM_TYPES, RoomType, room_type
+from scenes.room_types import ROOM_TYPES, SMALL_TYPES, room_type
 from scenes.spec import ApartmentSpec
 
 STAIR_WIDTH = 1.0  # width of a flight of steps
@@ -28,9 +40,21 @@ STAIR_BAND_DEPTH = 4.9  # depth a staircase needs: wall + flight + a landing for
 STAIR_HOLE = 0.6  # share of the flight, from its top, under an opening in the slab above
 DOOR_HEIGHT = 2.1
 DOOR_MARGIN = 0.12  # clearance between a door opening and the face of a side wall
-ATTACHED_DEPTH = 1.35  # depth of a closet carved off the back of its host room (cell, walls included)
+MIN_PART = 1.4  # narrowest part of an L-shaped host beside the corner carved out of it (cell)
+NOTCH_MIN = 1.6  # a band this much shorter than the footprint leaves a notch (an L or T outline)
 
 _HUB_ORDER = ("living_room", "lobby", "kitchen", "dining_room", "television_room")
+_PUBLIC = frozenset({"living_room", "kitchen", "dining_room", "lobby", "television_room"})
+_OPEN_PLAN = frozenset({"living_room", "kitchen", "dining_room"})
+_HALLS = frozenset({"lobby", "corridor"})
+_ENTRANCE_ORDER = ("lobby", "corridor", "living_room", "kitchen", "dining_room", "television_room")
+# Probability that a small room is carved out of a corner of a host room (when one is free).
+_CARVE_P = {"closet": 0.85, "pantry_room": 0.8, "storage_room": 0.4, "bathroom": 0.6}
+_OFF_NEIGHBOUR = frozenset({"dining_room", "kitchen", "home_office", "television_room", "playroom", "bedroom",
+                            "childs_room", "living_room", "utility_room", "exercise_room", "staircase"})
+_PRIVATE_SMALL = frozenset({"bathroom", "closet", "pantry_room", "storage_room", "corridor"})
+_SECOND_DOOR = frozenset({"living_room", "kitchen", "dining_room", "television_room", "home_office", "playroom",
+                          "lobby", "utility_room", "exercise_room"})
 
 
 @dataclass(frozen=True)
@@ -70,17 +94,31 @@ class Rect:
 
 @dataclass
 class RoomPlan:
-    """A room of a floor layout: its type(s), its cell and, if carved off another room, its host."""
+    """A room of a floor layout: its type(s), its cells and, if carved out of another room, its host.
+
+    `corner` says which corner of its host a carved room takes: ``"back"`` (against the exterior
+    wall; it opens only into the host) or ``"front"`` (on the corridor side; it also opens onto it).
+    """
 
     type: str
     secondary: str | None
-    cell: Rect
+    cells: list[Rect]
     host: int | None = None
+    corner: str | None = None
+
+    @property
+    def bbox(self) -> Rect:
+        return Rect(min(c.x0 for c in self.cells), min(c.y0 for c in self.cells),
+                    max(c.x1 for c in self.cells), max(c.y1 for c in self.cells))
 
 
 @dataclass(frozen=True)
 class DoorPlan:
-    """A door between rooms ``a`` and ``b`` (indices in the floor's room list)."""
+    """A door between rooms ``a`` and ``b`` (indices in the floor's room list; ``b == -1`` is outside).
+
+    `kind` is ``"door"``, ``"opening"`` (open plan: a gap with no wall, `width` the whole gap) or
+    ``"entrance"`` (from outside, a closed front door).
+    """
 
     a: int
     b: int
@@ -88,6 +126,21 @@ class DoorPlan:
     coord: float
     center: float  # position of the opening's centre along the wall line
     width: float
+    kind: str = "door"
+    open_wall: bool = False  # an opening that removes the whole wall between its rooms
+
+
+@dataclass(frozen=True)
+class WindowPlan:
+    """A window in an exterior wall of room `room`: its opening along the wall line and its heights."""
+
+    room: int
+    axis: str
+    coord: float
+    center: float
+    width: float
+    sill: float  # above the floor (m)
+    height: float
 
 
 @dataclass(frozen=True)
@@ -106,11 +159,17 @@ class FloorLayout:
     rooms: list[RoomPlan]
     doors: list[DoorPlan]
     stair: StairPlan | None = None
+    windows: list[WindowPlan] = field(default_factory=list)
+
+    @property
+    def cells(self) -> list[tuple[int, Rect]]:
+        """(room index, cell) of every cell of the floor."""
+        return [(i, c) for i, r in enumerate(self.rooms) for c in r.cells]
 
 
 @dataclass
 class Layout:
-    """The whole building's floorplan."""
+    """The whole building's floorplan; `width` x `depth` is the footprint's bounding box."""
 
     width: float
     depth: float
@@ -123,9 +182,131 @@ class Layout:
             "footprint": [round(self.width, 4), round(self.depth, 4)],
             "corridor": self.corridor,
             "rooms_per_floor": [len(f.rooms) for f in self.floors],
-            "outlines": [[[0.0, 0.0], [round(self.width, 4), 0.0], [round(self.width, 4), round(self.depth, 4)],
-                          [0.0, round(self.depth, 4)]] for _ in self.floors],
+            "outlines": [[[round(x, 4), round(y, 4)] for x, y in outline(f)] for f in self.floors],
         }
+
+
+# ----------------------------------------------------------------------------------------------
+# Geometry of cells
+
+_EPS = 1e-6
+
+
+def _edges(c: Rect) -> list[tuple[str, float, float, float, int]]:
+    """The four edges of a cell: (axis, coord, lo, hi, side of the cell: +1 above/right, -1 below/left)."""
+    return [("x", c.y0, c.x0, c.x1, 1), ("x", c.y1, c.x0, c.x1, -1),
+            ("y", c.x0, c.y0, c.y1, 1), ("y", c.x1, c.y0, c.y1, -1)]
+
+
+def shared(a: Rect, b: Rect) -> tuple[str, float, float, float] | None:
+    """The wall line two cells share: (axis, coord, lo, hi), or None."""
+    for ya, yb in ((a.y1, b.y0), (a.y0, b.y1)):
+        if abs(ya - yb) < _EPS:
+            lo, hi = max(a.x0, b.x0), min(a.x1, b.x1)
+            if hi > lo + _EPS:
+                return ("x", ya, lo, hi)
+    for xa, xb in ((a.x1, b.x0), (a.x0, b.x1)):
+        if abs(xa - xb) < _EPS:
+            lo, hi = max(a.y0, b.y0), min(a.y1, b.y1)
+            if hi > lo + _EPS:
+                return ("y", xa, lo, hi)
+    return None
+
+
+def shared_between(floor: FloorLayout, a: int, b: int) -> list[tuple[str, float, float, float]]:
+    """Every wall-line interval that rooms a and b share."""
+    out = []
+    for ca in floor.rooms[a].cells:
+        for cb in floor.rooms[b].cells:
+            s = shared(ca, cb)
+            if s is not None:
+                out.append(s)
+    return out
+
+
+def _subtract(ivs: list[tuple[float, float]], cut: tuple[float, float]) -> list[tuple[float, float]]:
+    out = []
+    for lo, hi in ivs:
+        if cut[1] <= lo + _EPS or cut[0] >= hi - _EPS:
+            out.append((lo, hi))
+            continue
+        if cut[0] > lo + _EPS:
+            out.append((lo, cut[0]))
+        if cut[1] < hi - _EPS:
+            out.append((cut[1], hi))
+    return out
+
+
+def exterior(floor: FloorLayout, room: int) -> list[tuple[str, float, float, float, int]]:
+    """The parts of the room's cell edges on the footprint's outline: (axis, coord, lo, hi, inward side)."""
+    out = []
+    others = [c for _, c in floor.cells]
+    for cell in floor.rooms[room].cells:
+        for axis, coord, lo, hi, side in _edges(cell):
+            ivs = [(lo, hi)]
+            for o in others:
+                if o is cell:
+                    continue
+                s = shared(cell, o)
+                if s is not None and s[0] == axis and abs(s[1] - coord) < _EPS:
+                    ivs = _subtract(ivs, (s[2], s[3]))
+            out += [(axis, coord, a, b, side) for a, b in ivs if b - a > _EPS]
+    return out
+
+
+def _union(rects: list[Rect]) -> shapely.Geometry:
+    return shapely.union_all([box(r.x0, r.y0, r.x1, r.y1) for r in rects if r.w > _EPS and r.h > _EPS])
+
+
+def _ccw(geom: shapely.Geometry, what: str) -> list[tuple[float, float]]:
+    """The vertices of a single simple polygon, counter-clockwise, without repeated or collinear points."""
+    geom = shapely.simplify(geom, 1e-9)
+    if geom.geom_type != "Polygon" or len(geom.interiors):
+        raise FloorplanError(f"{what} is not one simple polygon: {geom.wkt[:200]}")
+    poly = shapely.geometry.polygon.orient(geom, 1.0)
+    pts = [(float(x), float(y)) for x, y in poly.exterior.coords[:-1]]
+    # Start at the lowest-leftmost vertex, so the same shape always lists the same way.
+    k = min(range(len(pts)), key=lambda i: (round(pts[i][1], 9), round(pts[i][0], 9)))
+    return pts[k:] + pts[:k]
+
+
+def room_polygon(floor: FloorLayout, room: int, t: float) -> list[tuple[float, float]]:
+    """The room's free interior, counter-clockwise: its cells inside the wall faces, joined where no wall stands."""
+    r = floor.rooms[room]
+    parts = [c.shrink(t / 2) for c in r.cells]
+    h = t / 2
+    for i, a in enumerate(r.cells):  # where two cells of the room meet there is no wall
+        for b in r.cells[i + 1:]:
+            s = shared(a, b)
+            if s is not None:
+                parts.append(_strip(s, s[1] - h, s[1] + h, h))
+    for d in floor.doors:  # an open-plan opening: the interior reaches the boundary line
+        if d.kind == "opening" and room in (d.a, d.b) and d.width > 0:
+            side = side_of(floor, room, d)
+            lo, hi = d.center - d.width / 2, d.center + d.width / 2
+            if d.open_wall:
+                a0, a1 = (d.coord, d.coord + side * h) if side > 0 else (d.coord - h, d.coord)
+                parts.append(_strip((d.axis, d.coord, lo - h, hi + h), min(a0, a1), max(a0, a1), h))
+    return _ccw(_union(parts), f"room {room} ({r.type}) of floor {floor.index}")
+
+
+def _strip(s: tuple[str, float, float, float], c0: float, c1: float, h: float) -> Rect:
+    axis, _, lo, hi = s
+    return Rect(lo + h, c0, hi - h, c1) if axis == "x" else Rect(c0, lo + h, c1, hi - h)
+
+
+def side_of(floor: FloorLayout, room: int, d: DoorPlan) -> int:
+    """+1 when `room` lies above (axis x) or right of (axis y) the door's wall line, else -1."""
+    for c in floor.rooms[room].cells:
+        for axis, coord, lo, hi, side in _edges(c):
+            if axis == d.axis and abs(coord - d.coord) < _EPS and lo - _EPS <= d.center <= hi + _EPS:
+                return side
+    raise FloorplanError(f"door at {d.axis} = {d.coord:.3f} is not in a wall of room {room}")
+
+
+def outline(floor: FloorLayout) -> list[tuple[float, float]]:
+    """The floor's footprint outline on the wall centre lines, counter-clockwise."""
+    return _ccw(_union([c for _, c in floor.cells]), f"the footprint of floor {floor.index}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -134,11 +315,17 @@ class Layout:
 
 @dataclass
 class _Slot:
-    """A position in a band: a room, and maybe a small room carved off its back."""
+    """A stretch of a band: one room, a host with a corner carved out, a stack of two small rooms,
+    the staircase, or the corridor's leg. `rooms` lists the host (or the front room) first."""
 
-    main: int
-    attached: int | None
+    kind: str  # "single" | "carve" | "stack" | "stair" | "leg"
+    rooms: list[int]
     area: float
+    corner: str = "back"  # carve: "back" or "front"
+    east: bool = False  # carve: the corner at the slot's east end
+    carve: tuple[float, float] = (0.0, 0.0)  # carve: (width along the band, depth) of the carved cell
+    split: float = 0.5  # stack: share of the depth for the front room
+    small_area: float = 0.0  # carve: target area of the carved room
 
 
 def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng: np.random.Generator) -> Layout:
@@ -147,52 +334,20 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
     multi = len(program) > 1
     corridor = any(name == "corridor" for f in program for name, _ in f)
     areas = [[_target_area(room_type(n), s is not None, rng) for n, s in f] for f in program]
-    cw = float(rng.uniform(1.2, 1.5)) + t if corridor else 0.0
+    cw = round(float(rng.uniform(1.25, 1.5)) + t, 6) if corridor else 0.0
     two_bands = corridor or max(len(f) for f in program) > 3
+    door_need = spec.door_width + t + 2 * (DOOR_MARGIN + 0.05) + 1e-3
+    stair_east = bool(rng.random() < 0.5)
+    north_share = 0.5 if rng.random() < 0.35 else float(rng.uniform(0.22, 0.38))
+    stepped = not two_bands and not multi and spec.footprint is None
 
-    # Slots per floor and band (0 south, 1 north); the staircase leads the south band.
-    slots: list[list[list[_Slot]]] = []
-    for f, a in zip(program, areas):
-        types = [n for n, _ in f]
-        attached = _attachments(types, corridor)
-        hosted = set(attached)  # carved rooms ride in their host's slot
-        bands: list[list[_Slot]] = [[], []]
-        order = [i for i, n in enumerate(types) if n not in ("corridor",) and i not in hosted]
-        stair = [i for i in order if types[i] == "staircase"]
-        for i in stair:
-            bands[0].append(_Slot(i, None, a[i]))
-        host_of = {h: c for c, h in attached.items()}
-        rest = sorted((i for i in order if i not in stair), key=lambda i: -a[i])
-        for i in rest:
-            extra = a[host_of[i]] if i in host_of else 0.0
-            slot = _Slot(i, host_of.get(i), a[i] + extra)
-            if two_bands:
-                load = [sum(s.area for s in b) for b in bands]
-                bands[int(load[1] < load[0])].append(slot)
-            else:
-                bands[0].append(slot)
-        for b in bands:
-            head = [s for s in b if types[s.main] == "staircase"]
-            tail = [s for s in b if types[s.main] != "staircase"]
-            rng.shuffle(tail)
-            b[:] = head + tail
-        if two_bands and not bands[1]:
-            bands[1].append(bands[0].pop())
-        slots.append(bands)
+    slots = [_slots(f, a, corridor, door_need, t, rng) for f, a in zip(program, areas)]
+    bands = [_bands(f, s, two_bands, north_share, stair_east, rng) for f, s in zip(program, slots)]
 
     # Band depths.
-    def min_depth(band: int) -> float:
-        need = 2.0
-        for f, bands in zip(program, slots):
-            for s in bands[band]:
-                rt = room_type(f[s.main][0])
-                need = max(need, rt.min_side + t + 1e-3 + (ATTACHED_DEPTH if s.attached is not None else 0.0))
-                if rt.name == "staircase":
-                    need = max(need, STAIR_BAND_DEPTH + t)
-        return need
-
     nb = 2 if two_bands else 1
-    mins = [min_depth(b) for b in range(nb)]
+    mins = [max([2.0] + [_slot_min_depth(f, s, t) for f, fb in zip(program, bands) for s in fb[b]])
+            for b in range(nb)]
     if spec.footprint is not None:
         width, depth = spec.footprint
         avail = depth - cw
@@ -204,105 +359,287 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
         if nb == 1:
             depths = [avail]
         else:
-            load = [sum(s.area for bands in slots for s in bands[b]) for b in range(2)]
+            load = [sum(s.area for fb in bands for s in fb[b]) for b in range(2)]
             d0 = float(np.clip(avail * load[0] / max(sum(load), 1e-9), mins[0], avail - mins[1]))
-            depths = [d0, avail - d0]
+            depths = [round(d0, 6), round(avail - d0, 6)]
     else:
-        depths = [max(m, float(rng.uniform(3.8, 5.2))) for m in mins]
+        depths = [round(max(m, float(rng.uniform(3.8, 5.0))), 6) for m in mins]
         width = None
 
-    # Widths: the staircase keeps one width on every floor; other rooms share the rest.
-    stair_w = max(room_type("staircase").min_side + t + 1e-3, 10.5 / depths[0]) if multi else 0.0
-    need_min = need_target = 0.0
-    for f, bands in zip(program, slots):
-        for b, band in enumerate(bands[:nb]):
-            fixed = stair_w if any(f[s.main][0] == "staircase" for s in band) else 0.0
-            free = [s for s in band if f[s.main][0] != "staircase"]
-            need_min = max(need_min, fixed + sum(_slot_min_width(f, s, depths[b], spec) for s in free))
-            need_target = max(need_target, fixed + sum(s.area for s in free) / depths[b])
+    if stepped:
+        return _stepped(spec, program, bands[0][0], areas[0], t, rng)
+
+    # Band lengths: the staircase keeps one width on every floor; other slots share the rest.
+    stair_w = max(room_type("staircase").min_side + t + 1e-3, 10.5 / depths[0], door_need + 0.3) if multi else 0.0
+    need = [0.0] * nb
+    for f, fb in zip(program, bands):
+        for b in range(nb):
+            fixed = stair_w if any(s.kind == "stair" for s in fb[b]) else 0.0
+            free = [s for s in fb[b] if s.kind != "stair"]
+            need[b] = max(need[b], fixed + sum(max(_slot_target(f, s, depths[b], t, cw),
+                                                   _slot_min_width(f, s, depths[b], spec, door_need, cw))
+                                               for s in free))
     if width is None:
-        width = round(max(need_min, need_target), 3)
-    elif need_min > width + 1e-9:
-        raise SpecError("footprint", spec.footprint, f"width {width:g} m is too narrow for this program: "
-                        f"it needs at least {need_min:.2f} m")
-    depth = round(sum(depths) + cw, 3)
+        width = _ceil_mm(max(need))
+        lengths = [width] * nb
+        if nb == 2 and width - need[1] >= NOTCH_MIN:
+            lengths[1] = _ceil_mm(need[1])
+    else:
+        lengths = [float(width)] * nb
+    offsets = [0.0] * nb
+    if nb == 2 and lengths[1] < width:
+        spare = width - lengths[1]
+        # The notch lies away from the staircase, whose landing stays on the corridor or a room.
+        middle = corridor and rng.random() < 0.4
+        offsets[1] = round(spare / 2, 3) if middle else (round(spare, 3) if stair_east else 0.0)
+    depth = round(depths[0] + cw + depths[1], 6) if nb == 2 else depths[0]
 
     out = Layout(width=float(width), depth=float(depth), corridor=corridor)
     band_y = [(0.0, depths[0])] if nb == 1 else [(0.0, depths[0]), (depths[0] + cw, depth)]
-    for fi, (f, bands) in enumerate(zip(program, slots)):
-        rooms = [RoomPlan(n, s, Rect(0, 0, 0, 0)) for n, s in f]
-        doors: list[DoorPlan] = []
-        for b, band in enumerate(bands[:nb]):
+    for fi, (f, fb) in enumerate(zip(program, bands)):
+        rooms = [RoomPlan(n, s, []) for n, s in f]
+        for b in range(nb):
             y0, y1 = band_y[b]
-            fixed = [s for s in band if f[s.main][0] == "staircase"]
-            free = [s for s in band if f[s.main][0] != "staircase"]
-            x = 0.0
-            for s in fixed:
-                rooms[s.main].cell = Rect(x, y0, x + stair_w, y1)
-                x += stair_w
+            x0, length = offsets[b], lengths[b]
+            band = fb[b]
+            free = [s for s in band if s.kind != "stair"]
             widths = _allocate(
-                [s.area / (y1 - y0) for s in free],
-                [_slot_min_width(f, s, y1 - y0, spec) for s in free],
-                [0.15 if f[s.main][0] in ("closet", "pantry_room", "storage_room", "bathroom") else 1.0 for s in free],
-                width - x)
+                [_slot_target(f, s, depths[b], t, cw) for s in free],
+                [_slot_min_width(f, s, depths[b], spec, door_need, cw) for s in free],
+                [0.15 if s.kind in ("stack", "leg") or f[s.rooms[0]][0] in SMALL_TYPES else 1.0 for s in free],
+                length - (stair_w if len(free) < len(band) else 0.0))
             if widths is None:
                 raise SpecError("footprint", spec.footprint, f"floor {fi} cannot fit its rooms "
-                                f"{[f[s.main][0] for s in band]} in {width - x:.2f} m")
-            for s, w in zip(free, widths):
-                cell = Rect(x, y0, x + w, y1)
-                if s.attached is not None:
-                    # The carved room sits at the back, away from the corridor.
-                    if b == 0:
-                        rooms[s.attached].cell = Rect(x, y0, x + w, y0 + ATTACHED_DEPTH)
-                        cell = Rect(x, y0 + ATTACHED_DEPTH, x + w, y1)
-                    else:
-                        rooms[s.attached].cell = Rect(x, y1 - ATTACHED_DEPTH, x + w, y1)
-                        cell = Rect(x, y0, x + w, y1 - ATTACHED_DEPTH)
-                    rooms[s.attached].host = s.main
-                rooms[s.main].cell = cell
-                x += w
+                                f"{[f[s.rooms[0]][0] for s in band]} in {length:.2f} m")
+            it = iter(widths)
+            edges = [x0]
+            for s in band:
+                edges.append(round(edges[-1] + (stair_w if s.kind == "stair" else next(it)), 6))
+            edges[-1] = round(x0 + length, 6)
+            if band and band[-1].kind == "stair":  # the same x on every floor, bit for bit
+                edges[-2] = round(x0 + length - stair_w, 6)
+            for s, xa, xb in zip(band, edges, edges[1:]):
+                _fill(rooms, f, s, Rect(xa, y0, xb, y1), b == 0, t, door_need)
         if corridor:
             ci = next(i for i, (n, _) in enumerate(f) if n == "corridor")
-            rooms[ci].cell = Rect(0.0, depths[0], width, depths[0] + cw)
-        floor = FloorLayout(fi, fi * (spec.floor_height + spec.slab_thickness), rooms, doors)
+            rooms[ci].cells.insert(0, Rect(0.0, depths[0], float(width), depths[0] + cw))
+        floor = FloorLayout(fi, fi * (spec.floor_height + spec.slab_thickness), rooms, [])
         floor.stair = _stairs(floor, fi, len(program), t)
-        floor.doors = _doors(floor, corridor, spec, rng)
+        _finish(floor, spec, door_need, rng)
         out.floors.append(floor)
     return out
 
 
-def _target_area(rt: RoomType, mixed: bool, rng: np.random.Generator) -> float:
+def _ceil_mm(v: float) -> float:
+    """`v` rounded up to whole millimetres (rounding down could squeeze a room below its minimum)."""
+    return float(np.ceil(round(v * 1000, 6))) / 1000
+
+
+def _stepped(spec: ApartmentSpec, program, band: list[_Slot], areas: list[float], t: float,
+             rng: np.random.Generator) -> Layout:
+    """A one-floor, one-band flat whose rooms each take their own depth: a stepped footprint."""
+    f = program[0]
+    door_need = spec.door_width + t + 2 * (DOOR_MARGIN + 0.05) + 1e-3
+    rooms = [RoomPlan(n, s, []) for n, s in f]
+    x = 0.0
+    for s in band:
+        need = _slot_min_depth(f, s, t)
+        d = max(need, min(5.2, float(np.sqrt(s.area) * rng.uniform(0.95, 1.3))), 2.6)
+        w = max(_slot_target(f, s, d, t, 0.0), _slot_min_width(f, s, d, spec, door_need, 0.0))
+        _fill(rooms, f, s, Rect(x, 0.0, round(x + w, 3), round(d, 3)), True, t, door_need)
+        x = round(x + w, 3)
+    floor = FloorLayout(0, 0.0, rooms, [])
+    _finish(floor, spec, door_need, rng)
+    bb = [c for _, c in floor.cells]
+    return Layout(width=max(c.x1 for c in bb), depth=max(c.y1 for c in bb), corridor=False, floors=[floor])
+
+
+def _finish(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.random.Generator) -> None:
+    floor.doors = _doors(floor, spec, door_need, rng)
+    if floor.index == 0:
+        floor.doors.append(_entrance(floor, spec, door_need, rng))
+    floor.windows = _windows(floor, spec, rng)
+
+
+def _target_area(rt, mixed: bool, rng: np.random.Generator) -> float:
     lo, hi = rt.area
     return float(rng.uniform(lo, hi)) * (1.25 if mixed else 1.0)
 
 
-def _attachments(types: list[str], corridor: bool) -> dict[int, int]:
-    """Small rooms carved off a host: {small room index: host index}."""
-    if not corridor:
-        return {}
-    out: dict[int, int] = {}
-    free_rooms = sum(1 for n in types if n not in ("corridor", "staircase"))
+def _slots(f: list[tuple[str, str | None]], areas: list[float], corridor: bool, door_need: float, t: float,
+           rng: np.random.Generator) -> list[_Slot]:
+    """The floor's rooms grouped into slots: carved corners, stacks of small rooms, single rooms."""
+    types = [n for n, _ in f]
+    carved: dict[int, int] = {}
+    baths = types.count("bathroom")
     for i, n in enumerate(types):
         hosts = ROOM_TYPES[n].hosts
-        if not hosts or free_rooms - len(out) <= 2:
+        if not hosts or n in ("corridor", "staircase") or rng.random() >= _CARVE_P.get(n, 0.0):
             continue
-        for j, m in enumerate(types):
-            if m in hosts and j not in out.values() and j not in out:
-                out[i] = j
-                break
+        free = [j for j, m in enumerate(types) if m in hosts and j not in carved.values() and j not in carved
+                and not ROOM_TYPES[m].hosts]
+        if free:
+            carved[i] = free[int(rng.integers(len(free)))]
+    out: list[_Slot] = []
+    for i, n in enumerate(types):
+        if n == "staircase":
+            out.append(_Slot("stair", [i], areas[i]))
+    for small, host in carved.items():
+        corner = "front" if types[small] == "bathroom" and baths == 1 and corridor else "back"
+        out.append(_Slot("carve", [host, small], areas[host] + areas[small], corner=corner,
+                         east=bool(rng.random() < 0.5), small_area=areas[small]))
+    left = [i for i, n in enumerate(types) if n not in ("staircase", "corridor") and i not in carved
+            and i not in carved.values()]
+    small = [i for i in left if types[i] in SMALL_TYPES]
+    rng.shuffle(small)
+    for a, b in zip(small[::2], small[1::2]):
+        front, back = (a, b) if types[a] in ("bathroom", "utility_room") or types[b] not in ("bathroom",) else (b, a)
+        out.append(_Slot("stack", [front, back], areas[a] + areas[b], split=areas[front] / (areas[a] + areas[b])))
+    paired = set(small[:len(small) // 2 * 2])
+    for i in left:
+        if i not in paired:
+            out.append(_Slot("single", [i], areas[i]))
+    if corridor and rng.random() < 0.55 and len(types) >= 5:
+        ci = types.index("corridor")
+        out.append(_Slot("leg", [ci], 0.0))
     return out
 
 
-def _slot_min_width(f: list[tuple[str, str | None]], s: _Slot, band_depth: float, spec: ApartmentSpec) -> float:
+def _bands(f, slots: list[_Slot], two: bool, north_share: float, stair_east: bool,
+           rng: np.random.Generator) -> list[list[_Slot]]:
+    """Slots split over the south (0) and north (1) band, in order from west to east."""
+    stair = [s for s in slots if s.kind == "stair"]
+    leg = [s for s in slots if s.kind == "leg"]
+    public = [s for s in slots if s.kind in ("single", "carve") and f[s.rooms[0]][0] in _PUBLIC]
+    rest = sorted((s for s in slots if s.kind not in ("stair", "leg") and s not in public), key=lambda s: -s.area)
+    units = ([public] if public else []) + [[s] for s in rest]
+    bands: list[list[list[_Slot]]] = [[], []]
+    load = [sum(s.area for s in stair), 0.0]
+    share = (1 - north_share, north_share)
+    for u in units:
+        a = sum(s.area for s in u)
+        b = 0 if not two else int((load[1] + a) / share[1] < (load[0] + a) / share[0])
+        bands[b].append(u)
+        load[b] += a
+    if two and not bands[1] and len(bands[0]) > 1:
+        bands[1].append(bands[0].pop())
+    if two and not bands[0] and len(bands[1]) > 1:
+        bands[0].append(bands[1].pop())
+    out = []
+    for b, units_b in enumerate(bands):
+        order = list(units_b)
+        rng.shuffle(order)
+        flat = [s for u in order for s in (u if rng.random() < 0.5 else u[::-1])]
+        if b == 1 and leg and flat:
+            flat.insert(int(rng.integers(len(flat) + 1)), leg[0])
+        elif b == 1 and leg:
+            flat = leg
+        if b == 0:
+            flat = (flat + stair) if stair_east else (stair + flat)
+        out.append(flat)
+    if not two:
+        out[0] += [s for s in out[1]]
+        out[1] = []
+    return out
+
+
+def _slot_min_depth(f, s: _Slot, t: float) -> float:
+    types = [f[i][0] for i in s.rooms]
+    if s.kind == "stair":
+        return STAIR_BAND_DEPTH + t
+    if s.kind == "leg":
+        return 2.0
+    if s.kind == "carve":
+        return max(room_type(types[0]).min_side + t, _carve_depth(types[1], t) + 1e-3 + 1.7) + 1e-3
+    if s.kind == "stack":
+        return sum(max(room_type(n).min_side + t, 1.5) + 1e-3 for n in types) + 1e-3
+    return room_type(types[0]).min_side + t + 1e-3
+
+
+def _carve_depth(small: str, t: float) -> float:
+    return max(room_type(small).min_side + t, 1.5)
+
+
+def _slot_target(f, s: _Slot, depth: float, t: float, cw: float) -> float:
+    """The width a slot would like: its area over the band depth, no narrower than a square-ish room."""
+    if s.kind == "leg":
+        return cw
+    if s.kind == "stair":
+        return 0.0
+    return max(s.area / depth, (depth - t) / 1.6 + t if s.kind != "stack" else 0.0)
+
+
+def _slot_min_width(f, s: _Slot, depth: float, spec: ApartmentSpec, door_need: float, cw: float) -> float:
     t = spec.wall_thickness
-    rt = room_type(f[s.main][0])
-    d = band_depth - (ATTACHED_DEPTH if s.attached is not None else 0.0)
-    door = spec.door_width + t + 2 * (DOOR_MARGIN + 0.05)  # wide enough for its own door
-    need = max(rt.min_side + t, rt.min_area / max(d - t, 0.5) + t, door) + 1e-3  # a hair over, after rounding
-    if s.attached is not None:
-        at = room_type(f[s.attached][0])
-        need = max(need, at.min_side + t, at.min_area / (ATTACHED_DEPTH - t) + t)
+    types = [f[i][0] for i in s.rooms]
+    if s.kind == "leg":
+        return max(cw, door_need + 0.05)
+    if s.kind == "stack":
+        d_front = _stack_depths(f, s, depth, t)[0]
+        need = door_need
+        for n, d in zip(types, (d_front, depth - d_front)):
+            rt = room_type(n)
+            need = max(need, rt.min_side + t, rt.min_area / max(d - t, 0.5) + t)
+        return need + 1e-3
+    rt = room_type(types[0])
+    need = max(rt.min_side + t, rt.min_area / max(depth - t, 0.5) + t, door_need) + 1e-3
+    if s.kind == "carve":
+        a, b = _carve_size(f, s, depth, t, door_need)
+        host_area = rt.min_area + (a - t) * (b - t) + 0.5
+        need = max(need, a + max(MIN_PART, door_need), host_area / max(depth - t, 0.5) + t)
     return need
+
+
+def _carve_size(f, s: _Slot, depth: float, t: float, door_need: float) -> tuple[float, float]:
+    """(width, depth) of the corner cell carved out of a host slot of band depth `depth`."""
+    small = room_type(f[s.rooms[1]][0])
+    b = float(np.clip(np.sqrt(s.small_area), _carve_depth(small.name, t) + 1e-3, depth - 1.7))
+    a = max(small.min_side + t, door_need, small.min_area / max(b - t, 0.5) + t, s.small_area / b) + 1e-3
+    return round(a, 3), round(b, 3)
+
+
+def _stack_depths(f, s: _Slot, depth: float, t: float) -> tuple[float, float]:
+    """Depths of the front and back room of a stack (cells)."""
+    lo_f = max(room_type(f[s.rooms[0]][0]).min_side + t, 1.5) + 1e-3  # a hair over, after rounding
+    lo_b = max(room_type(f[s.rooms[1]][0]).min_side + t, 1.5) + 1e-3
+    front = float(np.clip(depth * s.split, lo_f, depth - lo_b))
+    return round(front, 3), round(depth - front, 3)
+
+
+def _fill(rooms: list[RoomPlan], f, s: _Slot, rect: Rect, front_high: bool, t: float, door_need: float) -> None:
+    """Give the rooms of slot `s` their cells inside `rect`; the front (corridor side) is y1 when `front_high`."""
+    w, d = rect.w, rect.h
+
+    def at(lo: float, hi: float, size: float, k: float, flip: bool) -> float:
+        # The slot's own edges exactly, so that neighbouring cells share their coordinates bit for bit.
+        if k <= 0.0 or k >= size:
+            return (hi if flip else lo) if k <= 0.0 else (lo if flip else hi)
+        return round(hi - k if flip else lo + k, 6)
+
+    def cell(u0: float, v0: float, u1: float, v1: float) -> Rect:
+        xs = sorted((at(rect.x0, rect.x1, w, u0, s.east), at(rect.x0, rect.x1, w, u1, s.east)))
+        ys = sorted((at(rect.y0, rect.y1, d, v0, not front_high), at(rect.y0, rect.y1, d, v1, not front_high)))
+        return Rect(xs[0], ys[0], xs[1], ys[1])
+
+    if s.kind == "leg":
+        rooms[s.rooms[0]].cells.append(rect)
+    elif s.kind == "carve":
+        host, small = s.rooms
+        a, b = _carve_size(f, s, d, t, door_need)
+        if s.corner == "back":
+            rooms[small].cells = [cell(0.0, 0.0, a, b)]
+            rooms[host].cells = [cell(0.0, b, w, d), cell(a, 0.0, w, b)]
+        else:
+            rooms[small].cells = [cell(0.0, d - b, a, d)]
+            rooms[host].cells = [cell(0.0, 0.0, w, d - b), cell(a, d - b, w, d)]
+        rooms[small].host, rooms[small].corner = host, s.corner
+    elif s.kind == "stack":
+        front, back = s.rooms
+        df, db = _stack_depths(f, s, d, t)
+        rooms[front].cells = [cell(0.0, db, w, d)]
+        rooms[back].cells = [cell(0.0, 0.0, w, db)]
+    else:
+        rooms[s.rooms[0]].cells = [rect]
 
 
 def _allocate(target: list[float], minimum: list[float], grow: list[float], total: float) -> list[float] | None:
@@ -328,7 +665,7 @@ def _stairs(floor: FloorLayout, index: int, floors: int, t: float) -> StairPlan 
     si = next((i for i, r in enumerate(floor.rooms) if r.type == "staircase"), None)
     if si is None:
         return None
-    inner = floor.rooms[si].cell.shrink(t / 2)
+    inner = floor.rooms[si].bbox.shrink(t / 2)
 
     def strip(k: int) -> Rect:
         if k % 2 == 0:
@@ -343,88 +680,199 @@ def _stairs(floor: FloorLayout, index: int, floors: int, t: float) -> StairPlan 
     return StairPlan(si, flight, hole)
 
 
-def _doors(floor: FloorLayout, corridor: bool, spec: ApartmentSpec, rng: np.random.Generator) -> list[DoorPlan]:
-    rooms = floor.rooms
-    pairs: list[tuple[int, int]] = []
-    if len(rooms) == 1:
-        return []
-    if corridor:
-        ci = next(i for i, r in enumerate(rooms) if r.type == "corridor")
-        for i, r in enumerate(rooms):
-            if i == ci:
-                continue
-            pairs.append((r.host, i) if r.host is not None else (ci, i))
-    else:
-        g = nx.Graph()
-        g.add_nodes_from(range(len(rooms)))
-        for i in range(len(rooms)):
-            for j in range(i + 1, len(rooms)):
-                if _door_interval(floor, i, j, spec) is not None:
-                    shared = _shared(rooms[i].cell, rooms[j].cell)
-                    g.add_edge(i, j, weight=-(shared[3] - shared[2]))
-        hub = _hub(rooms)
-        if not nx.is_connected(g):
-            raise FloorplanError(f"floor {floor.index}: rooms {[r.type for r in rooms]} cannot all be joined by doors")
-        # A hub-first BFS tree: public rooms open onto each other like a real flat.
-        seen = {hub}
-        frontier = [hub]
-        while frontier:
-            nxt = []
-            for u in frontier:
-                for v in sorted(g.neighbors(u), key=lambda v: (g[u][v]["weight"], v)):
-                    if v not in seen:
-                        seen.add(v)
-                        pairs.append((u, v))
-                        nxt.append(v)
-            frontier = nxt
-    doors = []
-    for a, b in pairs:
-        iv = _door_interval(floor, a, b, spec)
-        if iv is None:
-            raise FloorplanError(f"floor {floor.index}: no room for a door between {rooms[a].type} "
-                                 f"and {rooms[b].type} (cells {rooms[a].cell}, {rooms[b].cell})")
-        axis, coord, lo, hi = iv
-        doors.append(DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), spec.door_width))
-    return doors
-
-
 def _hub(rooms: list[RoomPlan]) -> int:
-    for name in _HUB_ORDER:
+    for name in ("corridor",) + _HUB_ORDER:
         for i, r in enumerate(rooms):
             if r.type == name:
                 return i
-    return max(range(len(rooms)), key=lambda i: rooms[i].cell.area)
+    return max(range(len(rooms)), key=lambda i: rooms[i].bbox.area)
 
 
-def _shared(a: Rect, b: Rect) -> tuple[str, float, float, float] | None:
-    """The wall line two cells share: (axis, coord, lo, hi), or None."""
-    eps = 1e-6
-    for ya, yb in ((a.y1, b.y0), (a.y0, b.y1)):
-        if abs(ya - yb) < eps:
-            lo, hi = max(a.x0, b.x0), min(a.x1, b.x1)
-            if hi > lo + eps:
-                return ("x", ya, lo, hi)
-    for xa, xb in ((a.x1, b.x0), (a.x0, b.x1)):
-        if abs(xa - xb) < eps:
-            lo, hi = max(a.y0, b.y0), min(a.y1, b.y1)
-            if hi > lo + eps:
-                return ("y", xa, lo, hi)
-    return None
+def door_interval(floor: FloorLayout, a: int, b: int, spec: ApartmentSpec,
+                  width: float | None = None) -> tuple[str, float, float, float] | None:
+    """Where the centre of a door (of `width`, default the spec's) between rooms a and b may go:
+    (axis, coord, lo, hi) on the longest wall they share that has room, or None."""
+    t = spec.wall_thickness
+    w = spec.door_width if width is None else width
+    best = None
+    for axis, coord, lo, hi in shared_between(floor, a, b):
+        half = w / 2 + t / 2 + DOOR_MARGIN + 0.05
+        lo, hi = lo + half, hi - half
+        ok = True
+        for i in (a, b):
+            r = floor.rooms[i]
+            if r.type != "staircase":
+                continue
+            c = r.bbox
+            if axis == "y":
+                # Doors on a staircase's side walls must open onto its landing, clear of the flight.
+                lo = max(lo, c.y0 + t / 2 + STAIR_RUN + w / 2 + 0.1)
+            elif abs(coord - c.y0) < 1e-6:
+                ok = False  # the flight fills the staircase's back
+        if ok and hi >= lo and (best is None or hi - lo > best[3] - best[2]):
+            best = (axis, coord, lo, hi)
+    return best
 
 
-def _door_interval(floor: FloorLayout, a: int, b: int, spec: ApartmentSpec) -> tuple[str, float, float, float] | None:
-    """Where the centre of a door between rooms a and b may go: (axis, coord, lo, hi), or None."""
-    s = _shared(floor.rooms[a].cell, floor.rooms[b].cell)
-    if s is None:
-        return None
-    axis, coord, lo, hi = s
-    half = spec.door_width / 2 + spec.wall_thickness / 2 + DOOR_MARGIN + 0.05
-    lo, hi = lo + half, hi - half
-    for i in (a, b):
-        if floor.rooms[i].type == "staircase" and axis == "y":
-            # Doors on a staircase's side walls must open onto its landing, clear of the flight.
-            landing0 = floor.rooms[i].cell.y0 + spec.wall_thickness / 2 + STAIR_RUN + spec.door_width / 2 + 0.1
-            lo = max(lo, landing0)
-        if floor.rooms[i].type == "staircase" and axis == "x" and abs(coord - floor.rooms[i].cell.y0) < 1e-6:
-            return None  # the flight fills the staircase's back
-    return (axis, coord, lo, hi) if hi >= lo else None
+def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.random.Generator) -> list[DoorPlan]:
+    rooms = floor.rooms
+    n = len(rooms)
+    t = spec.wall_thickness
+    if n == 1:
+        return []
+    types = [r.type for r in rooms]
+    ci = types.index("corridor") if "corridor" in types else None
+    joined: dict[tuple[int, int], str] = {}
+
+    def join(a: int, b: int) -> None:
+        joined[(a, b)] = "door"
+
+    def linked(a: int, b: int) -> bool:
+        return (a, b) in joined or (b, a) in joined
+
+    for i, r in enumerate(rooms):
+        if r.host is not None:
+            if door_interval(floor, i, r.host, spec) is None:
+                raise FloorplanError(f"floor {floor.index}: no room for a door between {r.type} and its host "
+                                     f"{rooms[r.host].type}")
+            join(i, r.host)  # the leaf folds into the host
+    if ci is not None:
+        for i, r in enumerate(rooms):
+            if i == ci or (r.host is not None and not (r.corner == "front" and r.type == "bathroom")):
+                continue
+            # Some rooms open only off a neighbour (a dining room off the kitchen, a study off the
+            # living room), as in real flats; the tree below then reaches them through it.
+            if r.host is None and r.type in _OFF_NEIGHBOUR and rng.random() < 0.5 and any(
+                    j != ci and rooms[j].host is None and types[j] not in ("staircase", "bathroom", "closet")
+                    and door_interval(floor, i, j, spec) is not None for j in range(n) if j != i):
+                continue
+            if door_interval(floor, ci, i, spec) is not None:
+                join(ci, i)
+    hub = _hub(rooms)
+    while True:
+        comp = _component(hub, n, joined)
+        missing = [i for i in range(n) if i not in comp]
+        if not missing:
+            break
+        cands = []
+        for u in sorted(comp):
+            if rooms[u].host is not None:
+                continue  # nothing is reached through a carved room
+            for v in missing:
+                if rooms[v].host is not None and rooms[v].host != u:
+                    continue
+                iv = door_interval(floor, u, v, spec)
+                if iv is None:
+                    continue
+                hosts = ROOM_TYPES[types[v]].hosts
+                cands.append(((types[u] not in hosts, types[u] not in _PUBLIC, -(iv[3] - iv[2])), u, v))
+        if not cands:
+            raise FloorplanError(f"floor {floor.index}: rooms {types} cannot all be joined by doors")
+        _, u, v = min(cands, key=lambda c: c[0] + (float(rng.random()),))
+        join(u, v)
+
+    # Open plan, wide openings and second doors.
+    kinds: dict[tuple[int, int], str] = dict(joined)
+    for a in range(n):
+        for b in range(a + 1, n):
+            ta, tb = types[a], types[b]
+            if rooms[a].host is not None or rooms[b].host is not None or "staircase" in (ta, tb):
+                continue
+            ivs = shared_between(floor, a, b)
+            if not ivs:
+                continue
+            pair = {ta, tb}
+            if pair <= _OPEN_PLAN or (len(pair & _OPEN_PLAN) == 1 and "lobby" in pair):
+                longest = max(ivs, key=lambda s: s[3] - s[2])
+                if longest[3] - longest[2] - t >= 1.8 and rng.random() < 0.6:
+                    for k in ((a, b), (b, a)):
+                        kinds.pop(k, None)
+                    kinds[(a, b)] = "wall-free"
+                    continue
+            if linked(a, b):
+                continue
+            if pair & {"bathroom"} and pair & {"bedroom", "childs_room"} and len(pair) == 2:
+                p = 0.5
+            elif not pair & _PRIVATE_SMALL and (pair & _SECOND_DOOR or pair <= {"bedroom", "childs_room"}):
+                p = 0.5
+            else:
+                continue
+            if rng.random() < p and door_interval(floor, a, b, spec) is not None:
+                kinds[(a, b)] = "door"
+    out = []
+    for (a, b), kind in kinds.items():
+        if kind == "wall-free":
+            axis, coord, lo, hi = max(shared_between(floor, a, b), key=lambda s: s[3] - s[2])
+            out.append(DoorPlan(a, b, axis, coord, (lo + hi) / 2, hi - lo - t, "opening", open_wall=True))
+            continue
+        pair = {types[a], types[b]}
+        if pair & _HALLS and pair & _OPEN_PLAN and rng.random() < 0.4:
+            width = float(rng.uniform(1.4, 2.2))
+            iv = door_interval(floor, a, b, spec, width)
+            if iv is not None:
+                axis, coord, lo, hi = iv
+                out.append(DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), width, "opening"))
+                continue
+        axis, coord, lo, hi = door_interval(floor, a, b, spec)
+        out.append(DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), spec.door_width))
+    return out
+
+
+def _component(start: int, n: int, joined: dict[tuple[int, int], str]) -> set[int]:
+    adj: dict[int, set[int]] = {i: set() for i in range(n)}
+    for a, b in joined:
+        adj[a].add(b)
+        adj[b].add(a)
+    seen, todo = {start}, [start]
+    while todo:
+        for v in adj[todo.pop()]:
+            if v not in seen:
+                seen.add(v)
+                todo.append(v)
+    return seen
+
+
+def _entrance(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.random.Generator) -> DoorPlan:
+    """The front door: in an exterior wall of the hall, the corridor or the most public room that has one."""
+    t = spec.wall_thickness
+    rank = {n: k for k, n in enumerate(_ENTRANCE_ORDER)}
+    order = sorted(range(len(floor.rooms)), key=lambda i: (rank.get(floor.rooms[i].type, len(rank)), i))
+    half = spec.door_width / 2 + t / 2 + DOOR_MARGIN + 0.05
+    for i in order:
+        r = floor.rooms[i]
+        if r.type == "staircase" or r.host is not None:
+            continue
+        ivs = [(axis, coord, lo + half, hi - half) for axis, coord, lo, hi, _ in exterior(floor, i)
+               if hi - lo >= 2 * half]
+        if ivs:
+            axis, coord, lo, hi = ivs[int(rng.integers(len(ivs)))]
+            return DoorPlan(i, -1, axis, coord, float(rng.uniform(lo, hi)), spec.door_width, "entrance")
+    raise FloorplanError(f"floor {floor.index}: no exterior wall has room for an entrance door")
+
+
+def _windows(floor: FloorLayout, spec: ApartmentSpec, rng: np.random.Generator) -> list[WindowPlan]:
+    """One window in each exterior wall stretch of every room that has room for one."""
+    t = spec.wall_thickness
+    out = []
+    entrances = [d for d in floor.doors if d.kind == "entrance"]
+    for i, r in enumerate(floor.rooms):
+        for axis, coord, lo, hi, _ in exterior(floor, i):
+            ivs = [(lo + t / 2 + 0.25, hi - t / 2 - 0.25)]
+            for d in entrances:
+                if d.axis == axis and abs(d.coord - coord) < _EPS:
+                    ivs = _subtract(ivs, (d.center - d.width / 2 - 0.35, d.center + d.width / 2 + 0.35))
+            if r.type == "staircase":
+                if axis == "x":
+                    continue  # its back holds the flight
+                c = r.bbox
+                ivs = _subtract(ivs, (c.y0 - 1.0, c.y0 + t / 2 + STAIR_RUN + 0.2))
+            ivs = [v for v in ivs if v[1] - v[0] >= 0.5]
+            if not ivs:
+                continue
+            a, b = max(ivs, key=lambda v: v[1] - v[0])
+            want = float(rng.uniform(0.6, 0.9)) if r.type in SMALL_TYPES else float(rng.uniform(1.0, 1.8))
+            w = min(want, b - a)
+            center = (a + b) / 2 if b - a - w < 1e-9 else float(rng.uniform(a + w / 2, b - w / 2))
+            sill = {"bathroom": 1.3, "kitchen": 1.05, "closet": 1.3, "pantry_room": 1.3}.get(r.type, 0.85)
+            out.append(WindowPlan(i, axis, coord, center, w, sill, DOOR_HEIGHT - sill))
+    return out

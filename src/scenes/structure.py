@@ -1,9 +1,18 @@
-"""Walls, floors, ceilings, doors and stairs of a floorplan: their records, meshes and keep-outs.
+"""Walls, floors, ceilings, doors, windows and stairs of a floorplan: their records, meshes and keep-outs.
 
-Meshes are merged per floor and category (on a software rasteriser every mesh is a draw call) and
-keyed ``"F0/wall"``, ``"F0/floor"``, ``"F0/ceiling"``, ``"F0/door"``, ``"F0/stairs"``.
+Meshes are merged per floor, category and material (on a software rasteriser every mesh is a draw
+call) and keyed ``"F0/wall"``, ``"F0/floor/oak_parquet"``, ``"F0/ceiling"``, ``"F0/door"``,
+``"F0/window"``, ``"F0/stairs"``: the category is always the key's second part. Floors carry their
+room's material name in the key, and its mean colour in the vertex colours.
 Faces that meet are never coplanar-overlapping (floors and ceilings are thin plates that leave the
 slab between them empty), so depth and label images have no z-fighting.
+
+Walls stand on every cell edge between two rooms and on the footprint's outline, never between two
+cells of one room. Openings cut them: a door leaves a lintel above it, an open-plan opening leaves
+nothing (the two rooms share one space), a window leaves a sill wall below and a lintel above and
+holds a frame (structure category ``"window"``). Window glass is left out: it would show in depth
+and label images as a wall, where depth cameras see through it. The entrance is a framed door
+with its leaf closed.
 """
 
 from __future__ import annotations
@@ -14,11 +23,13 @@ import numpy as np
 import trimesh
 
 from scenes.catalog import COLORS
-from scenes.floorplan import DOOR_HEIGHT, FloorLayout, Layout, Rect
-from scenes.model import Door, Stair, Wall
+from scenes.errors import FloorplanError
+from scenes.floorplan import (DOOR_HEIGHT, DoorPlan, FloorLayout, Layout, Rect, WindowPlan, shared, side_of)
+from scenes.materials import material
+from scenes.model import Door, Stair, Wall, Window
 from scenes.spec import ApartmentSpec
 
-JAMB = 0.05  # door frame width inside the opening, on each side
+JAMB = 0.05  # door and window frame width inside the opening, on each side
 LEAF = 0.04  # door leaf thickness
 PLATE = 0.02  # thickness of the floor and ceiling plates
 RAIL = 0.04  # stairwell railing thickness
@@ -27,10 +38,6 @@ APPROACH = 0.9  # depth of the free zone in front of a door
 RISER = 0.18  # target step height
 
 _WALL_COLORS = ("white", "cream", "light grey", "beige")
-_WOOD_FLOORS = ("oak", "walnut", "brown", "beige")
-_TILE_FLOORS = ("light grey", "white", "grey", "dark grey")
-_TILED = frozenset({"bathroom", "kitchen", "utility_room", "pantry_room", "garage", "lobby", "staircase",
-                    "storage_room", "corridor"})
 
 
 @dataclass
@@ -44,71 +51,126 @@ class Structure:
         leaves, stair flights and stairwells.
     approaches : dict
         ``(floor index, room index) -> list of Rect``: the free zone inside the room in front of
-        each of its doors; furniture keeps off them and they must stay connected.
+        each of its doors and openings; furniture keeps off them and they must stay connected.
     """
 
     walls: list[Wall] = field(default_factory=list)
     doors: list[Door] = field(default_factory=list)
+    windows: list[Window] = field(default_factory=list)
     stairs: list[Stair] = field(default_factory=list)
     meshes: dict[str, trimesh.Trimesh] = field(default_factory=dict)
     keepouts: dict[tuple[int, int], list[Rect]] = field(default_factory=dict)
     approaches: dict[tuple[int, int], list[Rect]] = field(default_factory=dict)
 
 
-def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]], rng: np.random.Generator) -> Structure:
-    """Build walls, plates, door frames and leaves and stairs for every floor of `plan`."""
+@dataclass(frozen=True)
+class _Cut:
+    """An opening in a wall line: along [lo, hi]; the wall stays below `bottom` and above `top` (m over the floor)."""
+
+    lo: float
+    hi: float
+    bottom: float
+    top: float
+
+
+def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]], rng: np.random.Generator,
+                    floor_materials: list[list[str]] | None = None) -> Structure:
+    """Build walls, plates, door and window frames, leaves and stairs for every floor of `plan`.
+
+    `floor_materials` names each room's floor finish (per floor, per room); rooms without one get
+    ``"oak_parquet"``.
+    """
     t = spec.wall_thickness
     h = spec.floor_height
     out = Structure()
     wall_rgb = COLORS[str(rng.choice(_WALL_COLORS))]
-    door_id = stair_id = 0
+    door_id = window_id = stair_id = 0
     for fl in plan.floors:
         fid = f"F{fl.index}"
         z0 = fl.elevation
         for i in range(len(fl.rooms)):
             out.keepouts[(fl.index, i)] = []
             out.approaches[(fl.index, i)] = []
-        wall_parts, door_parts, stair_parts = [], [], []
-        openings: dict[tuple[str, float], list[tuple[float, float]]] = {}
+        door_parts, window_parts, stair_parts = [], [], []
+        cuts: dict[tuple[str, float], list[_Cut]] = {}
         for d in fl.doors:
-            openings.setdefault((d.axis, round(d.coord, 6)), []).append(
-                (d.center - d.width / 2 - JAMB, d.center + d.width / 2 + JAMB))
-            ids = (room_ids[fl.index][d.a], room_ids[fl.index][d.b])
+            key = (d.axis, round(d.coord, 6))
+            if d.kind == "opening":
+                cuts.setdefault(key, []).append(_Cut(d.center - d.width / 2, d.center + d.width / 2, 0.0, h))
+            else:
+                cuts.setdefault(key, []).append(
+                    _Cut(d.center - d.width / 2 - JAMB, d.center + d.width / 2 + JAMB, 0.0, DOOR_HEIGHT))
+        for w in fl.windows:
+            cuts.setdefault((w.axis, round(w.coord, 6)), []).append(
+                _Cut(w.center - w.width / 2 - JAMB, w.center + w.width / 2 + JAMB, w.sill, w.sill + w.height))
+        lines = _wall_lines(fl)
+        for (axis, coord), segments in sorted(lines.items()):
+            here = sorted(cuts.get((axis, coord), []), key=lambda c: c.lo)
+            placed = 0
+            for lo, hi in segments:
+                inside = [c for c in here if lo < c.lo and c.hi < hi]
+                placed += len(inside)
+                edges = [lo - t / 2] + [v for c in inside for v in (c.lo, c.hi)] + [hi + t / 2]
+                for a, b in zip(edges[::2], edges[1::2]):
+                    out.walls.append(_wall(fid, axis, coord, a, b, z0, z0 + h, t))
+                for c in inside:
+                    if c.bottom > 0:
+                        out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0, z0 + c.bottom, t))
+                    if c.top < h:
+                        out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0 + c.top, z0 + h, t))
+            if placed != len(here):
+                raise FloorplanError(f"floor {fl.index}: an opening on the wall line {axis} = {coord:.3f} falls "
+                                     f"outside its walls {segments}")
+
+        def rid(i: int) -> str:
+            return "outside" if i < 0 else room_ids[fl.index][i]
+
+        for d in fl.doors:
+            height = h if d.kind == "opening" else DOOR_HEIGHT
             along = (d.center, d.coord) if d.axis == "x" else (d.coord, d.center)
-            out.doors.append(Door(f"D{door_id}", ids, _r((along[0], along[1], z0 + DOOR_HEIGHT / 2)), d.width,
-                                  DOOR_HEIGHT, d.axis, fid))
+            out.doors.append(Door(f"D{door_id}", (rid(d.a), rid(d.b)), _r((along[0], along[1], z0 + height / 2)),
+                                  round(d.width, 6), height, d.axis, fid, d.kind))
             door_id += 1
-            door_parts += _door_frame(d, z0, t)
-            leaf = _door_leaf(fl, d, t, rng)
             for side in (d.a, d.b):
-                out.approaches[(fl.index, side)].append(_approach(fl.rooms[side].cell, d, t))
+                if side >= 0:
+                    out.approaches[(fl.index, side)].append(_approach(fl, side, d, t))
+            if d.kind == "opening":
+                continue
+            door_parts += _door_frame(d, z0, t)
+            if d.kind == "entrance":
+                r = _along(d, d.center - d.width / 2, d.center + d.width / 2, d.coord - LEAF / 2, d.coord + LEAF / 2)
+                door_parts.append(_box((r.x0, r.y0, z0 + 0.01), (r.x1, r.y1, z0 + DOOR_HEIGHT - 0.01), COLORS["oak"]))
+                continue
+            leaf = _door_leaf(fl, d, t, lines, cuts, rng)
             if leaf is not None:
                 room, rect = leaf
                 door_parts.append(_box((rect.x0, rect.y0, z0 + 0.01), (rect.x1, rect.y1, z0 + DOOR_HEIGHT - 0.01),
                                        COLORS["oak"]))
                 out.keepouts[(fl.index, room)].append(rect)
-        for (axis, coord), segments in sorted(_wall_lines([r.cell for r in fl.rooms]).items()):
-            for lo, hi in segments:
-                cuts = sorted(o for o in openings.get((axis, coord), []) if lo < o[0] and o[1] < hi)
-                edges = [lo - t / 2] + [v for c in cuts for v in c] + [hi + t / 2]
-                for a, b in zip(edges[::2], edges[1::2]):
-                    out.walls.append(_wall(fid, axis, coord, a, b, z0, z0 + h, t))
-                for a, b in cuts:
-                    out.walls.append(_wall(fid, axis, coord, a, b, z0 + DOOR_HEIGHT, z0 + h, t))
+        for w in fl.windows:
+            along = (w.center, w.coord) if w.axis == "x" else (w.coord, w.center)
+            out.windows.append(Window(f"W{window_id}", room_ids[fl.index][w.room], fid,
+                                      _r((along[0], along[1], z0 + w.sill + w.height / 2)), round(w.width, 6),
+                                      round(w.height, 6), round(w.sill, 6), w.axis))
+            window_id += 1
+            window_parts += _window_frame(w, z0, t)
         wall_parts = [_box(w.aabb[0], w.aabb[1], wall_rgb) for w in out.walls if w.floor == fid]
 
         stair = fl.stair
         hole_here = stair.hole if stair is not None else None
         above = plan.floors[fl.index + 1].stair if fl.index + 1 < len(plan.floors) else None
         hole_above = above.hole if above is not None else None
-        floor_parts = []
-        for r in fl.rooms:
-            rgb = COLORS[str(rng.choice(_TILE_FLOORS if r.type in _TILED else _WOOD_FLOORS))]
-            pieces = r.cell.minus(hole_here) if hole_here is not None else [r.cell]
-            floor_parts += [_box((p.x0, p.y0, z0 - PLATE), (p.x1, p.y1, z0), rgb) for p in pieces]
-        ceiling = Rect(0.0, 0.0, plan.width, plan.depth)
-        ceil_pieces = ceiling.minus(hole_above) if hole_above is not None else [ceiling]
-        ceiling_parts = [_box((p.x0, p.y0, z0 + h), (p.x1, p.y1, z0 + h + PLATE), COLORS["white"]) for p in ceil_pieces]
+        floor_parts: dict[str, list[trimesh.Trimesh]] = {}
+        for i, cell in fl.cells:
+            name = floor_materials[fl.index][i] if floor_materials is not None else "oak_parquet"
+            rgb = material(name).rgb
+            pieces = cell.minus(hole_here) if hole_here is not None else [cell]
+            floor_parts.setdefault(name, []).extend(
+                _box((p.x0, p.y0, z0 - PLATE), (p.x1, p.y1, z0), rgb) for p in pieces)
+        ceiling_parts = []
+        for _, cell in fl.cells:
+            pieces = cell.minus(hole_above) if hole_above is not None else [cell]
+            ceiling_parts += [_box((p.x0, p.y0, z0 + h), (p.x1, p.y1, z0 + h + PLATE), COLORS["white"]) for p in pieces]
 
         if stair is not None:
             keep = out.keepouts[(fl.index, stair.room)]
@@ -122,24 +184,33 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
                 stair_id += 1
                 keep.append(f)
             if stair.hole is not None:
-                rails = _railings(stair.hole, fl.rooms[stair.room].cell.shrink(t / 2))
+                rails = _railings(stair.hole, fl.rooms[stair.room].bbox.shrink(t / 2))
                 stair_parts += [_box((r.x0, r.y0, z0), (r.x1, r.y1, z0 + RAIL_HEIGHT), COLORS["dark grey"]) for r in rails]
                 keep.append(Rect(stair.hole.x0, stair.hole.y0, stair.hole.x1, stair.hole.y1))
                 keep += rails
-        for name, parts in (("wall", wall_parts), ("floor", floor_parts), ("ceiling", ceiling_parts),
-                            ("door", door_parts), ("stairs", stair_parts)):
+        groups = [("wall", wall_parts)] + [(f"floor/{m}", p) for m, p in sorted(floor_parts.items())] + [
+            ("ceiling", ceiling_parts), ("door", door_parts), ("window", window_parts), ("stairs", stair_parts)]
+        for name, parts in groups:
             if parts:
                 out.meshes[f"{fid}/{name}"] = trimesh.util.concatenate(parts)
     return out
 
 
-def _wall_lines(cells: list[Rect]) -> dict[tuple[str, float], list[tuple[float, float]]]:
-    """Maximal wall segments on every cell edge line: {(axis, coord): [(lo, hi), ...]}."""
+def _wall_lines(fl: FloorLayout) -> dict[tuple[str, float], list[tuple[float, float]]]:
+    """Maximal wall segments on every cell edge line, {(axis, coord): [(lo, hi), ...]}, less the
+    stretches where two cells of one room meet."""
     raw: dict[tuple[str, float], list[tuple[float, float]]] = {}
-    for c in cells:
+    for _, c in fl.cells:
         for key, iv in ((("x", c.y0), (c.x0, c.x1)), (("x", c.y1), (c.x0, c.x1)),
                         (("y", c.x0), (c.y0, c.y1)), (("y", c.x1), (c.y0, c.y1))):
             raw.setdefault((key[0], round(key[1], 6)), []).append(iv)
+    joins: dict[tuple[str, float], list[tuple[float, float]]] = {}
+    for r in fl.rooms:
+        for k, a in enumerate(r.cells):
+            for b in r.cells[k + 1:]:
+                s = shared(a, b)
+                if s is not None:
+                    joins.setdefault((s[0], round(s[1], 6)), []).append((s[2], s[3]))
     out = {}
     for key, ivs in raw.items():
         merged: list[list[float]] = []
@@ -148,8 +219,19 @@ def _wall_lines(cells: list[Rect]) -> dict[tuple[str, float], list[tuple[float, 
                 merged[-1][1] = max(merged[-1][1], hi)
             else:
                 merged.append([lo, hi])
-        out[key] = [(a, b) for a, b in merged]
+        segs = [(a, b) for a, b in merged]
+        for cut in joins.get(key, []):
+            segs = [p for lo, hi in segs for p in _minus((lo, hi), cut)]
+        if segs:
+            out[key] = segs
     return out
+
+
+def _minus(iv: tuple[float, float], cut: tuple[float, float]) -> list[tuple[float, float]]:
+    lo, hi = iv
+    if cut[1] <= lo + 1e-6 or cut[0] >= hi - 1e-6:
+        return [iv]
+    return [p for p in ((lo, cut[0]), (cut[1], hi)) if p[1] - p[0] > 1e-6]
 
 
 def _wall(fid: str, axis: str, coord: float, a: float, b: float, z0: float, z1: float, t: float) -> Wall:
@@ -172,7 +254,7 @@ def _along(d, lo: float, hi: float, across_lo: float, across_hi: float) -> Rect:
     return Rect(across_lo, lo, across_hi, hi)
 
 
-def _door_frame(d, z0: float, t: float) -> list[trimesh.Trimesh]:
+def _door_frame(d: DoorPlan, z0: float, t: float) -> list[trimesh.Trimesh]:
     c, half, rgb = d.center, d.width / 2, COLORS["white"]
     depth = (d.coord - t / 2 - 0.01, d.coord + t / 2 + 0.01)
     parts = []
@@ -184,34 +266,59 @@ def _door_frame(d, z0: float, t: float) -> list[trimesh.Trimesh]:
     return parts
 
 
-def _door_leaf(fl: FloorLayout, d, t: float, rng: np.random.Generator) -> tuple[int, Rect] | None:
-    """An open leaf folded flat against the wall of room ``d.b``, where that wall is long enough."""
-    cell = fl.rooms[d.b].cell
+def _window_frame(w: WindowPlan, z0: float, t: float) -> list[trimesh.Trimesh]:
+    """Jambs, sill board and head of a window, flush with the wall faces (no glass)."""
+    c, half, rgb = w.center, w.width / 2, COLORS["white"]
+    depth = (w.coord - t / 2, w.coord + t / 2)
+    bottom, top = z0 + w.sill, z0 + w.sill + w.height
+    parts = []
+    for lo, hi in ((c - half - JAMB, c - half), (c + half, c + half + JAMB)):
+        r = _along(w, lo, hi, *depth)
+        parts.append(_box((r.x0, r.y0, bottom), (r.x1, r.y1, top), rgb))
+    r = _along(w, c - half, c + half, *depth)
+    parts.append(_box((r.x0, r.y0, bottom), (r.x1, r.y1, bottom + JAMB), rgb))
+    parts.append(_box((r.x0, r.y0, top - JAMB), (r.x1, r.y1, top), rgb))
+    return parts
+
+
+def _door_leaf(fl: FloorLayout, d: DoorPlan, t: float, lines, cuts, rng: np.random.Generator) -> tuple[int, Rect] | None:
+    """An open leaf folded flat against the wall of room ``d.b``, where a stretch of that wall is long enough."""
+    sign = side_of(fl, d.b, d)
+    cell = next(c for c in fl.rooms[d.b].cells if _edge_holds(c, d, sign))
     inner = cell.shrink(t / 2)
     lo_room, hi_room = (inner.x0, inner.x1) if d.axis == "x" else (inner.y0, inner.y1)
-    # Which side of the wall line room b lies on decides where its wall face is.
-    b_center = (cell.y0 + cell.y1) / 2 if d.axis == "x" else (cell.x0 + cell.x1) / 2
-    sign = 1.0 if b_center > d.coord else -1.0
+    key = (d.axis, round(d.coord, 6))
+    seg = next((lo, hi) for lo, hi in lines[key] if lo < d.center < hi)
+    lo_room, hi_room = max(lo_room, seg[0] + t / 2), min(hi_room, seg[1] - t / 2)
+    others = [c for c in cuts.get(key, []) if not c.lo < d.center < c.hi]
     face = d.coord + sign * t / 2
     across = (face, face + sign * LEAF) if sign > 0 else (face + sign * LEAF, face)
     e0, e1 = d.center - d.width / 2 - JAMB, d.center + d.width / 2 + JAMB
     sides = []
-    if e0 - d.width - 0.02 >= lo_room:
-        sides.append(_along(d, e0 - d.width, e0, min(across), max(across)))
-    if e1 + d.width + 0.02 <= hi_room:
-        sides.append(_along(d, e1, e1 + d.width, min(across), max(across)))
+    for a, b in ((e0 - d.width, e0), (e1, e1 + d.width)):
+        if a - 0.02 >= lo_room and b + 0.02 <= hi_room and not any(a < c.hi + 0.02 and c.lo - 0.02 < b for c in others):
+            sides.append(_along(d, a, b, min(across), max(across)))
     if not sides:
         return None
     return d.b, sides[int(rng.integers(len(sides)))]
 
 
-def _approach(cell: Rect, d, t: float) -> Rect:
-    """The free zone a person crosses in front of a door, inside the room of `cell`."""
-    mid = (cell.y0 + cell.y1) / 2 if d.axis == "x" else (cell.x0 + cell.x1) / 2
-    sign = 1.0 if mid > d.coord else -1.0
+def _edge_holds(c: Rect, d: DoorPlan, sign: int) -> bool:
+    """Whether cell `c` (on side `sign` of the door's wall line) has the door in its edge."""
+    if d.axis == "x":
+        return abs((c.y0 if sign > 0 else c.y1) - d.coord) < 1e-6 and c.x0 - 1e-6 <= d.center <= c.x1 + 1e-6
+    return abs((c.x0 if sign > 0 else c.x1) - d.coord) < 1e-6 and c.y0 - 1e-6 <= d.center <= c.y1 + 1e-6
+
+
+def _approach(fl: FloorLayout, room: int, d: DoorPlan, t: float) -> Rect:
+    """The free zone a person crosses in front of a door or opening, inside `room`."""
+    sign = side_of(fl, room, d)
     face = d.coord + sign * t / 2
     far = face + sign * APPROACH
-    lo, hi = d.center - d.width / 2 - JAMB - 0.15, d.center + d.width / 2 + JAMB + 0.15
+    if d.open_wall:
+        lo, hi = d.center - d.width / 2, d.center + d.width / 2
+    else:
+        lo, hi = d.center - d.width / 2 - JAMB - 0.15, d.center + d.width / 2 + JAMB + 0.15
     return _along(d, lo, hi, min(face, far), max(face, far))
 
 

@@ -1,4 +1,5 @@
-"""A top-down PNG map of a scene: rooms coloured and labelled, walls, doors, stairs and objects."""
+"""A top-down PNG map of a scene: the footprint's outline, rooms coloured and labelled, walls, doors
+(open-plan openings dashed, the entrance marked), windows, stairs and objects."""
 
 from __future__ import annotations
 
@@ -58,13 +59,32 @@ def _draw_floor(ax, scene: Scene, floor) -> None:
         lo, hi = w.aabb
         if w.floor == floor.id and lo[2] <= floor.elevation + 1e-6:  # lintels above doors would hide them
             ax.add_patch(Rectangle(lo[:2], hi[0] - lo[0], hi[1] - lo[1], facecolor="#222222", edgecolor="none", zorder=3))
+    outlines = scene.plan.get("outlines") or []
+    if floor.index < len(outlines):
+        ax.add_patch(MplPolygon(outlines[floor.index], closed=True, facecolor="none", edgecolor="#888888",
+                                linewidth=0.8, linestyle=":", zorder=2))
+    for w in scene.windows:
+        if w.floor != floor.id:
+            continue
+        x, y = w.center[:2]
+        half = w.width / 2
+        seg = ([x - half, x + half], [y, y]) if w.axis == "x" else ([x, x], [y - half, y + half])
+        ax.plot(*seg, color="#6ec6ff", linewidth=3.5, solid_capstyle="butt", zorder=4)
     for d in scene.doors:
         if d.floor != floor.id:
             continue
         x, y = d.center[:2]
         half = d.width / 2
         seg = ([x - half, x + half], [y, y]) if d.axis == "x" else ([x, x], [y - half, y + half])
-        ax.plot(*seg, color="#e07b00", linewidth=3, solid_capstyle="butt", zorder=4)
+        if d.kind == "opening":
+            ax.plot(*seg, color="#e07b00", linewidth=1.5, linestyle=(0, (3, 2)), zorder=4)
+        elif d.kind == "entrance":
+            ax.plot(*seg, color="#c00000", linewidth=4, solid_capstyle="butt", zorder=4)
+            ax.text(x, y, "entrance", fontsize=6, color="#c00000", ha="center", va="center", zorder=8,
+                    rotation=0 if d.axis == "x" else 90,
+                    bbox=dict(boxstyle="round,pad=0.1", facecolor="white", alpha=0.8, edgecolor="none"))
+        else:
+            ax.plot(*seg, color="#e07b00", linewidth=3, solid_capstyle="butt", zorder=4)
     for s in scene.stairs:
         lo, hi = s.aabb
         if any(r.id == s.rooms[0] for r in rooms):

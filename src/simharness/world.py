@@ -3,7 +3,8 @@
 A `World` holds two layers of static bodies in one pybullet DIRECT client:
 
 * the solid layer, a set of boxes (`Obstacle`) the robot's cylinder is checked against: wall
-  boxes from ``scene.walls``, floor plates, door frames and open door leaves, stair flights,
+  boxes from ``scene.walls``, floor plates, door frames, open door leaves and the closed front
+  door, stair flights,
   stairwell railings, a stairwell blocker over each upper floor's opening (so nothing drives into
   the hole), and the oriented bounding box of every object that stands on the floor or hangs on a
   wall. Items standing on or in other objects are left out: their supports already block them.
@@ -336,7 +337,11 @@ def _obstacles(scene: Scene, floor_of: dict[str, int]) -> list[Obstacle]:
         for n, w in enumerate(w for w in scene.walls if floor_of[w.floor] == k):
             out.append(aligned(f"{f.id}/wall/{n}", "wall", k, *w.aabb))
         for part in ("floor", "door"):
-            for n, (lo, hi) in enumerate(_boxes(scene, f"{f.id}/{part}")):
+            # Floors are keyed per material ("F0/floor/oak_parquet"): every key of the category counts.
+            keys = [key for key in scene.structure_meshes
+                    if key.split("/")[0] == f.id and scene.structure_category(key) == part]
+            boxes = sorted((b for key in keys for b in _boxes(scene, key)), key=lambda b: tuple(b[0]) + tuple(b[1]))
+            for n, (lo, hi) in enumerate(boxes):
                 out.append(aligned(f"{f.id}/{part}/{n}", part, k, lo, hi))
         for s in (s for s in scene.stairs if scene.room(s.rooms[0]).floor == f.id):
             out.append(aligned(f"{f.id}/stairs/{s.id}", "stairs", k, *s.aabb))

@@ -38,11 +38,9 @@ def test_overlapping_furniture_is_found(scene):
 
 
 def test_object_through_a_wall_is_found(scene):
-    o = next(o for o in scene.objects if o.placement == "wall")
-    room = scene.room(o.room)
-    x0, y0, x1, y1 = room.bounds
+    o = next(o for o in scene.objects if o.placement == "wall" and o.category != "bed")
     T = o.T_world_object.copy()
-    T[0, 3] = x0  # straddles the west wall
+    T[:3, 3] -= T[:3, 1] * o.extents[1] / 2  # pushed back (its front is +y) half its depth: into the wall behind it
     _move(scene, o, T)
     hits = [p for p in collisions(scene) if o.id in (p.a, p.b)]
     assert any(p.a.endswith("/wall") or p.b.endswith("/wall") for p in hits)
@@ -50,8 +48,7 @@ def test_object_through_a_wall_is_found(scene):
 
 
 def test_object_in_a_doorway_is_found(scene):
-    door = scene.doors[0]
-    o = next(o for o in scene.objects if o.room in door.rooms and o.support == "floor")
+    door, o = next((d, o) for d in scene.doors for o in scene.objects if o.room in d.rooms and o.support == "floor")
     T = o.T_world_object.copy()
     T[:2, 3] = door.center[:2]
     _move(scene, o, T)

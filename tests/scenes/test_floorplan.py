@@ -3,9 +3,10 @@ import itertools
 import networkx as nx
 import numpy as np
 import pytest
+from shapely.geometry import LinearRing, LineString, Polygon, box
 
 from scenes import ApartmentSpec
-from scenes.floorplan import layout
+from scenes.floorplan import _OFF_NEIGHBOUR, door_interval, layout, outline
 from scenes.program import sample_program
 from scenes.room_types import room_type
 
@@ -17,17 +18,31 @@ def _layout(seed, **kw):
 
 
 @pytest.mark.parametrize("seed", range(1, 51))
-def test_cells_tile_the_footprint_without_overlap(seed):
+def test_cells_tile_the_outline_without_overlap(seed):
     spec, plan = _layout(seed)
-    for fl in plan.floors:
-        cells = [r.cell for r in fl.rooms]
-        assert sum(c.area for c in cells) == pytest.approx(plan.width * plan.depth, rel=1e-9)
+    outlines = [Polygon(outline(fl)) for fl in plan.floors]
+    assert all(o.symmetric_difference(outlines[0]).area < 1e-9 for o in outlines)  # one footprint for all floors
+    assert plan.to_dict()["outlines"][0] == [[round(x, 4), round(y, 4)] for x, y in outline(plan.floors[0])]
+    for fl, out in zip(plan.floors, outlines):
+        cells = [c for _, c in fl.cells]
+        assert sum(c.area for c in cells) == pytest.approx(out.area, rel=1e-9)
+        assert out.area <= plan.width * plan.depth + 1e-9
         for a, b in itertools.combinations(cells, 2):
             overlap_x = min(a.x1, b.x1) - max(a.x0, b.x0)
             overlap_y = min(a.y1, b.y1) - max(a.y0, b.y0)
             assert overlap_x <= 1e-9 or overlap_y <= 1e-9, (a, b)
         for c in cells:
-            assert c.x0 >= -1e-9 and c.y0 >= -1e-9 and c.x1 <= plan.width + 1e-9 and c.y1 <= plan.depth + 1e-9
+            assert out.buffer(1e-9).covers(box(c.x0, c.y0, c.x1, c.y1))
+
+
+def test_outline_and_room_polygons_are_counter_clockwise_rectilinear(scenes_1_50):
+    for scene in scenes_1_50:
+        polys = [r.polygon for r in scene.rooms] + [tuple(map(tuple, o)) for o in scene.plan["outlines"]]
+        for p in polys:
+            ring = LinearRing(p)
+            assert ring.is_ccw and Polygon(p).is_valid, (scene.seed, p)
+            for (x0, y0), (x1, y1) in zip(p, p[1:] + p[:1]):
+                assert abs(x0 - x1) < 1e-9 or abs(y0 - y1) < 1e-9, (scene.seed, p)
 
 
 def test_no_room_below_its_minimum_size(scenes_1_50):
@@ -45,12 +60,13 @@ def test_every_room_reachable_through_doors_and_stairs(scenes_1_50):
     for scene in scenes_1_50:
         g = nx.Graph()
         g.add_nodes_from(r.id for r in scene.rooms)
-        g.add_edges_from(d.rooms for d in scene.doors)
+        inside = [d for d in scene.doors if d.kind != "entrance"]
+        g.add_edges_from(d.rooms for d in inside)
         g.add_edges_from(s.rooms for s in scene.stairs)
         assert nx.is_connected(g), scene.seed
         # Doors join rooms of one floor; stairs join staircases of adjacent floors.
         floor = {r.id: r.floor for r in scene.rooms}
-        assert all(floor[a] == floor[b] for a, b in (d.rooms for d in scene.doors))
+        assert all(floor[a] == floor[b] == d.floor for d in inside for a, b in [d.rooms])
         for s in scene.stairs:
             lo, hi = (scene.room(i) for i in s.rooms)
             assert (lo.label, hi.label) == ("staircase", "staircase")
@@ -58,18 +74,22 @@ def test_every_room_reachable_through_doors_and_stairs(scenes_1_50):
 
 
 def test_doors_sit_in_walls_shared_by_their_rooms(scenes_1_50):
+    """Both rooms' polygons run along the whole opening, half a wall away (on the line for open plan)."""
     t = 0.12
     for scene in scenes_1_50:
         for d in scene.doors:
-            a, b = (scene.room(i).bounds for i in d.rooms)
             x, y = d.center[:2]
-            if d.axis == "x":  # wall along x at y: one room below, one above, both spanning the opening
-                assert {round(a[3] + t / 2, 6), round(a[1] - t / 2, 6)} & {round(y, 6)}
-                for r in (a, b):
-                    assert r[0] <= x - d.width / 2 and x + d.width / 2 <= r[2]
-            else:
-                for r in (a, b):
-                    assert r[1] <= y - d.width / 2 and y + d.width / 2 <= r[3]
+            half = d.width / 2
+            for rid in d.rooms:
+                if rid == "outside":
+                    continue
+                poly = Polygon(scene.room(rid).polygon).buffer(1e-6, join_style="mitre")
+                hits = []
+                for off in (-t / 2, 0.0, t / 2):
+                    seg = ((x - half, y + off), (x + half, y + off)) if d.axis == "x" else \
+                        ((x + off, y - half), (x + off, y + half))
+                    hits.append(poly.covers(LineString(seg)))
+                assert any(hits), (scene.seed, d.id, rid, d.kind)
 
 
 def test_multi_floor_buildings_stack_their_staircases(scenes_1_50):
@@ -85,18 +105,27 @@ def test_multi_floor_buildings_stack_their_staircases(scenes_1_50):
 
 
 def test_corridor_when_the_program_needs_one():
-    _, big = _layout(5, floors=1, rooms=8)
+    spec, big = _layout(5, floors=1, rooms=8)
     _, small = _layout(5, floors=1, rooms=3)
     assert [r.type for r in big.floors[0].rooms].count("corridor") == 1
     assert "corridor" not in [r.type for r in small.floors[0].rooms]
-    corridor = next(r for r in big.floors[0].rooms if r.type == "corridor")
-    # Every room opens onto the corridor or onto the room it was carved from.
-    doors = big.floors[0].doors
-    ci = big.floors[0].rooms.index(corridor)
-    for i, r in enumerate(big.floors[0].rooms):
-        if i != ci:
-            other = ci if r.host is None else r.host
-            assert any({d.a, d.b} == {i, other} for d in doors)
+    fl = big.floors[0]
+    ci = next(i for i, r in enumerate(fl.rooms) if r.type == "corridor")
+    joined = {frozenset((d.a, d.b)) for d in fl.doors}
+    # Every room with room for a door in a corridor wall opens onto it, unless carved out of a host
+    # (it opens into the host) or opening off a neighbour (a dining room off the kitchen).
+    off = []
+    for i, r in enumerate(fl.rooms):
+        if i == ci:
+            continue
+        if r.host is not None:
+            assert frozenset((i, r.host)) in joined
+        elif door_interval(fl, ci, i, spec) is not None and frozenset((i, ci)) not in joined:
+            off.append(r.type)
+            assert any(i in pair and ci not in pair for pair in joined), r.type
+    assert set(off) <= _OFF_NEIGHBOUR
+    degree = {i: sum(i in pair for pair in joined) for i in range(len(fl.rooms))}
+    assert max(degree, key=degree.get) == ci
 
 
 def test_program_is_built_as_given():

@@ -7,24 +7,33 @@ import trimesh
 from scenes import read_scene, write_scene
 from scenes.errors import SceneFormatError
 from scenes.io import SCHEMA
+from scenes.materials import MATERIALS
 
 
 def test_scene_json_has_the_documented_fields(two_floor, tmp_path):
     write_scene(two_floor, tmp_path)
     doc = json.loads((tmp_path / "scene.json").read_text())
     assert doc["schema"] == SCHEMA
-    for key in ("seed", "spec", "categories", "building", "floors", "rooms", "doors", "objects"):
+    for key in ("seed", "spec", "categories", "building", "floors", "rooms", "doors", "windows", "objects"):
         assert key in doc
     assert doc["building"] == {"id": "B0", "label": "house"}
     assert [f["elevation"] for f in doc["floors"]] == [0.0, 2.9]
     cat = {c["name"]: c for c in doc["categories"]}
     assert {cat[n]["kind"] for n in ("wall", "floor", "ceiling", "door")} == {"structure"}
     assert cat["chair"]["kind"] == "object" and len(cat) == len({c["id"] for c in doc["categories"]})
-    room_keys = {"id", "floor", "label", "labels", "polygon", "multifunctional", "description"}
+    assert cat["window"]["kind"] == "structure" and cat["window"]["id"] == max(c["id"] for c in doc["categories"])
+    room_keys = {"id", "floor", "label", "labels", "polygon", "multifunctional", "description", "floor_material",
+                 "wall_material"}
     assert all(room_keys <= set(r) for r in doc["rooms"])
-    assert all({"id", "rooms", "center", "width"} <= set(d) for d in doc["doors"])
+    assert all(r["floor_material"] in MATERIALS and r["wall_material"] in MATERIALS for r in doc["rooms"])
+    assert all({"id", "rooms", "center", "width", "kind"} <= set(d) for d in doc["doors"])
+    assert {d["kind"] for d in doc["doors"]} <= {"door", "opening", "entrance"}
+    assert [d["rooms"][1] for d in doc["doors"] if d["kind"] == "entrance"] == ["outside"]
+    assert doc["windows"] and all(set(w) == {"id", "room", "floor", "center", "width", "height", "sill", "axis"}
+                                  for w in doc["windows"])
+    assert len(doc["plan"]["outlines"]) == len(doc["floors"])
     obj_keys = {"id", "instance_id", "category", "room", "T_world_object", "extents", "aabb", "support", "relation",
-                "color", "affordances", "operable", "state"}
+                "color", "affordances", "operable", "state", "material"}
     for o in doc["objects"]:
         assert obj_keys <= set(o)
         assert np.asarray(o["T_world_object"]).shape == (4, 4)
@@ -38,10 +47,12 @@ def test_round_trip(two_floor, tmp_path):
     back = read_scene(tmp_path)
     assert back.rooms == two_floor.rooms
     assert back.doors == two_floor.doors
+    assert back.windows == two_floor.windows and back.plan == two_floor.plan
     assert [o.id for o in back.objects] == [o.id for o in two_floor.objects]
     for a, b in zip(back.objects, two_floor.objects):
         assert np.allclose(a.T_world_object, b.T_world_object, atol=1e-6)
-        assert (a.category, a.support, a.relation, a.color) == (b.category, b.support, b.relation, b.color)
+        assert (a.category, a.support, a.relation, a.color, a.material) == \
+            (b.category, b.support, b.relation, b.color, b.material)
     assert set(back.object_meshes) == {o.id for o in two_floor.objects}
     o = two_floor.objects[0]
     assert np.allclose(back.object_meshes[o.id].vertices, two_floor.object_meshes[o.id].vertices, atol=1e-5)
@@ -55,8 +66,12 @@ def test_glb_has_one_node_per_object_and_merged_structure(two_floor, tmp_path):
     assert {o.id for o in two_floor.objects} <= nodes
     structure = sorted(nodes - {o.id for o in two_floor.objects})
     assert structure == sorted(two_floor.structure_meshes)
-    assert {"F0/wall", "F0/floor", "F0/ceiling", "F0/door", "F0/stairs", "F1/wall", "F1/stairs"} <= set(structure)
-    assert len(structure) <= 5 * len(two_floor.floors)  # merged: a few meshes per floor
+    assert {"F0/wall", "F0/ceiling", "F0/door", "F0/window", "F0/stairs", "F1/wall", "F1/stairs"} <= set(structure)
+    # Floors are merged per material, named in the key: "F0/floor/oak_parquet".
+    floors = [k for k in structure if two_floor.structure_category(k) == "floor"]
+    assert {k.split("/")[2] for k in floors} == {r.floor_material for r in two_floor.rooms}
+    rooms_per_floor = max(sum(r.floor == f.id for r in two_floor.rooms) for f in two_floor.floors)
+    assert len(structure) <= (5 + rooms_per_floor) * len(two_floor.floors)  # merged: a few meshes per floor
     T, geom = glb.graph["O1"]
     assert np.allclose(T, two_floor.objects[0].T_world_object, atol=1e-6)
 

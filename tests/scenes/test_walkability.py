@@ -1,14 +1,15 @@
 """An independent walkability check on each floor's occupancy grid, built from scene.json records.
 
 Obstacles: wall boxes, stair flights and stairwells, and every floor-standing object's oriented
-footprint, all grown by the radius of a small robot. Every door must be reachable from every other
-door of its floor (and so every room from every room, the staircases joining the floors).
+footprint, all grown by the radius of a small robot. Every door and open-plan opening must be
+reachable from every other of its floor (and so every room from every room, the staircases joining
+the floors); the entrance from its inside.
 """
 
 import numpy as np
 import shapely
 from scipy import ndimage
-from shapely.geometry import Polygon, box
+from shapely.geometry import Point, Polygon, box
 
 RADIUS = 0.15  # a small robot; placement keeps room for 0.2 m, the grid's own error is 0.05 m
 CELL = 0.05
@@ -51,7 +52,12 @@ def unreachable_doors(scene):
         labels, _ = ndimage.label(free)
         comps = {}
         for door in (d for d in scene.doors if d.floor == floor.id):
-            for px, py in door_points(door):
+            points = door_points(door)
+            if door.kind == "entrance":  # only its inside: the closed front door leads out of the grid
+                inside = Polygon(scene.room(door.rooms[0]).polygon).buffer(0.1)
+                points = [p for p in points if inside.contains(Point(p))]
+                assert len(points) == 1, (scene.seed, door.id)
+            for px, py in points:
                 i, j = int(py / CELL), int(px / CELL)
                 comps.setdefault(labels[i, j], []).append(door.id)
         if len(comps) > 1 or 0 in comps:
