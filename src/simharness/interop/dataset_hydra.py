@@ -13,15 +13,17 @@ This is what ``hydra_python``'s `DatasetLogger` writes and its `FileDataLoader` 
 through `Trajectory.from_csv` (skips the header, an integer nanosecond timestamp, then x, y, z and
 the quaternion w, x, y, z of world_T_body), the images with ``imageio.v3.imread``. The loader's
 camera has identity extrinsics, so body = camera, and Hydra projects with OpenCV axes: our
-``T_world_camera`` as it is. (At the commit we read, the loader looks for the image files in the
-folder itself while the logger writes them into color/, depth/ and labels/; we follow the logger,
-as the layout Hydra documents.)
+``T_world_camera`` as it is. The loader (`FileDataLoader`, and ``hydra run scene DIR``'s
+`FileDataInterface`) opens ``rgb_0000000.png``, ``depth_0000000.tiff`` and ``labels_0000000.png`` in
+the folder itself while the logger writes them into color/, depth/ and labels/: each image is
+written into its subfolder and hard-linked beside camera_info.yaml, so both read it (no copy).
 """
 
 from __future__ import annotations
 
 import io
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -59,15 +61,15 @@ class HydraFormat:
         k = dataset.intrinsics
         rows = ["timestamp_ns,tx,ty,tz,qw,qx,qy,qz"]
         for i in range(len(dataset)):
-            write(out, f"color/rgb_{i:07d}.png", png_bytes(dataset.rgb(i)))
-            write(out, f"depth/depth_{i:07d}.tiff", tiff_bytes(dataset.depth(i)))
+            _write_linked(out, "color", f"rgb_{i:07d}.png", png_bytes(dataset.rgb(i)))
+            _write_linked(out, "depth", f"depth_{i:07d}.tiff", tiff_bytes(dataset.depth(i)))
             labels = dataset.label(i, "semantic")
             if labels is None:
                 labels = np.zeros((k.height, k.width), np.uint16)
             if labels.max() > 255:
                 raise UsageError(f"frame {i}: semantic label {int(labels.max())} does not fit Hydra's 8-bit "
                                  "label images (labels 0-255)")
-            write(out, f"labels/labels_{i:07d}.png", _gray8(labels.astype(np.uint8)))
+            _write_linked(out, "labels", f"labels_{i:07d}.png", _gray8(labels.astype(np.uint8)))
             T = dataset.poses[i]
             qx, qy, qz, qw = matrix_to_quaternion(T[:3, :3])
             x, y, z = T[:3, 3]
@@ -82,6 +84,11 @@ class HydraFormat:
         lines += [f"  - {{label: {i}, name: {name!r}}}" for i, name in sorted(names.items())]
         write(out, "labelspace.yaml", text(lines if names else lines[:1] + ["label_names: []"]))
         return ExportSummary(self.name, out, len(dataset), ("camera_info.yaml", "poses.csv", "labelspace.yaml"))
+
+
+def _write_linked(out: Path, folder: str, name: str, data: bytes) -> None:
+    write(out, f"{folder}/{name}", data)
+    os.link(out / folder / name, out / name)
 
 
 def _gray8(image: np.ndarray) -> bytes:

@@ -88,8 +88,9 @@ def read_scannet_conceptgraphs(folder):
 
 
 def read_hydra(path):
-    """hydra_python: Trajectory.from_csv (header skipped, int ns, x y z, qw qx qy qz), camera_info.yaml,
-    imageio.v3 images; world_T_body from the (w, x, y, z) quaternion rolled to scipy's (x, y, z, w)."""
+    """hydra_python's FileDataLoader: Trajectory.from_csv (header skipped, int ns, x y z, qw qx qy qz),
+    camera_info.yaml, imageio.v3 images named by index in the folder itself; world_T_body from the
+    (w, x, y, z) quaternion rolled to scipy's (x, y, z, w)."""
     with open(os.path.join(path, "camera_info.yaml")) as f:
         info = yaml.safe_load(f.read())
     times, poses = [], []
@@ -104,9 +105,13 @@ def read_hydra(path):
         T = np.eye(4)
         T[:3, 3] = p[:3]
         T[:3, :3] = Rotation.from_quat(np.roll(np.array(p[3:]), -1)).as_matrix()
-        out.append((t, T, iio.imread(os.path.join(path, "color", f"rgb_{index:07d}.png")),
-                    iio.imread(os.path.join(path, "depth", f"depth_{index:07d}.tiff")),
-                    iio.imread(os.path.join(path, "labels", f"labels_{index:07d}.png"))))
+        out.append((t, T, iio.imread(os.path.join(path, f"rgb_{index:07d}.png")),
+                    iio.imread(os.path.join(path, f"depth_{index:07d}.tiff")),
+                    iio.imread(os.path.join(path, f"labels_{index:07d}.png"))))
+        for folder, name in (("color", "rgb"), ("depth", "depth"), ("labels", "labels")):
+            ext = "tiff" if name == "depth" else "png"  # the logger's subfolders hold the same files
+            assert os.path.samefile(os.path.join(path, folder, f"{name}_{index:07d}.{ext}"),
+                                    os.path.join(path, f"{name}_{index:07d}.{ext}"))
     K = np.array([[info["fx"], 0, info["cx"]], [0, info["fy"], info["cy"]], [0, 0, 1]])
     return out, K
 
