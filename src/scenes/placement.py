@@ -412,7 +412,8 @@ class _Room:
         """A couch facing a TV on the opposite wall across a coffee table; armchairs at the table's ends.
 
         Without a TV pose facing the couch, the TV is left out (the stand then stands against a
-        wall elsewhere). Returns the number of armchairs placed.
+        wall elsewhere); where the couch finds no place at all, the others stand on their own.
+        Returns the number of armchairs placed.
         """
         couch = self._first(category("couch"), rng, "wall")
         if couch is None:
@@ -518,10 +519,15 @@ class _Room:
                 return 1 + members()
             return run
 
-        self._best_of((alone(p) for p in poses), 1 + (table is not None) + len(chairs))
-        if base is not None:
-            self.place(category("tv stand"), rng)
-        return counted.get("chairs", 0)
+        if self._best_of((alone(p) for p in poses), 1 + (table is not None) + len(chairs)):
+            if base is not None:
+                self.place(category("tv stand"), rng)
+            return counted.get("chairs", 0)
+        # No couch at all: its companions stand as they would in a room without one.
+        for name, wanted in (("tv stand", stand), ("coffee table", coffee), ("tv", tv)):
+            if wanted:
+                self.place(category(name), rng)
+        return 0
 
     @staticmethod
     def _couch_span(a: WallRun, b: WallRun, couch: Placed, far: Placed) -> tuple[float, float] | None:
@@ -755,7 +761,7 @@ class _Room:
         return True
 
     def _below_sills(self, fp: Polygon, top: float) -> bool:
-        """Whether something of footprint `fp` reaching `top` m above the floor keeps below every window it stands at."""
+        """Whether a footprint `fp` reaching `top` m above the floor stays below every window it stands at."""
         return not any(top > sill - SILL_GAP and fp.intersects(zone) for zone, sill in self.windows)
 
     def _cells(self, geom: Polygon) -> np.ndarray:

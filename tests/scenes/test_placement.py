@@ -88,7 +88,23 @@ def scene_problems(scene) -> list[str]:
     for o in scene.objects:
         by_room.setdefault(o.room, []).append(o)
     return [f"seed {scene.seed} {rid}: {p}" for rid, objs in by_room.items()
-            for p in arrangement_problems(objs, walls[floor_of[rid]])]
+            for p in arrangement_problems(objs, walls[floor_of[rid]])] + window_problems(scene)
+
+
+def window_problems(scene, reach: float = 0.35) -> list[str]:
+    """Furniture in front of a window that rises above its sill, or hangs across it."""
+    elevation = {f.id: f.elevation for f in scene.floors}
+    out = []
+    for w in scene.windows:
+        (cx, cy, _), half = w.center, w.width / 2
+        zone = box(cx - half, cy - reach, cx + half, cy + reach) if w.axis == "x" else \
+            box(cx - reach, cy - half, cx + reach, cy + half)
+        for o in (o for o in scene.objects if o.room == w.room and o.support in ("floor", "wall")):
+            bottom, top = o.aabb[0][2] - elevation[w.floor], o.aabb[1][2] - elevation[w.floor]
+            over = top > w.sill if o.support == "floor" else bottom < w.sill + w.height and top > w.sill
+            if over and footprint(o).intersects(zone):
+                out.append(f"seed {scene.seed} {w.room}: {o.category} {o.id} blocks window {w.id}")
+    return out
 
 
 # -- a hand-made L-shaped room ------------------------------------------------------------------
@@ -283,3 +299,23 @@ def _in_group(scene, category: str) -> str | None:
                                            footprint(o).distance(footprint(t)) < GROUP_REACH for t in objs):
                 return o.id
     return None
+
+
+def test_the_window_check_fails_on_a_wardrobe_in_front_of_a_window(apartments):
+    import dataclasses
+
+    scene = next(s for s in apartments if s.windows)
+    w = scene.windows[0]
+    room = Polygon(scene.room(w.room).polygon)
+    normal = np.array([0.0, 1.0]) if w.axis == "x" else np.array([1.0, 0.0])
+    p = next(np.array(w.center[:2]) + sgn * 0.35 * normal for sgn in (1.0, -1.0)
+             if room.contains(Point(*(np.array(w.center[:2]) + sgn * 0.35 * normal))))
+    z0 = next(f.elevation for f in scene.floors if f.id == w.floor)
+    T = np.eye(4)
+    T[:3, 3] = [*p, z0 + 1.0]
+    wardrobe = dataclasses.replace(scene.objects[0], id="O9999", room=w.room, category="wardrobe", support="floor",
+                                   extents=np.array([0.6, 0.4, 2.0]), T_world_object=T,
+                                   aabb=np.array([[*(p - 0.3), z0], [*(p + 0.3), z0 + 2.0]]))
+    broken = dataclasses.replace(scene, objects=scene.objects + (wardrobe,))
+    assert window_problems(scene) == []
+    assert window_problems(broken) == [f"seed {scene.seed} {w.room}: wardrobe O9999 blocks window {w.id}"]
