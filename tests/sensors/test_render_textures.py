@@ -141,9 +141,13 @@ def test_a_textured_floor_shows_its_pattern(kind, tex, render_with):
     region = (slice(QVGA.height // 2, None), slice(None))
     assert np.all(flat.semantic[region] == 2)
     luma = [o.rgb[region].astype(np.float64) @ [0.299, 0.587, 0.114] for o in (flat, textured)]
+    # Fine detail too (grain, grout, fibres), not just one shade per lighting cell: the mean step
+    # between neighbouring pixels.
+    detail = np.abs(np.diff(luma[1], axis=1)).mean()
     print(f"{kind} {tex.pattern}: luma std flat {luma[0].std():.2f}, textured {luma[1].std():.2f}, "
-          f"means {luma[0].mean():.1f} / {luma[1].mean():.1f}")
+          f"means {luma[0].mean():.1f} / {luma[1].mean():.1f}, neighbour step {detail:.2f}")
     assert len(np.unique(flat.rgb[region].reshape(-1, 3), axis=0)) == 1 and luma[1].std() > 4.0
+    assert detail > 0.6
     assert abs(luma[1].mean() - luma[0].mean()) < 6.0  # the pattern keeps the mean colour
     assert np.array_equal(flat.depth, textured.depth) and np.array_equal(flat.semantic, textured.semantic)
 
