@@ -547,7 +547,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     g = sub.add_parser("generate", help="generate a furnished apartment: scene.json, scene.glb and map.png",
                        description="Generate a furnished apartment with exact ground truth, or (with --stats) "
-                                   "print statistics over many seeds.")
+                                   "print statistics over many seeds and how they compare with real homes.")
     g.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     g.add_argument("--out", metavar="DIR", help="output folder (default out/seed-N)")
     g.add_argument("--no-map", action="store_true", help="skip the top-down PNG map")
