@@ -15,6 +15,7 @@ import textwrap
 import numpy as np
 import pytest
 import trimesh
+from shapely.geometry import Point, Polygon
 
 from scenes.errors import UnknownNameError
 from scenes.model import Window
@@ -267,6 +268,9 @@ def test_lights_differ_between_rooms_and_repeat_for_a_scene(two_floor):
     for lamp in lamps[:len(two_floor.rooms)]:
         assert lamp.color[0] >= lamp.color[2]  # warm to neutral, never cool
         assert 0.75 * 0.6 <= lamp.intensity <= 1.3 * 2.0
+    rooms = {r.id: r for r in two_floor.rooms}
+    for w, light in zip(two_floor.windows, lamps[len(two_floor.rooms):]):
+        assert Polygon(rooms[w.room].polygon).contains(Point(light.position[:2])), (w, light)
     other = room_lights(dataclasses.replace(two_floor, seed=two_floor.seed + 1))
     assert [lamp.color for lamp in other] != [lamp.color for lamp in lamps]
 
@@ -287,4 +291,4 @@ def test_a_window_lets_cool_daylight_into_its_room(two_floor):
     for light in daylight:
         assert light.color[2] > light.color[0]
     assert daylight[0].intensity > daylight[1].intensity  # the larger opening lets in more
-    assert lights[:len(scene.rooms)] == room_lights(two_floor)
+    assert lights[:len(scene.rooms)] == room_lights(two_floor)[:len(scene.rooms)]
