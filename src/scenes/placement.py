@@ -44,6 +44,7 @@ GAP = 0.001  # objects float this far above their support, so exact collision ch
 WALL_GAP = 0.01  # furniture stands this far off the wall face
 CLEAR = 0.02  # minimum gap between footprints of furniture
 TRIES = 40  # random poses tried per single item
+SCAN_STEP = 0.15  # step of the exhaustive scan along the walls after random tries fail (m)
 GROUP_TRIES = 16  # poses tried per furniture group
 LINE_TOL = 0.3  # a door or window record at most this far from a polygon edge (wall centre line vs face) is in it
 DOOR_MARGIN = 0.1  # wall kept free beside a door opening (frame, and a leaf folded flat against the wall)
@@ -62,6 +63,8 @@ _SINGLE = frozenset({"bed", "couch", "dining table", "coffee table", "desk", "tv
                      "refrigerator", "oven", "washing machine", "treadmill", "car"})
 # Wall furniture that lines up side by side (a kitchen run, a utility wall).
 _LINE_UP = frozenset({"counter", "oven", "refrigerator", "sink", "washing machine", "cabinet"})
+# Wall furniture a room is not itself without: where random tries fail, every wall position is tried.
+_ESSENTIAL = frozenset({"refrigerator", "oven", "counter", "sink", "toilet", "bathtub", "wardrobe", "washing machine"})
 # Wall furniture that prefers a corner.
 _CORNER = frozenset({"bathtub", "wardrobe", "refrigerator", "bookshelf", "shelf"})
 
@@ -407,10 +410,13 @@ class _Room:
             sides = [(1.0, -1.0) if rng.random() < 0.5 else (-1.0, 1.0) for _ in poses]
             if self._best_of((attempt(p, s) for p, s in zip(poses, sides)), 1 + len(stands)):
                 return
+            if self._best_of((attempt(p, (1.0, -1.0)) for p in self._scan(bed, rng)), 1):
+                return
 
     def _lounge(self, tv: bool, stand: bool, coffee: bool, n_chairs: int, rng: np.random.Generator) -> int:
         """A couch facing a TV on the opposite wall across a coffee table; armchairs at the table's ends.
 
+        A TV on its stand is tried first, then on the wall (its stand then stands elsewhere).
         Without a TV pose facing the couch, the TV is left out (the stand then stands against a
         wall elsewhere); where the couch finds no place at all, the others stand on their own.
         Returns the number of armchairs placed.
@@ -418,7 +424,8 @@ class _Room:
         couch = self._first(category("couch"), rng, "wall")
         if couch is None:
             return 0
-        screen = self._first(category("tv"), rng, "on" if stand else "wall_mounted") if tv else None
+        on_stand = self._first(category("tv"), rng, "on") if tv and stand else None
+        on_wall = self._first(category("tv"), rng, "wall_mounted") if tv else None
         base = self._first(category("tv stand"), rng) if stand else None
         table = self._first(category("coffee table"), rng) if coffee else None
         chairs = [self._first(category("chair"), rng) for _ in range(n_chairs)]
@@ -447,7 +454,10 @@ class _Room:
             counted["chairs"] = placed_chairs
             return got + placed_chairs
 
-        def facing(a: WallRun, b: WallRun, u: float, v: float) -> Callable[[], int]:
+        def facing(a: WallRun, b: WallRun, u: float, v: float, screen: Placed | None,
+                   base: Placed | None) -> Callable[[], int]:
+            far = base if base is not None else screen
+
             def run() -> int:
                 counted["chairs"] = 0
                 w_far, d_far = far.extents[0], far.extents[1]
@@ -493,9 +503,12 @@ class _Room:
 
             return run
 
-        full = 1 + (screen is not None) + (base is not None) + (table is not None) + len(chairs)
-        if screen is not None or base is not None:
-            far = base if base is not None else screen
+        configs = [(on_stand, base), (on_wall, None)] if on_stand is not None else [(on_wall, base)]
+        for screen, stood in configs:
+            far = stood if stood is not None else screen
+            if far is None:
+                continue
+            full = 1 + (screen is not None) + (stood is not None) + (table is not None) + len(chairs)
             pairs = [(a, b) for a in self.runs for b in self.runs
                      if float(a.n @ b.n) < -0.99 and self._couch_span(a, b, couch, far) is not None]
             if pairs:
@@ -506,7 +519,10 @@ class _Room:
                 picks = np.concatenate([rng.choice(len(pairs), size=GROUP_TRIES, p=weights / weights.sum()),
                                         rng.integers(len(pairs), size=GROUP_TRIES // 2)])
                 uv = rng.random((len(picks), 2))
-                if self._best_of((facing(*pairs[k], float(u), float(v)) for k, (u, v) in zip(picks, uv)), full):
+                if self._best_of((facing(*pairs[k], float(u), float(v), screen, stood)
+                                  for k, (u, v) in zip(picks, uv)), full):
+                    if base is not None and stood is None:
+                        self.place(category("tv stand"), rng)
                     return counted.get("chairs", 0)
         # No TV faces the couch: a couch alone against a wall; its stand goes elsewhere, its TV nowhere.
         poses = [p for p in (self._wall_pose(couch, rng) for _ in range(GROUP_TRIES)) if p]
@@ -519,7 +535,8 @@ class _Room:
                 return 1 + members()
             return run
 
-        if self._best_of((alone(p) for p in poses), 1 + (table is not None) + len(chairs)):
+        if self._best_of((alone(p) for p in poses), 1 + (table is not None) + len(chairs)) or \
+                self._best_of((alone(p) for p in self._scan(couch, rng)), 1):
             if base is not None:
                 self.place(category("tv stand"), rng)
             return counted.get("chairs", 0)
@@ -560,7 +577,8 @@ class _Room:
                 return 1 + self._try_floor(chair, x, y, desk.yaw + math.pi)
             return run
 
-        got = self._best_of((attempt(p) for p in poses), 1 + (chair is not None))
+        got = self._best_of((attempt(p) for p in poses), 1 + (chair is not None)) or \
+            self._best_of((attempt(p) for p in self._scan(desk, rng)), 1)
         return max(got - 1, 0)
 
     def _dining_group(self, n_chairs: int, rng: np.random.Generator) -> int:
@@ -683,7 +701,19 @@ class _Room:
             pose = snug[k] if k < len(snug) else self._wall_pose(item, rng, corner and k - len(snug) < 4)
             if pose is not None and self._try_floor(item, *pose):
                 return True
+        if item.category in _ESSENTIAL:
+            return any(self._try_floor(item, *pose) for pose in self._scan(item, rng))
         return False
+
+    def _scan(self, item: Placed, rng: np.random.Generator) -> Iterator[Pose]:
+        """Every `SCAN_STEP` along every wall run the item fits (runs in random order): where random tries missed."""
+        for k in rng.permutation(len(self.runs)):
+            run = self.runs[k]
+            room = run.length - item.extents[0] - 2 * WALL_GAP
+            if room < 0:
+                continue
+            for s in np.append(np.arange(0.0, room, SCAN_STEP), room):
+                yield run.pose(WALL_GAP + item.extents[0] / 2 + float(s), item.extents[1])
 
     def _lined_up(self, item: Placed) -> list[Pose]:
         """Poses flush beside wall furniture of a kitchen or utility run, backs to the same wall."""
