@@ -236,3 +236,13 @@ def test_unknown_format_and_busy_folder_are_refused(tiny_run, tmp_path, capsys):
                  str(tmp_path / "ok")]) == 0
     assert (tmp_path / "ok" / "groundtruth.txt").read_text().count("\n") == 3 + len(DatasetReader(
         tiny_run / "dataset"))
+
+
+def test_exports_are_byte_stable(tiny_run, exports, tmp_path):
+    """The same dataset exported twice gives the same bytes, file for file, in every layout."""
+    for name, (first, _) in exports.items():
+        again = tmp_path / name
+        export_dataset(tiny_run / "dataset", name, again)
+        files = sorted(p.relative_to(first) for p in first.rglob("*") if p.is_file())
+        assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
+        assert all((first / f).read_bytes() == (again / f).read_bytes() for f in files), name
