@@ -126,9 +126,11 @@ def test_render_command(tmp_path, capsys):
     meta = json.loads((out / "render.json").read_text())
     ds = DatasetReader(out)
     assert meta["frames"] == len(ds) > 10 and meta["renderer"] == "egl"
-    assert json.loads((out / "scene.json").read_text())["seed"] == 2
+    scene = json.loads((out / "scene.json").read_text())
+    assert scene["seed"] == 2
     labels = json.loads((out / "categories.json").read_text())["categories"]
-    assert labels[0] == {"id": 1, "name": "wall", "kind": "structure"} and len(labels) == 62
+    # The label map is the scene's categories (however many the catalog has today).
+    assert labels[0] == {"id": 1, "name": "wall", "kind": "structure"} and labels == scene["categories"]
     f = ds.frame(0)
     assert f.rgb.shape == (72, 96, 3) and f.depth.dtype == np.float32 and f.instance.dtype == np.uint16
     assert main(["render", "--out", str(tmp_path / "x")]) == 2
