@@ -6,7 +6,8 @@ as unmapped and left out. Node ids keep their index: ``p12`` -> ``P12``, ``O3`` 
 
 - Labels: a node's ``name``, or where that is empty, its ``semantic_label`` looked up in the
   graph's labelspace of its layer (metadata ``labelspaces``, keyed by layer name or ``_l<layer>p0``
-  as Hydra keys them); then through the label map (their label -> our category), when given.
+  as Hydra keys them), else the label id as text; then through the label map (their label -> our
+  category), when given. An object with neither is "unknown".
 - Objects: position; ``bbox.aabb`` from the bounding box (its centre and dimensions).
 - Places: position, ``clearance`` = ``distance``, ``room`` = the room that is its parent.
 - Rooms: position, label (None when empty); ``polygon``, ``votes``, ``description``,
@@ -79,7 +80,9 @@ def _labelspaces(meta: dict, layer_ids: dict[str, int]) -> dict[str, dict[int, s
     out: dict[str, dict[int, str]] = {}
     for key, value in (meta.get("labelspaces") or {}).items():
         m = re.fullmatch(r"_l(\d+)p\d+", str(key))
-        name = next((n for n, i in layer_ids.items() if m and int(m.group(1)) == i), str(key))
+        # Mapped names first: some spark_dsg releases give AGENTS the id of OBJECTS.
+        names = sorted(layer_ids, key=lambda n: n not in LAYER_MAP)
+        name = next((n for n in names if m and int(m.group(1)) == layer_ids[n]), str(key))
         pairs = value.items() if isinstance(value, dict) else value
         try:
             out[name] = {int(k): str(v) for k, v in pairs}
@@ -123,7 +126,10 @@ def read_spark(path: str | os.PathLike, label_map: dict[str, str] | None = None)
             attrs: dict = {}
             label = str(a.name) if getattr(a, "name", "") else None
             if label is None and getattr(a, "semantic_label", a.NO_SEMANTIC_LABEL) != a.NO_SEMANTIC_LABEL:
-                label = spaces.get(name, {}).get(int(a.semantic_label))
+                # Without a labelspace entry the label id itself, which the label map may name.
+                label = spaces.get(name, {}).get(int(a.semantic_label), str(int(a.semantic_label)))
+            if label is None and layer == Layer.OBJECTS:
+                label = "unknown"  # an object with neither name nor label: scored as no class of ours
             if label is not None and label in label_map:
                 report.relabelled += label_map[label] != label
                 label = label_map[label]

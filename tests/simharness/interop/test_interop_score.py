@@ -98,3 +98,54 @@ def test_bad_prediction_files_are_named(scene, tmp_path):
         sniff(bad)
     with pytest.raises(UsageError, match="unknown prediction format 'sprak'. Did you mean 'spark'"):
         score_prediction(scene, bad, "sprak")
+
+
+def _hydra_like_dsg(scene, path):
+    """A DSG as Hydra builds one: unnamed nodes with semantic labels into labelspaces keyed
+    `_l<layer>p0`, objects hanging from places, places from rooms, no floors, no polygons."""
+    import numpy as np
+    import shapely
+    import spark_dsg as sd
+
+    object_names = sorted({f"their {o.category}" for o in scene.objects})
+    room_names = sorted({r.label for r in scene.rooms})
+    dsg = sd.DynamicSceneGraph()
+    for j, room in enumerate(scene.rooms):
+        c = shapely.Polygon(room.polygon).representative_point()
+        z = scene.floors[0].elevation + 1.0
+        r = sd.RoomNodeAttributes()
+        r.position = np.array([c.x, c.y, z])
+        r.semantic_label = room_names.index(room.label)
+        dsg.add_node("ROOMS", sd.NodeSymbol("R", j), r)
+        p = sd.PlaceNodeAttributes()
+        p.position = np.array([c.x, c.y, z])
+        p.distance = 0.8
+        dsg.add_node("PLACES", sd.NodeSymbol("p", j), p)
+        dsg.insert_edge(sd.NodeSymbol("R", j), sd.NodeSymbol("p", j))
+    room_index = {r.id: j for j, r in enumerate(scene.rooms)}
+    for i, o in enumerate(scene.objects):
+        lo, hi = np.asarray(o.aabb, float)
+        a = sd.ObjectNodeAttributes()
+        a.position = np.asarray(o.T_world_object, float)[:3, 3]
+        a.semantic_label = object_names.index(f"their {o.category}")
+        a.bounding_box = sd.BoundingBox(hi - lo, (lo + hi) / 2)
+        dsg.add_node("OBJECTS", sd.NodeSymbol("O", i), a)
+        dsg.insert_edge(sd.NodeSymbol("p", room_index[o.room]), sd.NodeSymbol("O", i))
+    dsg.metadata.add({"labelspaces": {"_l2p0": list(enumerate(object_names)), "_l4p0": list(enumerate(room_names))}})
+    dsg.save(str(path), include_mesh=False)
+    return object_names
+
+
+def test_a_hydra_graph_is_scored_through_its_labelspaces(scene, tmp_path):
+    names = _hydra_like_dsg(scene, tmp_path / "hydra.json")
+    label_map = {n: n.removeprefix("their ") for n in names}
+    m = score_prediction(scene, tmp_path / "hydra.json", None, None, label_map=label_map)
+    assert m["prediction"]["format"] == "spark" and m["prediction"]["relabelled"] == len(scene.objects)
+    assert m["objects"]["matched"] == len(scene.objects) and m["objects"]["precision"] == 1.0
+    r = m["rooms"]
+    assert r["predicted"] == len(scene.rooms) and r["label_accuracy"] == 1.0
+    assert r["precision"] == 1.0 and 0 < r["recall"] < 1  # discs of 0.8 m inside each room
+    assert r["object_parent_accuracy"] == 1.0  # object -> place -> room
+    assert "floors" in m["not_scored"] and m["floors"] is None
+    bare = score_prediction(scene, tmp_path / "hydra.json", "spark")
+    assert bare["objects"]["matched"] == 0  # "their chair" is no class of ours without the map
