@@ -15,13 +15,14 @@ coordinate here is Habitat's: ``(x, y, z)_habitat = (x, z, -y)_ours``; heights a
 Floors and regions are numbered by their order in scene.json, objects by their instance id.
 ``obb_rotation`` is the quaternion (x, y, z, w) of ``obb_local_to_world``. ``bev_region_points``
 lie on a grid of `BEV_STEP` (each rectangle of the room's polygon sampled at cell centres, the
-spacing fitted to the rectangle), at the floor's height, so their count times ``BEV_STEP ** 2``
-is the room's area to within half a cell along each side.
+spacing fitted to the rectangle so that their count times ``BEV_STEP ** 2`` is closest to its
+area), at the floor's height.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -50,7 +51,12 @@ def bev_points(polygon, height: float, what: str) -> np.ndarray:
     """(N, 3) Habitat points on the `BEV_STEP` grid of a rectilinear polygon, at `height` (our z)."""
     chunks = []
     for x0, y0, x1, y1 in rectangles(polygon, what):
-        nx, ny = max(1, round((x1 - x0) / BEV_STEP)), max(1, round((y1 - y0) / BEV_STEP))
+        w, h = x1 - x0, y1 - y0
+        # The grid counts closest to the area (spacing within a cell of BEV_STEP): count * BEV_STEP**2
+        # then measures the room, as HOV-SG's voxel counts of these points do.
+        nx, ny = min(((a, b) for a in {max(1, math.floor(w / BEV_STEP)), math.ceil(w / BEV_STEP)}
+                      for b in {max(1, math.floor(h / BEV_STEP)), math.ceil(h / BEV_STEP)}),
+                     key=lambda ab: (abs(ab[0] * ab[1] * BEV_STEP ** 2 - w * h), ab))
         xs = x0 + (np.arange(nx) + 0.5) * (x1 - x0) / nx
         ys = y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny
         X, Y = np.meshgrid(xs, ys, indexing="ij")
