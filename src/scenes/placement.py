@@ -341,7 +341,8 @@ class _Room:
             dining = 0
         rest = [c for c in wanted if c in todo]
         order = sorted(range(len(rest)), key=lambda i: (_rank(category(rest[i])), -_area(category(rest[i])), i))
-        walls = [rest[i] for i in order if _rank(category(rest[i])) == 0]
+        # A bathroom's toilet and sink before its bathtub, which would otherwise take the best wall.
+        walls = sorted((rest[i] for i in order if _rank(category(rest[i])) == 0), key=lambda c: c == "bathtub")
         for name in walls:
             self.place(category(name), rng)
         if dining:
