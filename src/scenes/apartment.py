@@ -46,7 +46,7 @@ def generate(spec: ApartmentSpec, *, check: bool = True) -> Scene:
     finishes = [[(floor_material(r.type, finish_rng), wall_material(r.type, finish_rng)) for r in fl.rooms]
                 for fl in plan.floors]
     structure = build_structure(spec, plan, room_ids, np.random.default_rng([spec.seed, _STRUCTURE]),
-                                [[f for f, _ in fl] for fl in finishes])
+                                finishes)
 
     floors, rooms, objects, meshes = [], [], [], {}
     for fl in plan.floors:

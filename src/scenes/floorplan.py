@@ -386,6 +386,15 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
             lengths[1] = _ceil_mm(need[1])
     else:
         lengths = [float(width)] * nb
+    if nb == 2:
+        # A floor whose rooms fill the bands unevenly (one huge room where another floor needed the
+        # length) is split again in proportion to the bands' areas, where its rooms still fit.
+        cap = lengths[1] * depths[1] / (lengths[0] * depths[0] + lengths[1] * depths[1])
+        for fi, (f, fs) in enumerate(zip(program, slots)):
+            alt = _bands(f, fs, True, cap, stair_east, rng)
+            spare = [_spare(f, fb, lengths, depths, stair_w, spec, door_need, cw) for fb in (bands[fi], alt)]
+            if spare[1] is not None and (spare[0] is None or spare[1] < spare[0] - 1e-9):
+                bands[fi] = alt
     offsets = [0.0] * nb
     if nb == 2 and lengths[1] < width:
         spare = width - lengths[1]
@@ -428,6 +437,24 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
         _finish(floor, spec, door_need, rng)
         out.floors.append(floor)
     return out
+
+
+def _spare(f, fb: list[list[_Slot]], lengths: list[float], depths: list[float], stair_w: float,
+           spec: ApartmentSpec, door_need: float, cw: float) -> float | None:
+    """The largest share of a band's length its rooms leave to grow into; None if they do not fit."""
+    t = spec.wall_thickness
+    worst = 0.0
+    for b, band in enumerate(fb):
+        free = [s for s in band if s.kind != "stair"]
+        if not free:
+            return None
+        fixed = stair_w if len(free) < len(band) else 0.0
+        mins = [_slot_min_width(f, s, depths[b], spec, door_need, cw) for s in free]
+        want = [max(_slot_target(f, s, depths[b], t, cw), m) for s, m in zip(free, mins)]
+        if fixed + sum(mins) > lengths[b] + 1e-9:
+            return None
+        worst = max(worst, (lengths[b] - fixed - sum(want)) / lengths[b])
+    return worst
 
 
 def _ceil_mm(v: float) -> float:

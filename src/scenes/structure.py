@@ -1,9 +1,11 @@
 """Walls, floors, ceilings, doors, windows and stairs of a floorplan: their records, meshes and keep-outs.
 
 Meshes are merged per floor, category and material (on a software rasteriser every mesh is a draw
-call) and keyed ``"F0/wall"``, ``"F0/floor/oak_parquet"``, ``"F0/ceiling"``, ``"F0/door"``,
-``"F0/window"``, ``"F0/stairs"``: the category is always the key's second part. Floors carry their
-room's material name in the key, and its mean colour in the vertex colours.
+call) and keyed ``"F0/wall/sage_paint"``, ``"F0/floor/oak_parquet"``, ``"F0/ceiling"``,
+``"F0/door"``, ``"F0/window"``, ``"F0/stairs"``: the category is always the key's second part.
+Floors and walls carry their room's material name in the key and its mean colour in the vertex
+colours; each face of a wall has the paint of the room on its side (the `walls` records stay
+full-thickness boxes).
 Faces that meet are never coplanar-overlapping (floors and ceilings are thin plates that leave the
 slab between them empty), so depth and label images have no z-fighting.
 
@@ -37,7 +39,7 @@ RAIL_HEIGHT = 0.95
 APPROACH = 0.9  # depth of the free zone in front of a door
 RISER = 0.18  # target step height
 
-_WALL_COLORS = ("white", "cream", "light grey", "beige")
+_FACADES = ("white_paint", "cream_paint", "light_grey_paint")
 
 
 @dataclass
@@ -74,16 +76,17 @@ class _Cut:
 
 
 def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]], rng: np.random.Generator,
-                    floor_materials: list[list[str]] | None = None) -> Structure:
+                    finishes: list[list[tuple[str, str]]] | None = None) -> Structure:
     """Build walls, plates, door and window frames, leaves and stairs for every floor of `plan`.
 
-    `floor_materials` names each room's floor finish (per floor, per room); rooms without one get
-    ``"oak_parquet"``.
+    `finishes` names each room's (floor, wall) materials, per floor and room; without it every
+    floor is oak parquet and every wall white paint. Each wall's two faces take the paint of the
+    room on their side (a wall's mesh is two half-thickness boxes); outer faces get one facade paint.
     """
     t = spec.wall_thickness
     h = spec.floor_height
     out = Structure()
-    wall_rgb = COLORS[str(rng.choice(_WALL_COLORS))]
+    facade = str(rng.choice(_FACADES))
     door_id = window_id = stair_id = 0
     for fl in plan.floors:
         fid = f"F{fl.index}"
@@ -104,6 +107,8 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
             cuts.setdefault((w.axis, round(w.coord, 6)), []).append(
                 _Cut(w.center - w.width / 2 - JAMB, w.center + w.width / 2 + JAMB, w.sill, w.sill + w.height))
         lines = _wall_lines(fl)
+        first = len(out.walls)
+        line_of = []
         for (axis, coord), segments in sorted(lines.items()):
             here = sorted(cuts.get((axis, coord), []), key=lambda c: c.lo)
             placed = 0
@@ -118,6 +123,7 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
                         out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0, z0 + c.bottom, t))
                     if c.top < h:
                         out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0 + c.top, z0 + h, t))
+            line_of += [(axis, coord)] * (len(out.walls) - first - len(line_of))
             if placed != len(here):
                 raise FloorplanError(f"floor {fl.index}: an opening on the wall line {axis} = {coord:.3f} falls "
                                      f"outside its walls {segments}")
@@ -154,7 +160,12 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
                                       round(w.height, 6), round(w.sill, 6), w.axis))
             window_id += 1
             window_parts += _window_frame(w, z0, t)
-        wall_parts = [_box(w.aabb[0], w.aabb[1], wall_rgb) for w in out.walls if w.floor == fid]
+        lined = [(axis, coord, w) for (axis, coord), w in zip(line_of, out.walls[first:])]
+        paints = [f[1] for f in finishes[fl.index]] if finishes is not None else ["white_paint"] * len(fl.rooms)
+        wall_parts: dict[str, list[trimesh.Trimesh]] = {}
+        for axis, coord, w in lined:
+            for name, lo, hi in _wall_faces(fl, w, axis, coord, t, paints, facade):
+                wall_parts.setdefault(name, []).append(_box(lo, hi, material(name).rgb))
 
         stair = fl.stair
         hole_here = stair.hole if stair is not None else None
@@ -162,7 +173,7 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
         hole_above = above.hole if above is not None else None
         floor_parts: dict[str, list[trimesh.Trimesh]] = {}
         for i, cell in fl.cells:
-            name = floor_materials[fl.index][i] if floor_materials is not None else "oak_parquet"
+            name = finishes[fl.index][i][0] if finishes is not None else "oak_parquet"
             rgb = material(name).rgb
             pieces = cell.minus(hole_here) if hole_here is not None else [cell]
             floor_parts.setdefault(name, []).extend(
@@ -188,7 +199,8 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
                 stair_parts += [_box((r.x0, r.y0, z0), (r.x1, r.y1, z0 + RAIL_HEIGHT), COLORS["dark grey"]) for r in rails]
                 keep.append(Rect(stair.hole.x0, stair.hole.y0, stair.hole.x1, stair.hole.y1))
                 keep += rails
-        groups = [("wall", wall_parts)] + [(f"floor/{m}", p) for m, p in sorted(floor_parts.items())] + [
+        groups = [(f"wall/{m}", p) for m, p in sorted(wall_parts.items())] + [
+            (f"floor/{m}", p) for m, p in sorted(floor_parts.items())] + [
             ("ceiling", ceiling_parts), ("door", door_parts), ("window", window_parts), ("stairs", stair_parts)]
         for name, parts in groups:
             if parts:
@@ -225,6 +237,42 @@ def _wall_lines(fl: FloorLayout) -> dict[tuple[str, float], list[tuple[float, fl
         if segs:
             out[key] = segs
     return out
+
+
+def _wall_faces(fl: FloorLayout, w: Wall, axis: str, coord: float, t: float, paints: list[str],
+                facade: str) -> list[tuple[str, tuple[float, ...], tuple[float, ...]]]:
+    """A wall box as half-thickness boxes, one per side, cut where the room on that side changes:
+    (material, lo, hi) each; a side with no room is the facade."""
+    lo, hi = np.asarray(w.aabb[0], float), np.asarray(w.aabb[1], float)
+    along = 0 if axis == "x" else 1
+    across = 1 - along
+    out = []
+    for sign in (-1, 1):
+        # Cell edges on this line whose cell lies on this side: (lo, hi, room).
+        runs = []
+        for i, c in fl.cells:
+            for e_axis, e_coord, e_lo, e_hi, side in _cell_edges(c):
+                if e_axis == axis and abs(e_coord - coord) < 1e-6 and side == sign:
+                    runs.append((e_lo, e_hi, i))
+        cuts = sorted({lo[along], hi[along]} | {v for a, b, _ in runs for v in (a, b) if lo[along] < v < hi[along]})
+        for a, b in zip(cuts, cuts[1:]):
+            mid = (a + b) / 2
+            near = min(runs, key=lambda r: max(r[0] - mid, mid - r[1], 0.0), default=None)
+            name = facade if near is None or max(near[0] - mid, mid - near[1]) > t else paints[near[2]]
+            p, q = lo.copy(), hi.copy()
+            p[along], q[along] = a, b
+            if sign < 0:
+                q[across] = coord
+            else:
+                p[across] = coord
+            out.append((name, tuple(p), tuple(q)))
+    return out
+
+
+def _cell_edges(c: Rect) -> list[tuple[str, float, float, float, int]]:
+    """(axis, coord, lo, hi, side of the cell: +1 above/right of the line, -1 below/left)."""
+    return [("x", c.y0, c.x0, c.x1, 1), ("x", c.y1, c.x0, c.x1, -1),
+            ("y", c.x0, c.y0, c.y1, 1), ("y", c.x1, c.y0, c.y1, -1)]
 
 
 def _minus(iv: tuple[float, float], cut: tuple[float, float]) -> list[tuple[float, float]]:

@@ -41,6 +41,7 @@ PEEK_RANGE = 1.5  # a robot looking into a room from outside stands within this 
 # optical axis that any RGB-D preset's vertical field of view (58 degrees and up) contains.
 _VIEW_OFFSETS_DEG = (-10.0, 0.0, 10.0, 20.0, 25.0)
 _VIEW_AZIMUTHS = 72
+_QUAD_SEGS = 16  # segments per quarter circle of the buffered obstacle outlines
 _SLACK = 1e-9  # relative slack when sizing motion steps, so exact multiples do not add a step
 
 
@@ -123,7 +124,9 @@ def plan_tour(scene: Scene, world: World, robot: RobotConfig = RobotConfig(), *,
     doors = [d for d in scene.doors if d.floor == floor.id]
     keep_off = robot.radius + world.margin
     occupied, origin = world.occupancy(floor_index, resolution, keep_off + GRID_SLACK, robot=robot)
-    blocked = world.footprints(floor_index, robot).buffer(keep_off, quad_segs=16)
+    # Buffered corners are polygons inscribed in their arcs: grown so that they hold the true arcs.
+    blocked = world.footprints(floor_index, robot).buffer(keep_off / math.cos(math.pi / (4 * _QUAD_SEGS)),
+                                                          quad_segs=_QUAD_SEGS)
     shapely.prepare(blocked)
     grid = _Grid(~occupied, origin, resolution, blocked)
     bare, _ = world.occupancy(floor_index, resolution, 0.0, robot=robot)

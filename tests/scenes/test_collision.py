@@ -43,7 +43,7 @@ def test_object_through_a_wall_is_found(scene):
     T[:3, 3] -= T[:3, 1] * o.extents[1] / 2  # pushed back (its front is +y) half its depth: into the wall behind it
     _move(scene, o, T)
     hits = [p for p in collisions(scene) if o.id in (p.a, p.b)]
-    assert any(p.a.endswith("/wall") or p.b.endswith("/wall") for p in hits)
+    assert any("/wall/" in p.a or "/wall/" in p.b for p in hits)
     assert any(p.kind == "outside_room" and p.a == o.id for p in containment(scene))
 
 

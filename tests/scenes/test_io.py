@@ -66,12 +66,15 @@ def test_glb_has_one_node_per_object_and_merged_structure(two_floor, tmp_path):
     assert {o.id for o in two_floor.objects} <= nodes
     structure = sorted(nodes - {o.id for o in two_floor.objects})
     assert structure == sorted(two_floor.structure_meshes)
-    assert {"F0/wall", "F0/ceiling", "F0/door", "F0/window", "F0/stairs", "F1/wall", "F1/stairs"} <= set(structure)
-    # Floors are merged per material, named in the key: "F0/floor/oak_parquet".
-    floors = [k for k in structure if two_floor.structure_category(k) == "floor"]
-    assert {k.split("/")[2] for k in floors} == {r.floor_material for r in two_floor.rooms}
+    assert {"F0/ceiling", "F0/door", "F0/window", "F0/stairs", "F1/stairs"} <= set(structure)
+    # Floors and walls are merged per material, named in the key: "F0/floor/oak_parquet", "F0/wall/sage_paint".
+    for cat, field in (("floor", "floor_material"), ("wall", "wall_material")):
+        keys = [k for k in structure if two_floor.structure_category(k) == cat]
+        used = {k.split("/")[2] for k in keys}
+        assert {getattr(r, field) for r in two_floor.rooms} <= used, cat
+        assert len(used - {getattr(r, field) for r in two_floor.rooms}) <= 1  # the facade paint
     rooms_per_floor = max(sum(r.floor == f.id for r in two_floor.rooms) for f in two_floor.floors)
-    assert len(structure) <= (5 + rooms_per_floor) * len(two_floor.floors)  # merged: a few meshes per floor
+    assert len(structure) <= (6 + 2 * rooms_per_floor) * len(two_floor.floors)  # merged: a few meshes per floor
     T, geom = glb.graph["O1"]
     assert np.allclose(T, two_floor.objects[0].T_world_object, atol=1e-6)
 
