@@ -72,11 +72,12 @@ def scaled_depth(depth: np.ndarray, scale: float) -> np.ndarray:
 
 
 def text(lines: list[str]) -> bytes:
+    """UTF-8 bytes of `lines`, each ended by a newline."""
     return "".join(line + "\n" for line in lines).encode()
 
 
 def matrix_rows(T: np.ndarray) -> list[str]:
-    """The rows of a matrix as text, 9 significant decimals (poses round-trip within 1e-9)."""
+    """The rows of a matrix as text with 9 decimals (poses read back within 1e-9)."""
     return [" ".join(f"{v:.9f}" for v in row) for row in np.asarray(T, np.float64)]
 
 

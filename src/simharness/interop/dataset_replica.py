@@ -23,8 +23,8 @@ import json
 from pathlib import Path
 
 from sensors.dataset import DatasetReader
-from simharness.interop.dataset_common import ExportSummary, jpeg_bytes, scaled_depth, text, write
 from sensors.detector import png_bytes
+from simharness.interop.dataset_common import ExportSummary, jpeg_bytes, scaled_depth, text, write
 
 #: Depth units per metre of Replica's depth PNGs.
 DEPTH_SCALE = 6553.5

@@ -141,8 +141,9 @@ def read_spark(path: str | os.PathLike, label_map: dict[str, str] | None = None)
                          "description": data.get("description", ""), "attributes": data.get("attributes", {}),
                          "operable": bool(data.get("operable", False))}
             elif layer == Layer.ROOMS:
+                kept = {k: data[k] for k in ("polygon", "direct_label", "area", "floor") if data.get(k) is not None}
                 attrs = {"label": label, "votes": data.get("votes", {}), "description": data.get("description", ""),
-                         **{k: data[k] for k in ("polygon", "direct_label", "area", "floor") if data.get(k) is not None}}
+                         **kept}
             elif layer == Layer.PLACES:
                 attrs = {"clearance": float(a.distance)}
                 if data.get("floor") is not None:
