@@ -12,6 +12,7 @@ from shapely.geometry import LinearRing, LineString, Polygon, box
 from scenes import ApartmentSpec, generate
 from scenes.collision import containment
 from scenes.floorplan import DOOR_HEIGHT
+from scenes.model import Wall
 
 T = 0.12  # the default wall thickness
 
@@ -67,23 +68,42 @@ def test_room_proportions_are_not_strips(scenes_1_50):
     assert np.median(bath_aspects) <= 1.8
 
 
+def _walls_in_openings(scene) -> list[tuple[str, tuple]]:
+    """(opening id, wall box) for every wall box that reaches into the gap of an open-plan opening."""
+    out = []
+    floors = {f.id: f for f in scene.floors}
+    for d in (d for d in scene.doors if d.kind == "opening"):
+        f = floors[d.floor]
+        x, y, _ = d.center
+        half = d.width / 2 - 1e-3
+        lo = np.array([x - half, y - T / 2, f.elevation + 1e-3] if d.axis == "x" else
+                      [x - T / 2, y - half, f.elevation + 1e-3])
+        hi = np.array([x + half, y + T / 2, f.elevation + f.height - 1e-3] if d.axis == "x" else
+                      [x + T / 2, y + half, f.elevation + f.height - 1e-3])
+        out += [(d.id, w.aabb) for w in scene.walls if w.floor == d.floor
+                and np.all(np.asarray(w.aabb[0]) < hi) and np.all(lo < np.asarray(w.aabb[1]))]
+    return out
+
+
+def test_the_wall_check_finds_a_wall_left_in_an_opening(two_floor):
+    d = next(d for d in two_floor.doors if d.kind == "opening")
+    f = next(f for f in two_floor.floors if f.id == d.floor)
+    x, y, _ = d.center
+    stub = ((x - 0.1, y - T / 2, f.elevation), (x + 0.1, y + T / 2, f.elevation + 0.5)) if d.axis == "x" else \
+        ((x - T / 2, y - 0.1, f.elevation), (x + T / 2, y + 0.1, f.elevation + 0.5))
+    broken = dataclasses.replace(two_floor, walls=two_floor.walls + (Wall(f.id, stub),))
+    assert _walls_in_openings(two_floor) == []
+    assert _walls_in_openings(broken) == [(d.id, stub)]
+
+
 def test_open_plan_openings_leave_no_wall_between_their_rooms(scenes_1_50):
     wall_free = wide = 0
     dwellings = open_plan = 0
     for scene in scenes_1_50:
         floors = {f.id: f for f in scene.floors}
+        assert _walls_in_openings(scene) == [], scene.seed
         for d in (d for d in scene.doors if d.kind == "opening"):
             f = floors[d.floor]
-            x, y, _ = d.center
-            half = d.width / 2 - 1e-3
-            lo = np.array([x - half, y - T / 2, f.elevation + 1e-3] if d.axis == "x" else
-                          [x - T / 2, y - half, f.elevation + 1e-3])
-            hi = np.array([x + half, y + T / 2, f.elevation + f.height - 1e-3] if d.axis == "x" else
-                          [x + T / 2, y + half, f.elevation + f.height - 1e-3])
-            for w in scene.walls:
-                if w.floor == d.floor:
-                    assert not (np.all(np.asarray(w.aabb[0]) < hi) and np.all(lo < np.asarray(w.aabb[1]))), \
-                        (scene.seed, d.id, w.aabb)
             assert d.height == pytest.approx(f.height)
             a, b = (Polygon(scene.room(i).polygon) for i in d.rooms)
             shared = a.intersection(b)
@@ -138,15 +158,9 @@ def test_windows_sit_in_exterior_walls_split_around_them(scenes_1_50):
             assert any(room.covers(_span(x, y, w.axis, w.width / 2, s * T / 2)) for s in (-1, 1))
             bottom, top = f.elevation + w.sill, f.elevation + w.sill + w.height
             assert w.center[2] == pytest.approx((bottom + top) / 2)
-            along = 0 if w.axis == "x" else 1
-            c = (x, y)[along]
-            line = [wall for wall in scene.walls if wall.floor == w.floor
-                    and wall.aabb[0][1 - along] < (y, x)[along] < wall.aabb[1][1 - along]
-                    and wall.aabb[0][along] <= c - w.width / 2 and c + w.width / 2 <= wall.aabb[1][along]]
-            spans = sorted((round(lo[2], 6), round(hi[2], 6)) for lo, hi in (wall.aabb for wall in line))
             # A sill wall below the opening, a lintel above it, nothing across it.
-            assert spans == [(round(f.elevation, 6), round(bottom, 6)), (round(top, 6), round(f.elevation + f.height, 6))], \
-                (scene.seed, w.id, spans)
+            assert _wall_spans(scene, w) == [(round(f.elevation, 6), round(bottom, 6)),
+                                             (round(top, 6), round(f.elevation + f.height, 6))], (scene.seed, w.id)
         for f in scene.floors:
             ring = _outline(scene, f).buffer(T / 2 + 1e-4)
             for r in (r for r in scene.rooms if r.floor == f.id):
@@ -157,7 +171,25 @@ def test_windows_sit_in_exterior_walls_split_around_them(scenes_1_50):
     assert windowed >= 0.8 * exterior, (windowed, exterior)
 
 
-def test_window_check_fails_on_a_window_in_an_inner_wall(two_floor):
+def _wall_spans(scene, w) -> list[tuple[float, float]]:
+    """(bottom, top) of the wall boxes on a window's wall line that span its whole width."""
+    x, y, _ = w.center
+    along = 0 if w.axis == "x" else 1
+    c = (x, y)[along]
+    line = [wall for wall in scene.walls if wall.floor == w.floor
+            and wall.aabb[0][1 - along] < (y, x)[along] < wall.aabb[1][1 - along]
+            and wall.aabb[0][along] <= c - w.width / 2 and c + w.width / 2 <= wall.aabb[1][along]]
+    return sorted((round(lo[2], 6), round(hi[2], 6)) for lo, hi in (wall.aabb for wall in line))
+
+
+def test_window_checks_fail_on_a_missing_sill_wall_and_a_window_in_an_inner_wall(two_floor):
+    w = two_floor.windows[0]
+    spans = _wall_spans(two_floor, w)
+    sill = next(wall for wall in two_floor.walls if (round(wall.aabb[0][2], 6), round(wall.aabb[1][2], 6)) == spans[0]
+                and wall.floor == w.floor and _wall_spans(dataclasses.replace(
+                    two_floor, walls=tuple(x for x in two_floor.walls if x is not wall)), w) != spans)
+    broken = dataclasses.replace(two_floor, walls=tuple(x for x in two_floor.walls if x is not sill))
+    assert len(spans) == 2 and len(_wall_spans(broken, w)) == 1
     inner = next(d for d in two_floor.doors if d.kind == "door")
     fake = dataclasses.replace(two_floor.windows[0], center=(inner.center[0], inner.center[1], 1.5), axis=inner.axis,
                                floor=inner.floor)

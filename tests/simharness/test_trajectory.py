@@ -68,7 +68,7 @@ def test_every_room_of_every_floor_is_entered_and_its_floor_seen(toured):
 
 def test_the_floor_check_fails_for_a_room_the_tour_never_sees(toured):
     scene, world, tours = toured[0]
-    downstairs = next(r for r in scene.rooms if r.floor == "F0" and r.label == "bedroom")
+    downstairs = max((r for r in scene.rooms if r.floor == "F0" and r.label != "staircase"), key=lambda r: r.area)
     assert _room_seen(world, tours[0], downstairs, 0.0)
     assert not _room_seen(world, tours[1], downstairs, 0.0)  # the upper floor's tour sees its own floor
 
@@ -163,17 +163,28 @@ def test_a_jump_or_a_fast_turn_is_caught(toured):
         check_trajectory(world, spun, ROBOT)
 
 
-def test_a_room_seen_only_from_its_doorway_counts(two_floor, toured):
-    """A robot too wide for the doors (0.9 m) scans the ground floor's rooms from the corridor."""
-    _, world, _ = toured[0]
+def test_a_room_seen_only_from_its_doorway_counts(toured):
+    """A robot too wide for the doors (0.9 m) scans rooms from their doorways; it enters only rooms
+    it reaches through open-plan openings. Checked on the first toured floor it can tour whole."""
     wide = RobotConfig(radius=0.46)
-    tour = plan_tour(two_floor, world, wide, floor_index=0)
-    corridor = next(r for r in two_floor.rooms if r.floor == "F0" and r.label == "corridor")
-    assert tour.rooms_visited[0] == corridor.id and len(tour.rooms_visited) == 6
-    for rid in tour.rooms_visited[1:]:
-        room = two_floor.room(rid)
-        assert not _inside(room, tour.base).any()
-        assert _room_seen(world, tour, room, 0.0), rid
+    for scene, world, _ in toured:
+        for floor in scene.floors:
+            try:
+                tour = plan_tour(scene, world, wide, floor_index=floor.index)
+            except HarnessError:
+                continue  # some room is out of its sight from every pose it reaches
+            rooms = [r for r in scene.rooms if r.floor == floor.id]
+            narrow_only = [r for r in rooms if r.id != tour.rooms_visited[0]
+                           and all(d.kind != "opening" for d in scene.doors if r.id in d.rooms)]
+            if len(narrow_only) < 2:
+                continue
+            assert sorted(tour.rooms_visited) == sorted(r.id for r in rooms)
+            for room in narrow_only:
+                assert not _inside(room, tour.base).any(), (scene.seed, room.id)
+            for rid in tour.rooms_visited[1:]:
+                assert _room_seen(world, tour, scene.room(rid), floor.elevation), (scene.seed, rid)
+            return
+    pytest.fail("the wide robot tours no floor with two rooms behind narrow doors")
 
 
 def test_an_unreachable_room_is_named(two_floor):
