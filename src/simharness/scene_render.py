@@ -31,6 +31,8 @@ LAMP_KELVIN = (2700.0, 4200.0)
 DAYLIGHT_KELVIN = (5500.0, 7500.0)
 #: How far inside the opening (metres from the wall's centre line) a window's daylight hangs.
 WINDOW_INSET = 0.45
+#: How far a window's daylight reaches (metres): mostly its own room, and a cheaper bake than a lamp's.
+DAYLIGHT_REACH = 5.0
 
 
 def render_meshes(scene: Scene) -> list[RenderMesh]:
@@ -87,7 +89,7 @@ def room_lights(scene: Scene, below_ceiling: float = 0.25) -> list[Light]:
     rooms = {r.id: r for r in scene.rooms}
     for w in scene.windows:
         area = float(np.clip(w.width * w.height / 1.5, 0.5, 1.5))
-        out.append(Light(_inside(w, rooms[w.room]), daylight * area, tint))
+        out.append(Light(_inside(w, rooms[w.room]), daylight * area, tint, DAYLIGHT_REACH))
     return out
 
 

@@ -81,7 +81,8 @@ _CHILD = textwrap.dedent("""
                          textures[i])
               for i in range(len(d["n_vertices"]))]
     K = Intrinsics(int(d["size"][0]), int(d["size"][1]), *map(float, d["pinhole"]))
-    lights = [Light(tuple(map(float, row[:3])), float(row[3]), tuple(map(float, row[4:]))) for row in d["lights"]]
+    lights = [Light(tuple(map(float, row[:3])), float(row[3]), tuple(map(float, row[4:7])),
+                    None if np.isnan(row[7]) else float(row[7])) for row in d["lights"]]
     r = RENDERERS[kind](meshes, K, lights)
     outs = [r.render(T) for T in d["poses"]]
     r.close()
@@ -101,7 +102,8 @@ def render_in_subprocess(kind, meshes, K, lights, poses, tmp_path) -> list[Rende
              textures=json.dumps([None if m.texture is None else [m.texture.name, m.texture.pattern, m.texture.rgb,
                                                                   m.texture.scale, m.texture.contrast]
                                   for m in meshes]),
-             lights=np.array([[*light.position, light.intensity, *light.color] for light in lights]).reshape(-1, 7))
+             lights=np.array([[*light.position, light.intensity, *light.color,
+                               np.nan if light.reach is None else light.reach] for light in lights]).reshape(-1, 8))
     proc = subprocess.run([sys.executable, "-c", _CHILD, kind, str(src), str(dst)], capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr[-3000:]

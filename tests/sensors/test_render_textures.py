@@ -255,6 +255,11 @@ def test_a_lamp_colour_tints_what_it_lights():
     assert np.all(warm[near, 0] > warm[near, 2] + 10) and np.all(cool[near, 2] > cool[near, 0] + 5)
     with pytest.raises(SensorsError, match="intensity >= 0"):
         bake([floor], [Light((0.0, 0.0, 2.0), -1.0)])
+    # A light's own reach: nothing beyond it is lit.
+    short = bake([floor], [Light((0.0, 0.0, 2.0), 1.0, reach=2.5)]).colors.astype(int)
+    dark = bake([floor], []).colors.astype(int)
+    far = (p[:, 2] > -0.05) & (np.linalg.norm(p - [0.0, 0.0, 2.0], axis=1) > 2.5)
+    assert far.sum() > 100 and np.array_equal(short[far], dark[far]) and np.any(short[near] > dark[near] + 20)
 
 
 def test_lights_differ_between_rooms_and_repeat_for_a_scene(two_floor):
@@ -289,6 +294,6 @@ def test_a_window_lets_cool_daylight_into_its_room(two_floor):
     assert daylight[0].position == pytest.approx(((x0 + x1) / 2, y0 - 0.05 + 0.45, elevation + 1.5))
     assert daylight[1].position == pytest.approx((x1 + 0.05 - 0.45, (y0 + y1) / 2, elevation + 1.5))
     for light in daylight:
-        assert light.color[2] > light.color[0]
+        assert light.color[2] > light.color[0] and light.reach == 5.0
     assert daylight[0].intensity > daylight[1].intensity  # the larger opening lets in more
     assert lights[:len(scene.rooms)] == room_lights(two_floor)[:len(scene.rooms)]

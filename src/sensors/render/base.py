@@ -106,11 +106,15 @@ class Light:
     color : (r, g, b)
         Relative tint multiplying the albedo per channel, (1, 1, 1) white; see
         `sensors.render.lighting.color_temperature` for the tint of a colour temperature.
+    reach : float or None
+        Distance (metres) beyond which it lights nothing, or None for the lighting model's
+        `reach`; a shorter reach also makes its shadows cheaper to bake.
     """
 
     position: tuple[float, float, float]
     intensity: float = 1.0
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    reach: float | None = None
 
 
 @dataclass

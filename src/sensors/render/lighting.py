@@ -189,9 +189,9 @@ def _check_lights(lights: Sequence[Light]) -> None:
     for light in lights:
         values = [*light.position, light.intensity, *light.color]
         if (len(light.position) != 3 or len(light.color) != 3 or not np.all(np.isfinite(values))
-                or light.intensity < 0 or min(light.color) < 0):
-            raise SensorsError(f"light {light}: need a finite (x, y, z) position, intensity >= 0 and three colour "
-                               "factors >= 0")
+                or light.intensity < 0 or min(light.color) < 0 or (light.reach is not None and not light.reach > 0)):
+            raise SensorsError(f"light {light}: need a finite (x, y, z) position, intensity >= 0, three colour "
+                               "factors >= 0 and a reach > 0 or None")
 
 
 def cut_along_grid(V: np.ndarray, F: np.ndarray, C: np.ndarray, G: np.ndarray, cell: float
@@ -350,7 +350,7 @@ def _lamp(light: Light, V: np.ndarray, corner_vertex: np.ndarray, corner_normal:
     to_light = L - V[corner_vertex]
     dist = np.linalg.norm(to_light, axis=1)
     cos = np.einsum("ij,ij->i", corner_normal, to_light) / np.maximum(dist, 1e-9)
-    window = np.clip(1.0 - (dist / model.reach) ** 4, 0.0, 1.0) ** 2
+    window = np.clip(1.0 - (dist / (light.reach or model.reach)) ** 4, 0.0, 1.0) ** 2
     e = model.gain * light.intensity * np.clip(cos, 0.0, None) * window / (1.0 + (dist / model.falloff) ** 2)
     lit = e > 1e-4
     receivers = np.unique(corner_vertex[lit])
