@@ -66,9 +66,12 @@ def test_score_command_gives_the_runs_metrics(small_run, tmp_path):
                  str(small_run / "graph" / "graph.json"), "--dataset", str(small_run / "dataset"),
                  "--out", str(tmp_path / "m.json")]) == 0
     run_metrics = json.loads((small_run / "metrics.json").read_text())
-    # The run adds its count of LLM calls, which `score` (given only the files) cannot know.
+    # The run adds its count of LLM calls, which `score` (given only the files) cannot know, and
+    # `score` says which prediction format it read.
     assert run_metrics.pop("llm")["failed"] == 0
-    assert json.loads((tmp_path / "m.json").read_text()) == run_metrics
+    scored = json.loads((tmp_path / "m.json").read_text())
+    scored.pop("prediction", None)
+    assert scored == run_metrics
 
 
 def test_resume_skips_the_finished_stages(small_run, capsys):
