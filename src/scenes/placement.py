@@ -227,7 +227,9 @@ def wall_runs(site: RoomSite, poly: Polygon | None = None) -> tuple[list[WallRun
                 s0, s1 = sorted(((a - p) @ t, (b - p) @ t))
                 cuts.append((float(s0), float(s1)))
         lo = 0.0
-        for a, b in sorted(cuts) + [(length, length)]:
+        # Cuts clipped to the edge: a door further along the same wall line belongs to another edge.
+        for a, b in sorted((max(a, 0.0), min(b, length)) for a, b in cuts if b > 0.0 and a < length) \
+                + [(length, length)]:
             if a - lo >= 0.2:
                 runs.append(WallRun(p + t * lo, t, n, a - lo))
             lo = max(lo, b)

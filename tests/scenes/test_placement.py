@@ -155,7 +155,9 @@ def living():
 
 
 def test_wall_runs_of_an_l_shaped_room_leave_out_doors_and_open_edges():
-    runs, windows = wall_runs(l_site())
+    site = l_site()
+    site.openings.append(("x", -0.05, 6.6, 7.5))  # on the line of the edge (0, 0)-(6, 0), but past its end
+    runs, windows = wall_runs(site)
     got = sorted((tuple(np.round(r.p0, 3)), tuple(np.round(r.n, 3)), round(r.length, 3)) for r in runs)
     # Door cuts are widened by 0.1 m either side; the open east edge (6, 0)-(6, 3) has no run.
     assert got == sorted([
