@@ -82,6 +82,16 @@ def pytest_configure(config) -> None:
                                        "the sim_* fixtures give this test")
 
 
+def _rendered_from(dataset: Path, scene) -> bool:
+    """Whether the dataset's render.json records the sha256 of `scene`."""
+    from simharness.scene_hash import scene_sha256
+
+    try:
+        return json.loads((dataset / "render.json").read_text()).get("scene_sha256") == scene_sha256(scene)
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 class _Store:
     """Scenes and datasets of the session, made once per settings."""
 
@@ -105,7 +115,10 @@ class _Store:
 
         out = self.root / f"seed{c.seed}-{c.preset}-{c.key()}"
         if (out / "render.json").exists():
-            return out
+            if _rendered_from(out, self.scene(c)):
+                return out
+            # A kept cache of another version of the generator: the scene of this seed has changed.
+            shutil.rmtree(out, ignore_errors=True)
         # Rendered into a folder of its own, then renamed into place: an interrupted render leaves
         # no half dataset, and workers (pytest-xdist) sharing the cache never see one.
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=self.root))

@@ -226,3 +226,11 @@ def test_cache_folder_is_reused_across_sessions(pytester, sim_cache):
     run(pytester, sim_cache).assert_outcomes(passed=1)
     assert render_json(sim_cache) == marker
     assert marker.stat().st_mtime_ns != before
+
+    # A dataset kept from another version of the generator (its scene's sha256 differs) is
+    # rendered again, not scored against a scene it was not rendered from.
+    doc = json.loads(marker.read_text())
+    sha = doc["scene_sha256"]
+    marker.write_text(json.dumps({**doc, "scene_sha256": "0" * 64}))
+    run(pytester, sim_cache).assert_outcomes(passed=1)
+    assert json.loads(render_json(sim_cache).read_text())["scene_sha256"] == sha
