@@ -10,10 +10,12 @@ Rooms are unions of cells (rectangles between wall centre lines). A small room m
 of a corner of its host (a walk-in closet or an en-suite bathroom off a bedroom, a pantry off a
 kitchen), which leaves the host L-shaped; the back corner opens only into the host, the front
 corner also onto the corridor. Other small rooms are stacked two deep in one slot, so nothing is a
-long strip. Doors: every room with a corridor wall opens onto the corridor; the rest join the
-floor's doors by a growing tree from the most public room; then kitchens, dining and living rooms
-side by side get an open-plan opening (no wall at all between them), some living rooms open wide
-onto the corridor, and some neighbours get a second door (loops). The ground floor gets an entrance
+long strip. Doors: every room with a corridor wall opens onto the corridor, except some that open
+off a neighbour instead (a dining room off the kitchen, a study off the living room); the rest join
+the floor's doors by a growing tree from the corridor or the most public room; then kitchens,
+dining and living rooms side by side get an open-plan opening (no wall at all between them), some
+of them open wide onto the corridor or hall, and some neighbours get a second door (loops).
+Floors whose rooms would fill the shared bands unevenly are split over the bands again. The ground floor gets an entrance
 from outside, and rooms get windows in their exterior walls. Multi-floor buildings get a staircase
 room at the same place on every floor (the west or the east end of the south band), so its flights
 line up.

@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
+from shapely.geometry import Point, Polygon
 
 from scenes.structure import APPROACH
 from sensors.camera import camera
@@ -36,13 +37,15 @@ def _cell(grid, origin, xy, res=0.05):
 def _approach_points(door, room):
     """Points on a door's centre line inside `room`, from the wall face to where a robot in the
     approach zone still keeps its radius off the zone's far edge."""
-    x0, y0, x1, y1 = room.bounds
     x, y = door.center[:2]
+    poly = Polygon(room.polygon)
+    # The room's side of the wall line (rooms need not be rectangles: an L's inner corner has doors too).
+    probe = (lambda s: Point(x, y + s * 0.2)) if door.axis == "x" else (lambda s: Point(x + s * 0.2, y))
+    sign = 1.0 if poly.contains(probe(1.0)) else -1.0
+    face = Point(x, y).distance(poly.exterior)
     if door.axis == "x":
-        face, sign = (y0, 1.0) if abs(y0 - y) < abs(y1 - y) else (y1, -1.0)
-        return [(x, face + sign * d) for d in np.linspace(0.0, APPROACH - ROBOT.radius - 0.05, 8)]
-    face, sign = (x0, 1.0) if abs(x0 - x) < abs(x1 - x) else (x1, -1.0)
-    return [(face + sign * d, y) for d in np.linspace(0.0, APPROACH - ROBOT.radius - 0.05, 8)]
+        return [(x, y + sign * (face + d)) for d in np.linspace(0.0, APPROACH - ROBOT.radius - 0.05, 8)]
+    return [(x + sign * (face + d), y) for d in np.linspace(0.0, APPROACH - ROBOT.radius - 0.05, 8)]
 
 
 def _with_box(scene, xy, size, floor_index):
@@ -84,7 +87,8 @@ def test_the_margin_decides_near_misses(two_floor, world):
 
 
 def test_a_pose_overlapping_a_bed_collides_with_it(two_floor, world):
-    bed = next(o for o in two_floor.objects if o.category == "bed")
+    # The first of these big floor-standing pieces the apartment holds (layouts decide which rooms it has).
+    bed = next(o for c in ("bed", "couch", "dining table") for o in two_floor.objects if o.category == c)
     k = next(f.index for f in two_floor.floors if f.id == two_floor.room(bed.room).floor)
     T = bed.T_world_object
     side = T[:2, 0]  # the bed's own x axis, in the world
@@ -144,7 +148,8 @@ def _blocked_approaches(scene, world):
     bad = []
     for f in scene.floors:
         grid, origin = world.occupancy(f.index)
-        for d in (d for d in scene.doors if d.floor == f.id):
+        # The entrance is closed: its leaf stands in the opening.
+        for d in (d for d in scene.doors if d.floor == f.id and d.kind != "entrance"):
             for rid in d.rooms:
                 bad += [(d.id, rid) for p in _approach_points(d, scene.room(rid)) if _cell(grid, origin, p)]
     return sorted(set(bad))
@@ -152,7 +157,7 @@ def _blocked_approaches(scene, world):
 
 def test_occupancy_leaves_door_approach_zones_free(two_floor, world):
     assert _blocked_approaches(two_floor, world) == []
-    door = two_floor.doors[2]
+    door = next(d for d in two_floor.doors[2:] if d.kind == "door")
     inside = _approach_points(door, two_floor.room(door.rooms[1]))[4]
     broken = _with_box(two_floor, inside, (0.4, 0.4, 0.8), 0)
     with World(broken) as w:
