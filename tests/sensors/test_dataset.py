@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -310,3 +311,18 @@ def test_broken_detections_name_the_file(tmp_path):
     (root / "detections" / "000001.png").write_bytes(png_bytes(np.zeros((4, 4), np.uint16)))
     with pytest.raises(DatasetError, match="detections/000001.png is 4x4; intrinsics.json says 32x24"):
         DatasetReader(root).detections(1)
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o027, 0o077])
+def test_atomic_write_gives_the_mode_of_the_umask_not_0600(tmp_path, mask):
+    from sensors.dataset import atomic_write, file_mode
+
+    old = os.umask(mask)
+    try:
+        assert file_mode() == 0o666 & ~mask
+        atomic_write(tmp_path / "a.bin", b"data")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "a.bin").read_bytes() == b"data"
+    assert (tmp_path / "a.bin").stat().st_mode & 0o777 == 0o666 & ~mask
+    assert [p.name for p in tmp_path.iterdir()] == ["a.bin"]  # no temporary file left beside it

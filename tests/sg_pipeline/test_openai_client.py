@@ -330,3 +330,25 @@ def test_fault_config_errors_name_the_field(kw, field):
 def test_openai_config_errors_name_the_field(kw, field):
     with pytest.raises(ConfigError, match=field):
         OpenAIConfig(**({"base_url": "http://127.0.0.1:8000/v1", "model": "m"} | kw))
+
+
+def test_an_empty_key_variable_name_means_no_key():
+    assert OpenAIConfig(base_url="http://127.0.0.1:8000/v1", model="m", api_key_env="").api_key_env is None
+
+
+def test_a_key_pasted_in_place_of_its_variable_name_or_into_the_url_is_not_echoed(monkeypatch):
+    from sg_pipeline.errors import ConfigError
+
+    monkeypatch.delenv("SIMHARNESS_UNSET_KEY", raising=False)
+    with pytest.raises(ConfigError, match="'SIMHARNESS_UNSET_KEY': that environment variable is unset"):
+        OpenAIChatClient(OpenAIConfig(base_url="http://127.0.0.1:8000/v1", model="m",
+                                      api_key_env="SIMHARNESS_UNSET_KEY"))
+    with pytest.raises(ConfigError) as e:
+        OpenAIChatClient(OpenAIConfig(base_url="http://127.0.0.1:8000/v1", model="m", api_key_env="sk-live-abc123XYZ"))
+    assert "abc123XYZ" not in str(e.value) and "not shown" in str(e.value)
+    with pytest.raises(ConfigError) as e:
+        OpenAIConfig(base_url="https://api.example.com:8443/v1?key=sk-abc123XYZ#frag", model="m")
+    assert "abc123XYZ" not in str(e.value) and "'https://api.example.com:8443/v1'" in str(e.value)
+    with pytest.raises(ConfigError) as e:
+        OpenAIConfig(base_url="api.example.com/v1?key=sk-abc123XYZ", model="m")
+    assert "abc123XYZ" not in str(e.value)
