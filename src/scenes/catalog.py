@@ -250,18 +250,30 @@ _TABLE: tuple[ObjectCategory, ...] = (
                    coco=False, states=("closed", "open")),
 )
 
-OBJECTS: dict[str, ObjectCategory] = {}
-for _i, _c in enumerate(_TABLE):
-    OBJECTS[_c.name] = ObjectCategory(**{**_c.__dict__, "id": len(STRUCTURE) + 1 + _i})
-
 #: Structure categories added after the object table: ids are append-only, so they follow the objects.
 LATER_STRUCTURE = ("window",)
 
-CATEGORIES: tuple[Category, ...] = tuple(
+#: Object categories added after `LATER_STRUCTURE` (ids append-only): decor that real homes hang on
+#: their walls, in every kind of room (no COCO class, none of the Stanford 3DSG reference classes).
+_LATER_OBJECTS: tuple[ObjectCategory, ...] = (
+    ObjectCategory("picture", (_p("wall_mounted", 0.6, 0.03, 0.45), _p("wall_mounted", 0.4, 0.03, 0.55),
+                               _p("wall_mounted", 1.0, 0.03, 0.65)),
+                   ("blue", "red", "yellow", "green", "teal", "orange", "cream", "navy"),
+                   ("black", "oak", "white", "walnut", "silver"), ("look at",), coco=False, jitter=0.2),
+)
+
+OBJECTS: dict[str, ObjectCategory] = {}
+for _i, _c in enumerate(_TABLE):
+    OBJECTS[_c.name] = ObjectCategory(**{**_c.__dict__, "id": len(STRUCTURE) + 1 + _i})
+for _i, _c in enumerate(_LATER_OBJECTS):
+    OBJECTS[_c.name] = ObjectCategory(**{**_c.__dict__, "id": len(STRUCTURE) + len(_TABLE) + len(LATER_STRUCTURE)
+                                         + 1 + _i})
+
+CATEGORIES: tuple[Category, ...] = tuple(sorted(
     [Category(i + 1, n, "structure") for i, n in enumerate(STRUCTURE)]
     + [Category(c.id, c.name, "object") for c in OBJECTS.values()]
-    + [Category(len(STRUCTURE) + len(OBJECTS) + 1 + i, n, "structure") for i, n in enumerate(LATER_STRUCTURE)]
-)
+    + [Category(len(STRUCTURE) + len(_TABLE) + 1 + i, n, "structure") for i, n in enumerate(LATER_STRUCTURE)],
+    key=lambda c: c.id))
 CATEGORY_IDS: dict[str, int] = {c.name: c.id for c in CATEGORIES}
 
 #: Categories other objects can stand on or in (they have support surfaces in their mesh).

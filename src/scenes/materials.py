@@ -122,7 +122,8 @@ _OBJECTS: dict[str, tuple[str, ...]] = {
     "washing machine": ("metal",), "treadmill": ("metal",), "car": ("metal",), "bicycle": ("metal",),
     "motorcycle": ("metal",), "scissors": ("metal",), "knife": ("metal",), "book": ("paper",), "box": ("paper",),
     "teddy bear": ("fabric",), "backpack": ("fabric",), "handbag": ("leather", "fabric"), "suitcase": ("plastic", "fabric"),
-    "potted plant": ("ceramic",), "clock": ("plastic", "metal", "wood"), "umbrella": ("fabric",), "tie": ("fabric",),
+    "potted plant": ("ceramic",),
+    "picture": ("wood", "metal"), "clock": ("plastic", "metal", "wood"), "umbrella": ("fabric",), "tie": ("fabric",),
 }
 
 

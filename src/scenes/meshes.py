@@ -1179,6 +1179,21 @@ def _car(e: NDArray, p: RGB, s: RGB, state: str | None) -> Built:
     return parts, []
 
 
+def _picture(e: NDArray, p: RGB, s: RGB, state: str | None) -> Built:
+    """A framed picture hung on a wall: frame of colour `s`, a canvas of `p` with two blocks of paint."""
+    w, d, h, x0, x1, y0, y1 = _frame(e)
+    b = min(0.04, 0.12 * min(w, h))  # frame width
+    yc = y0 + 0.6 * d  # the canvas lies behind the frame's front face
+    parts = [_box((x0, y0, 0.0), (x1, y1, b), s), _box((x0, y0, h - b), (x1, y1, h), s),
+             _box((x0, y0, b), (x0 + b, y1, h - b), s), _box((x1 - b, y0, b), (x1, y1, h - b), s),
+             _box((x0 + b, y0, b), (x1 - b, yc, h - b), p)]
+    iw, ih = w - 2 * b, h - 2 * b
+    for fx0, fz0, fx1, fz1, f in ((0.1, 0.15, 0.55, 0.6, -0.35), (0.45, 0.45, 0.9, 0.85, 0.3)):
+        parts.append(_box((x0 + b + fx0 * iw, yc, b + fz0 * ih), (x0 + b + fx1 * iw, yc + 0.002, b + fz1 * ih),
+                          _tint(p, f)))
+    return parts, []
+
+
 # --- registry ----------------------------------------------------------------------------------
 
 BUILDERS: dict[str, Builder] = {
@@ -1195,6 +1210,7 @@ BUILDERS: dict[str, Builder] = {
     "bookshelf": _bookshelf, "shelf": _shelf, "cabinet": _cabinet, "counter": _counter,
     "nightstand": _nightstand, "wardrobe": _wardrobe, "tv stand": _tv_stand, "coffee table": _coffee_table,
     "washing machine": _washing_machine, "bathtub": _bathtub, "treadmill": _treadmill, "box": _box_category,
+    "picture": _picture,
 }
 CATEGORIES: tuple[str, ...] = tuple(sorted(BUILDERS))
 

@@ -259,7 +259,11 @@ def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) ->
     if cap is not None and len(out) > cap:
         keep = np.sort(rng.choice(len(out), size=cap, replace=False))
         out = [out[i] for i in keep]
-    return out
+    lo, hi = room_type(site.type).pictures  # wall decor comes on top of the cap: none of the counted classes
+    return out + ["picture"] * int(rng.integers(lo, hi + 1))
+
+
+_HANG_HEIGHT = {"tv": 1.35, "clock": 1.85, "picture": 1.5}  # centre above the floor (m) of things hung on walls
 
 
 def furnish(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[Placed]:
@@ -889,7 +893,7 @@ class _Room:
             pose = self._wall_pose(item, rng)
             if pose is None:
                 return False
-            z_mid = {"tv": 1.35, "clock": 1.85}.get(item.category, 1.6) + float(rng.uniform(-0.1, 0.1))
+            z_mid = _HANG_HEIGHT.get(item.category, 1.6) + float(rng.uniform(-0.1, 0.1))
             if self._hang(item, *pose, z_mid):
                 return True
         return False

@@ -65,6 +65,10 @@ class RoomType:
         Its object distribution.
     max_objects : int or None
         Cap on the number of objects (corridors and staircases stay nearly empty).
+    pictures : tuple of int
+        (min, max) framed pictures on its walls, drawn uniformly and on top of the cap: real homes
+        hang pictures in halls and on stairs as in living rooms, and the camera sees them where no
+        furniture stands (they are none of the Stanford 3DSG classes the calibration counts).
     """
 
     name: str
@@ -78,6 +82,7 @@ class RoomType:
     hosts: tuple[str, ...] = ()
     mixes: tuple[str, ...] = ()
     max_objects: int | None = None
+    pictures: tuple[int, int] = (1, 3)
 
     @property
     def title(self) -> str:
@@ -94,7 +99,7 @@ _TYPES: tuple[RoomType, ...] = (
         _r("toilet", 0.85), _r("sink", 0.75), _r("bathtub", 0.45), _r("cabinet", 0.5),
         _r("potted plant", 0.42, 1, 2), _r("bottle", 0.3, 1, 3, True), _r("vase", 0.12), _r("cup", 0.06, clutter=True),
         _r("toothbrush", 0.5, 1, 2, True), _r("hair drier", 0.2, clutter=True)),
-        hosts=("bedroom", "childs_room")),
+        hosts=("bedroom", "childs_room"), pictures=(1, 2)),
     RoomType("bedroom", 8.0, 2.5, (10.0, 16.0), 9.8, (
         _r("bed", 0.93), _r("nightstand", 0.6, 1, 2), _r("wardrobe", 0.6), _r("cabinet", 0.3), _r("chair", 0.4),
         _r("desk", 0.15), _r("tv", 0.12), _r("bench", 0.05), _r("potted plant", 0.35, 1, 2), _r("vase", 0.2),
@@ -112,11 +117,11 @@ _TYPES: tuple[RoomType, ...] = (
     RoomType("closet", 1.2, 1.0, (1.5, 3.5), 22, (
         _r("handbag", 0.12, 1, 2), _r("suitcase", 0.1), _r("backpack", 0.07), _r("umbrella", 0.15), _r("shelf", 0.25),
         _r("box", 0.2), _r("book", 0.03, 1, 3)),
-        hosts=("bedroom", "childs_room", "home_office", "living_room", "lobby"), max_objects=3),
+        hosts=("bedroom", "childs_room", "home_office", "living_room", "lobby"), max_objects=3, pictures=(0, 0)),
     RoomType("corridor", 2.0, 1.0, (4.0, 20.0), 0, (
         _r("potted plant", 0.1, 1, 2), _r("bench", 0.04), _r("umbrella", 0.1), _r("clock", 0.02), _r("vase", 0.03),
         _r("chair", 0.03), _r("couch", 0.02), _r("backpack", 0.02)),
-        max_objects=2),
+        max_objects=2, pictures=(2, 4)),
     RoomType("dining_room", 8.0, 2.6, (10.0, 16.0), 2.2, (
         _r("dining table", 1.0), _r("chair", 1.0, 2, 6), _r("cabinet", 0.45), _r("bowl", 0.35, 1, 3, True),
         _r("cup", 0.1, 1, 3, True), _r("wine glass", 0.3, 1, 4, True), _r("bottle", 0.15, 1, 2, True),
@@ -124,7 +129,7 @@ _TYPES: tuple[RoomType, ...] = (
         _r("book", 0.1, 1, 3, True)),
         mixes=("living_room", "kitchen")),
     RoomType("empty_room", 5.0, 2.0, (6.0, 12.0), 12, (
-        _r("box", 0.2, 1, 2), _r("chair", 0.03), _r("potted plant", 0.02)), max_objects=2),
+        _r("box", 0.2, 1, 2), _r("chair", 0.03), _r("potted plant", 0.02)), max_objects=2, pictures=(0, 1)),
     RoomType("exercise_room", 8.0, 2.6, (10.0, 16.0), 3.3, (
         _r("treadmill", 0.7), _r("bench", 0.3), _r("sports ball", 0.3, 1, 2), _r("tennis racket", 0.2),
         _r("baseball bat", 0.1), _r("bicycle", 0.1), _r("bottle", 0.2, clutter=True), _r("tv", 0.2), _r("shelf", 0.3),
@@ -134,7 +139,7 @@ _TYPES: tuple[RoomType, ...] = (
         _r("car", 0.7), _r("bicycle", 0.15, 1, 2), _r("motorcycle", 0.15), _r("shelf", 0.6, 1, 2), _r("box", 0.5, 1, 3),
         _r("suitcase", 0.05), _r("skateboard", 0.03, clutter=True), _r("sports ball", 0.05, clutter=True),
         _r("bottle", 0.05, clutter=True)),
-        ground_only=True, unique=True, mixes=("storage_room", "exercise_room", "utility_room")),
+        ground_only=True, unique=True, mixes=("storage_room", "exercise_room", "utility_room"), pictures=(0, 1)),
     RoomType("home_office", 6.0, 2.2, (7.0, 12.0), 20, (
         _r("desk", 0.9), _r("chair", 0.85, 1, 2), _r("bookshelf", 0.6), _r("cabinet", 0.3),
         _r("book", 0.55, 1, 8, True), _r("potted plant", 0.5, 1, 2), _r("keyboard", 0.3, clutter=True),
@@ -150,14 +155,14 @@ _TYPES: tuple[RoomType, ...] = (
         _r("potted plant", 0.6, 1, 3), _r("vase", 0.15), _r("chair", 0.4, 1, 4), _r("dining table", 0.08),
         _r("book", 0.1, 1, 3, True), _r("clock", 0.05, clutter=True), _r("laptop", 0.03, clutter=True),
         _r("cake", 0.03, clutter=True)),
-        mixes=("dining_room",)),
+        mixes=("dining_room",), pictures=(0, 2)),
     RoomType("living_room", 12.0, 3.0, (16.0, 28.0), 4, (
         _r("couch", 0.95, 1, 2), _r("coffee table", 0.7), _r("tv", 0.4), _r("tv stand", 0.4), _r("chair", 0.72, 1, 3),
         _r("bookshelf", 0.45), _r("cabinet", 0.35), _r("book", 0.45, 1, 10, True), _r("potted plant", 0.6, 1, 3),
         _r("vase", 0.55, 1, 2), _r("bowl", 0.16, clutter=True), _r("remote", 0.1, clutter=True),
         _r("clock", 0.08, clutter=True), _r("laptop", 0.04, clutter=True), _r("cup", 0.05, clutter=True),
         _r("bottle", 0.05, clutter=True), _r("teddy bear", 0.03, clutter=True)),
-        mixes=("dining_room", "television_room", "playroom", "home_office")),
+        mixes=("dining_room", "television_room", "playroom", "home_office"), pictures=(2, 4)),
     RoomType("lobby", 6.0, 2.0, (8.0, 15.0), 75, (
         _r("bench", 0.2), _r("couch", 0.06), _r("chair", 0.12, 1, 2), _r("potted plant", 0.25, 1, 2),
         _r("clock", 0.05), _r("umbrella", 0.3, clutter=True), _r("vase", 0.08), _r("cabinet", 0.25),
@@ -167,19 +172,19 @@ _TYPES: tuple[RoomType, ...] = (
         _r("shelf", 0.9, 1, 2), _r("bottle", 0.35, 1, 3, True), _r("bowl", 0.1, clutter=True),
         _r("apple", 0.05, clutter=True), _r("orange", 0.05, clutter=True), _r("banana", 0.05, clutter=True),
         _r("box", 0.3)),
-        hosts=("kitchen", "dining_room")),
+        hosts=("kitchen", "dining_room"), pictures=(0, 0)),
     RoomType("playroom", 8.0, 2.6, (9.0, 14.0), 4.2, (
         _r("teddy bear", 0.5, 1, 4), _r("sports ball", 0.4, 1, 3), _r("bookshelf", 0.4), _r("book", 0.4, 1, 6, True),
         _r("chair", 0.5, 1, 3), _r("dining table", 0.3), _r("desk", 0.15), _r("skateboard", 0.1, clutter=True),
         _r("backpack", 0.2, clutter=True), _r("tv", 0.2), _r("couch", 0.2), _r("potted plant", 0.3), _r("box", 0.3)),
         mixes=("childs_room", "television_room")),
     RoomType("staircase", 9.0, 2.3, (10.0, 12.0), 0, (
-        _r("potted plant", 0.1), _r("clock", 0.03), _r("vase", 0.03)), max_objects=1),
+        _r("potted plant", 0.1), _r("clock", 0.03), _r("vase", 0.03)), max_objects=1, pictures=(1, 3)),
     RoomType("storage_room", 2.0, 1.2, (3.0, 6.0), 7, (
         _r("shelf", 0.8, 1, 2), _r("box", 0.7, 1, 4), _r("suitcase", 0.15), _r("bicycle", 0.05), _r("backpack", 0.05),
         _r("umbrella", 0.1), _r("bench", 0.07), _r("refrigerator", 0.03), _r("book", 0.05, 1, 4, True),
         _r("cabinet", 0.2)),
-        hosts=("garage", "bedroom", "kitchen"), mixes=("utility_room",)),
+        hosts=("garage", "bedroom", "kitchen"), mixes=("utility_room",), pictures=(0, 1)),
     RoomType("television_room", 9.0, 2.8, (10.0, 18.0), 6.8, (
         _r("tv", 1.0), _r("couch", 0.9, 1, 2), _r("tv stand", 0.6), _r("chair", 0.7, 1, 3), _r("coffee table", 0.6),
         _r("bookshelf", 0.45), _r("potted plant", 0.6, 1, 3), _r("book", 0.5, 1, 8, True), _r("vase", 0.5),
@@ -189,7 +194,7 @@ _TYPES: tuple[RoomType, ...] = (
     RoomType("utility_room", 3.0, 1.5, (4.0, 7.0), 22, (
         _r("washing machine", 0.9), _r("sink", 0.55), _r("shelf", 0.5), _r("cabinet", 0.3),
         _r("bottle", 0.25, 1, 3, True), _r("box", 0.2), _r("umbrella", 0.1), _r("potted plant", 0.1)),
-        mixes=("storage_room", "pantry_room")),
+        mixes=("storage_room", "pantry_room"), pictures=(0, 1)),
 )
 
 ROOM_TYPES: dict[str, RoomType] = {t.name: t for t in _TYPES}
