@@ -15,10 +15,13 @@ off a neighbour instead (a dining room off the kitchen, a study off the living r
 the floor's doors by a growing tree from the corridor or the most public room; then kitchens,
 dining and living rooms side by side get an open-plan opening (no wall at all between them), some
 of them open wide onto the corridor or hall, and some neighbours get a second door (loops).
-Floors whose rooms would fill the shared bands unevenly are split over the bands again. The ground floor gets an entrance
-from outside, and rooms get windows in their exterior walls. Multi-floor buildings get a staircase
-room at the same place on every floor (the west or the east end of the south band), so its flights
-line up.
+Each of these choices is drawn per room or per neighbouring pair (`_second_door_p`), so floors of
+one room count rarely share a door graph. Floors whose rooms would fill the shared bands unevenly
+are split over the bands again; rooms never stretch past `OVERSIZE` times their type's largest
+area: the rest of a band becomes a hall of the corridor beside the staircase. The ground floor
+gets an entrance from outside, and rooms get windows in their exterior walls. Multi-floor
+buildings get a staircase room at the same place on every floor (the west or the east end of the
+south band), so its flights line up.
 
 A room's interior polygon is the union of its cells shrunk by half a wall thickness on walled
 sides; on an open-plan side it reaches the boundary line itself. All lengths in metres, world frame.
@@ -43,6 +46,7 @@ STAIR_HOLE = 0.6  # share of the flight, from its top, under an opening in the s
 DOOR_HEIGHT = 2.1
 DOOR_MARGIN = 0.12  # clearance between a door opening and the face of a side wall
 MIN_PART = 1.4  # narrowest part of an L-shaped host beside the corner carved out of it (cell)
+OVERSIZE = 1.5  # a room grows to fill its band up to this many times its type's largest area
 NOTCH_MIN = 1.6  # a band this much shorter than the footprint leaves a notch (an L or T outline)
 
 _HUB_ORDER = ("living_room", "lobby", "kitchen", "dining_room", "television_room")
@@ -53,8 +57,14 @@ _ENTRANCE_ORDER = ("lobby", "corridor", "living_room", "kitchen", "dining_room",
 # Probability that a small room is carved out of a corner of a host room (when one is free).
 _CARVE_P = {"closet": 0.85, "pantry_room": 0.8, "storage_room": 0.4, "bathroom": 0.6}
 _OFF_NEIGHBOUR = frozenset({"dining_room", "kitchen", "home_office", "television_room", "playroom", "bedroom",
-                            "childs_room", "living_room", "utility_room", "exercise_room", "staircase"})
+                            "childs_room", "living_room", "utility_room", "exercise_room", "staircase",
+                            "bathroom", "closet", "storage_room", "empty_room"})
+_FRONT_P = 0.35  # probability that a room carved out of its host takes the corner on the corridor
 _PRIVATE_SMALL = frozenset({"bathroom", "closet", "pantry_room", "storage_room", "corridor"})
+# Probabilities that a kitchen, dining or living room pair shares one space (no wall), and that
+# one of them opens wide onto a hall: together about half of all homes get an open-plan living area.
+_OPEN_PLAN_P = 0.22
+_WIDE_P = 0.12
 _SECOND_DOOR = frozenset({"living_room", "kitchen", "dining_room", "television_room", "home_office", "playroom",
                           "lobby", "utility_room", "exercise_room"})
 
@@ -422,6 +432,8 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
             if widths is None:
                 raise SpecError("footprint", spec.footprint, f"floor {fi} cannot fit its rooms "
                                 f"{[f[s.rooms[0]][0] for s in band]} in {length:.2f} m")
+            if corridor:
+                band, widths = _hall(f, band, free, widths, depths[b], spec, cw, door_need, rng)
             it = iter(widths)
             edges = [x0]
             for s in band:
@@ -439,6 +451,59 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
         _finish(floor, spec, door_need, rng)
         out.floors.append(floor)
     return out
+
+
+def _hall(f, band: list[_Slot], free: list[_Slot], widths: list[float], depth: float, spec: ApartmentSpec,
+          cw: float, door_need: float, rng: np.random.Generator) -> tuple[list[_Slot], list[float]]:
+    """Rooms that would stretch past `OVERSIZE` times their type's largest area leave the rest of
+    the band to the corridor: a hall beside the staircase (or at an end of the band).
+
+    A floor with few rooms under a footprint its neighbours need would otherwise hold an 11 m
+    bedroom. Returns the band's slots and the widths of its non-stair slots, in order."""
+    t = spec.wall_thickness
+    caps = []
+    for s in free:  # never below what the slot asks for unstretched (its minimum, no strip)
+        want = max(_slot_target(f, s, depth, t, cw), _slot_min_width(f, s, depth, spec, door_need, cw))
+        caps.append(np.inf if s.kind == "leg" else max(_slot_cap(f, s, depth, t), want))
+    over = sum(max(0.0, w - c) for w, c in zip(widths, caps))
+    if over <= 1e-9:
+        return band, widths
+    w = [min(wi, c) for wi, c in zip(widths, caps)]
+    legs = [k for k, s in enumerate(free) if s.kind == "leg"]
+    if legs:  # the corridor's leg takes it all
+        w[legs[0]] += over
+        return band, w
+    head = [c - wi for wi, c in zip(w, caps)]  # what rooms still under their cap may take
+    give = min(over, sum(head))
+    if give > 0:
+        w = [wi + give * hd / sum(head) for wi, hd in zip(w, head)]
+    hall = over - give
+    if hall <= 1e-9:
+        return band, w
+    if hall < max(cw, door_need + 0.05):  # too little for a hall: every room takes a share
+        return band, [wi + hall * wi / sum(w) for wi in w]
+    ci = next(i for i, (n, _) in enumerate(f) if n == "corridor")
+    leg = _Slot("leg", [ci], 0.0)
+    stair = [k for k, s in enumerate(band) if s.kind == "stair"]
+    if stair:
+        at = stair[0] + 1 if stair[0] == 0 else stair[0]
+    else:
+        at = 0 if rng.random() < 0.5 else len(band)
+    band = band[:at] + [leg] + band[at:]
+    k = sum(1 for s in band[:at] if s.kind != "stair")
+    return band, w[:k] + [hall] + w[k:]
+
+
+def _slot_cap(f, s: _Slot, depth: float, t: float) -> float:
+    """The widest a slot's rooms may grow in a band of `depth`: `OVERSIZE` times their largest areas."""
+    def most(i: int) -> float:
+        return OVERSIZE * room_type(f[i][0]).area[1] * (1.25 if f[i][1] is not None else 1.0)
+
+    if s.kind == "stack":  # both rooms span the slot's width, each over its own depth
+        return min(most(i) / max(d - t, 0.5) + t for i, d in zip(s.rooms, _stack_depths(f, s, depth, t)))
+    if s.kind == "carve":  # the host keeps the band's depth beside its carved corner
+        return (most(s.rooms[0]) + s.small_area) / max(depth - t, 0.5) + t
+    return most(s.rooms[0]) / max(depth - t, 0.5) + t
 
 
 def _spare(f, fb: list[list[_Slot]], lengths: list[float], depths: list[float], stair_w: float,
@@ -514,7 +579,10 @@ def _slots(f: list[tuple[str, str | None]], areas: list[float], corridor: bool, 
         if n == "staircase":
             out.append(_Slot("stair", [i], areas[i]))
     for small, host in carved.items():
-        corner = "front" if types[small] == "bathroom" and baths == 1 and corridor else "back"
+        # A front corner also has a corridor wall: the single bathroom opens onto the hall too, and
+        # a closet or pantry there is a hall closet that may open onto the corridor instead.
+        front = corridor and (types[small] == "bathroom" and baths == 1 or rng.random() < _FRONT_P)
+        corner = "front" if front else "back"
         out.append(_Slot("carve", [host, small], areas[host] + areas[small], corner=corner,
                          east=bool(rng.random() < 0.5), small_area=areas[small]))
     left = [i for i, n in enumerate(types) if n not in ("staircase", "corridor") and i not in carved
@@ -761,19 +829,25 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
 
     for i, r in enumerate(rooms):
         if r.host is not None:
+            if (r.corner == "front" and ci is not None and r.type != "bathroom" and rng.random() < 0.5
+                    and door_interval(floor, ci, i, spec) is not None):
+                join(ci, i)  # a hall closet: the corner opens onto the corridor, not into its host
+                continue
             if door_interval(floor, i, r.host, spec) is None:
                 raise FloorplanError(f"floor {floor.index}: no room for a door between {r.type} and its host "
                                      f"{rooms[r.host].type}")
             join(i, r.host)  # the leaf folds into the host
+    off: set[int] = set()  # rooms that open off a neighbour rather than onto the corridor
     if ci is not None:
         for i, r in enumerate(rooms):
             if i == ci or (r.host is not None and not (r.corner == "front" and r.type == "bathroom")):
                 continue
             # Some rooms open only off a neighbour (a dining room off the kitchen, a study off the
             # living room), as in real flats; the tree below then reaches them through it.
-            if r.host is None and r.type in _OFF_NEIGHBOUR and rng.random() < 0.5 and any(
-                    j != ci and rooms[j].host is None and types[j] not in ("staircase", "bathroom", "closet")
+            if r.host is None and r.type in _OFF_NEIGHBOUR and rng.random() < 0.6 and any(
+                    j != ci and rooms[j].host is None and _may_lead(types[j], r.type)
                     and door_interval(floor, i, j, spec) is not None for j in range(n) if j != i):
+                off.add(i)
                 continue
             if door_interval(floor, ci, i, spec) is not None:
                 join(ci, i)
@@ -794,10 +868,15 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
                 if iv is None:
                     continue
                 hosts = ROOM_TYPES[types[v]].hosts
-                cands.append(((types[u] not in hosts, types[u] not in _PUBLIC, -(iv[3] - iv[2])), u, v))
+                cands.append(((v in off and u == ci, types[u] not in hosts, types[u] not in _PUBLIC), u, v))
         if not cands:
             raise FloorplanError(f"floor {floor.index}: rooms {types} cannot all be joined by doors")
-        _, u, v = min(cands, key=lambda c: c[0] + (float(rng.random()),))
+        # A room with a host type among its neighbours opens off one of them; otherwise any
+        # neighbour will do, a public one more often (real plans differ in which room leads on).
+        best = min(c[0][:2] for c in cands)
+        cands = [c for c in cands if c[0][:2] == best]
+        w = np.array([2.0 if not c[0][2] else 1.0 for c in cands])
+        _, u, v = cands[int(rng.choice(len(cands), p=w / w.sum()))]
         join(u, v)
 
     # Open plan, wide openings and second doors.
@@ -805,7 +884,7 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
     for a in range(n):
         for b in range(a + 1, n):
             ta, tb = types[a], types[b]
-            if rooms[a].host is not None or rooms[b].host is not None or "staircase" in (ta, tb):
+            if rooms[a].host is not None or rooms[b].host is not None:
                 continue
             ivs = shared_between(floor, a, b)
             if not ivs:
@@ -813,20 +892,15 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
             pair = {ta, tb}
             if pair <= _OPEN_PLAN or (len(pair & _OPEN_PLAN) == 1 and "lobby" in pair):
                 longest = max(ivs, key=lambda s: s[3] - s[2])
-                if longest[3] - longest[2] - t >= 1.8 and rng.random() < 0.6:
+                if longest[3] - longest[2] - t >= 1.8 and rng.random() < _OPEN_PLAN_P:
                     for k in ((a, b), (b, a)):
                         kinds.pop(k, None)
                     kinds[(a, b)] = "wall-free"
                     continue
             if linked(a, b):
                 continue
-            if pair & {"bathroom"} and pair & {"bedroom", "childs_room"} and len(pair) == 2:
-                p = 0.5
-            elif not pair & _PRIVATE_SMALL and (pair & _SECOND_DOOR or pair <= {"bedroom", "childs_room"}):
-                p = 0.5
-            else:
-                continue
-            if rng.random() < p and door_interval(floor, a, b, spec) is not None:
+            p = _second_door_p(pair)
+            if p > 0.0 and rng.random() < p and door_interval(floor, a, b, spec) is not None:
                 kinds[(a, b)] = "door"
     out = []
     for (a, b), kind in kinds.items():
@@ -835,7 +909,7 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
             out.append(DoorPlan(a, b, axis, coord, (lo + hi) / 2, hi - lo - t, "opening", open_wall=True))
             continue
         pair = {types[a], types[b]}
-        if pair & _HALLS and pair & _OPEN_PLAN and rng.random() < 0.4:
+        if pair & _HALLS and pair & _OPEN_PLAN and rng.random() < _WIDE_P:
             width = float(rng.uniform(1.4, 2.2))
             iv = door_interval(floor, a, b, spec, width)
             if iv is not None:
@@ -845,6 +919,35 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
         axis, coord, lo, hi = door_interval(floor, a, b, spec)
         out.append(DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), spec.door_width))
     return out
+
+
+def _may_lead(via: str, room: str) -> bool:
+    """Whether a room of type `room` may open only off a neighbour of type `via`."""
+    if room == "bathroom":
+        return via in ("bedroom", "childs_room")  # an en-suite bathroom
+    return via not in ("staircase", "bathroom", "closet", "pantry_room", "storage_room")
+
+
+def _second_door_p(pair: set[str]) -> float:
+    """Probability that two neighbouring rooms not yet joined get a door between them (a loop)."""
+    if "bathroom" in pair and pair & {"bedroom", "childs_room"} and len(pair) == 2:
+        return 0.5  # an en-suite bathroom that also opens onto the hall, or a shared one
+    if "corridor" in pair:
+        # A room that opens off a neighbour may still have a door onto the corridor too.
+        return 0.4 if not pair & _PRIVATE_SMALL - {"corridor"} else 0.25
+    if "staircase" in pair:
+        return 0.2 if pair & _PUBLIC else 0.0
+    if pair <= _PRIVATE_SMALL:
+        return 0.0
+    if pair & {"closet", "storage_room", "pantry_room"}:
+        return 0.25  # a closet or store room that opens off a room beside it as well
+    if "bathroom" in pair:
+        return 0.1
+    if pair & _SECOND_DOOR:
+        return 0.5
+    if pair <= {"bedroom", "childs_room"}:
+        return 0.2  # connecting bedrooms are rarer
+    return 0.35
 
 
 def _component(start: int, n: int, joined: dict[tuple[int, int], str]) -> set[int]:

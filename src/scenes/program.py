@@ -7,9 +7,10 @@ calibrated against the Stanford 3D Scene Graph homes (`scenes.reference`, checke
 (14%, 3% and 8% of real rooms), bathrooms are the most common room (17%), one kitchen serves a
 dwelling.
 
-Default buildings: 1 to 4 floors (40%, 40%, 17%, 3%), 4 to 10 rooms on a one-floor flat and 5 to
-9 per floor of a house, so a typical default scene has 6 to 20 rooms (12.7 on average, against
-20.8 in the reference buildings: smaller homes keep a default scene cheap to render and tour).
+Default buildings: 1 to 4 floors (40%, 40%, 17%, 3%), 4 to 10 rooms on a one-floor flat and 6 to
+9 per floor of a house (fewer leave a house floor of a corridor, a staircase and three rooms, all
+alike), so a typical default scene has 6 to 20 rooms (13.5 on average, against 20.8 in the
+reference buildings: smaller homes keep a default scene cheap to render and tour).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ CORRIDOR_MIN_ROOMS = 5  # a floor with this many rooms (staircase included) gets
 FLOOR_CHOICES = ((1, 0.40), (2, 0.40), (3, 0.17), (4, 0.03))
 #: Default rooms (staircase and corridor included), inclusive ranges: a flat, and each floor of a house.
 FLAT_ROOMS = (4, 10)
-HOUSE_FLOOR_ROOMS = (5, 9)
+HOUSE_FLOOR_ROOMS = (6, 9)
 
 # How public a room is: lower ranks go to lower floors and become hubs.
 _PUBLIC_RANK = {

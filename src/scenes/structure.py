@@ -7,7 +7,8 @@ Floors and walls carry their room's material name in the key and its mean colour
 colours; each face of a wall has the paint of the room on its side (the `walls` records stay
 full-thickness boxes).
 Faces that meet are never coplanar-overlapping (floors and ceilings are thin plates that leave the
-slab between them empty), so depth and label images have no z-fighting.
+slab between them empty; a wall's mesh stops at the face of a wall it abuts, and at a corner the
+wall along x closes the corner), so depth and label images have no z-fighting.
 
 Walls stand on every cell edge between two rooms and on the footprint's outline, never between two
 cells of one room. Openings cut them: a door leaves a lintel above it, an open-plan opening leaves
@@ -109,6 +110,7 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
         lines = _wall_lines(fl)
         first = len(out.walls)
         line_of = []
+        spans = []  # per wall record: its mesh's extent along the line (see _end)
         for (axis, coord), segments in sorted(lines.items()):
             here = sorted(cuts.get((axis, coord), []), key=lambda c: c.lo)
             placed = 0
@@ -116,13 +118,17 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
                 inside = [c for c in here if lo < c.lo and c.hi < hi]
                 placed += len(inside)
                 edges = [lo - t / 2] + [v for c in inside for v in (c.lo, c.hi)] + [hi + t / 2]
-                for a, b in zip(edges[::2], edges[1::2]):
+                ends = (lo + _end(lines, axis, coord, lo, t), hi - _end(lines, axis, coord, hi, t))
+                for k, (a, b) in enumerate(zip(edges[::2], edges[1::2])):
                     out.walls.append(_wall(fid, axis, coord, a, b, z0, z0 + h, t))
+                    spans.append((ends[0] if k == 0 else a, ends[1] if b == edges[-1] else b))
                 for c in inside:
                     if c.bottom > 0:
                         out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0, z0 + c.bottom, t))
+                        spans.append((c.lo, c.hi))
                     if c.top < h:
                         out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0 + c.top, z0 + h, t))
+                        spans.append((c.lo, c.hi))
             line_of += [(axis, coord)] * (len(out.walls) - first - len(line_of))
             if placed != len(here):
                 raise FloorplanError(f"floor {fl.index}: an opening on the wall line {axis} = {coord:.3f} falls "
@@ -160,11 +166,13 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
                                       round(w.height, 6), round(w.sill, 6), w.axis))
             window_id += 1
             window_parts += _window_frame(w, z0, t)
-        lined = [(axis, coord, w) for (axis, coord), w in zip(line_of, out.walls[first:])]
+        lined = [(axis, coord, w, span) for (axis, coord), w, span in zip(line_of, out.walls[first:], spans)]
         paints = [f[1] for f in finishes[fl.index]] if finishes is not None else ["white_paint"] * len(fl.rooms)
         wall_parts: dict[str, list[trimesh.Trimesh]] = {}
-        for axis, coord, w in lined:
-            for name, lo, hi in _wall_faces(fl, w, axis, coord, t, paints, facade):
+        for axis, coord, w, span in lined:
+            if span[1] - span[0] < 1e-9:
+                continue  # a stub inside the wall it abuts
+            for name, lo, hi in _wall_faces(fl, w, span, axis, coord, t, paints, facade):
                 wall_parts.setdefault(name, []).append(_box(lo, hi, material(name).rgb))
 
         stair = fl.stair
@@ -239,13 +247,31 @@ def _wall_lines(fl: FloorLayout) -> dict[tuple[str, float], list[tuple[float, fl
     return out
 
 
-def _wall_faces(fl: FloorLayout, w: Wall, axis: str, coord: float, t: float, paints: list[str],
-                facade: str) -> list[tuple[str, tuple[float, ...], tuple[float, ...]]]:
-    """A wall box as half-thickness boxes, one per side, cut where the room on that side changes:
-    (material, lo, hi) each; a side with no room is the facade."""
+def _end(lines: dict[tuple[str, float], list[tuple[float, float]]], axis: str, coord: float, at: float,
+         t: float) -> float:
+    """How far a wall mesh's end stops short of its line's end `at` (negative: reaches past it).
+
+    A wall that abuts a wall running through stops at that wall's face, and at a corner the wall
+    along x closes the corner square: were both to reach past, an end face would lie in the other
+    wall's face plane and its paint flicker through the other room's paint there."""
+    other = "y" if axis == "x" else "x"
+    through = corner = False
+    for lo, hi in lines.get((other, round(at, 6)), []):
+        if lo < coord - 1e-6 and hi > coord + 1e-6:
+            through = True
+        elif abs(lo - coord) < 1e-6 or abs(hi - coord) < 1e-6:
+            corner = True
+    return t / 2 if through or (corner and axis == "y") else -t / 2
+
+
+def _wall_faces(fl: FloorLayout, w: Wall, span: tuple[float, float], axis: str, coord: float, t: float,
+                paints: list[str], facade: str) -> list[tuple[str, tuple[float, ...], tuple[float, ...]]]:
+    """A wall box, `span` long along its line, as half-thickness boxes, one per side, cut where the
+    room on that side changes: (material, lo, hi) each; a side with no room is the facade."""
     lo, hi = np.asarray(w.aabb[0], float), np.asarray(w.aabb[1], float)
     along = 0 if axis == "x" else 1
     across = 1 - along
+    lo[along], hi[along] = span
     out = []
     for sign in (-1, 1):
         # Cell edges on this line whose cell lies on this side: (lo, hi, room).

@@ -132,3 +132,55 @@ def test_program_is_built_as_given():
     spec, plan = _layout(2, program=("kitchen", "living_room", "bedroom", "bathroom", "closet", "garage"))
     types = sorted(r.type for r in plan.floors[0].rooms)
     assert types == sorted(["kitchen", "living_room", "bedroom", "bathroom", "closet", "garage", "corridor"])
+
+
+def _floor_graphs(floors):
+    graphs = []
+    for fl in floors:
+        g = nx.Graph()
+        g.add_nodes_from(range(len(fl.rooms)))
+        g.add_edges_from((d.a, d.b) for d in fl.doors if d.b >= 0)
+        graphs.append(g)
+    return graphs
+
+
+def test_floors_of_one_room_count_rarely_share_a_door_graph():
+    # Seeds 1-60 of the default spec: the door graphs of floors of each room count fall into many
+    # isomorphism classes (issue 10: >= 60 classes per 100 floors over all sizes, seeds 1-200).
+    by_size = {}
+    for seed in range(1, 61):
+        _, plan = _layout(seed)
+        for g in _floor_graphs(plan.floors):
+            by_size.setdefault(g.number_of_nodes(), []).append(g)
+    for n, gs in by_size.items():
+        if len(gs) < 15:
+            continue
+        classes = []
+        for g in gs:
+            if not any(nx.is_isomorphic(g, h) for h in classes):
+                classes.append(g)
+        assert len(classes) >= 0.3 * len(gs), (n, len(classes), len(gs))
+
+
+def test_rooms_of_sparse_floors_keep_their_size_and_leave_the_rest_to_a_hall():
+    # A floor of few rooms under a footprint another floor needs stretched them (an 11 x 5 m
+    # bedroom); now no room of a corridor floor grows past OVERSIZE times its type's largest area.
+    from scenes.floorplan import OVERSIZE
+    oversized = []
+    for seed in range(1, 41):
+        s, p = _layout(seed)
+        t = s.wall_thickness
+        for fl in p.floors:
+            if not p.corridor:
+                continue
+            for r in fl.rooms:
+                rt = room_type(r.type)
+                most = OVERSIZE * rt.area[1] * (1.25 if r.secondary else 1.0)
+                if len(r.cells) != 1 or r.host is not None or most < 16.0 or r.type in ("corridor", "staircase"):
+                    continue  # small rooms keep a square-ish shape in a deep band
+                c = r.cells[0]
+                short, long = sorted((c.w - t, c.h - t))
+                # A little over when the rest is too narrow for a hall (under 1.6 m over the band).
+                if (long - 1.6) * short > most + 1e-6:
+                    oversized.append((seed, fl.index, r.type, round(c.w, 2), round(c.h, 2)))
+    assert oversized == []

@@ -14,9 +14,9 @@ from simharness.robot import RobotConfig, T_world_camera
 from simharness.world import World
 
 ROBOT = RobotConfig()
-# In seed 3's ground-floor corridor: an x with plain wall on the south side (y0), between doors D0
-# and D2, and one with plain wall on the north side (y1), between doors D3 and D1.
-SOUTH_X, NORTH_X = 3.0, 2.5
+# In seed 3's ground-floor corridor: an x with plain wall on the south side (y0), west of door D4,
+# and one with plain wall on the north side (y1), between door D0 and window W2.
+SOUTH_X, NORTH_X = 3.0, 8.05
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def _with_box(scene, xy, size, floor_index):
 
 def test_the_middle_of_an_empty_corridor_is_free_and_inside_a_wall_is_not(two_floor, world):
     corridor = _room(two_floor, "F0", "corridor")
-    assert not [o for o in two_floor.objects if o.room == corridor.id]
+    assert not [o for o in two_floor.objects if o.room == corridor.id and o.placement != "wall_mounted"]
     x0, y0, x1, y1 = corridor.bounds
     middle = ((x0 + x1) / 2, (y0 + y1) / 2)
     assert world.collisions(*middle, 0.3, 0, ROBOT) == []
