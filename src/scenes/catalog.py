@@ -253,13 +253,18 @@ _TABLE: tuple[ObjectCategory, ...] = (
 #: Structure categories added after the object table: ids are append-only, so they follow the objects.
 LATER_STRUCTURE = ("window",)
 
-#: Object categories added after `LATER_STRUCTURE` (ids append-only): decor that real homes hang on
-#: their walls, in every kind of room (no COCO class, none of the Stanford 3DSG reference classes).
+#: Object categories added after `LATER_STRUCTURE` (ids append-only): what real homes hang on their
+#: walls (no COCO class, none of the Stanford 3DSG reference classes).
 _LATER_OBJECTS: tuple[ObjectCategory, ...] = (
     ObjectCategory("picture", (_p("wall_mounted", 0.6, 0.03, 0.45), _p("wall_mounted", 0.4, 0.03, 0.55),
                                _p("wall_mounted", 1.0, 0.03, 0.65)),
                    ("blue", "red", "yellow", "green", "teal", "orange", "cream", "navy"),
                    ("black", "oak", "white", "walnut", "silver"), ("look at",), coco=False, jitter=0.2),
+    ObjectCategory("mirror", (_p("wall_mounted", 0.6, 0.03, 0.8), _p("wall_mounted", 0.5, 0.03, 1.2)),
+                   ("silver",), ("white", "black", "oak", "silver"), ("look in",), coco=False, jitter=0.15),
+    ObjectCategory("towel", (_p("wall_mounted", 0.5, 0.06, 0.7),),
+                   ("white", "blue", "cream", "grey", "pink", "green", "navy"), ("silver",),
+                   ("dry hands", "dry off", "carry"), operable=True, coco=False, jitter=0.15),
 )
 
 OBJECTS: dict[str, ObjectCategory] = {}

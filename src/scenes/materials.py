@@ -123,7 +123,7 @@ _OBJECTS: dict[str, tuple[str, ...]] = {
     "motorcycle": ("metal",), "scissors": ("metal",), "knife": ("metal",), "book": ("paper",), "box": ("paper",),
     "teddy bear": ("fabric",), "backpack": ("fabric",), "handbag": ("leather", "fabric"), "suitcase": ("plastic", "fabric"),
     "potted plant": ("ceramic",),
-    "picture": ("wood", "metal"), "clock": ("plastic", "metal", "wood"), "umbrella": ("fabric",), "tie": ("fabric",),
+    "picture": ("wood", "metal"), "mirror": ("glass",), "towel": ("fabric",), "clock": ("plastic", "metal", "wood"), "umbrella": ("fabric",), "tie": ("fabric",),
 }
 
 

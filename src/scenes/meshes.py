@@ -1194,6 +1194,29 @@ def _picture(e: NDArray, p: RGB, s: RGB, state: str | None) -> Built:
     return parts, []
 
 
+def _mirror(e: NDArray, p: RGB, s: RGB, state: str | None) -> Built:
+    """A wall mirror: a frame of colour `s` round a pale glass plate (drawn matte: no reflections)."""
+    w, d, h, x0, x1, y0, y1 = _frame(e)
+    b = min(0.03, 0.08 * min(w, h))
+    yc = y0 + 0.7 * d
+    return [_box((x0, y0, 0.0), (x1, y1, b), s), _box((x0, y0, h - b), (x1, y1, h), s),
+            _box((x0, y0, b), (x0 + b, y1, h - b), s), _box((x1 - b, y0, b), (x1, y1, h - b), s),
+            _box((x0 + b, y0, b), (x1 - b, yc, h - b), _tint(p, 0.1))], []
+
+
+def _towel(e: NDArray, p: RGB, s: RGB, state: str | None) -> Built:
+    """A towel folded over a rail on the wall: the rail (colour `s`) across the top, the cloth hanging below."""
+    w, d, h, x0, x1, y0, y1 = _frame(e)
+    r = 0.012
+    parts = [_box((x0, y0, h - 0.05), (x0 + 0.02, y0 + 0.05, h - 0.02), s),
+             _box((x1 - 0.02, y0, h - 0.05), (x1, y0 + 0.05, h - 0.02), s),
+             _box((x0, y0 + 0.05 - r, h - 2 * r), (x1, y0 + 0.05 + r, h), s)]
+    cx0, cx1 = x0 + 0.06 * w, x1 - 0.06 * w
+    parts += [_box((cx0, y0 + 0.02, 0.0), (cx1, y0 + 0.038, h - 2 * r), p),
+              _box((cx0, y0 + 0.062, 0.12 * h), (cx1, y1, h - 2 * r), _tint(p, -0.08))]
+    return parts, []
+
+
 # --- registry ----------------------------------------------------------------------------------
 
 BUILDERS: dict[str, Builder] = {
@@ -1210,7 +1233,7 @@ BUILDERS: dict[str, Builder] = {
     "bookshelf": _bookshelf, "shelf": _shelf, "cabinet": _cabinet, "counter": _counter,
     "nightstand": _nightstand, "wardrobe": _wardrobe, "tv stand": _tv_stand, "coffee table": _coffee_table,
     "washing machine": _washing_machine, "bathtub": _bathtub, "treadmill": _treadmill, "box": _box_category,
-    "picture": _picture,
+    "picture": _picture, "mirror": _mirror, "towel": _towel,
 }
 CATEGORIES: tuple[str, ...] = tuple(sorted(BUILDERS))
 

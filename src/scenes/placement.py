@@ -263,7 +263,8 @@ def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) ->
     return out + ["picture"] * int(rng.integers(lo, hi + 1))
 
 
-_HANG_HEIGHT = {"tv": 1.35, "clock": 1.85, "picture": 1.5}  # centre above the floor (m) of things hung on walls
+# Centre above the floor (m) of things hung on walls.
+_HANG_HEIGHT = {"tv": 1.35, "clock": 1.85, "picture": 1.5, "mirror": 1.45, "towel": 1.15}
 
 
 def furnish(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[Placed]:

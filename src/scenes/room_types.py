@@ -82,7 +82,7 @@ class RoomType:
     hosts: tuple[str, ...] = ()
     mixes: tuple[str, ...] = ()
     max_objects: int | None = None
-    pictures: tuple[int, int] = (1, 3)
+    pictures: tuple[int, int] = (2, 4)
 
     @property
     def title(self) -> str:
@@ -98,8 +98,9 @@ _TYPES: tuple[RoomType, ...] = (
     RoomType("bathroom", 3.0, 1.5, (4.0, 8.0), 6.8, (
         _r("toilet", 0.85), _r("sink", 0.75), _r("bathtub", 0.45), _r("cabinet", 0.5),
         _r("potted plant", 0.42, 1, 2), _r("bottle", 0.3, 1, 3, True), _r("vase", 0.12), _r("cup", 0.06, clutter=True),
-        _r("toothbrush", 0.5, 1, 2, True), _r("hair drier", 0.2, clutter=True)),
-        hosts=("bedroom", "childs_room"), pictures=(1, 2)),
+        _r("toothbrush", 0.5, 1, 2, True), _r("hair drier", 0.2, clutter=True), _r("mirror", 0.85),
+        _r("towel", 0.9, 1, 2)),
+        hosts=("bedroom", "childs_room"), pictures=(1, 3)),
     RoomType("bedroom", 8.0, 2.5, (10.0, 16.0), 9.8, (
         _r("bed", 0.93), _r("nightstand", 0.6, 1, 2), _r("wardrobe", 0.6), _r("cabinet", 0.3), _r("chair", 0.4),
         _r("desk", 0.15), _r("tv", 0.12), _r("bench", 0.05), _r("potted plant", 0.35, 1, 2), _r("vase", 0.2),
@@ -107,7 +108,7 @@ _TYPES: tuple[RoomType, ...] = (
         _r("cell phone", 0.03, clutter=True), _r("suitcase", 0.06, clutter=True), _r("backpack", 0.04, clutter=True),
         _r("teddy bear", 0.03, clutter=True), _r("handbag", 0.03, clutter=True), _r("bottle", 0.05, clutter=True),
         _r("cup", 0.04, clutter=True)),
-        mixes=("home_office", "television_room", "exercise_room", "storage_room")),
+        mixes=("home_office", "television_room", "exercise_room", "storage_room"), pictures=(3, 5)),
     RoomType("childs_room", 7.0, 2.4, (8.0, 12.0), 8.8, (
         _r("bed", 0.9), _r("teddy bear", 0.5, 1, 3), _r("desk", 0.4), _r("chair", 0.4), _r("bookshelf", 0.4),
         _r("nightstand", 0.3), _r("book", 0.5, 1, 4, True), _r("sports ball", 0.2, clutter=True),
@@ -115,13 +116,13 @@ _TYPES: tuple[RoomType, ...] = (
         _r("backpack", 0.2, clutter=True), _r("clock", 0.1, clutter=True)),
         mixes=("playroom",)),
     RoomType("closet", 1.2, 1.0, (1.5, 3.5), 22, (
-        _r("handbag", 0.12, 1, 2), _r("suitcase", 0.1), _r("backpack", 0.07), _r("umbrella", 0.15), _r("shelf", 0.25),
+        _r("handbag", 0.12, 1, 2), _r("suitcase", 0.1), _r("backpack", 0.07), _r("umbrella", 0.15), _r("shelf", 0.6),
         _r("box", 0.2), _r("book", 0.03, 1, 3)),
-        hosts=("bedroom", "childs_room", "home_office", "living_room", "lobby"), max_objects=3, pictures=(0, 0)),
+        hosts=("bedroom", "childs_room", "home_office", "living_room", "lobby"), max_objects=3, pictures=(0, 1)),
     RoomType("corridor", 2.0, 1.0, (4.0, 20.0), 0, (
         _r("potted plant", 0.1, 1, 2), _r("bench", 0.04), _r("umbrella", 0.1), _r("clock", 0.02), _r("vase", 0.03),
         _r("chair", 0.03), _r("couch", 0.02), _r("backpack", 0.02)),
-        max_objects=2, pictures=(2, 4)),
+        max_objects=2, pictures=(3, 6)),
     RoomType("dining_room", 8.0, 2.6, (10.0, 16.0), 2.2, (
         _r("dining table", 1.0), _r("chair", 1.0, 2, 6), _r("cabinet", 0.45), _r("bowl", 0.35, 1, 3, True),
         _r("cup", 0.1, 1, 3, True), _r("wine glass", 0.3, 1, 4, True), _r("bottle", 0.15, 1, 2, True),
@@ -154,7 +155,7 @@ _TYPES: tuple[RoomType, ...] = (
         _r("banana", 0.1, clutter=True), _r("apple", 0.08, 1, 2, True), _r("orange", 0.06, clutter=True),
         _r("potted plant", 0.6, 1, 3), _r("vase", 0.15), _r("chair", 0.4, 1, 4), _r("dining table", 0.08),
         _r("book", 0.1, 1, 3, True), _r("clock", 0.05, clutter=True), _r("laptop", 0.03, clutter=True),
-        _r("cake", 0.03, clutter=True)),
+        _r("cake", 0.03, clutter=True), _r("towel", 0.4)),
         mixes=("dining_room",), pictures=(0, 2)),
     RoomType("living_room", 12.0, 3.0, (16.0, 28.0), 4, (
         _r("couch", 0.95, 1, 2), _r("coffee table", 0.7), _r("tv", 0.4), _r("tv stand", 0.4), _r("chair", 0.72, 1, 3),
@@ -179,7 +180,7 @@ _TYPES: tuple[RoomType, ...] = (
         _r("backpack", 0.2, clutter=True), _r("tv", 0.2), _r("couch", 0.2), _r("potted plant", 0.3), _r("box", 0.3)),
         mixes=("childs_room", "television_room")),
     RoomType("staircase", 9.0, 2.3, (10.0, 12.0), 0, (
-        _r("potted plant", 0.1), _r("clock", 0.03), _r("vase", 0.03)), max_objects=1, pictures=(1, 3)),
+        _r("potted plant", 0.1), _r("clock", 0.03), _r("vase", 0.03)), max_objects=1, pictures=(3, 5)),
     RoomType("storage_room", 2.0, 1.2, (3.0, 6.0), 7, (
         _r("shelf", 0.8, 1, 2), _r("box", 0.7, 1, 4), _r("suitcase", 0.15), _r("bicycle", 0.05), _r("backpack", 0.05),
         _r("umbrella", 0.1), _r("bench", 0.07), _r("refrigerator", 0.03), _r("book", 0.05, 1, 4, True),
@@ -193,8 +194,9 @@ _TYPES: tuple[RoomType, ...] = (
         mixes=("living_room", "playroom")),
     RoomType("utility_room", 3.0, 1.5, (4.0, 7.0), 22, (
         _r("washing machine", 0.9), _r("sink", 0.55), _r("shelf", 0.5), _r("cabinet", 0.3),
-        _r("bottle", 0.25, 1, 3, True), _r("box", 0.2), _r("umbrella", 0.1), _r("potted plant", 0.1)),
-        mixes=("storage_room", "pantry_room"), pictures=(0, 1)),
+        _r("bottle", 0.25, 1, 3, True), _r("box", 0.2), _r("umbrella", 0.1), _r("potted plant", 0.1),
+        _r("towel", 0.4)),
+        mixes=("storage_room", "pantry_room"), pictures=(1, 2)),
 )
 
 ROOM_TYPES: dict[str, RoomType] = {t.name: t for t in _TYPES}

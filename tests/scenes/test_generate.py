@@ -35,11 +35,18 @@ def test_distributions_over_seeds_1_to_50(scenes_1_50):
     stats = collect(scenes_1_50)
     assert set(stats.room_types) == set(STANFORD_ROOM_TYPES)
     assert len(stats.categories) >= 35
-    assert 3.0 <= stats.furnished_mean <= 8.0
     assert stats.multifunctional > 0
-    corridor = stats.objects_per_room["corridor"]
-    assert corridor and min(corridor) >= 0 and max(corridor) <= 2
-    assert max(stats.objects_per_room["staircase"]) <= 1
+    # Rooms hold a few things each, halls and stairs stay nearly empty, but for what hangs on the walls.
+    decor = {"picture", "mirror", "towel"}
+    by_room = {}
+    for s in scenes_1_50:
+        for r in s.rooms:
+            by_room[(s.seed, r.id)] = (r.label, sum(o.room == r.id and o.category not in decor for o in s.objects))
+    furnished = [n for label, n in by_room.values() if label not in ("corridor", "staircase", "closet")]
+    assert 3.0 <= np.mean(furnished) <= 8.0
+    corridor = [n for label, n in by_room.values() if label == "corridor"]
+    assert corridor and max(corridor) <= 2
+    assert max(n for label, n in by_room.values() if label == "staircase") <= 1
 
 
 def test_no_interpenetration_and_clear_doorways_over_50_seeds(scenes_1_50):

@@ -34,7 +34,7 @@ NOMINAL: dict[str, tuple[float, float, float]] = {
     "counter": (1.8, 0.6, 0.9), "nightstand": (0.45, 0.4, 0.55), "wardrobe": (1.0, 0.6, 2.0),
     "tv stand": (1.4, 0.4, 0.5), "coffee table": (1.0, 0.55, 0.42), "washing machine": (0.6, 0.6, 0.85),
     "bathtub": (1.7, 0.75, 0.55), "treadmill": (0.8, 1.8, 1.3), "box": (0.5, 0.4, 0.35),
-    "picture": (0.6, 0.03, 0.45),
+    "picture": (0.6, 0.03, 0.45), "mirror": (0.6, 0.03, 0.8), "towel": (0.5, 0.06, 0.7),
 }
 # Second forms of categories that change shape with their extents.
 VARIANTS: dict[str, tuple[float, float, float]] = {
@@ -124,8 +124,8 @@ def _first_hit_colour(mesh: trimesh.Trimesh, origin, direction) -> tuple[int, ..
 # --- registry and API ---------------------------------------------------------------------
 
 
-def test_registry_lists_the_58_categories_sorted():
-    assert len(BUILDERS) == 58
+def test_registry_lists_the_60_categories_sorted():
+    assert len(BUILDERS) == 60
     assert CATEGORIES == tuple(sorted(BUILDERS))
     assert set(CATEGORIES) == set(NOMINAL)
 

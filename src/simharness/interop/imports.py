@@ -90,6 +90,8 @@ def sniff(path: str | os.PathLike) -> str:
             return "spark"
         if isinstance(doc.get("objects"), list):
             return "objects"
+    if not isinstance(doc, dict) or path.name == "graph.json":
+        return "graph"  # the graph validator says exactly what is wrong with it
     raise UsageError(f"--pred {path}: cannot tell its format (not a graph.json, a Spark-DSG file or an objects "
                      f"file); give --pred-format ({', '.join(PRED_FORMATS)})")
 
