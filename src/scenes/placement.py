@@ -882,10 +882,15 @@ class _Room:
         taken = self.on_surface.setdefault((j, k), [])
         if any(fp.buffer(0.01).intersects(o) for o in taken):
             return False
+        z = sup.center[2] + surf.z + GAP + item.extents[2] / 2
+        lo = np.array([*fp.bounds[:2], z - item.extents[2] / 2])
+        hi = np.array([*fp.bounds[2:], z + item.extents[2] / 2])
+        if any(_boxes_overlap(lo, hi, self.placed[m]) for m in self.mounted):
+            return False  # a TV or picture already hangs over this spot of the surface
         taken.append(fp)
         item.yaw, item.footprint, item.support = yaw, fp, f"#{j}"
         item.relation = surf.relation
-        item.center = np.array([x, y, sup.center[2] + surf.z + GAP + item.extents[2] / 2])
+        item.center = np.array([x, y, z])
         self.placed.append(item)
         return True
 
