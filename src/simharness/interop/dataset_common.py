@@ -85,3 +85,10 @@ def write(out: Path, rel: str, data: bytes) -> None:
     path = out / rel
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, data)
+
+
+def conceptgraphs_config(dataset_name: str, k, depth_scale: float, header: list[str]) -> bytes:
+    """ConceptGraphs' dataset config YAML (its --dataset_config) for an export with intrinsics `k`."""
+    return text([*header, f"dataset_name: '{dataset_name}'", "camera_params:", f"  image_height: {k.height}",
+                 f"  image_width: {k.width}", f"  fx: {k.fx!r}", f"  fy: {k.fy!r}", f"  cx: {k.cx!r}",
+                 f"  cy: {k.cy!r}", f"  png_depth_scale: {depth_scale}"])

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from sensors.dataset import DatasetReader
 from sensors.detector import png_bytes
-from simharness.interop.dataset_common import ExportSummary, jpeg_bytes, scaled_depth, text, write
+from simharness.interop.dataset_common import ExportSummary, conceptgraphs_config, jpeg_bytes, scaled_depth, text, write
 
 #: Depth units per metre of Replica's depth PNGs.
 DEPTH_SCALE = 6553.5
@@ -50,19 +50,9 @@ class ReplicaFormat:
         cam_bytes = (json.dumps(cam, indent=1) + "\n").encode()
         write(out, "cam_params.json", cam_bytes)
         write(seq, "cam_params.json", cam_bytes)
-        write(out, "dataconfig_replica.yaml", text([
+        write(out, "dataconfig_replica.yaml", conceptgraphs_config("replica", k, DEPTH_SCALE, [
             "# ConceptGraphs dataset config of this export (--dataset_config); --dataset_root is this folder,",
-            f"# --scene_id {sequence}",
-            "dataset_name: 'replica'",
-            "camera_params:",
-            f"  image_height: {k.height}",
-            f"  image_width: {k.width}",
-            f"  fx: {k.fx!r}",
-            f"  fy: {k.fy!r}",
-            f"  cx: {k.cx!r}",
-            f"  cy: {k.cy!r}",
-            f"  png_depth_scale: {DEPTH_SCALE}",
-        ]))
+            f"# --scene_id {sequence}"]))
         return ExportSummary(self.name, seq, len(dataset),
                              ("cam_params.json", f"{sequence}/cam_params.json", "dataconfig_replica.yaml",
                               f"{sequence}/traj.txt"))

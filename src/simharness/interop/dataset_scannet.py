@@ -26,7 +26,8 @@ import numpy as np
 
 from sensors.dataset import DatasetReader
 from sensors.detector import png_bytes
-from simharness.interop.dataset_common import ExportSummary, jpeg_bytes, matrix_rows, scaled_depth, text, write
+from simharness.interop.dataset_common import (ExportSummary, conceptgraphs_config, jpeg_bytes, matrix_rows,
+                                               scaled_depth, text, write)
 
 #: Depth units per metre of ScanNet's depth PNGs (millimetres).
 DEPTH_SCALE = 1000.0
@@ -49,17 +50,7 @@ class ScanNetFormat:
                              ("extrinsic_depth", np.eye(4))):
             write(out, f"intrinsic/{name}.txt", text(matrix_rows(matrix)))
             files.append(f"intrinsic/{name}.txt")
-        write(out, "dataconfig_scannet.yaml", text([
+        write(out, "dataconfig_scannet.yaml", conceptgraphs_config("scannet", k, DEPTH_SCALE, [
             "# ConceptGraphs dataset config of this export (--dataset_config); --dataset_root is the folder",
-            f"# above this one, --scene_id {out.name}",
-            "dataset_name: 'scannet'",
-            "camera_params:",
-            f"  image_height: {k.height}",
-            f"  image_width: {k.width}",
-            f"  fx: {k.fx!r}",
-            f"  fy: {k.fy!r}",
-            f"  cx: {k.cx!r}",
-            f"  cy: {k.cy!r}",
-            f"  png_depth_scale: {DEPTH_SCALE}",
-        ]))
+            f"# above this one, --scene_id {out.name}"]))
         return ExportSummary(self.name, out, len(dataset), (*files, "dataconfig_scannet.yaml"))
