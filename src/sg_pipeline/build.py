@@ -34,7 +34,7 @@ from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
 from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
-from sg_pipeline.objects import ObjectMap, ObjectNode, ObjectsConfig
+from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig
 from sg_pipeline.places import PlacesConfig, build_places
 from sg_pipeline.relations import is_operable, relations
 from sg_pipeline.room_classification import RoomAnnotationConfig
@@ -83,13 +83,6 @@ class BuildConfig:
     annotation: RoomAnnotationConfig = field(default_factory=RoomAnnotationConfig)
     structure_labels: tuple[str, ...] = ("wall", "floor", "ceiling", "door", "stairs", "window")
     noisy: bool = False
-
-
-#: Object-layer settings per kind of segmenter.
-OBJECTS_PRESETS: dict[str, ObjectsConfig] = {
-    "gt": ObjectsConfig(),
-    "detector": ObjectsConfig(mask_erosion_px=2, min_mean_score=0.5),
-}
 
 
 @dataclass

@@ -603,3 +603,10 @@ def _finish(node_id: str, n: _Node) -> ObjectNode:
         aabb=np.stack([pts.min(axis=0), pts.max(axis=0)]).astype(np.float64), obb=oriented_box(pts),
         descriptor=n.descriptor.astype(np.float32), frames=tuple(sorted(n.frames)), observations=n.observations,
         best_views=tuple(n.views))
+
+
+#: Object-layer settings per kind of segmenter.
+OBJECTS_PRESETS: dict[str, ObjectsConfig] = {
+    "gt": ObjectsConfig(),
+    "detector": ObjectsConfig(mask_erosion_px=2, min_mean_score=0.5),
+}
