@@ -8,6 +8,8 @@ per channel (the detector's lives in `sensors.detector`).
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import math
 from dataclasses import dataclass
 
@@ -306,7 +308,65 @@ NOISE_PRESETS: dict[str, NoiseConfig] = {
 # Every detector preset on its own, from perfect to poor, for studies of segmentation quality.
 NOISE_PRESETS.update({f"detector-{k}": NoiseConfig(detector=v) for k, v in DETECTOR_PRESETS.items() if k != "yolov8-like"})
 
+#: Each channel's models by name, for a noise spec's ``CHANNEL=NAME`` (``none`` turns a channel off).
+CHANNEL_PRESETS: dict[str, dict] = {
+    "depth": {"realsense-d435": _REALSENSE_DEPTH, "femto-bolt": _FEMTO_DEPTH},
+    "rgb": {"default": _RGB},
+    "odometry": {"drift": _DRIFT},
+    "detector": DETECTOR_PRESETS,
+}
+_CHANNEL_TYPES = {"depth": DepthNoise, "rgb": RgbNoise, "odometry": OdometryDrift, "detector": DetectorConfig}
+NOISE_SPEC_FORM = "PRESET or PRESET:CHANNEL.FIELD=VALUE,... (e.g. none:depth.kind=tof,depth.sigma_m=0.01)"
+
 
 def noise_preset(name: str) -> NoiseConfig:
-    """A noise preset by name (`NOISE_PRESETS`); `NoiseError` with the nearest name if unknown."""
-    return preset_lookup("noise", name, NOISE_PRESETS)
+    """A noise preset by name (`NOISE_PRESETS`), or a noise spec: a preset with field overrides.
+
+    A spec is ``PRESET:ITEM,ITEM,...``; an item is ``CHANNEL.FIELD=VALUE`` (a field of that
+    channel's model: depth `DepthNoise`, rgb `RgbNoise`, odometry `OdometryDrift`, detector
+    `DetectorConfig`; a channel the preset lacks starts from its model's defaults) or
+    ``CHANNEL=NAME`` (a model of `CHANNEL_PRESETS`, or none). Items apply left to right, so a
+    sweep can scale one knob of a preset. `NoiseError` names the bad preset or item and what is valid.
+    """
+    base, sep, rest = name.partition(":")
+    config = preset_lookup("noise", base, NOISE_PRESETS)
+    if not sep:
+        return config
+    if not rest.strip():
+        raise NoiseError(f"noise {name!r}: nothing after ':'; give {NOISE_SPEC_FORM}")
+    for item in rest.split(","):
+        config = _override(config, item.strip(), name)
+    return config
+
+
+def _override(config: NoiseConfig, item: str, spec: str) -> NoiseConfig:
+    """`config` with one spec item (see `noise_preset`) applied."""
+    key, eq, value = item.partition("=")
+    channel, dot, field = key.strip().partition(".")
+    value = value.strip()
+    if not eq or not value:
+        raise NoiseError(f"noise {spec!r}: item {item!r} is not CHANNEL.FIELD=VALUE or CHANNEL=NAME")
+    if channel not in _CHANNEL_TYPES:
+        raise NoiseError(f"noise {spec!r}: unknown channel {channel!r}.{_hint(channel, _CHANNEL_TYPES)}")
+    if not dot:
+        model = None if value == "none" else preset_lookup(channel, value, CHANNEL_PRESETS[channel])
+        return dataclasses.replace(config, **{channel: model})
+    cls = _CHANNEL_TYPES[channel]
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    if field not in fields:
+        raise NoiseError(f"noise {spec!r}: {channel} has no field {field!r}.{_hint(field, fields)}")
+    # The default's type is the field's: kind is text, pixel counts are integers, the rest numbers.
+    default = getattr(cls(), field)
+    kind = str if isinstance(default, str) else int if isinstance(default, int) else float
+    try:
+        parsed = kind(value)
+    except ValueError:
+        raise NoiseError(f"noise {spec!r}: {channel}.{field} = {value!r} is not "
+                         f"{'an integer' if kind is int else 'a number'}") from None
+    model = getattr(config, channel) or cls()
+    return dataclasses.replace(config, **{channel: dataclasses.replace(model, **{field: parsed})})
+
+
+def _hint(name: str, known) -> str:
+    close = difflib.get_close_matches(name, list(known), n=1)
+    return (f" Did you mean {close[0]!r}?" if close else "") + f" Known: {', '.join(known)}"

@@ -62,7 +62,8 @@ class RunConfig:
     renderer : str
         auto, egl, osmesa or tiny.
     noise : str
-        Noise preset; depth, colour and odometry noise feed the pipeline its noisy variants, a
+        Noise preset, or a noise spec (a preset with field overrides, `sensors.noise.noise_preset`);
+        depth, colour and odometry noise feed the pipeline its noisy variants, a
         detector preset makes it segment with the simulated detections.
     llm : str or None
         LLM backend for object attributes, room labels and floor descriptions: oracle, prior,
@@ -102,17 +103,18 @@ class RunConfig:
     def __post_init__(self) -> None:
         from scenes.spec import PRESETS
         from sensors.camera import PRESETS as CAMERAS
-        from sensors.noise import NOISE_PRESETS
+        from sensors.noise import noise_preset
         from sg_pipeline.room_classification import METHODS
         from sg_pipeline.rooms import RULES
 
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise UsageError(f"seed = {self.seed!r}: must be an integer >= 0")
         for name, value, valid in (("preset", self.preset, PRESETS), ("camera", self.camera, CAMERAS),
-                                   ("renderer", self.renderer, RENDERERS), ("noise", self.noise, NOISE_PRESETS),
+                                   ("renderer", self.renderer, RENDERERS),
                                    ("rooms_rule", self.rooms_rule, RULES), ("room_method", self.room_method, METHODS)):
             if value not in valid:
                 raise UsageError(f"{name} = {value!r}: valid are {', '.join(sorted(valid))}")
+        noise_preset(self.noise)  # a bad preset or spec item fails here, named, before any work
         size = tuple(self.size) if isinstance(self.size, (tuple, list)) else ()
         if len(size) != 2 or not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in size):
             raise UsageError(f"size = {self.size!r}: must be (width, height), two whole numbers of pixels > 0")
