@@ -317,12 +317,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from simharness.check import check, config_from_tolerances, load_metrics
+    from simharness.check import check_files, config_from_tolerances, load_metrics
     from simharness.outdir import writable_file
 
     if args.out:
         writable_file(args.out)
-    result = check(load_metrics(args.metrics), load_metrics(args.baseline), config_from_tolerances(args.tolerance or []))
+    result = check_files(load_metrics(args.metrics), load_metrics(args.baseline),
+                         config_from_tolerances(args.tolerance or []))
     print(result.format_table())
     print(result.summary())
     if args.out:
@@ -667,10 +668,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_llm_options(rn)
     rn.set_defaults(func=cmd_run)
 
+    from simharness.suites import benchmark
+
+    benchmark.add_parser(sub)
+
+    from simharness.suites import sweep_cli
+
+    sweep_cli.add_parser(sub)
+
     ck = sub.add_parser("check", help="compare metrics.json with a baseline; non-zero exit on regression",
-                        description="Compare a metrics.json with a baseline metrics.json. Exits 1 and names every "
+                        description="Compare a metrics.json with a baseline metrics.json (or a sweep's summary.json "
+                                    "with a baseline summary.json, cell by cell). Exits 1 and names every "
                                     "metric that got worse beyond its tolerance (or went missing), 0 otherwise.")
-    ck.add_argument("metrics", metavar="METRICS", help="metrics.json of this run")
+    ck.add_argument("metrics", metavar="METRICS", help="metrics.json of this run, or a sweep's summary.json")
     ck.add_argument("--baseline", required=True, metavar="FILE", help="the baseline metrics.json")
     ck.add_argument("--tolerance", action="append", metavar="X|KEY=X",
                     help="absolute tolerance for every metric (0.05) or one metric (rooms.precision=0.05); repeatable")

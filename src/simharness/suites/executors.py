@@ -10,11 +10,16 @@ function gets the same argument wherever it runs and takes every random number f
 from __future__ import annotations
 
 import concurrent.futures as cf
+import difflib
 import multiprocessing
-import traceback
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
+
+from simharness.errors import HarnessError, UsageError
+
+#: How to get the optional Ray dependency, for the message of an executor that lacks it.
+RAY_INSTALL = "pip install 'simharness[ray]'"
 
 
 @dataclass(frozen=True)
@@ -51,9 +56,18 @@ def _call(fn: Callable[[Any], Any], item: Any) -> tuple[Any, str | None]:
     try:
         return fn(item), None
     except BaseException as exc:  # noqa: BLE001 - a failed item is reported, never fatal to the suite
-        last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
-        where = f" (at {last[0].filename}:{last[0].lineno})" if last else ""
-        return None, f"{type(exc).__name__}: {exc}{where}"
+        return None, f"{type(exc).__name__}: {exc}{_where(exc)}"
+
+
+def _where(exc: BaseException) -> str:
+    """`` (at module:line)`` of the innermost frame: a module name, not a path, so that the text (which
+    manifests record) is the same wherever the package is installed."""
+    tb = exc.__traceback__
+    if tb is None:
+        return ""
+    while tb.tb_next is not None:
+        tb = tb.tb_next
+    return f" (at {tb.tb_frame.f_globals.get('__name__', '?')}:{tb.tb_lineno})"
 
 
 @dataclass
@@ -80,3 +94,99 @@ class LocalExecutor:
                 except BaseException as exc:  # noqa: BLE001 - a worker that died (killed, out of memory)
                     value, error = None, f"{type(exc).__name__}: {exc}"
                 yield Outcome(futures[fut], value, error)
+
+
+class RayUnavailable(HarnessError):
+    """The `ray` executor was asked for where Ray is not installed (or does not import)."""
+
+
+def _import_ray():
+    try:
+        import ray
+    except ImportError as exc:
+        raise RayUnavailable(f"the ray executor needs Ray, which does not import here ({exc}); install it with "
+                             f"{RAY_INSTALL}, or use --executor local") from None
+    return ray
+
+
+@dataclass
+class RayExecutor:
+    """One Ray task per item, each asking for `cpus` CPUs, results streamed back as they finish.
+
+    Attributes
+    ----------
+    address : str or None
+        The cluster to join (``ray.init(address)``: "auto", "ray://HOST:10001", "HOST:6379"); None
+        starts a Ray of `workers` CPUs on this machine. A Ray already initialised in this process
+        (by a test or a notebook) is used as it is, and left running. On a cluster the items'
+        output folders must lie on a file system that every node sees, with simharness installed
+        on every node.
+    workers : int or None
+        CPUs of the Ray started here (None: all of this machine's); ignored with `address`.
+    """
+
+    address: str | None = None
+    workers: int | None = None
+    name: str = "ray"
+
+    def __post_init__(self) -> None:
+        _import_ray()  # fail before any work, with the install hint
+
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any], *, cpus: float = 1.0) -> Iterator[Outcome]:
+        ray = _import_ray()
+        started = not ray.is_initialized()
+        if started:
+            # The workers' output is not echoed: an item's error comes back in its Outcome.
+            ray.init(address=self.address, num_cpus=None if self.address else self.workers,
+                     include_dashboard=False, log_to_driver=False, configure_logging=False)
+        try:
+            # Retries are the caller's (they are counted and reported), so Ray makes none of its own.
+            task = ray.remote(_call).options(num_cpus=cpus, max_retries=0)
+            pending = {task.remote(fn, item): i for i, item in enumerate(items)}
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                for ref in done:
+                    index = pending.pop(ref)
+                    try:
+                        value, error = ray.get(ref)
+                    except Exception as exc:  # noqa: BLE001 - a worker or node that died
+                        value, error = None, f"{type(exc).__name__}: {exc}"
+                    yield Outcome(index, value, error)
+        finally:
+            if started:
+                ray.shutdown()
+
+
+def _local(workers: int | None, address: str | None) -> Executor:
+    if address is not None:
+        raise UsageError(f"--address {address}: an address goes with --executor ray; the local executor runs on "
+                         f"this machine")
+    return LocalExecutor(workers=workers or 1)
+
+
+def _ray(workers: int | None, address: str | None) -> Executor:
+    return RayExecutor(address=address, workers=workers)
+
+
+#: Executors by name: a factory of ``(workers, address)``; the CLI takes its choices from here.
+EXECUTORS: dict[str, Callable[[int | None, str | None], Executor]] = {"local": _local, "ray": _ray}
+
+
+def make_executor(name: str, *, workers: int | None = None, address: str | None = None) -> Executor:
+    """The executor called `name` (see `EXECUTORS`).
+
+    Raises
+    ------
+    UsageError
+        For an unknown name (suggesting the closest), fewer than one worker, or an address given to
+        an executor that takes none.
+    RayUnavailable
+        For ``ray`` where Ray is not installed.
+    """
+    if name not in EXECUTORS:
+        close = difflib.get_close_matches(str(name), list(EXECUTORS), n=1)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        raise UsageError(f"unknown executor {name!r}.{hint} Known: {', '.join(EXECUTORS)}")
+    if workers is not None and workers < 1:
+        raise UsageError(f"--workers {workers}: must be 1 or more")
+    return EXECUTORS[name](workers, address)
