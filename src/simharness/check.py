@@ -28,6 +28,9 @@ from simharness.errors import UsageError
 METRICS_SCHEMA = "simharness.metrics/1"
 #: The schema of `CheckResult.to_dict`.
 CHECK_SCHEMA = "simharness.check/1"
+#: The schema of a sweep's summary.json (`simharness.suites.sweep`): per cell, metrics.json sections of
+#: means over seeds, checked cell by cell.
+SUMMARY_SCHEMA = "simharness.sweep-summary/1"
 
 #: How a metric gets better: "higher" or "lower" value; "abs_lower": smaller absolute value (a signed
 #: error, where -2 is as bad as +2); "stays_true": a boolean that must not go from true to false.
@@ -149,7 +152,7 @@ class MetricCheck:
     Attributes
     ----------
     key : str
-        Dotted key into metrics.json, e.g. "rooms.precision".
+        Dotted key into metrics.json, e.g. "rooms.precision"; ``CELL: KEY`` for a sweep summary's cell.
     direction : Direction
         How the metric gets better (see `Direction`).
     baseline : float, int, bool or None
@@ -320,8 +323,41 @@ def check(metrics: dict, baseline: dict, config: CheckConfig = CheckConfig()) ->
     return CheckResult(tuple(checks))
 
 
+def check_summary(summary: dict, baseline: dict, config: CheckConfig = CheckConfig()) -> CheckResult:
+    """Compare two sweep summaries cell by cell: each cell's means with the same cell's in `baseline`.
+
+    Keys read ``CELL: METRIC``. A baseline cell the summary lacks has every metric "missing" (a
+    regression); a cell the baseline lacks is "new".
+    """
+    def cells(doc: dict, side: str) -> dict[str, dict]:
+        got = doc.get("cells")
+        if not isinstance(got, list) or not all(isinstance(c, dict) and "cell" in c for c in got):
+            raise UsageError(f"{side} summary: 'cells' must be a list of objects with 'cell' and 'mean'")
+        return {c["cell"]: c.get("mean") or {} for c in got}
+
+    now, before = cells(summary, "checked"), cells(baseline, "baseline")
+    checks = []
+    for cell in [*before, *(c for c in now if c not in before)]:
+        for c in check(now.get(cell, {}), before.get(cell, {}), config).checks:
+            checks.append(MetricCheck(f"{cell}: {c.key}", c.direction, c.baseline, c.current, c.delta, c.tolerance,
+                                      c.status))
+    return CheckResult(tuple(checks))
+
+
+def check_files(metrics: dict, baseline: dict, config: CheckConfig = CheckConfig()) -> CheckResult:
+    """`check` two metrics.json, or `check_summary` two sweep summaries (`load_metrics` reads both)."""
+    kinds = {metrics.get("schema"), baseline.get("schema")}
+    if kinds == {SUMMARY_SCHEMA}:
+        return check_summary(metrics, baseline, config)
+    if SUMMARY_SCHEMA in kinds:
+        raise UsageError("a sweep summary is checked against a sweep summary, a metrics.json against a "
+                         "metrics.json; these are one of each")
+    return check(metrics, baseline, config)
+
+
 def load_metrics(path: str | os.PathLike) -> dict:
-    """Read a metrics.json; raise `UsageError` naming `path` when it is missing, not JSON or not metrics."""
+    """Read a metrics.json or a sweep's summary.json; raise `UsageError` naming `path` when it is
+    missing, not JSON or neither."""
     path = Path(path)
     try:
         text = path.read_bytes()
@@ -336,9 +372,9 @@ def load_metrics(path: str | os.PathLike) -> dict:
     if not isinstance(doc, dict):
         raise UsageError(f"{path} holds a JSON {type(doc).__name__}, not a metrics object "
                          f"(schema {METRICS_SCHEMA!r}, as simharness score writes)")
-    if doc.get("schema") != METRICS_SCHEMA:
+    if doc.get("schema") not in (METRICS_SCHEMA, SUMMARY_SCHEMA):
         raise UsageError(f"{path}: schema {doc.get('schema')!r} is not {METRICS_SCHEMA!r} "
-                         f"(a metrics.json as simharness score writes)")
+                         f"(a metrics.json as simharness score writes) or {SUMMARY_SCHEMA!r} (a sweep's summary.json)")
     return doc
 
 
