@@ -25,7 +25,7 @@ import numpy as np
 import trimesh
 from PIL import Image
 
-from sensors.dataset import DatasetReader, file_mode
+from sensors.dataset import DatasetReader, atomic_write, file_mode, tum_bytes
 from sg_pipeline.attributes import annotate
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
@@ -36,6 +36,7 @@ from sg_pipeline.llm.port import LLM
 from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
 from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig
 from sg_pipeline.places import PlacesConfig, build_places
+from sg_pipeline.poses import PosesConfig, correct_poses
 from sg_pipeline.relations import is_operable, relations
 from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomsConfig, segment_rooms
@@ -70,6 +71,9 @@ class BuildConfig:
     noisy : bool
         Read the dataset's noisy variants where present (depth_noisy/, rgb_noisy/, poses_noisy.txt:
         what a real robot gives) instead of the clean images and poses.
+    poses : PosesConfig
+        Whether the build trusts the dataset's poses or corrects them first (`sg_pipeline.poses`);
+        its default, ``auto``, corrects the odometry of a noisy build and trusts clean poses.
     """
 
     segmenter: str = "gt"
@@ -83,6 +87,7 @@ class BuildConfig:
     annotation: RoomAnnotationConfig = field(default_factory=RoomAnnotationConfig)
     structure_labels: tuple[str, ...] = ("wall", "floor", "ceiling", "door", "stairs", "window")
     noisy: bool = False
+    poses: PosesConfig = field(default_factory=PosesConfig)
 
 
 @dataclass
@@ -221,7 +226,10 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
           llm: LLM | None = None, *, room_llm: RoomLLM | None = None,
           progress: Callable[[str, int], Callable[[int], None]] | None = None, class_names=None) -> BuildResult:
     """Build the scene graph of `dataset_root` into `out_dir` (graph.json, mesh.ply, objects/,
-    timing.json)."""
+    timing.json, and trajectory.txt: the TUM poses the layers were built on).
+
+    Where `config.poses` corrects the poses, a pose pass over every frame comes first (a loop
+    closure moves earlier poses, so no frame can be fused before all are seen)."""
     if config.frame_stride < 1:
         raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
     reader = DatasetReader(dataset_root)
@@ -231,10 +239,12 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
     names = {label_map[i] for i in object_ids} | set(getattr(segmenter, "class_names", ()) or ())
     pipe = Pipeline(reader.intrinsics, segmenter, names, config)
     frames = list(range(0, len(reader), config.frame_stride))
+    poses, pose_info = _poses(reader, frames, config, pipe.seconds)
     tick = progress("build", len(frames)) if progress else None
-    for i in frames:
+    for i, T in zip(frames, poses):
         t0 = time.perf_counter()
         frame = reader.frame(i, noisy=config.noisy)
+        frame.T_world_camera = T.copy()
         pipe.seconds["read"] += time.perf_counter() - t0
         pipe.add(frame)
         if tick:
@@ -242,10 +252,25 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
     # The dataset is named relative to graph.json's folder: the bytes do not depend on where a run
     # lives, and a run folder moved whole still points at its dataset.
     graph = pipe.finish(out_dir, llm, _crops(reader, config.noisy), room_llm=room_llm, progress=progress,
-                        dataset=Path(os.path.relpath(dataset_root, out_dir)).as_posix())
+                        dataset=Path(os.path.relpath(dataset_root, out_dir)).as_posix(), poses=pose_info)
+    atomic_write(Path(out_dir) / "trajectory.txt", tum_bytes(reader.timestamps[frames], poses))
     return BuildResult(Path(out_dir) / "graph.json", len(frames), len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
                        dict(pipe.seconds))
+
+
+def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig,
+           seconds: dict[str, float]) -> tuple[np.ndarray, dict]:
+    """((N, 4, 4) `T_world_camera` the layers are built on, graph.json ``poses``): the given poses,
+    or the pose pass's (its stage times added to `seconds` as poses_odometry, poses_loop_closure,
+    poses_optimisation)."""
+    given = reader.noisy_poses() if config.noisy and reader.has("poses_noisy.txt") else reader.poses
+    if not config.poses.corrects(config.noisy):
+        return given[frames], {"mode": config.poses.mode, "used": "given"}
+    est = correct_poses(reader, frames, config.poses, noisy=config.noisy)
+    for stage, s in est.seconds.items():
+        seconds[f"poses_{stage}"] += s
+    return est.poses, {"mode": config.poses.mode, "used": "corrected", **est.stats}
 
 
 def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGraph:

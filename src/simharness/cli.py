@@ -158,8 +158,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     intrinsics = camera(args.camera, args.size)
     robot = _dataclass_from(args, RobotConfig, prefix="robot-")
     config = RenderConfig(renderer=args.renderer, noise=args.noise, seed=scene.seed, robot=robot)
+    threads = {} if args.writer_threads is None else {"writer_threads": args.writer_threads}
     summary = render_dataset(scene, args.out, intrinsics, config, progress=None if args.quiet else stage,
-                             force=args.force)
+                             force=args.force, **threads)
     print(f"rendered {summary.frames} frames of seed {scene.seed} with {summary.renderer} at "
           f"{intrinsics.width}x{intrinsics.height} ({intrinsics.name}), noise {args.noise}")
     for seg in summary.segments:
@@ -201,12 +202,13 @@ def cmd_build(args: argparse.Namespace) -> int:
     from simharness.outdir import writable_dir
     from simharness.progress import stage
 
+    from sg_pipeline.poses import PosesConfig
     from sg_pipeline.room_classification import RoomAnnotationConfig
     from sg_pipeline.rooms import RoomsConfig
 
     config = BuildConfig(segmenter=args.segmenter, descriptor=args.descriptor, frame_stride=args.frame_stride,
                          noisy=args.noisy, rooms=RoomsConfig(rule=args.rooms_rule),
-                         annotation=RoomAnnotationConfig(method=args.room_method))
+                         annotation=RoomAnnotationConfig(method=args.room_method), poses=PosesConfig(mode=args.poses))
     llm = None
     if args.llm:
         if args.llm == "oracle":
@@ -291,7 +293,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = RunConfig(seed=args.seed, preset=args.preset, size=args.size, camera=args.camera, fps=args.fps,
                        renderer=args.renderer, noise=args.noise, llm=None if args.llm == "none" else args.llm,
                        segmenter=args.segmenter, rooms_rule=args.rooms_rule, room_method=args.room_method,
-                       llm_options=_dataclass_from(args, LLMOptions, prefix="llm-"),
+                       poses=args.poses, llm_options=_dataclass_from(args, LLMOptions, prefix="llm-"),
                        max_llm_failures=args.max_llm_failures, queries=args.queries)
     rrd = _rerun_path(args)
     result = run(config, args.out, resume=args.resume, force=args.force, progress=None if args.quiet else stage,
@@ -531,6 +533,15 @@ def _add_room_options(p: argparse.ArgumentParser) -> None:
                    help="which method labels a room; the other is kept beside it (default polling)")
 
 
+def _add_poses_option(p: argparse.ArgumentParser) -> None:
+    from sg_pipeline.poses import POSE_MODES
+
+    p.add_argument("--poses", default="auto", choices=POSE_MODES,
+                   help="given: trust the dataset's poses; corrected: RGB-D odometry fused with them, loop closures "
+                        "and a pose graph; auto: correct the odometry of a noisy build, trust clean poses "
+                        "(default auto)")
+
+
 def _add_room_source(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-35")
     p.add_argument("--stanford", metavar="DIR", help="a Stanford 3D Scene Graph folder (.npz or .scn files)")
@@ -578,6 +589,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render backend (default auto: the first that works, in that order)")
     r.add_argument("--noise", default="none", choices=sorted(NOISE_PRESETS), help="noise preset (default none)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--writer-threads", type=int, metavar="N",
+                   help="threads that compress and write the PNGs while the next frame renders (default 2; 0 writes "
+                        "in the render loop); the files are the same bytes whatever N")
     _add_rerun_option(r, "scene mesh, objects and rooms")
     r.add_argument("--force", action="store_true",
                    help="clear DATASET first when it holds a dataset of other settings (or anything else)")
@@ -599,6 +613,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--noisy", action="store_true",
                    help="read the noisy variants (depth_noisy/, rgb_noisy/, poses_noisy.txt) where present")
     _add_room_options(b)
+    _add_poses_option(b)
     b.add_argument("--llm", metavar="NAME",
                    help="LLM for object attributes, room labels and floor descriptions: prior, replay:PATH, "
                         "openai:MODEL, URL")
@@ -653,6 +668,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="oracle, prior, replay:PATH, openai:MODEL, an endpoint URL, or none (default prior)")
     rn.add_argument("--segmenter", metavar="NAME", help="override the segmenter (gt, detector, onnx:PATH)")
     _add_room_options(rn)
+    _add_poses_option(rn)
     rn.add_argument("--resume", action="store_true",
                     help="go on with the earlier run in OUT: skip the stages it finished with these settings, redo "
                          "the others")

@@ -74,6 +74,9 @@ class RunConfig:
         persistence or plateau (`sg_pipeline.rooms.RoomsConfig.rule`).
     room_method : str
         polling or direct: which labels a room (the other is kept beside it).
+    poses : str
+        given, corrected or auto (`sg_pipeline.poses.POSE_MODES`): whether the build trusts the
+        dataset's poses or corrects them; auto corrects the odometry of a noisy run.
     llm_options : LLMOptions
         Settings of the `llm` backend (mock rates, endpoint, model, key variable, timeouts, retries).
     max_llm_failures : float
@@ -96,6 +99,7 @@ class RunConfig:
     segmenter: str | None = None
     rooms_rule: str = "persistence"
     room_method: str = "polling"
+    poses: str = "auto"
     llm_options: LLMOptions = field(default_factory=LLMOptions)
     max_llm_failures: float = 0.1
     queries: bool = False
@@ -104,6 +108,7 @@ class RunConfig:
         from scenes.spec import PRESETS
         from sensors.camera import PRESETS as CAMERAS
         from sensors.noise import noise_preset
+        from sg_pipeline.poses import POSE_MODES
         from sg_pipeline.room_classification import METHODS
         from sg_pipeline.rooms import RULES
 
@@ -111,7 +116,8 @@ class RunConfig:
             raise UsageError(f"seed = {self.seed!r}: must be an integer >= 0")
         for name, value, valid in (("preset", self.preset, PRESETS), ("camera", self.camera, CAMERAS),
                                    ("renderer", self.renderer, RENDERERS),
-                                   ("rooms_rule", self.rooms_rule, RULES), ("room_method", self.room_method, METHODS)):
+                                   ("rooms_rule", self.rooms_rule, RULES), ("room_method", self.room_method, METHODS),
+                                   ("poses", self.poses, POSE_MODES)):
             if value not in valid:
                 raise UsageError(f"{name} = {value!r}: valid are {', '.join(sorted(valid))}")
         noise_preset(self.noise)  # a bad preset or spec item fails here, named, before any work
@@ -201,6 +207,7 @@ def build_config_for(config: RunConfig):
     """The pipeline settings a run uses."""
     from sensors.noise import noise_preset
     from sg_pipeline.build import BuildConfig
+    from sg_pipeline.poses import PosesConfig
     from sg_pipeline.room_classification import RoomAnnotationConfig
     from sg_pipeline.rooms import RoomsConfig
 
@@ -208,7 +215,7 @@ def build_config_for(config: RunConfig):
     segmenter = config.segmenter or ("detector" if noise.detector is not None else "gt")
     noisy = any(x is not None for x in (noise.depth, noise.rgb, noise.odometry))
     return BuildConfig(segmenter=segmenter, noisy=noisy, rooms=RoomsConfig(rule=config.rooms_rule),
-                       annotation=RoomAnnotationConfig(method=config.room_method))
+                       annotation=RoomAnnotationConfig(method=config.room_method), poses=PosesConfig(mode=config.poses))
 
 
 def oracle_factory(scene: Scene):

@@ -39,6 +39,8 @@ HEADLINE = (
     ("floors.accuracy", "floors: accuracy", "{:.3f}"),
     ("floors.room_floor_accuracy", "rooms: on the right floor", "{:.3f}"),
     ("floors.elevation_error", "floors: elevation error (m)", "{:.3f}"),
+    ("trajectory.used.ate_rmse_m", "poses: ATE of the poses built on (m)", "{:.3f}"),
+    ("trajectory.odometry.ate_rmse_m", "poses: ATE of the raw odometry (m)", "{:.3f}"),
 )
 
 
@@ -114,6 +116,35 @@ def plot_confusion(confusion: dict[str, dict[str, int]]) -> bytes:
     return _png(fig)
 
 
+def trajectory_section(traj: dict | None, poses: dict | None) -> list[str]:
+    """report.md lines on the poses the pipeline built on against the simulator's, beside the raw
+    odometry's (metrics.json ``trajectory``; graph.json ``poses``: how the pose pass went)."""
+    if not traj:
+        return []
+    rows = [("poses built on", traj["used"]), ("raw odometry (poses_noisy.txt)", traj.get("odometry"))]
+    f = lambda v, fmt: "-" if v is None else fmt.format(v)  # noqa: E731
+    lines = ["## Trajectory", "",
+             f"ATE: position RMSE after a {traj['alignment']} alignment; RPE: RMSE of the relative-motion error "
+             f"over frames {traj['rpe_delta_frames']} apart on one floor segment.", "",
+             "| poses | frames | ATE RMSE (m) | ATE max (m) | RPE translation (m) | RPE rotation (deg) |",
+             "|---|---:|---:|---:|---:|---:|"]
+    for name, e in rows:
+        if e:
+            lines.append(f"| {name} | {e['frames']} | {e['ate_rmse_m']:.4f} | {e['ate_max_m']:.4f} | "
+                         f"{f(e['rpe_translation_m'], '{:.4f}')} | {f(e['rpe_rotation_deg'], '{:.3f}')} |")
+    if traj.get("ate_ratio") is not None:
+        lines += ["", f"ATE of the poses built on / ATE of the raw odometry: {traj['ate_ratio']:.3f}."]
+    if poses and poses.get("used") == "corrected":
+        lines += ["", f"Pose pass (mode `{poses['mode']}`): {poses['segments']} floor segments, "
+                      f"{poses['visual_edges']} RGB-D odometry edges ({poses['wheel_only_edges']} steps on the wheels "
+                      f"alone), {poses['loops_verified']} of {poses['loop_candidates']} loop candidates verified, "
+                      f"{poses['loops_kept']} kept by the optimiser, {poses['floors_aligned']} floors turned to the "
+                      f"first floor's wall direction."]
+    elif poses:
+        lines += ["", f"Poses as given (mode `{poses['mode']}`)."]
+    return lines + [""]
+
+
 def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics: dict, config, seconds: dict,
                  build_seconds: dict, llm: dict, skipped: tuple[str, ...] = (), gate: str | None = None) -> Path:
     """Write report.md, rooms.png and confusion.png into `out`; returns the report's path.
@@ -133,6 +164,7 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         v = lookup(metrics, key)
         lines.append(f"| {name} | {'-' if v is None else fmt.format(v)} |")
     lines += ["", "Hydra reports room precision/recall of about 0.86/0.78 on real scans, HOV-SG about 0.84/0.84.", ""]
+    lines += trajectory_section(metrics.get("trajectory"), graph.g.graph.get("poses"))
     if graph.nodes(Layer.ROOMS):
         best = room_overlap(scene, graph).best_gt()
         atomic_write(out / "rooms.png", plot_rooms(scene, graph, best))

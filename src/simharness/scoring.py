@@ -404,6 +404,11 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
                "places": score_places(scene, graph),
                "rooms": score_rooms(scene, graph, config, match),
                "floors": score_floors(scene, graph, config)}
+    if dataset is not None:
+        from simharness.trajectory_metrics import score_trajectory
+
+        # The poses the pipeline built on (trajectory.txt beside graph.json), where it wrote them.
+        metrics["trajectory"] = score_trajectory(graph_path.parent / "trajectory.txt", dataset)
     # A layer the graph does not have is not scored (null), never scored as zero; say which.
     metrics["not_scored"] = [k for k in NOT_SCORED_REASON if metrics[k] is None]
     return metrics
