@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from scenes.errors import suggest
 from sensors.detector import DETECTOR_PRESETS
+from sg_pipeline.poses import POSE_MODES
 from simharness.errors import UsageError
 
 #: A value of an axis: a number (noise levels, rates, frame rates) or a name (presets, image sizes).
@@ -28,7 +29,7 @@ class Change:
     Attributes
     ----------
     run : tuple of (str, object)
-        `RunConfig` fields to replace, (name, value).
+        `RunConfig` fields to replace, (name, value): size, fps, poses.
     noise : tuple of str
         Noise spec items (``CHANNEL.FIELD=VALUE`` or ``CHANNEL=NAME``) added after the base's.
     """
@@ -118,6 +119,8 @@ _KINDS = (
     AxisKind("size", "the image size WIDTHxHEIGHT in pixels (e.g. 160x120)", _size, _size_change),
     AxisKind("fps", "frames per second along the tours, > 0", _number(0.0, math.inf, lo_open=True),
              lambda v, _: Change(run=(("fps", v),))),
+    AxisKind("poses", f"how the build takes its poses: {', '.join(POSE_MODES)} (pose correction off, on, or on "
+             "for noisy runs)", _name_of(list(POSE_MODES)), lambda v, _: Change(run=(("poses", v),))),
 )
 
 #: Every axis a sweep can vary, by name.

@@ -27,6 +27,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     """The `sweep` subcommand, on the subparsers of the `simharness` parser."""
     from scenes.spec import PRESETS
     from sensors.camera import PRESETS as CAMERAS
+    from sg_pipeline.poses import POSE_MODES
     from simharness import cli
 
     axes = "; ".join(f"{k.name}: {k.takes}" for k in AXES.values())
@@ -52,6 +53,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="render backend (default auto)")
     p.add_argument("--noise", default="none", metavar="PRESET[:ITEMS]",
                    help="the base noise the axes change: a preset or a noise spec (default none)")
+    p.add_argument("--poses", default="auto", choices=POSE_MODES,
+                   help="how the build takes its poses: given (trusted), corrected (RGB-D odometry, loop closures, "
+                        "a pose graph) or auto (corrected where the run is noisy; default)")
     p.add_argument("--llm", default="prior", metavar="NAME",
                    help="oracle, prior, replay:PATH, openai:MODEL, an endpoint URL, or none (default prior)")
     p.add_argument("--executor", default="local", metavar="{" + ",".join(EXECUTORS) + "}",
@@ -71,7 +75,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from simharness.run import RunConfig
 
     base = RunConfig(preset=args.preset, size=args.size, fps=args.fps, camera=args.camera, renderer=args.renderer,
-                     noise=args.noise, llm=None if args.llm == "none" else args.llm)
+                     noise=args.noise, poses=args.poses, llm=None if args.llm == "none" else args.llm)
     seeds = tuple(dict.fromkeys(cli.parse_seeds(args.seeds)))
     config = SweepConfig(tuple(parse_vary(v) for v in args.vary), seeds, args.grid, base)
     executor = make_executor(args.executor, workers=args.workers, address=args.address)

@@ -1,0 +1,145 @@
+"""`simharness sweep`: a 2x2 grid of depth noise and drift on the tiny preset, its files, resuming it
+on two workers, its summary under `check`, and the errors of bad axes and noise specs."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from sensors.noise import NoiseError, noise_preset
+from simharness.cli import main
+
+RUN_ARGS = ["--preset", "tiny", "--size", "64x48", "--fps", "0.25", "--renderer", "egl", "--seeds", "1", "--quiet"]
+GRID = ["--vary", "depth_sigma=0,0.03", "--vary", "drift=0,0.1"]
+CELLS = ["depth_sigma=0+drift=0", "depth_sigma=0+drift=0.1", "depth_sigma=0.03+drift=0", "depth_sigma=0.03+drift=0.1"]
+RATES = ("rooms.precision", "rooms.recall", "objects.precision", "objects.recall", "mesh.accuracy",
+         "mesh.completeness", "places.in_free_space")
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "grid"
+    assert main(["sweep", *GRID, *RUN_ARGS, "--out", str(out)]) == 0
+    return out
+
+
+def _read(path):
+    return json.loads(path.read_text())
+
+
+def test_the_grid_gives_its_cells_metrics_report_and_plot(swept):
+    results = _read(swept / "results.json")
+    assert results["schema"] == "simharness.sweep-results/1"
+    assert [r["cell"] for r in results["runs"]] == CELLS
+    assert [r["conditions"] for r in results["runs"]] == [
+        {"depth_sigma": d, "drift": t} for d in (0.0, 0.03) for t in (0.0, 0.1)]
+    assert all(r["status"] == "ok" and r["seed"] == 1 for r in results["runs"])
+    assert results["runs"][3]["noise"] == ("none:depth.kind=tof,depth.sigma_m=0.03,depth.sigma_per_m=0.015,"
+                                           "depth.edge_px=0,odometry.sigma_translation=0.1,odometry.sigma_yaw=0.1,"
+                                           "odometry.sigma_yaw_per_m=0.025")
+    for r in results["runs"]:
+        assert all(0.0 <= r["metrics"][k] <= 1.0 for k in RATES), r["metrics"]
+        assert r["metrics"]["objects.ground_truth"] > 0 and r["metrics"]["rooms.ground_truth"] == 3
+        assert (swept / "cells" / r["cell"] / "seed-1" / "run.json").is_file()
+    by_cell = {r["cell"]: r["metrics"] for r in results["runs"]}
+    # Drift of 10 cm per metre smears the map: the noise really reached the pipeline.
+    for d in ("0", "0.03"):
+        clean, drifted = by_cell[f"depth_sigma={d}+drift=0"], by_cell[f"depth_sigma={d}+drift=0.1"]
+        assert drifted["objects.recall"] < clean["objects.recall"] - 0.3
+        assert drifted["mesh.accuracy"] < clean["mesh.accuracy"] - 0.3
+    summary = _read(swept / "summary.json")
+    assert summary["schema"] == "simharness.sweep-summary/1"
+    assert [c["cell"] for c in summary["cells"]] == CELLS
+    one = summary["cells"][0]
+    assert one["seeds"] == [1] and one["mean"]["rooms"]["precision"] == by_cell[CELLS[0]]["rooms.precision"]
+    assert one["std"]["rooms"]["precision"] == 0.0
+    report = (swept / "report.md").read_text()
+    assert "4 cells (product grid) x 1 seeds (1) on the tiny preset at 64x48" in report
+    assert sum(line.startswith("| depth_sigma=") for line in report.splitlines()) == 4
+    png = (swept / "sweep.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def test_resumed_on_two_workers_gives_the_same_bytes(swept, tmp_path, capsys):
+    """Two runs dropped and redone by two worker processes: results.json and summary.json unchanged."""
+    out = tmp_path / "grid"
+    shutil.copytree(swept, out)
+    for cell in CELLS[2:]:
+        shutil.rmtree(out / "cells" / cell)
+    (out / "results.json").unlink()
+    capsys.readouterr()
+    assert main(["sweep", *GRID, *RUN_ARGS[:-1], "--out", str(out), "--resume", "--workers", "2"]) == 0
+    assert "4 runs, 2 finished before, 2 to run on local" in capsys.readouterr().out
+    for name in ("results.json", "summary.json"):
+        assert (out / name).read_bytes() == (swept / name).read_bytes(), name
+
+
+def test_a_sweep_folder_is_not_overwritten_without_resume(swept, capsys):
+    assert main(["sweep", *GRID, *RUN_ARGS, "--out", str(swept)]) == 2
+    assert "holds an earlier sweep (sweep.json); give --resume" in capsys.readouterr().err
+
+
+def test_check_on_the_summary_fails_when_a_cell_regresses(swept, tmp_path, capsys):
+    summary = _read(swept / "summary.json")
+    assert main(["check", str(swept / "summary.json"), "--baseline", str(swept / "summary.json")]) == 0
+    worse = json.loads(json.dumps(summary))
+    worse["cells"][2]["mean"]["rooms"]["precision"] -= 0.1
+    (tmp_path / "worse.json").write_text(json.dumps(worse))
+    capsys.readouterr()
+    assert main(["check", str(tmp_path / "worse.json"), "--baseline", str(swept / "summary.json")]) == 1
+    out = capsys.readouterr().out
+    assert "FAILED: 1 of" in out and "regressed: depth_sigma=0.03+drift=0: rooms.precision" in out
+    fewer = json.loads(json.dumps(summary))
+    del fewer["cells"][0]
+    (tmp_path / "fewer.json").write_text(json.dumps(fewer))
+    assert main(["check", str(tmp_path / "fewer.json"), "--baseline", str(swept / "summary.json")]) == 1
+    assert "depth_sigma=0+drift=0: objects.precision" in capsys.readouterr().out
+    metrics = swept / "cells" / CELLS[0] / "seed-1" / "metrics.json"
+    assert main(["check", str(metrics), "--baseline", str(swept / "summary.json")]) == 2
+    assert "a sweep summary is checked against a sweep summary" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("vary, message", [
+    ("deph_sigma=0,0.01", "unknown sweep axis 'deph_sigma'. Did you mean 'depth_sigma'? Valid axes: depth_sigma, "
+                          "drift, miss_rate, confusion_rate, detector, size, fps, poses"),
+    ("depth_sigma=0,x", "sweep axis depth_sigma: value 'x' is not a number; depth_sigma takes a depth noise level"),
+    ("drift=-0.5", "sweep axis drift: value '-0.5' must be a number in [0, 1]; drift takes odometry drift"),
+    ("miss_rate=1.5", "sweep axis miss_rate: value '1.5' must be a number in [0, 1]"),
+    ("detector=pooor", "sweep axis detector: value 'pooor' is unknown. Did you mean 'poor'? detector takes a "
+                       "detector preset: perfect, good, yolov8-like, poor"),
+    ("size=64", "sweep axis size: value '64' is not WIDTHxHEIGHT in whole pixels > 0"),
+    ("fps=0", "sweep axis fps: value '0' must be a number in (0, inf]"),
+    ("drift=0.1,0.1", "sweep axis drift: values [0.1, 0.1] must be one or more, none repeated"),
+    ("poses=given,corect", "sweep axis poses: value 'corect' is unknown. Did you mean 'corrected'? poses takes"),
+    ("drift", "--vary 'drift': give NAME=V1,V2,..."),
+])
+def test_bad_axes_are_named_with_what_is_valid(tmp_path, capsys, vary, message):
+    assert main(["sweep", "--vary", vary, *RUN_ARGS, "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_bad_base_noise_is_named(tmp_path, capsys):
+    assert main(["sweep", "--vary", "drift=0", "--noise", "none:depth.sigmaa=1", *RUN_ARGS,
+                 "--out", str(tmp_path / "s")]) == 2
+    assert "noise 'none:depth.sigmaa=1': depth has no field 'sigmaa'. Did you mean 'sigma_m'?" in capsys.readouterr().err
+
+
+def test_noise_specs_override_a_preset_field_by_field():
+    spec = noise_preset("realistic:detector=poor,odometry.sigma_translation=0.1,rgb=none,depth.edge_px=3")
+    assert spec.detector == noise_preset("detector-poor").detector
+    assert spec.odometry.sigma_translation == 0.1 and spec.odometry.sigma_yaw == 0.02
+    assert spec.rgb is None and spec.depth.edge_px == 3 and spec.depth.kind == "tof"
+    assert noise_preset("none:depth.sigma_m=0.01").depth.kind == "structured_light"  # the model's defaults
+    for bad, message in [("none:", "nothing after ':'"),
+                         ("none:dept.sigma_m=1", "unknown channel 'dept'. Did you mean 'depth'?"),
+                         ("none:depth.edge_px=0.5", "depth.edge_px = '0.5' is not an integer"),
+                         ("none:depth.sigma_m=-1", "DepthNoise sigma_m = -1.0: must be a number in [0.0, inf]"),
+                         ("none:detector=best", "unknown detector preset 'best'"),
+                         ("none:depth", "item 'depth' is not CHANNEL.FIELD=VALUE or CHANNEL=NAME")]:
+        with pytest.raises(NoiseError) as info:
+            noise_preset(bad)
+        assert message in str(info.value), bad
