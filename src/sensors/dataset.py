@@ -15,7 +15,8 @@ Noisy variants beside them, never overwriting the clean ones: ``depth_noisy/``, 
 
 Every file is written atomically (a temporary file, then a rename), so an interrupted run leaves
 no half-written file, and its bytes depend only on its content, so a resumed or repeated run
-rewrites the same bytes.
+rewrites the same bytes. The writer may compress and write the images on a few threads beside
+its caller (`DatasetWriter` ``threads``): the bytes are the same, only the wait is shorter.
 """
 
 from __future__ import annotations
@@ -25,15 +26,18 @@ import math
 import os
 import re
 import secrets
+from collections import deque
 from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from sensors.camera import Intrinsics
-from sensors.detector import MODES_16BIT, Detection, decode_png, detections_from_files, detections_to_files, png_bytes
+from sensors.detector import MODES_16BIT, Detection, decode_png, detections_from_files, detections_to_files
 from sensors.errors import CameraError, DatasetError
 from sensors.frame import Frame
+from sensors.png import CODECS, Deflate, FilteredImage, filter_up
 
 #: Keys intrinsics.json must have.
 INTRINSICS_KEYS = ("width", "height", "fx", "fy", "cx", "cy", "depth_scale")
@@ -43,6 +47,10 @@ METRES_SUSPECT_M = 0.03
 #: Tolerance on the norm of a TUM quaternion and on the orthonormality of a written rotation.
 QUATERNION_TOL = 1e-3
 ROTATION_TOL = 1e-6
+
+#: Files queued per writer thread: enough to keep the threads busy while the caller renders a frame,
+#: few enough that a slow disk holds back the caller instead of piling images up in memory.
+QUEUED_PER_THREAD = 8
 
 _FRAME_FILE = re.compile(r"^\d{6}\.(png|json)$")
 _LABEL_KINDS = {"semantic": "category ids", "instance": "instance ids"}
@@ -122,9 +130,11 @@ def depth_to_units(depth: np.ndarray, depth_scale: float = 1000.0) -> np.ndarray
     """(H, W) float metres -> (H, W) uint16 in 1 / depth_scale metres, rounded; NaN, inf, <= 0 and
     values beyond 65535 units (65.535 m at millimetres) become 0 (invalid)."""
     with np.errstate(invalid="ignore", over="ignore"):
-        units = np.rint(np.asarray(depth, dtype=np.float64) * depth_scale)
-    ok = np.isfinite(units) & (units > 0) & (units <= 65535)
-    return np.where(ok, units, 0).astype(np.uint16)
+        units = np.asarray(depth, dtype=np.float64) * depth_scale
+        np.rint(units, out=units)
+        # NaN fails both comparisons, +-inf one of them: no isfinite pass is needed.
+        units[~((units > 0) & (units <= 65535))] = 0
+    return units.astype(np.uint16)
 
 
 def frame_name(index: int) -> str:
@@ -147,19 +157,33 @@ class DatasetWriter:
         The camera every image must match.
     depth_scale : float
         Depth units per metre in depth PNGs (1000: millimetres, the format's value).
+    threads : int
+        Threads that compress and write the images beside the caller (zlib releases the GIL);
+        0 writes each file before `write` returns. With threads, `write` returns once the images
+        are checked and filtered (`sensors.png.filter_up`, a copy the writer owns: the caller may
+        reuse its arrays at once); `flush` and `close` wait for every file, and a failure of any
+        file is raised there or by a later `write`, never lost. The files' bytes do not depend on
+        it. Use the writer in a ``with`` block (or call `flush`) so its threads end with it.
 
     Re-opening a folder resumes it: frames already there are overwritten with identical bytes.
     Re-opening it with other intrinsics is an error.
     """
 
-    def __init__(self, root: str | os.PathLike, intrinsics: Intrinsics, *, depth_scale: float = 1000.0) -> None:
+    def __init__(self, root: str | os.PathLike, intrinsics: Intrinsics, *, depth_scale: float = 1000.0,
+                 threads: int = 0) -> None:
         if not (isinstance(depth_scale, (int, float)) and math.isfinite(depth_scale) and depth_scale > 0):
             raise DatasetError(f"depth_scale = {depth_scale!r}: must be a positive number of units per metre")
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
+            raise DatasetError(f"threads = {threads!r}: must be an integer >= 0 (0 writes in the caller's thread)")
         self.root = Path(root)
         self.intrinsics = intrinsics
         self.depth_scale = float(depth_scale)
+        self.threads = threads
+        self._pool: ThreadPoolExecutor | None = None
+        self._queued: deque[Future] = deque()
+        self._folders: set[str] = set()
         for name in ("rgb", "depth"):
-            (self.root / name).mkdir(parents=True, exist_ok=True)
+            self._folder(name)
         doc = intrinsics.to_json(int(depth_scale) if float(depth_scale).is_integer() else depth_scale)
         data = (json.dumps(doc, indent=1) + "\n").encode()
         path = self.root / "intrinsics.json"
@@ -168,13 +192,67 @@ class DatasetWriter:
                                f"{intrinsics.width}x{intrinsics.height}: write to an empty folder to start over")
         atomic_write(path, data)
 
+    def __enter__(self) -> DatasetWriter:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.flush()
+        else:
+            self._discard()
+
     @property
     def _shape(self) -> tuple[int, int]:
         return self.intrinsics.height, self.intrinsics.width
 
+    def _folder(self, name: str) -> Path:
+        folder = self.root / name
+        if name not in self._folders:
+            folder.mkdir(parents=True, exist_ok=True)
+            self._folders.add(name)
+        return folder
+
     def _put(self, folder: str, stem: str, ext: str, data: bytes) -> None:
-        (self.root / folder).mkdir(exist_ok=True)
-        atomic_write(self.root / folder / f"{stem}.{ext}", data)
+        atomic_write(self._folder(folder) / f"{stem}.{ext}", data)
+
+    def _put_png(self, folder: str, stem: str, image: np.ndarray, codec: Deflate) -> None:
+        """Write `image` as folder/stem.png, on a writer thread when there are any."""
+        path = self._folder(folder) / f"{stem}.png"
+        filtered = filter_up(image)
+        if not self.threads:
+            _write_png(path, filtered, codec)
+            return
+        # Finished files are collected first, so a failed one is raised by the next write.
+        while self._queued and (self._queued[0].done() or len(self._queued) >= self.threads * QUEUED_PER_THREAD):
+            self._queued.popleft().result()
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(self.threads, thread_name_prefix="png-writer")
+        self._queued.append(self._pool.submit(_write_png, path, filtered, codec))
+
+    def flush(self) -> None:
+        """Wait until every image handed to `write` is on disk, and end the writer threads.
+
+        Raises the first failure of a writer thread (an `OSError` naming the file, as the write in
+        the caller's thread would have raised); the files queued after it are still written.
+        """
+        failure = None
+        while self._queued:
+            try:
+                self._queued.popleft().result()
+            except Exception as e:
+                failure = failure or e
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+        if failure is not None:
+            raise failure
+
+    def _discard(self) -> None:
+        """Drop the queued images not yet begun and wait for those being written (after a failure)."""
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+            self._pool = None
+        self._queued.clear()
 
     def _check(self, what: str, array: np.ndarray, kind: str) -> np.ndarray:
         """`array` if it is a `kind` image ("rgb", "depth" or "label") of the intrinsics' size."""
@@ -190,26 +268,27 @@ class DatasetWriter:
     def write(self, frame: Frame) -> None:
         """Write rgb/, depth/ and (when the frame has them) semantic/ and instance/ images of `frame.index`.
 
-        Depth is stored as uint16 in 1 / depth_scale metres (`depth_to_units`).
+        Depth is stored as uint16 in 1 / depth_scale metres (`depth_to_units`). Every image is
+        checked before any is written, so a bad frame leaves none of its files behind.
         """
         stem = frame_name(frame.index)
         rgb = self._check(f"frame {frame.index} rgb", frame.rgb, "rgb")
         depth = self._check(f"frame {frame.index} depth", frame.depth, "depth")
         labels = {k: self._check(f"frame {frame.index} {k}", v, "label")
                   for k, v in (("semantic", frame.semantic), ("instance", frame.instance)) if v is not None}
-        self._put("rgb", stem, "png", png_bytes(rgb))
-        self._put("depth", stem, "png", png_bytes(depth_to_units(depth, self.depth_scale)))
+        self._put_png("rgb", stem, rgb, CODECS["rgb"])
+        self._put_png("depth", stem, depth_to_units(depth, self.depth_scale), CODECS["depth"])
         for name, image in labels.items():
-            self._put(name, stem, "png", png_bytes(image))
+            self._put_png(name, stem, image, CODECS["label"])
 
     def write_noisy(self, index: int, depth: np.ndarray | None = None, rgb: np.ndarray | None = None) -> None:
         """Write depth_noisy/ ((H, W) float32 metres) and/or rgb_noisy/ ((H, W, 3) uint8) of frame `index`."""
         stem = frame_name(index)
         if depth is not None:
             depth = self._check(f"frame {index} noisy depth", depth, "depth")
-            self._put("depth_noisy", stem, "png", png_bytes(depth_to_units(depth, self.depth_scale)))
+            self._put_png("depth_noisy", stem, depth_to_units(depth, self.depth_scale), CODECS["depth"])
         if rgb is not None:
-            self._put("rgb_noisy", stem, "png", png_bytes(self._check(f"frame {index} noisy rgb", rgb, "rgb")))
+            self._put_png("rgb_noisy", stem, self._check(f"frame {index} noisy rgb", rgb, "rgb"), CODECS["rgb"])
 
     def write_detections(self, index: int, dets: Sequence[Detection]) -> None:
         """Write detections/NNNNNN.json and .png of frame `index` (`detections_to_files`)."""
@@ -220,7 +299,7 @@ class DatasetWriter:
         self._put("detections", stem, "json", json_bytes)
 
     def close(self, poses: np.ndarray, timestamps: np.ndarray, noisy_poses: np.ndarray | None = None) -> None:
-        """Write poses.txt (and poses_noisy.txt) once every frame is on disk.
+        """Wait for every frame's files (`flush`), then write poses.txt (and poses_noisy.txt).
 
         Parameters
         ----------
@@ -231,6 +310,7 @@ class DatasetWriter:
         noisy_poses : (N, 4, 4) float64, optional
             Drifted odometry (`sensors.noise.OdometryDrift`).
         """
+        self.flush()
         poses = _check_poses("poses", poses)
         stamps = np.asarray(timestamps, dtype=np.float64)
         if stamps.shape != (len(poses),) or not np.isfinite(stamps).all():
@@ -245,6 +325,10 @@ class DatasetWriter:
             if noisy.shape != poses.shape:
                 raise DatasetError(f"noisy_poses are {noisy.shape}; expected {poses.shape} like poses")
             atomic_write(self.root / "poses_noisy.txt", tum_bytes(stamps, noisy))
+
+
+def _write_png(path: Path, filtered: FilteredImage, codec: Deflate) -> None:
+    atomic_write(path, filtered.encode(codec))
 
 
 def _check_poses(what: str, poses: np.ndarray) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -46,8 +47,8 @@ def make_frames(seed: int = 0) -> list[Frame]:
     return frames
 
 
-def write_dataset(root: Path, frames: list[Frame], *, noisy: bool = False) -> None:
-    writer = DatasetWriter(root, CAM)
+def write_dataset(root: Path, frames: list[Frame], *, noisy: bool = False, threads: int = 0) -> None:
+    writer = DatasetWriter(root, CAM, threads=threads)
     for f in frames:
         writer.write(f)
         if noisy:
@@ -132,6 +133,58 @@ def test_output_bytes_are_identical_and_resume_rewrites_them(tmp_path):
     assert not [p for p in (tmp_path / "a").rglob(".*")]  # no temporary files left behind
     with pytest.raises(DatasetError, match="holds other intrinsics than 'test' at 64x48"):
         DatasetWriter(tmp_path / "a", CAM.resized(64, 48))
+
+
+def _files(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("threads", [1, 3])
+def test_writer_threads_write_the_same_bytes(tmp_path, threads):
+    write_dataset(tmp_path / "plain", make_frames(), noisy=True)
+    write_dataset(tmp_path / "threads", make_frames(), noisy=True, threads=threads)
+    plain, threaded = _files(tmp_path / "plain"), _files(tmp_path / "threads")
+    assert len(plain) == 3 + N * 8 and plain == threaded
+
+
+def test_writer_threads_own_their_copy_of_the_images(tmp_path):
+    """The caller may reuse its buffers once `write` returns: the files hold what was handed over."""
+    frames = make_frames()
+    writer = DatasetWriter(tmp_path / "ds", CAM, threads=2)
+    for f in frames:
+        writer.write(f)
+        f.rgb[:] = 0
+        f.instance[:] = 1
+    writer.flush()
+    for f, g in zip(make_frames(), frames):
+        stem = f"{f.index:06d}.png"
+        assert np.array_equal(np.array(Image.open(tmp_path / "ds" / "rgb" / stem)), f.rgb)
+        assert np.array_equal(np.array(Image.open(tmp_path / "ds" / "instance" / stem)), f.instance)
+        assert not g.rgb.any()
+
+
+@pytest.mark.parametrize("threads", [0, 2])
+def test_a_failed_file_of_a_writer_thread_is_raised(tmp_path, threads):
+    frames = make_frames()
+    poses, stamps = np.array([f.T_world_camera for f in frames]), np.array([f.timestamp for f in frames])
+    # Raised by a later write or by close, whichever comes after the thread failed: never lost.
+    with pytest.raises(FileNotFoundError) as failed:
+        with DatasetWriter(tmp_path / "ds", CAM, threads=threads) as writer:
+            writer.write(frames[0])
+            writer.flush()
+            shutil.rmtree(tmp_path / "ds" / "depth")  # the folder goes while the writer still writes into it
+            for f in frames[1:]:
+                writer.write(f)
+            writer.close(poses, stamps)
+    assert "/ds/depth/.000001.png." in failed.value.filename and not (tmp_path / "ds" / "poses.txt").exists()
+    assert not [t for t in threading.enumerate() if t.name.startswith("png-writer")]  # its threads ended
+    assert not [p for p in (tmp_path / "ds").rglob(".*")]  # no temporary file left behind
+
+
+def test_writer_thread_count_is_checked(tmp_path):
+    for bad in (-1, 1.5, True):
+        with pytest.raises(DatasetError, match=rf"threads = {bad!r}: must be an integer >= 0"):
+            DatasetWriter(tmp_path / "w", CAM, threads=bad)
 
 
 def test_depth_encoding():

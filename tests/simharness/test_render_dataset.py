@@ -2,9 +2,13 @@
 
 import hashlib
 import json
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
+from PIL import Image
 from shapely import contains_xy
 from shapely.geometry import Polygon
 
@@ -12,7 +16,7 @@ from scenes import ApartmentSpec, generate
 from sensors.camera import camera
 from sensors.dataset import DatasetReader
 from simharness.cli import main
-from simharness.render_dataset import RenderConfig, render_dataset
+from simharness.render_dataset import PARTIAL_NAME, WRITER_THREADS, RenderConfig, render_dataset
 from simharness.robot import RobotConfig
 from simharness.world import World
 
@@ -135,3 +139,35 @@ def test_render_command(tmp_path, capsys):
     assert f.rgb.shape == (72, 96, 3) and f.depth.dtype == np.float32 and f.instance.dtype == np.uint16
     assert main(["render", "--out", str(tmp_path / "x")]) == 2
     assert "exactly one of --seed" in capsys.readouterr().err
+
+
+KILLED = ["render", "--seed", "2", "--floors", "1", "--rooms", "3", "--size", "96x72", "--renderer", "egl",
+          "--robot-fps", "2", "--quiet"]
+
+
+def test_a_killed_render_leaves_only_whole_pngs_and_renders_again(tmp_path, capsys):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-c", "import sys; from simharness.cli import main; "
+                             "sys.exit(main(sys.argv[1:]))", *KILLED, "--out", str(out)])
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline and len(list(out.glob("rgb/*.png"))) < 3:
+        time.sleep(0.005)
+    proc.kill()
+    assert proc.wait() == -9, "the render ended before it could be killed midway"
+    frames = sorted(out.glob("*/[0-9]*.png"))
+    assert len(frames) >= 3 and (out / PARTIAL_NAME).exists() and not (out / "render.json").exists()
+    for path in frames:  # every frame file is whole: a PNG reader decodes all of it
+        with Image.open(path) as im:
+            im.load()
+            assert im.size == (96, 72), path
+    # The same command again renders the folder whole; without writer threads it is the same bytes
+    # as a render with them.
+    assert main([*KILLED, "--out", str(out), "--writer-threads", "0"]) == 0
+    scene = generate(ApartmentSpec(seed=2, floors=1, rooms=3))
+    threaded = render_dataset(scene, tmp_path / "threads", camera("femto-bolt", (96, 72)),
+                              RenderConfig(renderer="egl", seed=2, robot=RobotConfig(fps=2.0)))
+    assert WRITER_THREADS > 0 and threaded.frames > 20
+    assert _digest(out) == _digest(tmp_path / "threads")
+    capsys.readouterr()
+    assert main([*KILLED, "--out", str(tmp_path / "x"), "--writer-threads", "-1"]) == 2
+    assert "writer threads = -1: must be an integer from 0 (write in the render loop) to 64" in capsys.readouterr().err
