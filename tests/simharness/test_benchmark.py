@@ -186,6 +186,7 @@ def test_missing_ray_says_how_to_install_it(tmp_path, capsys, monkeypatch):
     (["--retries", "-1"], "--retries -1: must be 0 or more"),
     (["--address", "auto"], "--address auto: an address goes with --executor ray"),
     (["--seeds", "5-2"], "--seeds '5-2': range '5-2' runs backwards"),
+    (["--noise", "realsense"], "unknown noise preset 'realsense'. Did you mean 'realsense-d435'?"),
 ])
 def test_bad_values_are_named(tmp_path, capsys, args, message):
     argv = ["benchmark", "--seeds", "1", "--out", str(tmp_path / "s"), *args]

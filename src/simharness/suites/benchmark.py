@@ -251,7 +251,7 @@ def _build(folder: Path, config: SuiteConfig, executor: Executor, todo: list[int
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """The `benchmark` subcommand, on the subparsers of the `simharness` parser."""
     from sensors.camera import PRESETS as CAMERAS
-    from sensors.noise import NOISE_PRESETS
+    from sensors.noise import NOISE_PRESETS, NOISE_SPEC_FORM
     from simharness import cli
     from simharness.robot import RobotConfig
 
@@ -269,7 +269,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--renderer", default="auto", choices=["auto", "egl", "osmesa", "tiny"],
                    help="render backend (default auto); name one for a suite built on several machines, so that "
                         "each renders with the same")
-    p.add_argument("--noise", default="none", choices=sorted(NOISE_PRESETS), help="noise preset (default none)")
+    p.add_argument("--noise", default="none", metavar="SPEC",
+                   help=f"noise preset ({', '.join(sorted(NOISE_PRESETS))}; default none) or spec: {NOISE_SPEC_FORM}")
     p.add_argument("--executor", default="local", metavar="{" + ",".join(EXECUTORS) + "}",
                    help="where items run: local (a process pool, the default) or ray (Ray tasks; needs "
                         "pip install 'simharness[ray]')")
@@ -289,11 +290,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     from sensors.camera import camera
+    from sensors.noise import noise_preset
     from simharness import cli
     from simharness.progress import stage
     from simharness.robot import RobotConfig
 
     seeds = tuple(sorted(set(cli.parse_seeds(args.seeds))))
+    noise_preset(args.noise)  # a bad preset or spec is named before any work
     executor = make_executor(args.executor, workers=args.workers, address=args.address)
     robot = cli._dataclass_from(args, RobotConfig, prefix="robot-")
     config = SuiteConfig(cli._spec_from(args, seeds[0]), seeds, camera(args.camera, args.size),
