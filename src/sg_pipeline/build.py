@@ -36,7 +36,8 @@ from sg_pipeline.llm.port import LLM
 from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
 from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig
 from sg_pipeline.places import PlacesConfig, build_places
-from sg_pipeline.poses import PosesConfig, correct_poses
+from sg_pipeline.poses.config import PosesConfig
+from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.relations import is_operable, relations
 from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomsConfig, segment_rooms

@@ -132,7 +132,7 @@ def score_trajectory(trajectory_path, dataset) -> dict | None:
     """
     from sensors.dataset import read_tum
     from sensors.errors import DatasetError
-    from sg_pipeline.poses import frame_segments
+    from sg_pipeline.poses.segments import frame_segments
 
     if not trajectory_path.exists():
         return None

@@ -1,6 +1,10 @@
-"""Pose correction: RGB-D odometry fused with wheel odometry, loop closures and a pose graph."""
+"""Pose correction: RGB-D odometry fused with wheel odometry, loop closures and a pose graph.
+
+The estimator (`sg_pipeline.poses.estimate`, Open3D) is imported where it runs, so reading a config
+or a dataset's floor segments stays light.
+"""
 
 from sg_pipeline.poses.config import POSE_MODES, PosesConfig
-from sg_pipeline.poses.estimate import PoseEstimate, correct_poses, frame_segments
+from sg_pipeline.poses.segments import frame_segments
 
-__all__ = ["POSE_MODES", "PosesConfig", "PoseEstimate", "correct_poses", "frame_segments"]
+__all__ = ["POSE_MODES", "PosesConfig", "frame_segments"]

@@ -65,7 +65,7 @@ class PosesConfig:
     loop_radius_m: float = 1.0
     loop_max_yaw_deg: float = 30.0
     loop_min_gap: int = 8
-    loop_per_frame: int = 2
+    loop_per_frame: int = 1
     loop_voxel_m: float = 0.05
     loop_min_fitness: float = 0.5
     loop_max_rmse_m: float = 0.03

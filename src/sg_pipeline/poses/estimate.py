@@ -12,24 +12,24 @@ segment's do (`sg_pipeline.poses.manhattan`), which removes the heading error of
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from sg_pipeline.errors import ConfigError
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.loop_closure import LoopClosure, candidates, verify
 from sg_pipeline.poses.manhattan import quarter_wrap, rotate_about, wall_direction
 from sg_pipeline.poses.odometry import FrameData, Odometry
 from sg_pipeline.poses.planar import planar
 from sg_pipeline.poses.pose_graph import chain, optimise
+from sg_pipeline.poses.segments import frame_segments
 
 #: Wall directions that agree less than this (resultant length) are no evidence of a floor's heading.
 _MIN_WALL_STRENGTH = 0.3
+#: Every k-th frame of a segment is enough to see its walls (each frame's cloud is made on demand).
+_WALL_FRAME_STRIDE = 3
 #: Largest heading change between floors that wall alignment makes (a carry drifts a few degrees).
 _MAX_FLOOR_TURN_DEG = 20.0
 
@@ -54,28 +54,6 @@ class PoseEstimate:
     poses: np.ndarray
     seconds: dict[str, float] = field(default_factory=dict)
     stats: dict[str, int] = field(default_factory=dict)
-
-
-def frame_segments(root: str | Path, given: np.ndarray, config: PosesConfig = PosesConfig()) -> np.ndarray:
-    """(N,) int floor segment of each of the N frames of dataset `root`.
-
-    From render.json ``segments`` where the dataset has them, else a new segment wherever two
-    consecutive `given` (N, 4, 4) poses lie more than `segment_jump_m` apart.
-    """
-    path = Path(root) / "render.json"
-    if path.exists():
-        try:
-            parts = json.loads(path.read_text()).get("segments")
-        except (OSError, ValueError, AttributeError) as e:
-            raise ConfigError(f"{path} is not readable JSON ({e}); its 'segments' say which frames form a floor") \
-                from None
-        if parts:
-            seg = np.zeros(len(given), int)
-            for k, s in enumerate(parts):
-                seg[int(s["first"]):int(s["first"]) + int(s["count"])] = k
-            return seg
-    jumps = np.linalg.norm(np.diff(given[:, :3, 3], axis=0), axis=1) > config.segment_jump_m
-    return np.concatenate([[0], np.cumsum(jumps)]).astype(int)
 
 
 def correct_poses(reader, frames: list[int], config: PosesConfig, *, noisy: bool) -> PoseEstimate:
@@ -122,7 +100,7 @@ def correct_poses(reader, frames: list[int], config: PosesConfig, *, noisy: bool
 def _align_floor(out: np.ndarray, idx: np.ndarray, data: list[FrameData], reference, stats: dict):
     """Turn segment `idx` of `out` in place about its first position so that its wall direction
     matches `reference` (the first segment's, which this returns: that segment's own where None)."""
-    angle, strength = wall_direction(data, out[idx])
+    angle, strength = wall_direction(data[::_WALL_FRAME_STRIDE], out[idx][::_WALL_FRAME_STRIDE])
     if reference is None:
         return (angle, strength)
     turn = quarter_wrap(reference[0] - angle)

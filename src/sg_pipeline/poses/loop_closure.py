@@ -19,7 +19,7 @@ from sg_pipeline.poses.odometry import FrameData
 from sg_pipeline.poses.planar import heading, motion, wrap
 
 #: ICP passes: correspondence distances in voxels of `loop_voxel_m`, coarse to fine.
-_ICP_VOXELS = (6.0, 3.0, 1.5)
+_ICP_VOXELS = (4.0, 1.5)
 #: Smallest eigenvalue of the mean n n^T of the matched target normals: below it ICP can slide.
 _MIN_CONSTRAINT = 0.03
 #: A verified closure may move the candidate's relative pose by at most this much (m, deg).
@@ -70,7 +70,7 @@ def verify(source: FrameData, target: FrameData, T_init: np.ndarray, config: Pos
         return None
     T = T_init
     estimation = o3d.pipelines.registration.TransformationEstimationPointToPlane()
-    criteria = o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=20)
+    criteria = o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=15)
     for k in _ICP_VOXELS:
         result = o3d.pipelines.registration.registration_icp(source.cloud, target.cloud, k * config.loop_voxel_m, T,
                                                              estimation, criteria)

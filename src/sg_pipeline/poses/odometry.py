@@ -8,6 +8,7 @@ point cloud with normals for loop-closure verification.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import open3d as o3d
@@ -15,8 +16,13 @@ import open3d as o3d
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.planar import information, motion
 
+#: Pixel stride of the shrunk depth a frame's point cloud is made from: at 160x120 and a 5 cm voxel
+#: every voxel within 4 m still gets a ray.
+_CLOUD_STRIDE = 2
+#: Rec. 601 luma weights, scaled so that 0-255 colours give 0-1 intensity.
+_LUMA = np.array([0.299, 0.587, 0.114], np.float32) / 255.0
 
-@dataclass
+
 class FrameData:
     """What pose estimation keeps of one frame.
 
@@ -25,11 +31,21 @@ class FrameData:
     rgbd : open3d.geometry.RGBDImage
         Intensity (0-1 float) and depth (metres, float32) shrunk by the config's scale.
     cloud : open3d.geometry.PointCloud
-        Camera-frame points (metres) downsampled to `loop_voxel_m`, with normals.
+        Camera-frame points (metres) downsampled to `voxel` metres, with normals; made on first use
+        (only loop candidates and the wall direction need one).
     """
 
-    rgbd: o3d.geometry.RGBDImage
-    cloud: o3d.geometry.PointCloud
+    def __init__(self, rgbd: o3d.geometry.RGBDImage, pinhole: o3d.camera.PinholeCameraIntrinsic | None = None,
+                 voxel: float = 0.05, depth_max: float = 10.0) -> None:
+        self.rgbd, self._pinhole, self._voxel, self._depth_max = rgbd, pinhole, voxel, depth_max
+
+    @cached_property
+    def cloud(self) -> o3d.geometry.PointCloud:
+        cloud = o3d.geometry.PointCloud.create_from_depth_image(self.rgbd.depth, self._pinhole, depth_scale=1.0,
+                                                                depth_trunc=self._depth_max, stride=_CLOUD_STRIDE)
+        cloud = cloud.voxel_down_sample(self._voxel)
+        cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * self._voxel, max_nn=30))
+        return cloud
 
 
 @dataclass(frozen=True)
@@ -68,7 +84,7 @@ class Odometry:
         self.pinhole = o3d.camera.PinholeCameraIntrinsic(self.size[0], self.size[1], intrinsics.fx / s,
                                                          intrinsics.fy / s, intrinsics.cx / s, intrinsics.cy / s)
         self.depth_max = float(intrinsics.depth_max)
-        self.option = o3d.pipelines.odometry.OdometryOption(o3d.utility.IntVector([20, 10, 5]), 0.07,
+        self.option = o3d.pipelines.odometry.OdometryOption(o3d.utility.IntVector([10, 5, 3]), 0.07,
                                                             float(intrinsics.depth_min), min(self.depth_max, 6.0))
         self.jacobian = o3d.pipelines.odometry.RGBDOdometryJacobianFromHybridTerm()
 
@@ -76,18 +92,13 @@ class Odometry:
         """`FrameData` of (H, W, 3) uint8 colour and (H, W) float32 depth (metres, 0 = invalid)."""
         s = self.config.scale
         h, w = self.size[1] * s, self.size[0] * s
-        # Block means of intensity; depth by subsampling, so no value mixes two surfaces at an edge.
-        gray = rgb[:h, :w].astype(np.float32).mean(axis=2) / 255.0
-        gray = gray.reshape(self.size[1], s, self.size[0], s).mean(axis=(1, 3))
+        # Both subsampled, never averaged: no value mixes two surfaces at an edge (and it is cheap).
+        gray = np.ascontiguousarray(rgb[:h:s, :w:s] @ _LUMA, dtype=np.float32)
         small = np.ascontiguousarray(depth[:h:s, :w:s], dtype=np.float32)
         rgbd = o3d.geometry.RGBDImage.create_from_color_and_depth(
-            o3d.geometry.Image(np.ascontiguousarray(gray, dtype=np.float32)), o3d.geometry.Image(small),
-            depth_scale=1.0, depth_trunc=self.depth_max, convert_rgb_to_intensity=False)
-        cloud = o3d.geometry.PointCloud.create_from_depth_image(o3d.geometry.Image(small), self.pinhole,
-                                                                depth_scale=1.0, depth_trunc=self.depth_max)
-        cloud = cloud.voxel_down_sample(self.config.loop_voxel_m)
-        cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * self.config.loop_voxel_m, max_nn=30))
-        return FrameData(rgbd, cloud)
+            o3d.geometry.Image(gray), o3d.geometry.Image(small), depth_scale=1.0, depth_trunc=self.depth_max,
+            convert_rgb_to_intensity=False)
+        return FrameData(rgbd, self.pinhole, self.config.loop_voxel_m, self.depth_max)
 
     def edge(self, source: FrameData, target: FrameData, given_s: np.ndarray, given_t: np.ndarray) -> OdometryEdge:
         """The odometry edge from frame s to frame t, seeded with the wheels' motion (the given poses)."""
