@@ -3,9 +3,15 @@
 Each mask of a frame becomes a small world-frame point cloud (back-projected valid depth,
 voxel-downsampled, denoised, reduced to its largest spatial cluster) with a visual descriptor
 of its RGB crop. A detection is associated with the existing node that it overlaps most in
-space, looks most like and agrees with in label; it is fused into that node or starts a new
-one. Every `ObjectsConfig.merge_every` frames, and at the end, nodes that turned out to be
-duplicates of one object are merged; nodes seen in too few frames are dropped at the end.
+space, looks most like and agrees with in label; a detection of another class joins a node it
+overlaps both ways, so a detector's class confusions land in the object's node, whose class is
+a vote over its detections (weighted by score and mask size). It is fused into that node or
+starts a new one. Every `ObjectsConfig.merge_every` frames, and at the end, nodes that turned
+out to be duplicates of one object (over-segmentation, an association missed) are merged. At the
+end, nodes are dropped that were detected in too few frames, or in too small a share of the
+frames that had their place in view (spurious and misclassified masks are seldom repeated), or
+with too low a mean score (ConceptGraphs' filters, with the view count of Hydra-style
+visibility checks).
 
 Everything is deterministic: the same frames and masks always give the same nodes.
 """
@@ -86,6 +92,15 @@ class ObjectsConfig:
         ...and their class distributions at least this cosine similarity.
     min_observations : int
         Nodes seen in fewer frames are removed by `ObjectMap.finalize`.
+    min_detection_rate : float
+        Nodes detected in fewer than this share of the frames that had their place in view (from
+        the frame that first saw them on) are removed by `ObjectMap.finalize`: a spurious or
+        misclassified mask is seldom repeated where a real object is detected again whenever it is
+        in view. 0 turns this off.
+    view_min_pixels : int
+        A node's place counts as in view of a frame when its centre projects into the image in
+        front of the depth there (not occluded) and its box covers at least this many pixels:
+        detectors miss objects that look small.
     max_points_per_node : int
         A node's cloud is re-downsampled on a coarser grid when it grows beyond this.
     """
@@ -110,6 +125,8 @@ class ObjectsConfig:
     merge_similarity: float = 0.7
     merge_label_similarity: float = 0.5
     min_observations: int = 2
+    min_detection_rate: float = 0.0
+    view_min_pixels: int = 600
     max_points_per_node: int = 5000
 
     def __post_init__(self) -> None:
@@ -117,10 +134,10 @@ class ObjectsConfig:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"objects {name} = {getattr(self, name)!r}: must be > 0")
         for name in ("min_mask_pixels", "min_points", "max_mask_points", "outlier_nb", "merge_every",
-                     "min_observations", "max_points_per_node"):
+                     "min_observations", "max_points_per_node", "view_min_pixels"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"objects {name} = {getattr(self, name)!r}: must be >= 1")
-        for name in ("overlap_threshold", "merge_overlap"):
+        for name in ("overlap_threshold", "merge_overlap", "min_detection_rate"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ConfigError(f"objects {name} = {getattr(self, name)!r}: must be in [0, 1]")
 
@@ -177,7 +194,9 @@ class ObjectNode:
     label : str
         Top label of `class_distribution`.
     class_distribution : dict of str to float
-        Accumulated detection scores per label, normalised to sum to 1, labels sorted.
+        The class vote: per label, the sum over its detections of score x sqrt(mask pixels)
+        (a large, confident mask saw more of the object than a sliver at the image edge),
+        normalised to sum to 1, labels sorted.
     points : (n, 3) float32
         Fused world-frame points (m).
     colors : (n, 3) uint8
@@ -230,10 +249,12 @@ class _Node:
     points: np.ndarray
     colors: np.ndarray
     descriptor_sum: np.ndarray
-    evidence: dict[str, float]
+    evidence: dict[str, float]  # the class vote (see `ObjectNode.class_distribution`)
     frames: set[int]
     observations: int
     views: list[View]
+    score_sum: float = 0.0  # the detections' scores
+    in_view: int = 1  # frames that had its place in view, from the one that first saw it
     _tree: cKDTree | None = field(default=None, repr=False)
 
     @property
@@ -349,6 +370,7 @@ class ObjectMap:
         """
         c = self.config
         valid = (frame.depth > 0) & (frame.depth <= c.depth_max)
+        shown = self._in_view(frame, valid)
         dets = [self._detection(frame, m, valid) for m in masks]
         lo, hi = self._padded_bounds()
         # The masks of one frame are distinct instances: each node takes at most one of them,
@@ -361,6 +383,8 @@ class ObjectMap:
             if k not in owner and i not in taken:
                 owner[k] = i
                 taken.add(i)
+        for i in np.flatnonzero(shown).tolist() + sorted(taken - set(np.flatnonzero(shown).tolist())):
+            self._nodes[i].in_view += 1
         out = []
         for k, det in enumerate(dets):
             if det is None:
@@ -368,8 +392,8 @@ class ObjectMap:
                 continue
             best = owner.get(k, -1)
             if best < 0:
-                self._nodes.append(_Node(det.points, det.colors, det.descriptor.copy(), {det.label: det.view.score},
-                                         {det.view.frame}, 1, [det.view]))
+                self._nodes.append(_Node(det.points, det.colors, det.descriptor.copy(), {det.label: _vote(det.view)},
+                                         {det.view.frame}, 1, [det.view], det.view.score))
                 out.append(len(self._nodes) - 1)
             else:
                 self._fuse(self._nodes[best], det)
@@ -379,6 +403,31 @@ class ObjectMap:
             remap = self.merge()
             out = [remap[i] if i >= 0 else -1 for i in out]
         return out
+
+    def _in_view(self, frame: Frame, valid: np.ndarray) -> np.ndarray:
+        """(N,) bool: the nodes whose place `frame` shows (see `ObjectsConfig.view_min_pixels`)."""
+        if not self._nodes or self.config.min_detection_rate == 0:
+            return np.zeros(len(self._nodes), bool)
+        b = np.array([n.bounds() for n in self._nodes], np.float64)  # (N, 2, 3)
+        # The eight corners of each box, in camera coordinates: p_cam = R^T (p_world - t).
+        pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
+        corners = np.take_along_axis(b[:, None, :, :], pick[None, :, None, :], axis=2)[:, :, 0, :]
+        T, K = frame.T_world_camera, frame.K
+        cam = (np.concatenate([b.mean(axis=1)[:, None], corners], axis=1) - T[:3, 3]) @ T[:3, :3]
+        z = cam[..., 2]
+        ahead = (z > 0.05).all(axis=1) & (z[:, 0] <= self.config.depth_max)
+        zs = np.where(z > 0.05, z, 1.0)
+        u, v = K[0, 0] * cam[..., 0] / zs + K[0, 2], K[1, 1] * cam[..., 1] / zs + K[1, 2]
+        h, w = valid.shape
+        box_w = np.clip(u[:, 1:].max(axis=1), 0, w) - np.clip(u[:, 1:].min(axis=1), 0, w)
+        box_h = np.clip(v[:, 1:].max(axis=1), 0, h) - np.clip(v[:, 1:].min(axis=1), 0, h)
+        ui, vi = np.floor(u[:, 0]).astype(np.int64), np.floor(v[:, 0]).astype(np.int64)
+        inside = ahead & (ui >= 0) & (ui < w) & (vi >= 0) & (vi < h)
+        ui, vi = np.where(inside, ui, 0), np.where(inside, vi, 0)
+        # Unoccluded: the surface seen at the centre's pixel is no nearer than the box's front.
+        radius = np.linalg.norm(b[:, 1] - b[:, 0], axis=1) / 2
+        front = valid[vi, ui] & (frame.depth[vi, ui] >= z[:, 0] - radius - self.config.match_radius)
+        return inside & front & (box_w * box_h >= self.config.view_min_pixels)
 
     def _padded_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) lower and upper box corners of the nodes, padded by `match_radius` (m)."""
@@ -472,7 +521,8 @@ class ObjectMap:
     def _fuse(self, node: _Node, det: _Detection) -> None:
         self._set_points(node, np.concatenate([node.points, det.points]), np.concatenate([node.colors, det.colors]))
         node.descriptor_sum = node.descriptor_sum + det.descriptor
-        node.evidence[det.label] = node.evidence.get(det.label, 0.0) + det.view.score
+        node.evidence[det.label] = node.evidence.get(det.label, 0.0) + _vote(det.view)
+        node.score_sum += det.view.score
         node.frames.add(det.view.frame)
         node.observations += 1
         node.views = _best_views(node.views + [det.view])
@@ -514,6 +564,8 @@ class ObjectMap:
                     a.evidence[label] = a.evidence.get(label, 0.0) + s
                 a.frames |= b.frames
                 a.observations += b.observations
+                a.score_sum += b.score_sum
+                a.in_view = max(a.in_view, b.in_view)
                 a.views = _best_views(a.views + b.views)
                 self._nodes[j] = None  # type: ignore[call-overload]
                 alias = [i if k == j else k for k in alias]
@@ -543,13 +595,21 @@ class ObjectMap:
         return sorted(out)
 
     def finalize(self) -> list[ObjectNode]:
-        """Prune nodes seen in fewer than `min_observations` frames, merge duplicates, and
-        return the nodes (the map keeps the pruned, merged state)."""
+        """Merge duplicates, prune nodes seen too rarely (`min_observations`, `min_detection_rate`)
+        or with too little confidence (`min_mean_score`), and return the nodes (the map keeps the
+        merged, pruned state). Merging comes first: the fragments of one over-segmented object
+        pool their frames before they are counted."""
         c = self.config
-        self._nodes = [n for n in self._nodes if len(n.frames) >= c.min_observations
-                       and sum(n.evidence.values()) / max(n.observations, 1) >= c.min_mean_score]
         self.merge()
+        self._nodes = [n for n in self._nodes if len(n.frames) >= c.min_observations
+                       and len(n.frames) >= c.min_detection_rate * n.in_view
+                       and n.score_sum / max(n.observations, 1) >= c.min_mean_score]
         return [_finish(f"O{k}", n) for k, n in enumerate(self._nodes)]
+
+
+def _vote(view: View) -> float:
+    """A detection's weight in its node's class vote."""
+    return view.score * float(np.sqrt(view.area))
 
 
 def _overlap(points: np.ndarray, tree: cKDTree, radius: float) -> float:
@@ -605,8 +665,11 @@ def _finish(node_id: str, n: _Node) -> ObjectNode:
         best_views=tuple(n.views))
 
 
-#: Object-layer settings per kind of segmenter.
+#: Object-layer settings per kind of segmenter. A detector misses small objects in most views and
+#: confuses classes: a node seen once is kept when that was a fair share of the frames that showed
+#: its place, and nodes merge whatever their classes say (the vote then picks the class).
 OBJECTS_PRESETS: dict[str, ObjectsConfig] = {
     "gt": ObjectsConfig(),
-    "detector": ObjectsConfig(mask_erosion_px=2, min_mean_score=0.5),
+    "detector": ObjectsConfig(mask_erosion_px=2, min_mean_score=0.5, min_observations=1, min_detection_rate=0.35,
+                              merge_label_similarity=0.0),
 }

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from collections import Counter
@@ -14,10 +15,11 @@ from scipy.spatial import cKDTree
 from scenes import PRESETS, generate
 from sensors.camera import camera
 from sensors.dataset import DatasetReader
+from sensors.detector import DetectorConfig, detect
 from sensors.frame import Frame
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
-from sg_pipeline.objects import ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
+from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
 from sg_pipeline.segmentation.base import Mask
 from simharness.render_dataset import RenderConfig, render_dataset
 from simharness.robot import RobotConfig
@@ -94,6 +96,100 @@ def test_a_duplicate_pair_is_merged_and_a_node_seen_once_is_pruned():
     assert len(nodes) == 1 and nodes[0].frames == (0, 1) and nodes[0].observations == 2
 
 
+#: Three boxes side by side at 2 m, and their classes (category id, name).
+ROW = [(-0.95, -0.45, -0.2, 0.2, 2.0, (200, 40, 40)), (-0.25, 0.25, -0.2, 0.2, 2.0, (40, 160, 40)),
+       (0.45, 0.95, -0.2, 0.2, 2.0, (40, 40, 200))]
+ROW_CLASSES = [(1, "armchair"), (2, "chair"), (3, "couch")]
+
+
+def detected_row(rng: np.random.Generator, config: DetectorConfig, views: int = 5):
+    """`views` frames of ROW from a camera sliding along x, segmented by the simulated detector.
+
+    Returns (frame, masks) per view and the number of detections whose class is wrong."""
+    names = dict(ROW_CLASSES)
+    out, confused = [], 0
+    for k in range(views):
+        frame, masks = view(k, ROW, cam_x=0.03 * k)
+        semantic = np.zeros((H, W), np.uint16)
+        instance = np.zeros((H, W), np.uint16)
+        for i, m in enumerate(masks):
+            semantic[m.mask], instance[m.mask] = ROW_CLASSES[i][0], i + 1
+        dets = detect(semantic, instance, config, rng, categories=list(names), confusions={1: [2], 2: [1, 3], 3: [1]})
+        confused += sum(int(d.category) != int(np.bincount(semantic[d.mask]).argmax()) for d in dets)
+        out.append((frame, [Mask(d.mask, names[d.category], d.score) for d in dets]))
+    return out, confused
+
+
+def test_a_detector_stream_with_20_percent_class_confusion_keeps_each_objects_class():
+    stream, confused = detected_row(np.random.default_rng(3), DetectorConfig(confusion_rate=0.2, boundary_px=1))
+    assert confused == 3  # of 15 detections: the chair is called an armchair twice, the couch once
+    preset = OBJECTS_PRESETS["detector"]
+    om = ObjectMap(preset, MeanColour())
+    for frame, masks in stream:
+        om.update(frame, masks)
+    nodes = om.finalize()
+    assert [n.label for n in nodes] == ["armchair", "chair", "couch"]
+    # Every detection joined its object's node, whatever class it was given.
+    assert [n.observations for n in nodes] == [5, 5, 5]
+    assert max(v for n in nodes for k, v in n.class_distribution.items() if k != n.label) < 0.5
+    # Association and merging that demand agreeing classes leave the confused detections out of
+    strict = ObjectMap(dataclasses.replace(preset, semantic_bonus=1.0, match_threshold=2.0,
+                                           merge_label_similarity=0.5), MeanColour())
+    for frame, masks in stream:
+        strict.update(frame, masks)
+    # their objects' nodes: two false armchairs, the chair and the couch short of their views.
+    assert [(n.label, n.observations) for n in strict.finalize()] == [
+        ("armchair", 5), ("armchair", 2), ("couch", 4), ("chair", 3), ("armchair", 1)]
+
+
+def test_an_object_split_into_two_nodes_of_different_classes_is_merged():
+    # No detection can join a node (match threshold out of reach): each view is its own node, as
+    # over-segmentation leaves them; three views say chair, two say couch.
+    def split_map(config: ObjectsConfig) -> ObjectMap:
+        om = ObjectMap(dataclasses.replace(config, match_threshold=10.0), MeanColour())
+        for k, label in enumerate(["chair", "chair", "chair", "couch", "couch"]):
+            frame, masks = view(k, [BOX_A], cam_x=0.02 * k)
+            om.update(frame, [Mask(masks[0].mask, label, 0.9)])
+        return om
+
+    nodes = split_map(OBJECTS_PRESETS["detector"]).finalize()
+    assert len(nodes) == 1 and nodes[0].label == "chair" and nodes[0].observations == 5
+    assert nodes[0].class_distribution["couch"] == pytest.approx(0.4, abs=0.05)
+    # Merging only nodes that agree on their class keeps the couch apart.
+    assert [n.label for n in split_map(OBJECTS_PRESETS["gt"]).finalize()] == ["chair", "couch"]
+
+
+WALL = (-2.5, 3.0, -1.5, 1.5, 3.0, (120, 120, 120))
+
+
+def test_a_node_detected_once_among_many_frames_that_show_its_place_is_dropped():
+    # Box A in front of a wall, ten frames; a spurious mask on the wall in frame 0 only, whose place
+    # all ten frames show. A lamp is put down before the last frame: seen once, in the one frame
+    # that showed its place since it was first seen.
+    config = ObjectsConfig(min_observations=1, min_detection_rate=0.3)
+
+    def run(config: ObjectsConfig) -> list:
+        om = ObjectMap(config, MeanColour())
+        for k in range(10):
+            patches = [BOX_A, WALL] + ([(1.1, 1.4, -0.2, 0.2, 2.0, (40, 200, 200))] if k == 9 else [])
+            frame, masks = view(k, patches, cam_x=-0.5 + 0.1 * k)
+            keep = [Mask(masks[0].mask, "box", 0.9)]
+            if k == 0:
+                spot = np.zeros((H, W), bool)
+                spot[10:40, 100:140] = True  # on the wall, clear of the box
+                keep.append(Mask(spot & masks[1].mask, "picture", 0.9))
+            if k == 9:
+                keep.append(Mask(masks[2].mask & ~masks[0].mask, "lamp", 0.9))
+            om.update(frame, keep)
+        return om.finalize()
+
+    nodes = run(config)
+    assert [(n.label, len(n.frames)) for n in nodes] == [("box", 10), ("lamp", 1)]
+    # Without the rate the spurious node stays; with two frames required the lamp goes too.
+    assert [n.label for n in run(dataclasses.replace(config, min_detection_rate=0.0))] == ["box", "picture", "lamp"]
+    assert [n.label for n in run(ObjectsConfig())] == ["box"]
+
+
 def test_masks_that_are_too_small_or_have_no_depth_are_dropped():
     om = ObjectMap(ObjectsConfig(), MeanColour())
     frame, masks = view(0, [BOX_A, (1.5, 1.52, 0.0, 0.02, 2.0, (0, 255, 0))])
@@ -132,6 +228,10 @@ def test_bad_config_values_are_named():
         ObjectsConfig(voxel_size=0)
     with pytest.raises(ConfigError, match="overlap_threshold = 1.5"):
         ObjectsConfig(overlap_threshold=1.5)
+    with pytest.raises(ConfigError, match=r"min_detection_rate = -0.1: must be in \[0, 1\]"):
+        ObjectsConfig(min_detection_rate=-0.1)
+    with pytest.raises(ConfigError, match="view_min_pixels = 0: must be >= 1"):
+        ObjectsConfig(view_min_pixels=0)
 
 
 # -- the rendered small apartment ------------------------------------------------------------
