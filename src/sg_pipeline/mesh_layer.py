@@ -11,6 +11,10 @@
 
 Label voxels and occupancy voxels share one lattice: voxel ``i`` spans ``[i, i + 1) * voxel_size``
 on each axis (world frame).
+
+A frame is checked and projected in the caller's thread, then fused on one worker thread of its
+own (Open3D and numpy release the GIL), so the next frame's segmentation and objects run beside
+it; one worker fusing in order gives the same results as fusing in the caller.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,6 +52,9 @@ _BLOCK_COUNT = 20_000
 _MESH_MIN_WEIGHT = 1.0
 #: Metres of margin added around the occupancy grid whenever it grows, so it rarely grows again.
 _GROW_MARGIN_M = 2.0
+#: Frames handed to the fusing thread and not yet fused, at most: the caller waits beyond it, so a
+#: slow fusion holds the caller back instead of piling frames up in memory.
+_QUEUED_FRAMES = 3
 
 
 @dataclass(frozen=True)
@@ -200,9 +209,13 @@ class SemanticTSDF:
         The camera; every frame's images must have its size.
     num_labels : int
         Labels are 0..num_labels-1; 0 means none (no evidence), at most `MAX_LABELS`.
+    background : bool
+        Fuse frames on a worker thread (see the module docstring); False fuses each frame before
+        `integrate` returns. The results are the same.
     """
 
-    def __init__(self, config: MeshConfig, intrinsics: Intrinsics, num_labels: int) -> None:
+    def __init__(self, config: MeshConfig, intrinsics: Intrinsics, num_labels: int, *,
+                 background: bool = True) -> None:
         if not isinstance(num_labels, (int, np.integer)) or not 1 <= num_labels <= MAX_LABELS:
             raise ConfigError(f"num_labels = {num_labels!r}: must be an integer in [1, {MAX_LABELS}]")
         self.config = config
@@ -226,6 +239,9 @@ class SemanticTSDF:
         self._occ = _Occupancy(np.zeros(3, np.int64), np.zeros((0, 0, 0), np.uint16), np.zeros((0, 0, 0), np.uint16))
         self._poses: list[np.ndarray] = []
         self._calls = 0
+        self._background = background
+        self._worker: ThreadPoolExecutor | None = None
+        self._queued: deque[Future] = deque()
 
     @property
     def frames_integrated(self) -> int:
@@ -266,13 +282,10 @@ class SemanticTSDF:
         depth = np.asarray(frame.depth, dtype=np.float32)
         valid = np.isfinite(depth) & (depth >= cfg.depth_min) & (depth > 0)
         surface = valid & (depth <= cfg.depth_max)
+        # Everything the fusing thread reads is copied here, so the caller may reuse the frame's arrays.
         d_img = o3d.t.geometry.Image(o3c.Tensor(np.where(surface, depth, np.float32(0))))
         c_img = o3d.t.geometry.Image(o3c.Tensor(frame.rgb.astype(np.float32) / 255.0))
         extrinsic = o3c.Tensor(np.linalg.inv(T), o3c.float64)
-        blocks = self._grid.compute_unique_block_coordinates(d_img, self._K, extrinsic, 1.0, cfg.depth_max,
-                                                             cfg.sdf_trunc_voxels)
-        self._grid.integrate(blocks, d_img, c_img, self._K, extrinsic, 1.0, cfg.depth_max, cfg.sdf_trunc_voxels)
-
         R, t = T[:3, :3], T[:3, 3]
         s = cfg.label_pixel_stride
         d_s, surf_s = depth[::s, ::s], surface[::s, ::s]
@@ -282,11 +295,56 @@ class SemanticTSDF:
         far = t + rays_w * ray_len[:, None]
         self._check_range(np.vstack([vox, np.floor(far / cfg.voxel_size).astype(np.int64),
                                      np.floor(t / cfg.voxel_size).astype(np.int64)[None]]), frame.index)
-        if labels is not None and len(vox):
-            self._add_label_votes(vox, labels[::s, ::s][surf_s].astype(np.int64))
-        self._update_occupancy(vox, t, rays_w, ray_len)
+        lab = labels[::s, ::s][surf_s].astype(np.int64) if labels is not None and len(vox) else None
         self._poses.append(T.copy())
+        self._submit(d_img, c_img, extrinsic, vox, lab, t.copy(), rays_w, ray_len)
         return True
+
+    def _submit(self, *fuse_args) -> None:
+        """Fuse a frame (`_fuse`) on the worker thread, or here without one; raise a failed frame's error."""
+        if not self._background:
+            self._fuse(*fuse_args)
+            return
+        try:
+            while self._queued and (self._queued[0].done() or len(self._queued) >= _QUEUED_FRAMES):
+                self._queued.popleft().result()
+        except BaseException:
+            # A frame failed, so the fused state is incomplete: drop the frames behind it, end the thread.
+            self._worker.shutdown(cancel_futures=True)
+            self._worker = None
+            self._queued.clear()
+            raise
+        if self._worker is None:
+            self._worker = ThreadPoolExecutor(1, thread_name_prefix="tsdf")
+        self._queued.append(self._worker.submit(self._fuse, *fuse_args))
+
+    def _fuse(self, d_img, c_img, extrinsic, vox: np.ndarray, lab: np.ndarray | None, t: np.ndarray,
+              rays_w: np.ndarray, ray_len: np.ndarray) -> None:
+        cfg = self.config
+        blocks = self._grid.compute_unique_block_coordinates(d_img, self._K, extrinsic, 1.0, cfg.depth_max,
+                                                             cfg.sdf_trunc_voxels)
+        self._grid.integrate(blocks, d_img, c_img, self._K, extrinsic, 1.0, cfg.depth_max, cfg.sdf_trunc_voxels)
+        if lab is not None:
+            self._add_label_votes(vox, lab)
+        self._update_occupancy(vox, t, rays_w, ray_len)
+
+    def wait(self) -> None:
+        """Wait until every frame handed to `integrate` is fused, and end the fusing thread.
+
+        Raises the first error a frame's fusion raised. `mesh`, `free_space` and `voxel_labels`
+        wait first.
+        """
+        failure = None
+        while self._queued:
+            try:
+                self._queued.popleft().result()
+            except Exception as e:
+                failure = failure or e
+        if self._worker is not None:
+            self._worker.shutdown()
+            self._worker = None
+        if failure is not None:
+            raise failure
 
     def _check_range(self, vox: np.ndarray, index: int) -> None:
         if len(vox) and (vox.min() < -_COORD_OFFSET or vox.max() >= _COORD_OFFSET):
@@ -333,17 +391,18 @@ class SemanticTSDF:
         both = np.vstack([vox, ends, cam[None]])
         self._occ.ensure(both.min(axis=0), both.max(axis=0), int(math.ceil(_GROW_MARGIN_M / vs)))
         occ = self._occ
-        ray = np.repeat(np.arange(len(n), dtype=np.int32), n)
-        t = (cfg.depth_min / vs + (np.arange(int(n.sum()), dtype=np.int32) - np.repeat(np.cumsum(n) - n, n))
-             ).astype(np.float32)
+        # Sample k of a ray lies at t = depth_min / vs + k voxels: one float32 value per k, looked up.
+        k = np.arange(int(n.sum()), dtype=np.int32) - np.repeat((np.cumsum(n) - n).astype(np.int32), n)
+        t = (cfg.depth_min / vs + np.arange(int(n.max(initial=0)), dtype=np.int32)).astype(np.float32)[k]
         # Grid-local voxel coordinates, axis by axis in float32: the hot loop of `integrate`.
         local = (origin / vs - occ.lo).astype(np.float32)
         dirs = rays.astype(np.float32)  # t is in voxels, so unscaled directions give voxel offsets
         nx, ny, nz = occ.hits.shape
-        flat = np.zeros(len(t), np.int64)
+        index = np.int32 if nx * ny * nz < 2 ** 31 else np.int64  # halves the memory traffic of the loop
+        flat = np.zeros(len(t), index)
         for axis, size in enumerate((nx, ny, nz)):
             flat *= size
-            flat += (local[axis] + dirs[ray, axis] * t).astype(np.int64)
+            flat += (local[axis] + np.repeat(dirs[:, axis], n) * t).astype(index)
         occ.count(occ.misses, flat)
         if len(vox):
             lv = vox - occ.lo
@@ -351,6 +410,7 @@ class SemanticTSDF:
 
     def free_space(self) -> VoxelGrid:
         """The occupancy grid of the frames integrated so far (`VoxelGrid`)."""
+        self.wait()
         occ = self._occ
         hits, misses = occ.hits.astype(np.float32), occ.misses.astype(np.float32)
         states = np.full(occ.hits.shape, UNKNOWN, np.int8)
@@ -373,6 +433,7 @@ class SemanticTSDF:
         weight : (k,) float64
             The voxel's votes: the frames that saw a label in it.
         """
+        self.wait()
         if not len(self._label_keys):
             return np.zeros((0, 3), np.int64), np.zeros(0, np.int32), np.zeros(0, np.float32), np.zeros(0)
         voxel = self._label_keys >> _LABEL_BITS
@@ -388,6 +449,7 @@ class SemanticTSDF:
 
     def mesh(self) -> LabelledMesh:
         """Marching cubes of the TSDF, each vertex labelled from its nearest labelled voxel."""
+        self.wait()
         if not self._poses:
             vertices, faces, colors = np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros((0, 3), np.uint8)
         else:

@@ -6,6 +6,7 @@ a small rendered apartment checks accuracy and completeness against the ground-t
 
 from __future__ import annotations
 
+import threading
 
 import numpy as np
 import pytest
@@ -133,6 +134,45 @@ def test_integrate_stride_skips_frames(intr):
     assert [tsdf.integrate(frame, labels) for _ in range(7)] == [True, False, False, True, False, False, True]
     assert tsdf.frames_integrated == 3
     assert len(tsdf.free_space().camera_poses) == 3
+
+
+BOX_VIEWS = [((1.0, 1.0, 1.2), 0), ((3.0, 2.0, 1.2), 180), ((2.0, 1.5, 1.0), 45), ((2.0, 1.5, 1.5), 315)]
+
+
+def test_fusing_on_the_worker_thread_gives_the_same_results(intr):
+    """Background fusion equals fusion in the caller, even when the caller reuses its arrays at once."""
+    results = []
+    for background in (False, True):
+        tsdf = SemanticTSDF(MeshConfig(), intr, 4, background=background)
+        for i, (pos, yaw) in enumerate(BOX_VIEWS):
+            frame, labels = box_frame(intr, look(pos, yaw, -25.0), i)
+            tsdf.integrate(frame, labels)
+            frame.depth[:], frame.rgb[:], labels[:] = 0.0, 0, 0  # what the thread reads was copied
+        mesh, grid = tsdf.mesh(), tsdf.free_space()
+        results.append([mesh.vertices, mesh.faces, mesh.colors, mesh.labels, mesh.label_confidence, grid.states,
+                        grid.origin, grid.camera_poses, *tsdf.voxel_labels()])
+    plain, threaded = results
+    assert len(plain[0]) > 3000 and (plain[5] == OCCUPIED).sum() > 1000
+    for a, b in zip(plain, threaded):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+
+
+class _FailingTSDF(SemanticTSDF):
+    """Fails to fuse its third frame, as a worker thread's failure would (memory, a bug)."""
+
+    def _update_occupancy(self, vox, origin, rays, length):
+        if len(self._poses) >= 3:
+            raise MemoryError("no room for the occupancy grid")
+        super()._update_occupancy(vox, origin, rays, length)
+
+
+def test_a_failed_fusion_on_the_worker_thread_is_raised(intr):
+    tsdf = _FailingTSDF(MeshConfig(), intr, 4)
+    with pytest.raises(MemoryError, match="no room for the occupancy grid"):
+        for i, (pos, yaw) in enumerate(BOX_VIEWS):  # raised by a later integrate or by the wait of mesh()
+            tsdf.integrate(*box_frame(intr, look(pos, yaw, -25.0), i))
+        tsdf.mesh()
+    assert not [t for t in threading.enumerate() if t.name.startswith("tsdf")]  # the thread ended
 
 
 def test_free_space_states(box_tsdf):

@@ -19,7 +19,9 @@ and the backends that draw textures map it into a tile of one atlas (one draw ca
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,6 +119,10 @@ class LightingModel:
                                "falloff, reach, white > 0")
 
 
+#: Threads that light the lamps of a bake: one per core, up to 4 (the bake of 37 lamps takes seconds).
+BAKE_THREADS = min(4, os.cpu_count() or 1)
+
+
 def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel = LightingModel()
          ) -> BakedScene:
     """Merge, cut and light `meshes` once.
@@ -147,8 +153,15 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
     corner_normal = np.repeat(n, 3, axis=0)
     corner_vertex = F.ravel()
     irradiance = np.repeat((model.ambient * (1.0 + model.sky * corner_normal[:, 2]))[:, None], 3, axis=1)
-    for light in lights:
-        irradiance += _lamp(light, V, corner_vertex, corner_normal, occluders, model)[:, None] * light.color
+    # Lamps are lit on a few threads (numpy releases the GIL), a batch at a time so that few
+    # per-corner arrays are alive at once, and summed in their order: the same sum as one thread's.
+    threads = min(BAKE_THREADS, len(lights)) or 1
+    with ThreadPoolExecutor(threads, thread_name_prefix="bake") as pool:
+        for first in range(0, len(lights), threads):
+            batch = lights[first:first + threads]
+            lit = pool.map(lambda light: _lamp(light, V, corner_vertex, corner_normal, occluders, model), batch)
+            for light, e in zip(batch, lit):
+                irradiance += e[:, None] * light.color
     irradiance = model.white * np.tanh(irradiance / model.white)
     albedo = C[corner_vertex]
     rgb = np.clip(albedo[:, :3] * irradiance, 0.0, 255.0)
