@@ -11,7 +11,8 @@ import pytest
 from sensors.noise import NoiseError, noise_preset
 from simharness.cli import main
 
-RUN_ARGS = ["--preset", "tiny", "--size", "64x48", "--fps", "0.25", "--renderer", "egl", "--seeds", "1", "--quiet"]
+RUN_ARGS = ["--preset", "tiny", "--size", "64x48", "--fps", "0.25", "--renderer", "egl", "--poses", "given", "--seeds", "1",
+            "--quiet"]
 GRID = ["--vary", "depth_sigma=0,0.03", "--vary", "drift=0,0.1"]
 CELLS = ["depth_sigma=0+drift=0", "depth_sigma=0+drift=0.1", "depth_sigma=0.03+drift=0", "depth_sigma=0.03+drift=0.1"]
 RATES = ("rooms.precision", "rooms.recall", "objects.precision", "objects.recall", "mesh.accuracy",
@@ -125,7 +126,8 @@ def test_bad_axes_are_named_with_what_is_valid(tmp_path, capsys, vary, message):
 def test_a_bad_base_noise_is_named(tmp_path, capsys):
     assert main(["sweep", "--vary", "drift=0", "--noise", "none:depth.sigmaa=1", *RUN_ARGS,
                  "--out", str(tmp_path / "s")]) == 2
-    assert "noise 'none:depth.sigmaa=1': depth has no field 'sigmaa'. Did you mean 'sigma_m'?" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "noise 'none:depth.sigmaa=1': depth has no field 'sigmaa'. Did you mean 'sigma_m'?" in err
 
 
 def test_noise_specs_override_a_preset_field_by_field():

@@ -29,7 +29,7 @@ from pathlib import Path
 from scenes.io import atomic_write
 from simharness.check import CHECKED, SUMMARY_SCHEMA
 from simharness.errors import UsageError
-from simharness.run import STAGES, RunConfig
+from simharness.run import STAGES, RunConfig, llm_gate, run
 from simharness.suites.executors import Executor
 from simharness.suites.sweep_axes import AXES, Value, axis_kind, label
 
@@ -184,8 +184,6 @@ def flat_metrics(metrics: dict) -> dict[str, float | int | bool | None]:
 
 def run_cell(item: CellRun) -> dict:
     """Run (or resume) one cell's run; its flat metrics and quality gate. The executors' item function."""
-    from simharness.run import run
-
     out = Path(item.out)
     resume = (out / "run.json").exists()
     # A folder without run.json is a run of ours killed before its first stage finished: start it over.
@@ -204,8 +202,6 @@ def finished(item: CellRun) -> dict | None:
     same = state.get("config") == json.loads(json.dumps(asdict(item.config)))
     if not same or set(state.get("stages", {})) != set(STAGES):
         return None
-    from simharness.run import llm_gate
-
     return {"metrics": flat_metrics(metrics), "gate": llm_gate(metrics.get("llm"), item.config.max_llm_failures)}
 
 
@@ -299,9 +295,10 @@ def results_doc(config: SweepConfig, cells: list[Cell], items: list[CellRun], va
     return {"schema": RESULTS_SCHEMA, **config.to_dict(), "runs": runs}
 
 
-def _mean_std(values: list) -> tuple[object, object]:
-    """Mean and sample standard deviation (0 for one value) of one metric over seeds; booleans: all()."""
-    present = [v for v in values if v is not None]
+def _mean_std(key: str, values: list) -> tuple[object, object]:
+    """Mean and sample standard deviation (0 for one value) of one metric over seeds; booleans: all().
+    A signed error (rooms.count_error) is averaged as its size, so that errors of both signs never cancel."""
+    present = [abs(v) if CHECKED.get(key) == "abs_lower" else v for v in values if v is not None]
     if not present:
         return None, None
     if all(isinstance(v, bool) for v in present):
@@ -321,7 +318,7 @@ def summary_doc(config: SweepConfig, cells: list[Cell], results: dict) -> dict:
         mean: dict[str, dict] = {}
         std: dict[str, dict] = {}
         for key in keys:
-            m, s = _mean_std([r["metrics"].get(key) for r in runs])
+            m, s = _mean_std(key, [r["metrics"].get(key) for r in runs])
             section, name = key.split(".", 1)
             mean.setdefault(section, {})[name] = m
             std.setdefault(section, {})[name] = s
