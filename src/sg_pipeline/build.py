@@ -25,7 +25,7 @@ import numpy as np
 import trimesh
 from PIL import Image
 
-from sensors.dataset import DatasetReader, atomic_write, file_mode, tum_bytes
+from sensors.dataset import DatasetReader, atomic_write, file_mode, read_tum, tum_bytes
 from sg_pipeline.attributes import annotate
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
@@ -240,7 +240,7 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
     names = {label_map[i] for i in object_ids} | set(getattr(segmenter, "class_names", ()) or ())
     pipe = Pipeline(reader.intrinsics, segmenter, names, config)
     frames = list(range(0, len(reader), config.frame_stride))
-    poses, pose_info = _poses(reader, frames, config, pipe.seconds)
+    poses, pose_info = _poses(reader, frames, config, pipe.seconds, Path(out_dir) / "trajectory.txt")
     tick = progress("build", len(frames)) if progress else None
     for i, T in zip(frames, poses):
         t0 = time.perf_counter()
@@ -254,24 +254,29 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
     # lives, and a run folder moved whole still points at its dataset.
     graph = pipe.finish(out_dir, llm, _crops(reader, config.noisy), room_llm=room_llm, progress=progress,
                         dataset=Path(os.path.relpath(dataset_root, out_dir)).as_posix(), poses=pose_info)
-    atomic_write(Path(out_dir) / "trajectory.txt", tum_bytes(reader.timestamps[frames], poses))
     return BuildResult(Path(out_dir) / "graph.json", len(frames), len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
                        dict(pipe.seconds))
 
 
-def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig,
-           seconds: dict[str, float]) -> tuple[np.ndarray, dict]:
+def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig, seconds: dict[str, float],
+           path: Path) -> tuple[np.ndarray, dict]:
     """((N, 4, 4) `T_world_camera` the layers are built on, graph.json ``poses``): the given poses,
     or the pose pass's (its stage times added to `seconds` as poses_odometry, poses_loop_closure,
-    poses_optimisation)."""
+    poses_optimisation); written to `path` (TUM) first."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    stamps = reader.timestamps[frames]
     given = reader.noisy_poses() if config.noisy and reader.has("poses_noisy.txt") else reader.poses
     if not config.poses.corrects(config.noisy):
+        atomic_write(path, tum_bytes(stamps, given[frames]))
         return given[frames], {"mode": config.poses.mode, "used": "given"}
     est = correct_poses(reader, frames, config.poses, noisy=config.noisy)
     for stage, s in est.seconds.items():
         seconds[f"poses_{stage}"] += s
-    return est.poses, {"mode": config.poses.mode, "used": "corrected", **est.stats}
+    atomic_write(path, tum_bytes(stamps, est.poses))
+    # Built on the poses as written: the optimiser's last-bit noise (Open3D's threads sum in any order)
+    # is far below the file's micrometres, so the same frames give the same mesh bytes.
+    return read_tum(path, path.name)[1], {"mode": config.poses.mode, "used": "corrected", **est.stats}
 
 
 def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGraph:

@@ -136,3 +136,16 @@ def test_a_trajectory_of_another_dataset_is_refused(dataset, tmp_path):
     path.write_bytes(tum_bytes(dataset.timestamps + 0.5, dataset.poses))
     with pytest.raises(UsageError, match=r"timestamp 0\.500000 matches no frame of the dataset's poses.txt"):
         score_trajectory(path, dataset)
+
+
+def test_a_bad_pose_mode_is_refused_by_name(tmp_path, capsys):
+    from simharness.cli import main
+    from simharness.run import RunConfig
+
+    with pytest.raises(UsageError, match=r"poses = 'corected': valid are auto, corrected, given"):
+        RunConfig(poses="corected")
+    with pytest.raises(SystemExit) as e:
+        main(["build", str(tmp_path), "--out", str(tmp_path / "g"), "--poses", "corected"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --poses: invalid choice: 'corected'" in err and "corrected" in err.split("choose from")[1]
