@@ -6,6 +6,17 @@ Furniture narrows passages inside a room as much as a door narrows the way betwe
 structure may split rooms; the band stops below door lintels, so doors stay open in it. The
 clearance field D is each cell's distance to structure (or to space never observed).
 
+The map is cleaned before the filtration, for what residual pose drift does to it: stray voxels of
+depth noise are dropped (a column needs `min_structure_voxels` in the band, a patch
+`min_structure_area`), and free space thinner than `sliver_width` (the gap between a wall and its
+drifted double, rays that slipped through a wall) becomes structure, so a wall seen twice is one
+thick wall and no room grows along the gap. The sliver test is a morphological opening of the free
+cells, not a closing of the walls' cells: both remove the same thin gaps, but only the pieces of at
+least `min_sliver_area` are filled, which leaves the few cells the disk cannot reach in every room
+corner free. Thin gaps through a wall are left alone: their saddle in the filtration is low, and
+two rooms become one only where they meet at a saddle wider than `max_door_clearance`, so a gap
+never joins them; the watershed boundary runs through it as through a door.
+
 The filtration: as a threshold d falls from the most open point down to zero, the connected
 components of {D >= d} are born at their peaks and merge at saddles (doors). This is the 0-th
 persistent homology of the superlevel sets of D, which Hydra computes over its places graph; the
@@ -59,6 +70,14 @@ class RoomsConfig:
         depth noise leaves stray voxels in free space.
     min_structure_area : float
         Square metres below which a connected patch of structure cells is taken for noise and dropped.
+    sliver_width : float
+        Metres: observed free space narrower than this between structure (or unobserved space) is
+        taken for the gap between a wall and its drifted double, or for rays that slipped through
+        a wall, and becomes structure (the free cells an opening with a disk of this diameter
+        removes). Doors are far wider. 0 turns this off.
+    min_sliver_area : float
+        Square metres a connected sliver needs to be filled: the opening also trims a few cells off
+        every corner of a room, which must stay free.
     rule : str
         ``persistence`` (each room at its own scale) or ``plateau`` (Hydra: one threshold per floor).
     level_step : float
@@ -82,6 +101,8 @@ class RoomsConfig:
     object_margin_voxels: int = 1
     min_structure_voxels: int = 4
     min_structure_area: float = 0.02
+    sliver_width: float = 0.2
+    min_sliver_area: float = 0.02
     rule: str = "persistence"
     level_step: float = 0.05
     min_persistence: float = 0.1
@@ -105,7 +126,8 @@ class RoomsConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"RoomsConfig.{name} = {v!r}: must be > 0 metres")
-        for name in ("min_persistence", "max_door_clearance", "min_peak", "min_area", "min_contact"):
+        for name in ("min_persistence", "max_door_clearance", "min_peak", "min_area", "min_contact", "sliver_width",
+                     "min_sliver_area"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"RoomsConfig.{name} = {v!r}: must be >= 0")
@@ -270,7 +292,26 @@ def structure_map(free_space: VoxelGrid, object_voxels: np.ndarray, elevation: f
         if n:
             sizes = np.bincount(lab.ravel()) * vs * vs
             structure &= sizes[lab] >= config.min_structure_area
-    return structure, (cols != UNKNOWN).any(axis=2)
+    seen = (cols != UNKNOWN).any(axis=2)
+    return structure | _slivers(seen & ~structure, vs, config), seen
+
+
+def _slivers(free: np.ndarray, res: float, config: RoomsConfig) -> np.ndarray:
+    """(nx, ny) bool: the free cells in slivers narrower than `sliver_width` (see `RoomsConfig`)."""
+    k = int(round(config.sliver_width / 2 / res))
+    if k < 1 or not free.any():
+        return np.zeros_like(free)
+    yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
+    disk = xx * xx + yy * yy <= k * k
+    # Padded with non-free cells: beyond the map is unobserved, and the opening must not wrap.
+    kept = ndimage.binary_opening(np.pad(free, k + 1), disk)[k + 1:-k - 1, k + 1:-k - 1]
+    thin = free & ~kept
+    lab, n = ndimage.label(thin, structure=np.ones((3, 3)))
+    if not n:
+        return thin
+    sizes = np.bincount(lab.ravel()) * res * res
+    sizes[0] = 0.0
+    return sizes[lab] >= max(config.min_sliver_area, res * res)
 
 
 def segment_rooms(free_space: VoxelGrid, object_voxels: np.ndarray, floor_heights: Sequence[float],

@@ -308,6 +308,8 @@ def test_nothing_observed_gives_no_rooms():
     ({"object_margin_voxels": 1.5}, r"RoomsConfig.object_margin_voxels = 1.5: must be an integer >= 0"),
     ({"level_step": 0.0}, r"RoomsConfig.level_step = 0.0: must be > 0 metres"),
     ({"level_step": math.nan}, r"RoomsConfig.level_step = nan"),
+    ({"sliver_width": -0.2}, r"RoomsConfig.sliver_width = -0.2: must be >= 0"),
+    ({"min_sliver_area": math.nan}, r"RoomsConfig.min_sliver_area = nan: must be >= 0"),
 ])
 def test_config_validation(kwargs, message):
     with pytest.raises(ConfigError, match=message):
@@ -354,3 +356,26 @@ def test_stray_voxels_of_depth_noise_are_not_structure():
     assert len(raw.rooms) > 2
     st, _ = structure_map(grid(states), NO_OBJECTS, 0.0, RoomsConfig(min_structure_voxels=1, min_structure_area=0.0))
     assert st[c(1.5), c(1.5)] and not structure_map(grid(states), NO_OBJECTS, 0.0)[0][c(1.5), c(1.5)]
+
+
+def test_a_doubled_wall_with_a_thin_gap_is_one_wall():
+    # Drifted poses draw the partition wall twice, 0.1 m apart: a copy at x in [4.8, 4.9) with the
+    # door in it too, and a seen-free sliver between the two.
+    states = two_rooms()
+    w, kc = c(0.1), c(2.5)
+    states[c(4.8):c(4.8) + w, c(A[2]):c(A[3]), 0:kc + 1] = OCCUPIED
+    states[c(4.8):c(4.8) + w, c(DOOR_Y - 0.45):c(DOOR_Y + 0.45), 1:c(2.1)] = FREE
+    sliver = (c(4.75), c(1.5))
+    seg = segment_rooms(grid(states), NO_OBJECTS, [0.0])
+    s, _ = structure_map(grid(states), NO_OBJECTS, 0.0)
+    # One wall from x = 4.6 to 4.9 away from the door; the doorway stays open.
+    assert s[c(4.6):c(4.9), c(1.5)].all() and not s[c(4.6):c(4.9), c(DOOR_Y)].any()
+    assert len(seg.rooms) == 2 and seg.adjacency == [(0, 1)]
+    assert seg.floors[0].labels[sliver] == -1
+    # Each room is its interior and its half of the 0.3 m deep doorway, as if the wall were one.
+    door_half = 0.9 * 0.15
+    assert sorted(r.area for r in seg.rooms) == pytest.approx([3.8 * 4.0 + door_half, INTERIOR + door_half], abs=0.02)
+    # Without the clean-up the sliver is free space that a room grows into along the wall.
+    raw = segment_rooms(grid(states), NO_OBJECTS, [0.0], RoomsConfig(sliver_width=0.0))
+    assert len(raw.rooms) == 2 and raw.floors[0].labels[sliver] >= 0
+    assert sum(r.area for r in raw.rooms) - sum(r.area for r in seg.rooms) == pytest.approx(0.1 * 3.1, abs=0.02)
