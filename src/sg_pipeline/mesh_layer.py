@@ -473,19 +473,24 @@ class SemanticTSDF:
         base = np.floor(g).astype(np.int64)
         best = np.full(n, np.inf)
         pick = np.full(n, -1)
+        # A key is linear in the lattice index while every coordinate stays in the packed range, so the
+        # key of a neighbour is the vertex's key plus the offset's: one pack per vertex, not per offset.
+        linear = base.min() - 1 >= -_COORD_OFFSET and base.max() + 2 < _COORD_OFFSET
         # The 8 voxels around a vertex first, then a ring further out for vertices still without one.
         for offsets, todo in ((range(0, 2), np.arange(n)), (range(-1, 3), None)):
             if todo is None:
                 todo = np.flatnonzero(pick < 0)
+            b, gt = base[todo], g[todo]
+            kb = _pack(b)
             for o in np.array(np.meshgrid(offsets, offsets, offsets, indexing="ij")).reshape(3, -1).T:
-                cand = base[todo] + o
-                k = _pack(cand)
+                k = kb + ((int(o[0]) << (2 * _COORD_BITS)) + (int(o[1]) << _COORD_BITS) + int(o[2])) if linear \
+                    else _pack(b + o)
                 pos = np.minimum(np.searchsorted(keys, k), len(keys) - 1)
-                hit = keys[pos] == k
-                d = np.where(hit, ((cand - g[todo]) ** 2).sum(axis=1), np.inf)
-                better = d < best[todo]
-                best[todo[better]] = d[better]
-                pick[todo[better]] = pos[better]
+                hit = np.flatnonzero(keys[pos] == k)
+                d = (((b[hit] + o) - gt[hit]) ** 2).sum(axis=1)
+                better = d < best[todo[hit]]
+                best[todo[hit[better]]] = d[better]
+                pick[todo[hit[better]]] = pos[hit[better]]
         has = pick >= 0
         labels[has], conf[has] = lab[pick[has]], cf[pick[has]]
         return labels, conf
