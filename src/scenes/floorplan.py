@@ -1,10 +1,14 @@
 """Floorplans: a room program laid out as rectilinear rooms with walls, doors, windows and stairs.
 
-Every floor of a building shares one rectilinear footprint. Rooms stand in bands along x: a south
-band and, for bigger floors, a north band, with a corridor between them that the band rooms open
-onto. The north band may be shorter than the south one and sit at either end or in the middle, so
-the footprint is an L or a T; a one-band flat of one floor steps its rooms' depths. A corridor may
-grow a leg into the north band (an L- or T-shaped corridor, the ground floor's entrance hall).
+The ground floor's rectilinear footprint holds the floors above it: a floor above is as long or
+shorter, where it and the floors above it need less (a roof terrace over the rest), with its
+staircase at the same end. Rooms stand in bands along x: a south band and, for bigger floors, a
+north band, with a corridor between them that the band rooms open onto. The north band may be
+shorter than the south one and sit at either end or in the middle, so the footprint is an L or a
+T; a one-band flat of one floor steps its rooms' depths. A corridor may grow a leg into the north
+band (an L- or T-shaped corridor, the ground floor's entrance hall), and it may stop short of
+either end of the floor: beyond its end the rooms of one band take the strip's depth (a room
+across the end of the hall) and the other band's rooms there open off them or their neighbours.
 
 Rooms are unions of cells (rectangles between wall centre lines). A small room may be carved out
 of a corner of its host (a walk-in closet or an en-suite bathroom off a bedroom, a pantry off a
@@ -18,7 +22,8 @@ of them open wide onto the corridor or hall, and some neighbours get a second do
 Each of these choices is drawn per room or per neighbouring pair (`_second_door_p`), so floors of
 one room count rarely share a door graph. Floors whose rooms would fill the shared bands unevenly
 are split over the bands again; rooms never stretch past `OVERSIZE` times their type's largest
-area: the rest of a band becomes a hall of the corridor beside the staircase. The ground floor
+area: the rest of a band becomes a hall of the corridor beside the staircase (on a floor below a
+longer one; a floor above a longer one is shortened instead). The ground floor
 gets an entrance from outside, and rooms get windows in their exterior walls. Multi-floor
 buildings get a staircase room at the same place on every floor (the west or the east end of the
 south band), so its flights line up.
@@ -65,6 +70,11 @@ _PRIVATE_SMALL = frozenset({"bathroom", "closet", "pantry_room", "storage_room",
 # one of them opens wide onto a hall: together about half of all homes get an open-plan living area.
 _OPEN_PLAN_P = 0.22
 _WIDE_P = 0.12
+# Probability that the corridor stops short of an end of the floor, the narrowest corridor left,
+# and the longest side over the shortest of a room that grows across the strip beyond its end.
+_CUT_P = 0.8
+_CUT_KEEP = 2.4
+_CUT_ASPECT = 1.7
 _SECOND_DOOR = frozenset({"living_room", "kitchen", "dining_room", "television_room", "home_office", "playroom",
                           "lobby", "utility_room", "exercise_room"})
 
@@ -414,43 +424,166 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
         middle = corridor and rng.random() < 0.4
         offsets[1] = round(spare / 2, 3) if middle else (round(spare, 3) if stair_east else 0.0)
     depth = round(depths[0] + cw + depths[1], 6) if nb == 2 else depths[0]
+    spans = _floor_spans(program, bands, depths, float(width), [(o, ln) for o, ln in zip(offsets, lengths)],
+                         stair_w, stair_east, spec, door_need, cw) if spec.footprint is None and multi else \
+        [[(o, ln) for o, ln in zip(offsets, lengths)]] * len(program)
 
     out = Layout(width=float(width), depth=float(depth), corridor=corridor)
     band_y = [(0.0, depths[0])] if nb == 1 else [(0.0, depths[0]), (depths[0] + cw, depth)]
     for fi, (f, fb) in enumerate(zip(program, bands)):
         rooms = [RoomPlan(n, s, []) for n, s in f]
         for b in range(nb):
-            y0, y1 = band_y[b]
-            x0, length = offsets[b], lengths[b]
-            band = fb[b]
-            free = [s for s in band if s.kind != "stair"]
-            widths = _allocate(
-                [_slot_target(f, s, depths[b], t, cw) for s in free],
-                [_slot_min_width(f, s, depths[b], spec, door_need, cw) for s in free],
-                [0.15 if s.kind in ("stack", "leg") or f[s.rooms[0]][0] in SMALL_TYPES else 1.0 for s in free],
-                length - (stair_w if len(free) < len(band) else 0.0))
-            if widths is None:
-                raise SpecError("footprint", spec.footprint, f"floor {fi} cannot fit its rooms "
-                                f"{[f[s.rooms[0]][0] for s in band]} in {length:.2f} m")
-            if corridor:
-                band, widths = _hall(f, band, free, widths, depths[b], spec, cw, door_need, rng)
-            it = iter(widths)
-            edges = [x0]
-            for s in band:
-                edges.append(round(edges[-1] + (stair_w if s.kind == "stair" else next(it)), 6))
-            edges[-1] = round(x0 + length, 6)
-            if band and band[-1].kind == "stair":  # the same x on every floor, bit for bit
-                edges[-2] = round(x0 + length - stair_w, 6)
-            for s, xa, xb in zip(band, edges, edges[1:]):
-                _fill(rooms, f, s, Rect(xa, y0, xb, y1), b == 0, t, door_need)
-        if corridor:
-            ci = next(i for i, (n, _) in enumerate(f) if n == "corridor")
-            rooms[ci].cells.insert(0, Rect(0.0, depths[0], float(width), depths[0] + cw))
+            _fill_band(rooms, f, fi, fb[b], b, band_y[b], spans[fi][b], depths[b], stair_w, spec, cw, door_need,
+                       corridor, rng)
         floor = FloorLayout(fi, fi * (spec.floor_height + spec.slab_thickness), rooms, [])
         floor.stair = _stairs(floor, fi, len(program), t)
-        _finish(floor, spec, door_need, rng)
+        if corridor:
+            _finish_corridor_floor(floor, f, band_y, spans[fi][0], cw, spec, door_need, rng)
+        else:
+            _finish(floor, spec, door_need, rng)
         out.floors.append(floor)
     return out
+
+
+def _fill_band(rooms: list[RoomPlan], f, fi: int, band: list[_Slot], b: int, ys: tuple[float, float],
+               span: tuple[float, float], depth: float, stair_w: float, spec: ApartmentSpec, cw: float,
+               door_need: float, corridor: bool, rng: np.random.Generator) -> None:
+    """Give the rooms of band `b` of floor `fi` (its slots from west to east) their cells over `span` (x0, length)."""
+    t = spec.wall_thickness
+    (y0, y1), (x0, length) = ys, span
+    free = [s for s in band if s.kind != "stair"]
+    widths = _allocate(
+        [_slot_target(f, s, depth, t, cw) for s in free],
+        [_slot_min_width(f, s, depth, spec, door_need, cw) for s in free],
+        [0.15 if s.kind in ("stack", "leg") or f[s.rooms[0]][0] in SMALL_TYPES else 1.0 for s in free],
+        length - (stair_w if len(free) < len(band) else 0.0))
+    if widths is None:
+        raise SpecError("footprint", spec.footprint, f"floor {fi} cannot fit its rooms "
+                        f"{[f[s.rooms[0]][0] for s in band]} in {length:.2f} m")
+    if corridor:
+        band, widths = _hall(f, band, free, widths, depth, spec, cw, door_need, rng)
+    it = iter(widths)
+    edges = [x0]
+    for s in band:
+        edges.append(round(edges[-1] + (stair_w if s.kind == "stair" else next(it)), 6))
+    edges[-1] = round(x0 + length, 6)
+    if band and band[-1].kind == "stair":  # the same x on every floor, bit for bit
+        edges[-2] = round(x0 + length - stair_w, 6)
+    for s, xa, xb in zip(band, edges, edges[1:]):
+        _fill(rooms, f, s, Rect(xa, y0, xb, y1), b == 0, t, door_need)
+
+
+def _finish_corridor_floor(floor: FloorLayout, f, band_y: list[tuple[float, float]], span: tuple[float, float],
+                           cw: float, spec: ApartmentSpec, door_need: float, rng: np.random.Generator) -> None:
+    """Lay the corridor's strip over the south band's `span` (perhaps stopping short of its ends), then doors."""
+    rooms = floor.rooms
+    ci = next(i for i, (n, _) in enumerate(f) if n == "corridor")
+    uncut = [list(r.cells) for r in rooms]
+    x0, length = span
+    rooms[ci].cells.insert(0, _corridor_strip(rooms, band_y, x0, x0 + length, cw, rng))
+    try:
+        _finish(floor, spec, door_need, rng)
+    except FloorplanError:
+        # A room beyond the corridor's end found no neighbour with room for a door: the corridor
+        # runs the floor's whole length, as it always can.
+        for r, cells in zip(rooms, uncut):
+            r.cells = cells
+        rooms[ci].cells.insert(0, Rect(x0, band_y[0][1], round(x0 + length, 6), band_y[1][0]))
+        _finish(floor, spec, door_need, rng)
+
+
+def _floor_spans(program, bands: list[list[list[_Slot]]], depths: list[float], width: float,
+                 ground: list[tuple[float, float]], stair_w: float, stair_east: bool, spec: ApartmentSpec,
+                 door_need: float, cw: float) -> list[list[tuple[float, float]]]:
+    """Per floor and band, (x0, length): the ground floor spans `ground`; a floor above is shorter
+    where it and every floor above it need less (a roof terrace over the rest), never reaching past
+    the floor below, its staircase at the same end; steps under `NOTCH_MIN` are not taken."""
+    t = spec.wall_thickness
+    need = []
+    for f, fb in zip(program, bands):
+        row = []
+        for b, band in enumerate(fb):
+            fixed = stair_w if any(s.kind == "stair" for s in band) else 0.0
+            row.append(fixed + sum(max(_slot_target(f, s, depths[b], t, cw),
+                                       _slot_min_width(f, s, depths[b], spec, door_need, cw))
+                                   for s in band if s.kind != "stair"))
+        need.append(row)
+    out = [list(ground)]
+    for k in range(1, len(program)):
+        above = [max(need[j][b] for j in range(k, len(program))) for b in range(len(ground))]
+        (a0, l0), below1 = out[-1][0], out[-1][1:]
+        w = _ceil_mm(max(above))
+        if below1:  # the north band must still find its length over the floor below's
+            a1, l1 = below1[0]
+            w = max(w, _ceil_mm(width - a1 - l1 + above[1]) if stair_east else _ceil_mm(a1 + above[1]))
+        if w > l0 - NOTCH_MIN:
+            w = l0
+        row = [(round(width - w, 6), w) if stair_east else (0.0, w)]
+        if below1:
+            lo, hi = max(a1, row[0][0]), min(a1 + l1, row[0][0] + w)
+            l1 = _ceil_mm(above[1])
+            if hi - lo - l1 < NOTCH_MIN:
+                row.append((lo, round(hi - lo, 6)))
+            else:
+                row.append((round(hi - l1, 6), l1) if stair_east else (lo, l1))
+        out.append(row)
+    return out
+
+
+def _corridor_strip(rooms: list[RoomPlan], band_y: list[tuple[float, float]], west: float, east: float,
+                    cw: float, rng: np.random.Generator) -> Rect:
+    """The corridor's strip between the bands; at either end it may stop early (`_CUT_P`), and the
+    rooms of one band beyond its end take the strip's depth: they span both bands' wall lines, and
+    the rooms of the other band beyond it open off them or off their neighbours, not onto the corridor.
+
+    Only big rooms that stay square-ish (`_CUT_ASPECT`) grow so; the staircase, carved corners,
+    stacks and the corridor's own legs never lie beyond an end. Returns the strip."""
+    y0, y1 = band_y[0][1], band_y[1][0]
+    ends = [west, round(east, 6)]
+    for east in (False, True):
+        if rng.random() >= _CUT_P:
+            continue
+        grow: list[tuple[int, int, Rect]] = []
+        options = []
+        for b in (0, 1):
+            front = sorted(((i, k, c) for i, r in enumerate(rooms) for k, c in enumerate(r.cells)
+                            if abs((c.y1 if b == 0 else c.y0) - (y0 if b == 0 else y1)) < _EPS),
+                           key=lambda e: -e[2].x1 if east else e[2].x0)
+            run: list[tuple[int, int, Rect]] = []
+            end = ends[1] if east else ends[0]
+            for i, k, c in front:
+                if abs((c.x1 if east else c.x0) - end) > _EPS or not _may_span(rooms[i], c, cw):
+                    break
+                run.append((i, k, c))
+                end = c.x0 if east else c.x1
+                if _clear_beyond(rooms, end, east, b) and abs(end - ends[0 if east else 1]) >= _CUT_KEEP:
+                    options.append((b, list(run), end))
+        if not options:
+            continue
+        b, grow, end = options[int(rng.integers(len(options)))]
+        for i, k, c in grow:
+            rooms[i].cells[k] = Rect(c.x0, c.y0, c.x1, y1) if b == 0 else Rect(c.x0, y0, c.x1, c.y1)
+        ends[1 if east else 0] = end
+    return Rect(ends[0], y0, ends[1], y1)
+
+
+def _may_span(r: RoomPlan, front: Rect, cw: float) -> bool:
+    """Whether room `r` may take the corridor's strip over its cell `front`: it grows neither past
+    `_CUT_ASPECT` nor past `OVERSIZE` times its type's largest area (on the wall centre lines)."""
+    if r.host is not None or r.type in ("staircase", "corridor"):
+        return False
+    bb = r.bbox
+    w, h = bb.w, bb.h + cw
+    most = OVERSIZE * room_type(r.type).area[1] * (1.25 if r.secondary is not None else 1.0)
+    return max(w, h) / min(w, h) <= _CUT_ASPECT and sum(c.area for c in r.cells) + front.w * cw <= most
+
+
+def _clear_beyond(rooms: list[RoomPlan], end: float, east: bool, band: int) -> bool:
+    """No corridor leg lies beyond a corridor end at x = `end`, nor the staircase unless the north
+    band's rooms take the strip (the stairs then rise from the room in front of them)."""
+    fixed = ("corridor",) if band == 1 else ("staircase", "corridor")
+    return not any((c.x1 > end + _EPS if east else c.x0 < end - _EPS)
+                   for r in rooms if r.type in fixed for c in r.cells)
 
 
 def _hall(f, band: list[_Slot], free: list[_Slot], widths: list[float], depth: float, spec: ApartmentSpec,

@@ -7,10 +7,12 @@ calibrated against the Stanford 3D Scene Graph homes (`scenes.reference`, checke
 (14%, 3% and 8% of real rooms), bathrooms are the most common room (17%), one kitchen serves a
 dwelling.
 
-Default buildings: 1 to 4 floors (40%, 40%, 17%, 3%), 4 to 10 rooms on a one-floor flat and 6 to
-9 per floor of a house (fewer leave a house floor of a corridor, a staircase and three rooms, all
-alike), so a typical default scene has 6 to 20 rooms (13.5 on average, against 20.8 in the
-reference buildings: smaller homes keep a default scene cheap to render and tour).
+Default buildings: 1 to 4 floors (40%, 40%, 17%, 3%), 4 to 10 rooms on a one-floor flat and 7 to
+9 per floor of a house (fewer leave a house floor of a corridor, a staircase and four rooms or
+less, whose door graphs fall into a handful of shapes), so a typical default scene has 6 to 24
+rooms (14.5 on average, against 20.8 in the reference buildings: smaller homes keep a default
+scene cheap to render and tour). A spec that gives the rooms of a house spreads them over its
+floors nearly evenly, each floor within one room of an even share.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from scenes.room_types import ROOM_TYPES, room_type
-from scenes.spec import ApartmentSpec
+from scenes.spec import MAX_ROOMS_PER_FLOOR, ApartmentSpec
 
 CORRIDOR_MIN_ROOMS = 5  # a floor with this many rooms (staircase included) gets a corridor
 
@@ -26,7 +28,7 @@ CORRIDOR_MIN_ROOMS = 5  # a floor with this many rooms (staircase included) gets
 FLOOR_CHOICES = ((1, 0.40), (2, 0.40), (3, 0.17), (4, 0.03))
 #: Default rooms (staircase and corridor included), inclusive ranges: a flat, and each floor of a house.
 FLAT_ROOMS = (4, 10)
-HOUSE_FLOOR_ROOMS = (6, 9)
+HOUSE_FLOOR_ROOMS = (7, 9)
 
 # How public a room is: lower ranks go to lower floors and become hubs.
 _PUBLIC_RANK = {
@@ -91,7 +93,17 @@ def sample_program(spec: ApartmentSpec, rng: np.random.Generator) -> list[list[t
 def _room_counts(spec: ApartmentSpec, floors: int, rng: np.random.Generator) -> list[int]:
     if spec.rooms is not None:
         total = spec.rooms
-        return [total // floors + (1 if i < total % floors else 0) for i in range(floors)]
+        counts = [total // floors + (1 if i < total % floors else 0) for i in range(floors)]
+        # The floors of a house rarely hold the same number of rooms: a few rooms move between
+        # floors, each floor staying within one room of an even share and keeping its staircase
+        # and one more room.
+        lo, hi = max(2, total // floors - 1), min(MAX_ROOMS_PER_FLOOR, -(-total // floors) + 1)
+        for _ in range(int(rng.integers(0, floors + 1)) if floors > 1 else 0):
+            a, b = (int(v) for v in rng.choice(floors, 2, replace=False))
+            if counts[a] > lo and counts[b] < hi:
+                counts[a] -= 1
+                counts[b] += 1
+        return counts
     lo, hi = FLAT_ROOMS if floors == 1 else HOUSE_FLOOR_ROOMS
     return [int(rng.integers(lo, hi + 1)) for _ in range(floors)]
 

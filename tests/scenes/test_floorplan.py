@@ -21,7 +21,9 @@ def _layout(seed, **kw):
 def test_cells_tile_the_outline_without_overlap(seed):
     spec, plan = _layout(seed)
     outlines = [Polygon(outline(fl)) for fl in plan.floors]
-    assert all(o.symmetric_difference(outlines[0]).area < 1e-9 for o in outlines)  # one footprint for all floors
+    # A floor above lies within the floor below (a smaller one leaves a roof terrace), never overhangs it.
+    assert all(below.buffer(1e-9).covers(above) for below, above in zip(outlines, outlines[1:]))
+    assert outlines[0].bounds == pytest.approx((0.0, 0.0, plan.width, plan.depth))
     assert plan.to_dict()["outlines"][0] == [[round(x, 4), round(y, 4)] for x, y in outline(plan.floors[0])]
     for fl, out in zip(plan.floors, outlines):
         cells = [c for _, c in fl.cells]
@@ -184,3 +186,55 @@ def test_rooms_of_sparse_floors_keep_their_size_and_leave_the_rest_to_a_hall():
                 if (long - 1.6) * short > most + 1e-6:
                     oversized.append((seed, fl.index, r.type, round(c.w, 2), round(c.h, 2)))
     assert oversized == []
+
+
+def _corridor(fl):
+    return next(i for i, r in enumerate(fl.rooms) if r.type == "corridor")
+
+
+def test_corridors_may_end_short_of_the_floor_with_rooms_across_the_strip_beyond():
+    # Issue 10: not every corridor runs the full width. Beyond its end one band's rooms take the
+    # strip's depth (a room across the hall's end); the other band's rooms there open off them or
+    # off their neighbours, never onto the corridor (they meet it at a corner at most).
+    corridor_floors = short = 0
+    for seed in range(1, 41):
+        spec, plan = _layout(seed)
+        for fl in plan.floors:
+            if not plan.corridor:
+                continue
+            corridor_floors += 1
+            ci = _corridor(fl)
+            strip = fl.rooms[ci].cells[0]
+            band0 = [c for _, c in fl.cells if c.y1 <= strip.y0 + 1e-9]
+            lo, hi = min(c.x0 for c in band0), max(c.x1 for c in band0)
+            if strip.x0 < lo + 1e-9 and strip.x1 > hi - 1e-9:
+                continue
+            short += 1
+            def out_of_reach(c):
+                return c.x1 <= strip.x0 + 1e-9 or c.x0 >= strip.x1 - 1e-9
+
+            across = [i for i, r in enumerate(fl.rooms) if any(
+                out_of_reach(c) and c.y0 < strip.y0 + 1e-9 and c.y1 > strip.y1 - 1e-9 for c in r.cells)]
+            beyond = [i for i, r in enumerate(fl.rooms) if i not in across and all(map(out_of_reach, r.cells))]
+            assert across, (seed, fl.index)
+            doors = {frozenset((d.a, d.b)) for d in fl.doors}
+            assert not any(frozenset((ci, i)) in doors for i in beyond), (seed, fl.index)
+    assert short >= 0.15 * corridor_floors, (short, corridor_floors)
+
+
+def test_upper_floors_shrink_to_their_rooms_instead_of_holding_big_halls():
+    # A house floor of small rooms under the footprint its ground floor needs left 30-100 m^2 of
+    # corridor "hall" (seeds 1-60: corridors took 37% of an upper floor's area on average, 64% at
+    # most); now such a floor is shorter (a roof terrace over the rest), its staircase in place.
+    shares, smaller = [], 0
+    for seed in range(1, 61):
+        spec, plan = _layout(seed)
+        outlines = [Polygon(outline(fl)) for fl in plan.floors]
+        for fl, o, below in zip(plan.floors[1:], outlines[1:], outlines):
+            smaller += o.area < below.area - 1e-6
+            corridor = sum(c.area for r in fl.rooms if r.type == "corridor" for c in r.cells)
+            shares.append(corridor / o.area)
+        stairs = {tuple(fl.rooms[fl.stair.room].bbox.__dict__.values()) for fl in plan.floors if fl.stair}
+        assert len(stairs) <= 1, seed
+    assert smaller >= 0.3 * len(shares), (smaller, len(shares))
+    assert float(np.mean(shares)) <= 0.25 and max(shares) <= 0.4, (np.mean(shares), max(shares))

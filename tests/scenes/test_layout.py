@@ -85,14 +85,15 @@ def _walls_in_openings(scene) -> list[tuple[str, tuple]]:
     return out
 
 
-def test_the_wall_check_finds_a_wall_left_in_an_opening(two_floor):
-    d = next(d for d in two_floor.doors if d.kind == "opening")
-    f = next(f for f in two_floor.floors if f.id == d.floor)
+def test_the_wall_check_finds_a_wall_left_in_an_opening(scenes_1_50):
+    scene = next(s for s in scenes_1_50 if any(d.kind == "opening" for d in s.doors))
+    d = next(d for d in scene.doors if d.kind == "opening")
+    f = next(f for f in scene.floors if f.id == d.floor)
     x, y, _ = d.center
     stub = ((x - 0.1, y - T / 2, f.elevation), (x + 0.1, y + T / 2, f.elevation + 0.5)) if d.axis == "x" else \
         ((x - T / 2, y - 0.1, f.elevation), (x + T / 2, y + 0.1, f.elevation + 0.5))
-    broken = dataclasses.replace(two_floor, walls=two_floor.walls + (Wall(f.id, stub),))
-    assert _walls_in_openings(two_floor) == []
+    broken = dataclasses.replace(scene, walls=scene.walls + (Wall(f.id, stub),))
+    assert _walls_in_openings(scene) == []
     assert _walls_in_openings(broken) == [(d.id, stub)]
 
 
