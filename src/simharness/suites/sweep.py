@@ -166,19 +166,30 @@ class CellRun:
     out: str
 
 
+def _numbers(doc: dict, prefix: str) -> dict[str, float | int]:
+    """Every number of `doc` and of the objects in it, by dotted key under `prefix`."""
+    out: dict[str, float | int] = {}
+    for k, v in doc.items():
+        if isinstance(v, dict):
+            out.update(_numbers(v, f"{prefix}.{k}"))
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[f"{prefix}.{k}"] = v
+    return out
+
+
 def flat_metrics(metrics: dict) -> dict[str, float | int | bool | None]:
     """The key metrics of a metrics.json by dotted key: every checked one, a few counts, and every
-    number of its ``trajectory`` section where it has one (ATE, RPE). Keys it lacks are left out."""
+    number of its ``trajectory`` section where it has one (``trajectory.used.ate_rmse_m``: the ATE of
+    the poses the build used; ``trajectory.odometry.*``: of the odometry it was given). Keys it lacks
+    are left out."""
     out: dict[str, float | int | bool | None] = {}
     for key in (*CHECKED, *_COUNTS):
         section, name = key.split(".", 1)
         part = metrics.get(section)
         if isinstance(part, dict) and name in part:
             out[key] = part[name]
-    trajectory = metrics.get("trajectory")
-    if isinstance(trajectory, dict):
-        out.update({f"trajectory.{k}": v for k, v in trajectory.items()
-                    if v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))})
+    if isinstance(metrics.get("trajectory"), dict):
+        out.update(_numbers(metrics["trajectory"], "trajectory"))
     return out
 
 

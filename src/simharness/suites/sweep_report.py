@@ -17,14 +17,14 @@ GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("rooms", ("rooms.precision", "rooms.recall")),
     ("objects", ("objects.precision", "objects.recall")),
     ("mesh", ("mesh.accuracy", "mesh.completeness")),
-    ("trajectory (m)", ("trajectory.ate_rmse_m",)),
+    ("trajectory ATE (m)", ("trajectory.used.ate_rmse_m", "trajectory.odometry.ate_rmse_m")),
 )
 #: The columns of the report's table, with their headers.
 TABLE: tuple[tuple[str, str], ...] = (
     ("rooms.precision", "rooms P"), ("rooms.recall", "rooms R"), ("rooms.count_error", "room count err"),
     ("objects.precision", "objects P"), ("objects.recall", "objects R"), ("mesh.accuracy", "mesh acc"),
     ("mesh.completeness", "mesh compl"), ("places.in_free_space", "places free"),
-    ("trajectory.ate_rmse_m", "ATE (m)"),
+    ("trajectory.used.ate_rmse_m", "ATE (m)"),
 )
 
 
@@ -84,7 +84,7 @@ def _plot_metric(ax, cells: list[dict], key: str, x_of: dict, axis: str, legend:
     if not pts:
         return
     xs, means, stds = [p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts]
-    name = key.split(".", 1)[1] + (f" ({legend})" if legend else "")
+    name = key.split(".", 1)[1].replace(".ate_rmse_m", "") + (f" ({legend})" if legend else "")
     (line,) = ax.plot(xs, means, "o-", ms=3, label=name)
     ax.fill_between(xs, [m - s for m, s in zip(means, stds)], [m + s for m, s in zip(means, stds)],
                     color=line.get_color(), alpha=0.2, linewidth=0)
