@@ -124,6 +124,9 @@ _OBJECTS: dict[str, tuple[str, ...]] = {
     "teddy bear": ("fabric",), "backpack": ("fabric",), "handbag": ("leather", "fabric"), "suitcase": ("plastic", "fabric"),
     "potted plant": ("ceramic",),
     "picture": ("wood", "metal"), "mirror": ("glass",), "towel": ("fabric",), "clock": ("plastic", "metal", "wood"), "umbrella": ("fabric",), "tie": ("fabric",),
+    "radiator": ("metal",), "coat rack": ("fabric", "wood"), "shoe rack": ("wood", "metal"), "console table": ("wood",),
+    "keys": ("metal",), "waste bin": ("metal", "plastic"), "laundry basket": ("plastic", "fabric"),
+    "bath mat": ("fabric",), "toilet paper": ("paper",), "umbrella stand": ("ceramic", "metal"),
 }
 
 

@@ -54,6 +54,9 @@ MAX_HEADING = math.radians(25)  # grouped furniture faces its partner's centre a
 VIEW = (1.2, 6.0)  # (min, max) free distance from the couch's front to the TV's front (m)
 VIEW_BEST = 3.3  # the wall-to-wall distance a couch and its TV are most often found at (m)
 CHAIR_KEEP = 0.8  # chairs that do not belong to a dining table keep this far from it (m)
+WIDE_OPENING = 1.6  # an approach zone this wide (m) is a wide open-plan opening's
+PASSAGE = 1.2  # width of the passage kept clear through the middle of a wide opening's zone (m)
+OPENING_STRIP = 0.45  # depth of the strip kept clear along a wide opening (m); doorways are checked 0.3 m deep
 
 # Free-standing things that stand at any angle; all other furniture is aligned to the walls.
 _ANY_YAW = frozenset({"potted plant", "backpack", "teddy bear", "sports ball", "suitcase", "umbrella", "handbag",
@@ -249,6 +252,8 @@ def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) ->
         rules += [(r, share) for r in room_type(site.secondary).objects]
     out: list[str] = []
     for rule, scale in rules:
+        if rule.requires is not None and rule.requires not in out:
+            continue
         p = rule.p * scale * (2.0 * clutter if rule.clutter else 1.0)
         if rng.random() < min(p, 1.0):
             n = int(rng.integers(rule.count[0], rule.count[1] + 1))
@@ -263,13 +268,41 @@ def sample_contents(site: RoomSite, clutter: float, rng: np.random.Generator) ->
     return out + ["picture"] * int(rng.integers(lo, hi + 1))
 
 
-# Centre above the floor (m) of things hung on walls.
-_HANG_HEIGHT = {"tv": 1.35, "clock": 1.85, "picture": 1.5, "mirror": 1.45, "towel": 1.15}
+def sample_decor(site: RoomSite, rng: np.random.Generator) -> list[str]:
+    """The fixtures and household things of a room's type (`RoomType.decor`), one entry per instance."""
+    out: list[str] = []
+    for rule in room_type(site.type).decor:
+        if rng.random() < rule.p:
+            out += [rule.category] * int(rng.integers(rule.count[0], rule.count[1] + 1))
+    return out
+
+
+# Centre above the floor (m) of things hung on walls; a radiator hangs low, toilet paper at hand's height.
+_HANG_HEIGHT = {"tv": 1.35, "clock": 1.85, "picture": 1.5, "mirror": 1.45, "towel": 1.15, "radiator": 0.45,
+                "coat rack": 1.3, "toilet paper": 0.7}
+# Things on walls deeper than this (m) stand out into the room: the robot walks round them.
+_FLAT = 0.08
+_LOW = 0.1  # the lowest that anything hung on a wall comes to the floor (m): a radiator's gap for cleaning
 
 
 def furnish(site: RoomSite, clutter: float, rng: np.random.Generator) -> list[Placed]:
-    """Place a room's sampled contents, arranged by use; items that find no valid pose are left out."""
-    return arrange(site, sample_contents(site, clutter, rng), rng)
+    """Place a room's sampled contents, arranged by use, then its decor where room is left.
+
+    Items that find no valid pose are left out. Decor is drawn and placed after the furniture, so
+    it never takes a wall from the furniture and leaves the furniture's poses as they were.
+    """
+    room = _Room(site)
+    room.arrange(sample_contents(site, clutter, rng), rng)
+    room.decorate(sample_decor(site, rng), rng)
+    return room.placed
+
+
+def decorate(site: RoomSite, contents: list[str], decor: list[str], rng: np.random.Generator) -> list[Placed]:
+    """`arrange` the contents, then place the decor (`RoomType.decor` categories) where room is left."""
+    room = _Room(site)
+    room.arrange(contents, rng)
+    room.decorate(decor, rng)
+    return room.placed
 
 
 def arrange(site: RoomSite, contents: list[str], rng: np.random.Generator) -> list[Placed]:
@@ -303,7 +336,7 @@ class _Room:
         self.poly = interior_polygon(site)
         self.runs, self.windows = wall_runs(site, self.poly)
         self.keep = [box(k.x0, k.y0, k.x1, k.y1) for k in site.keepouts] + \
-                    [box(a.x0, a.y0, a.x1, a.y1) for a in site.approaches]
+                    [z for a in site.approaches for z in _approach_zones(a, self.poly)]
         x0, y0, x1, y1 = self.poly.bounds
         nx_, ny_ = max(1, int((x1 - x0) / GRID)), max(1, int((y1 - y0) / GRID))
         self.origin, self.cell = (x0, y0), ((x1 - x0) / nx_, (y1 - y0) / ny_)
@@ -344,7 +377,7 @@ class _Room:
             spare += n_desk - self._desk_group(n_desk, rng)
         dining = todo.pop("dining table", 0)
         if dining and self.site.type == "dining_room":
-            spare += n_dining - self._dining_group(n_dining, rng)
+            spare += self._dining_spare(n_dining, rng)
             dining = 0
         rest = [c for c in wanted if c in todo]
         order = sorted(range(len(rest)), key=lambda i: (_rank(category(rest[i])), -_area(category(rest[i])), i))
@@ -353,7 +386,7 @@ class _Room:
         for name in walls:
             self.place(category(name), rng)
         if dining:
-            spare += n_dining - self._dining_group(n_dining, rng)
+            spare += self._dining_spare(n_dining, rng)
         for i in order:
             if _rank(category(rest[i])) == 2:
                 self.place(category(rest[i]), rng)
@@ -362,6 +395,45 @@ class _Room:
         for i in order:
             if _rank(category(rest[i])) > 2:
                 self.place(category(rest[i]), rng)
+
+    def decorate(self, wanted: list[str], rng: np.random.Generator) -> None:
+        """Decor after all else: what stands against walls, then on the floor, on walls, on supports.
+
+        Toilet paper hangs beside the toilet (none without one), a bath mat lies in front of the
+        bathtub or the sink where it can, else anywhere it fits.
+        """
+        order = {0: 0, 2: 1, 6: 2, 5: 3}
+        for name in sorted(wanted, key=lambda c: (order[_rank(category(c))], -_area(category(c)), c)):
+            if name == "toilet paper":
+                self._by_toilet(rng)
+            elif name == "bath mat":
+                self._bath_mat(rng)
+            else:
+                self.place(category(name), rng)
+
+    def _by_toilet(self, rng: np.random.Generator) -> bool:
+        """Toilet paper on the wall at the toilet's side, at hand's height."""
+        toilet = next((p for p in self.placed if p.category == "toilet"), None)
+        item = self._first(category("toilet paper"), rng)
+        if toilet is None or item is None:
+            return False
+        for sgn in rng.permutation([1.0, -1.0]):
+            pose = _beside(toilet, item, float(sgn), 0.12)
+            if self._backed(item, pose) and self._hang(item, *pose, _HANG_HEIGHT["toilet paper"]):
+                return True
+        return False
+
+    def _bath_mat(self, rng: np.random.Generator) -> bool:
+        """A bath mat in front of the bathtub or the sink, else anywhere on the floor it fits."""
+        for _, mat in self._variants(category("bath mat"), rng):
+            for name in ("bathtub", "sink"):
+                for fixture in (p for p in self.placed if p.category == name and p.support == "floor"):
+                    x, y = _local_to_world(fixture, 0.0, fixture.extents[1] / 2 + 0.05 + mat.extents[1] / 2)
+                    if self._try_floor(mat, x, y, fixture.yaw):
+                        return True
+            if self._free(mat, category("bath mat").placements[0], rng):
+                return True
+        return False
 
     # -- groups -------------------------------------------------------------------------------
 
@@ -627,6 +699,15 @@ class _Room:
         attempts = [attempt(x, y, float(rng.integers(2)) * math.pi / 2, _slot_order(slots, rng)) for x, y in spots]
         self._best_of(attempts, 1 + len(chairs))
         return counted["chairs"]
+
+    def _dining_spare(self, n_chairs: int, rng: np.random.Generator) -> int:
+        """Place the dining group; returns its chairs left over, which then stand elsewhere.
+
+        Chairs whose table found no place go with it: a row of chairs along a kitchen wall with
+        no table to sit at is no kitchen of a real home.
+        """
+        got = self._dining_group(n_chairs, rng)
+        return n_chairs - got if any(p.category == "dining table" for p in self.placed) else 0
 
     def _spare_chair(self, rng: np.random.Generator) -> None:
         """A chair that belongs to no table: back to a wall, facing into the room, clear of the dining table."""
@@ -900,6 +981,7 @@ class _Room:
             if pose is None:
                 return False
             z_mid = _HANG_HEIGHT.get(item.category, 1.6) + float(rng.uniform(-0.1, 0.1))
+            z_mid = max(z_mid, item.extents[2] / 2 + _LOW)  # a tall radiator hangs higher
             if self._hang(item, *pose, z_mid):
                 return True
         return False
@@ -912,17 +994,45 @@ class _Room:
         fp = _footprint(x, y, yaw, item.extents)
         if not self.poly.contains(fp) or any(fp.intersects(k) for k in self.keep):
             return False
-        if any(fp.intersects(zone) for zone, _ in self.windows):
-            return False
+        if not self._below_sills(fp, z_mid + item.extents[2] / 2):
+            return False  # only what stays below the sill (a radiator) hangs at a window
         lo = np.array([*fp.bounds[:2], z - item.extents[2] / 2])
         hi = np.array([*fp.bounds[2:], z + item.extents[2] / 2])
         if any(_boxes_overlap(lo, hi, o) for o in self.placed):
             return False
+        if item.extents[1] > _FLAT:
+            free = self.free & ~self._cells(fp.buffer(ROBOT_RADIUS))
+            if not self._walkable(free):
+                return False
+            self.free = free
         item.yaw, item.footprint, item.support = yaw, fp, "wall"
         item.center = np.array([x, y, z])
         self.mounted.append(len(self.placed))
         self.placed.append(item)
         return True
+
+
+def _approach_zones(a: Rect, poly: Polygon) -> list[Polygon]:
+    """What furniture keeps off in front of a door or opening with approach zone `a`.
+
+    A door's whole zone. A wide open-plan opening keeps a passage of `PASSAGE` m in its middle
+    over the zone's depth and a `OPENING_STRIP` m strip along its whole width; the rest of its
+    zone is wall that a narrow kitchen needs for its counters and fridge.
+    """
+    whole = box(a.x0, a.y0, a.x1, a.y1)
+    along_x = a.x1 - a.x0 >= a.y1 - a.y0
+    width = max(a.x1 - a.x0, a.y1 - a.y0)
+    if width < WIDE_OPENING:
+        return [whole]
+    edges = ([LineString([(a.x0, a.y0), (a.x1, a.y0)]), LineString([(a.x0, a.y1), (a.x1, a.y1)])] if along_x else
+             [LineString([(a.x0, a.y0), (a.x0, a.y1)]), LineString([(a.x1, a.y0), (a.x1, a.y1)])])
+    ring = LineString(poly.exterior.coords)
+    face = min(edges, key=lambda e: e.centroid.distance(ring))  # the side on the opening's wall line
+    strip = face.buffer(OPENING_STRIP, cap_style="flat").intersection(whole)
+    c = whole.centroid
+    half = PASSAGE / 2
+    passage = box(c.x - half, a.y0, c.x + half, a.y1) if along_x else box(a.x0, c.y - half, a.x1, c.y + half)
+    return [strip, passage]
 
 
 def _dining_slots(table: Placed, chair: Placed) -> list[Pose]:

@@ -28,12 +28,16 @@ class ObjectRule:
         (min, max) number of instances when present, sampled uniformly.
     clutter : bool
         Small optional item: `p` is scaled by the spec's clutter level.
+    requires : str or None
+        Drawn only where the room already holds this category (an earlier rule): a kitchen's
+        chairs come with its table, never on their own.
     """
 
     category: str
     p: float
     count: tuple[int, int] = (1, 1)
     clutter: bool = False
+    requires: str | None = None
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,11 @@ class RoomType:
         (min, max) framed pictures on its walls, drawn uniformly and on top of the cap: real homes
         hang pictures in halls and on stairs as in living rooms, and the camera sees them where no
         furniture stands (they are none of the Stanford 3DSG classes the calibration counts).
+    decor : tuple of ObjectRule
+        Fixtures and household things of the halls, bathrooms and bare walls (radiators, coat
+        racks, shoe racks, bins, laundry baskets), placed after all else where the furniture
+        leaves room and on top of the cap: none of them is a reference class, so they leave the
+        calibration's counts as they are, while a camera close to a wall sees what real walls hold.
     """
 
     name: str
@@ -83,6 +92,7 @@ class RoomType:
     mixes: tuple[str, ...] = ()
     max_objects: int | None = None
     pictures: tuple[int, int] = (2, 4)
+    decor: tuple[ObjectRule, ...] = ()
 
     @property
     def title(self) -> str:
@@ -90,8 +100,9 @@ class RoomType:
         return "child's room" if self.name == "childs_room" else self.name.replace("_", " ")
 
 
-def _r(category: str, p: float, lo: int = 1, hi: int | None = None, clutter: bool = False) -> ObjectRule:
-    return ObjectRule(category, p, (lo, lo if hi is None else hi), clutter)
+def _r(category: str, p: float, lo: int = 1, hi: int | None = None, clutter: bool = False,
+       requires: str | None = None) -> ObjectRule:
+    return ObjectRule(category, p, (lo, lo if hi is None else hi), clutter, requires)
 
 
 _TYPES: tuple[RoomType, ...] = (
@@ -100,7 +111,9 @@ _TYPES: tuple[RoomType, ...] = (
         _r("potted plant", 0.42, 1, 2), _r("bottle", 0.3, 1, 3, True), _r("vase", 0.12), _r("cup", 0.06, clutter=True),
         _r("toothbrush", 0.5, 1, 2, True), _r("hair drier", 0.2, clutter=True), _r("mirror", 0.85),
         _r("towel", 0.9, 1, 2)),
-        hosts=("bedroom", "childs_room"), pictures=(1, 3)),
+        hosts=("bedroom", "childs_room"), pictures=(1, 3),
+        decor=(_r("radiator", 0.8), _r("toilet paper", 0.9), _r("waste bin", 0.6),
+               _r("laundry basket", 0.35), _r("bath mat", 0.55))),
     RoomType("bedroom", 8.0, 2.5, (10.0, 16.0), 9.8, (
         _r("bed", 0.93), _r("nightstand", 0.6, 1, 2), _r("wardrobe", 0.6), _r("cabinet", 0.3), _r("chair", 0.4),
         _r("desk", 0.15), _r("tv", 0.12), _r("bench", 0.05), _r("potted plant", 0.35, 1, 2), _r("vase", 0.2),
@@ -108,34 +121,42 @@ _TYPES: tuple[RoomType, ...] = (
         _r("cell phone", 0.03, clutter=True), _r("suitcase", 0.06, clutter=True), _r("backpack", 0.04, clutter=True),
         _r("teddy bear", 0.03, clutter=True), _r("handbag", 0.03, clutter=True), _r("bottle", 0.05, clutter=True),
         _r("cup", 0.04, clutter=True)),
-        mixes=("home_office", "television_room", "exercise_room", "storage_room"), pictures=(3, 5)),
+        mixes=("home_office", "television_room", "exercise_room", "storage_room"), pictures=(3, 5),
+        decor=(_r("radiator", 0.8, 1, 2), _r("laundry basket", 0.15), _r("waste bin", 0.15))),
     RoomType("childs_room", 7.0, 2.4, (8.0, 12.0), 8.8, (
         _r("bed", 0.9), _r("teddy bear", 0.5, 1, 3), _r("desk", 0.4), _r("chair", 0.4), _r("bookshelf", 0.4),
         _r("nightstand", 0.3), _r("book", 0.5, 1, 4, True), _r("sports ball", 0.2, clutter=True),
         _r("potted plant", 0.15), _r("tv", 0.08), _r("skateboard", 0.05, clutter=True),
         _r("backpack", 0.2, clutter=True), _r("clock", 0.1, clutter=True)),
-        mixes=("playroom",)),
+        mixes=("playroom",),
+        decor=(_r("radiator", 0.8), _r("waste bin", 0.1), _r("laundry basket", 0.1))),
     RoomType("closet", 1.2, 1.0, (1.5, 3.5), 22, (
         _r("handbag", 0.12, 1, 2), _r("suitcase", 0.1), _r("backpack", 0.07), _r("umbrella", 0.15), _r("shelf", 0.6),
         _r("box", 0.2), _r("book", 0.03, 1, 3)),
-        hosts=("bedroom", "childs_room", "home_office", "living_room", "lobby"), max_objects=3, pictures=(0, 1)),
+        hosts=("bedroom", "childs_room", "home_office", "living_room", "lobby"), max_objects=3, pictures=(0, 1),
+        decor=(_r("coat rack", 0.45), _r("shoe rack", 0.3), _r("laundry basket", 0.1))),
     RoomType("corridor", 2.0, 1.0, (4.0, 20.0), 0, (
         _r("potted plant", 0.1, 1, 2), _r("bench", 0.04), _r("umbrella", 0.1), _r("clock", 0.02), _r("vase", 0.03),
         _r("chair", 0.03), _r("couch", 0.02), _r("backpack", 0.02)),
-        max_objects=2, pictures=(3, 6)),
+        max_objects=2, pictures=(3, 6),
+        decor=(_r("radiator", 0.8, 1, 2), _r("coat rack", 0.35), _r("shoe rack", 0.3),
+               _r("console table", 0.3), _r("umbrella stand", 0.12), _r("keys", 0.5))),
     RoomType("dining_room", 8.0, 2.6, (10.0, 16.0), 2.2, (
         _r("dining table", 1.0), _r("chair", 1.0, 2, 6), _r("cabinet", 0.45), _r("bowl", 0.35, 1, 3, True),
         _r("cup", 0.1, 1, 3, True), _r("wine glass", 0.3, 1, 4, True), _r("bottle", 0.15, 1, 2, True),
         _r("vase", 0.3, 1, 2, True), _r("potted plant", 0.35, 1, 2), _r("clock", 0.05, clutter=True),
         _r("book", 0.1, 1, 3, True)),
-        mixes=("living_room", "kitchen")),
+        mixes=("living_room", "kitchen"),
+        decor=(_r("radiator", 0.8, 1, 2),)),
     RoomType("empty_room", 5.0, 2.0, (6.0, 12.0), 12, (
-        _r("box", 0.2, 1, 2), _r("chair", 0.03), _r("potted plant", 0.02)), max_objects=2, pictures=(0, 1)),
+        _r("box", 0.2, 1, 2), _r("chair", 0.03), _r("potted plant", 0.02)), max_objects=2, pictures=(0, 1),
+        decor=(_r("radiator", 0.8),)),
     RoomType("exercise_room", 8.0, 2.6, (10.0, 16.0), 3.3, (
         _r("treadmill", 0.7), _r("bench", 0.3), _r("sports ball", 0.3, 1, 2), _r("tennis racket", 0.2),
         _r("baseball bat", 0.1), _r("bicycle", 0.1), _r("bottle", 0.2, clutter=True), _r("tv", 0.2), _r("shelf", 0.3),
         _r("potted plant", 0.15, clutter=True), _r("chair", 0.1), _r("skateboard", 0.05, clutter=True)),
-        mixes=("television_room", "storage_room")),
+        mixes=("television_room", "storage_room"),
+        decor=(_r("radiator", 0.6), _r("waste bin", 0.1))),
     RoomType("garage", 15.0, 3.2, (18.0, 30.0), 5.6, (
         _r("car", 0.7), _r("bicycle", 0.15, 1, 2), _r("motorcycle", 0.15), _r("shelf", 0.6, 1, 2), _r("box", 0.5, 1, 3),
         _r("suitcase", 0.05), _r("skateboard", 0.03, clutter=True), _r("sports ball", 0.05, clutter=True),
@@ -147,28 +168,34 @@ _TYPES: tuple[RoomType, ...] = (
         _r("laptop", 0.12, clutter=True), _r("mouse", 0.3, clutter=True), _r("tv", 0.17), _r("vase", 0.2),
         _r("clock", 0.14, clutter=True), _r("cup", 0.1, clutter=True), _r("bottle", 0.1, clutter=True),
         _r("cell phone", 0.05, clutter=True), _r("handbag", 0.03, clutter=True), _r("scissors", 0.1, clutter=True)),
-        mixes=("bedroom", "storage_room")),
+        mixes=("bedroom", "storage_room"),
+        decor=(_r("radiator", 0.8), _r("waste bin", 0.6))),
     RoomType("kitchen", 6.0, 2.2, (8.0, 14.0), 0, (
         _r("refrigerator", 0.8), _r("oven", 0.88), _r("counter", 1.0, 1, 2), _r("sink", 0.88), _r("cabinet", 0.3),
         _r("microwave", 0.45, clutter=True), _r("toaster", 0.12, clutter=True), _r("bowl", 0.3, 1, 4, True),
         _r("cup", 0.15, 1, 3, True), _r("bottle", 0.3, 1, 3, True), _r("wine glass", 0.15, 1, 3, True),
         _r("banana", 0.1, clutter=True), _r("apple", 0.08, 1, 2, True), _r("orange", 0.06, clutter=True),
-        _r("potted plant", 0.6, 1, 3), _r("vase", 0.15), _r("chair", 0.4, 1, 4), _r("dining table", 0.08),
+        _r("potted plant", 0.6, 1, 3), _r("vase", 0.15), _r("dining table", 0.25),
+        _r("chair", 1.0, 2, 4, requires="dining table"),
         _r("book", 0.1, 1, 3, True), _r("clock", 0.05, clutter=True), _r("laptop", 0.03, clutter=True),
         _r("cake", 0.03, clutter=True), _r("towel", 0.4)),
-        mixes=("dining_room",), pictures=(0, 2)),
+        mixes=("dining_room",), pictures=(0, 2),
+        decor=(_r("radiator", 0.6), _r("waste bin", 0.7))),
     RoomType("living_room", 12.0, 3.0, (16.0, 28.0), 4, (
         _r("couch", 0.95, 1, 2), _r("coffee table", 0.7), _r("tv", 0.4), _r("tv stand", 0.4), _r("chair", 0.72, 1, 3),
         _r("bookshelf", 0.45), _r("cabinet", 0.35), _r("book", 0.45, 1, 10, True), _r("potted plant", 0.6, 1, 3),
         _r("vase", 0.55, 1, 2), _r("bowl", 0.16, clutter=True), _r("remote", 0.1, clutter=True),
         _r("clock", 0.08, clutter=True), _r("laptop", 0.04, clutter=True), _r("cup", 0.05, clutter=True),
         _r("bottle", 0.05, clutter=True), _r("teddy bear", 0.03, clutter=True)),
-        mixes=("dining_room", "television_room", "playroom", "home_office"), pictures=(2, 4)),
+        mixes=("dining_room", "television_room", "playroom", "home_office"), pictures=(2, 4),
+        decor=(_r("radiator", 0.8, 1, 2), _r("console table", 0.1))),
     RoomType("lobby", 6.0, 2.0, (8.0, 15.0), 75, (
         _r("bench", 0.2), _r("couch", 0.06), _r("chair", 0.12, 1, 2), _r("potted plant", 0.25, 1, 2),
         _r("clock", 0.05), _r("umbrella", 0.3, clutter=True), _r("vase", 0.08), _r("cabinet", 0.25),
         _r("backpack", 0.05, clutter=True), _r("handbag", 0.05, clutter=True)),
-        ground_only=True, unique=True, mixes=("living_room",)),
+        ground_only=True, unique=True, mixes=("living_room",),
+        decor=(_r("radiator", 0.7, 1, 2), _r("coat rack", 0.6), _r("shoe rack", 0.5),
+               _r("console table", 0.35), _r("umbrella stand", 0.3), _r("keys", 0.6))),
     RoomType("pantry_room", 1.5, 1.0, (2.0, 4.0), 10, (
         _r("shelf", 0.9, 1, 2), _r("bottle", 0.35, 1, 3, True), _r("bowl", 0.1, clutter=True),
         _r("apple", 0.05, clutter=True), _r("orange", 0.05, clutter=True), _r("banana", 0.05, clutter=True),
@@ -178,9 +205,11 @@ _TYPES: tuple[RoomType, ...] = (
         _r("teddy bear", 0.5, 1, 4), _r("sports ball", 0.4, 1, 3), _r("bookshelf", 0.4), _r("book", 0.4, 1, 6, True),
         _r("chair", 0.5, 1, 3), _r("dining table", 0.3), _r("desk", 0.15), _r("skateboard", 0.1, clutter=True),
         _r("backpack", 0.2, clutter=True), _r("tv", 0.2), _r("couch", 0.2), _r("potted plant", 0.3), _r("box", 0.3)),
-        mixes=("childs_room", "television_room")),
+        mixes=("childs_room", "television_room"),
+        decor=(_r("radiator", 0.8),)),
     RoomType("staircase", 9.0, 2.3, (10.0, 12.0), 0, (
-        _r("potted plant", 0.1), _r("clock", 0.03), _r("vase", 0.03)), max_objects=1, pictures=(3, 5)),
+        _r("potted plant", 0.1), _r("clock", 0.03), _r("vase", 0.03)), max_objects=1, pictures=(3, 5),
+        decor=(_r("radiator", 0.7),)),
     RoomType("storage_room", 2.0, 1.2, (3.0, 6.0), 7, (
         _r("shelf", 0.8, 1, 2), _r("box", 0.7, 1, 4), _r("suitcase", 0.15), _r("bicycle", 0.05), _r("backpack", 0.05),
         _r("umbrella", 0.1), _r("bench", 0.07), _r("refrigerator", 0.03), _r("book", 0.05, 1, 4, True),
@@ -191,12 +220,14 @@ _TYPES: tuple[RoomType, ...] = (
         _r("bookshelf", 0.45), _r("potted plant", 0.6, 1, 3), _r("book", 0.5, 1, 8, True), _r("vase", 0.5),
         _r("remote", 0.3, clutter=True), _r("bowl", 0.2, clutter=True), _r("cup", 0.2, clutter=True),
         _r("bottle", 0.2, clutter=True), _r("clock", 0.1, clutter=True), _r("laptop", 0.1, clutter=True)),
-        mixes=("living_room", "playroom")),
+        mixes=("living_room", "playroom"),
+        decor=(_r("radiator", 0.8, 1, 2),)),
     RoomType("utility_room", 3.0, 1.5, (4.0, 7.0), 22, (
         _r("washing machine", 0.9), _r("sink", 0.55), _r("shelf", 0.5), _r("cabinet", 0.3),
         _r("bottle", 0.25, 1, 3, True), _r("box", 0.2), _r("umbrella", 0.1), _r("potted plant", 0.1),
         _r("towel", 0.4)),
-        mixes=("storage_room", "pantry_room"), pictures=(1, 2)),
+        mixes=("storage_room", "pantry_room"), pictures=(1, 2),
+        decor=(_r("radiator", 0.5), _r("laundry basket", 0.6), _r("waste bin", 0.2))),
 )
 
 ROOM_TYPES: dict[str, RoomType] = {t.name: t for t in _TYPES}

@@ -1,3 +1,4 @@
+import dataclasses
 from collections import Counter
 
 import pytest
@@ -6,7 +7,8 @@ from scenes import catalog
 from scenes.catalog import CATEGORIES, CATEGORY_IDS, OBJECTS, SUPPORTS, category
 from scenes.errors import UnknownNameError
 from scenes.meshes import build_object
-from scenes.room_types import ROOM_TYPES, STANFORD_ROOM_TYPES, room_type
+from scenes.reference import REFERENCE_CLASSES
+from scenes.room_types import ROOM_TYPES, STANFORD_ROOM_TYPES, ObjectRule, room_type
 
 COCO_INDOOR = {"bed", "chair", "couch", "dining table", "toilet", "sink", "tv", "laptop", "keyboard", "oven",
                "microwave", "toaster", "refrigerator", "potted plant", "book", "clock", "vase", "bowl", "cup",
@@ -25,6 +27,32 @@ def test_catalog_is_consistent():
 def test_category_ids_are_stable():
     # Ids are in dataset files: appending is fine, renumbering is not.
     assert (CATEGORY_IDS["wall"], CATEGORY_IDS["stairs"], CATEGORY_IDS["bed"], CATEGORY_IDS["box"]) == (1, 5, 6, 62)
+    later = ("window", "picture", "mirror", "towel", "radiator", "coat rack", "shoe rack", "console table", "keys",
+             "waste bin", "laundry basket", "bath mat", "toilet paper", "umbrella stand")
+    assert [CATEGORY_IDS[n] for n in later] == list(range(63, 77))
+
+
+def decor_problems(types) -> list[str]:
+    """Decor rules that name a reference class (the calibration would count them) or no category."""
+    out = []
+    for t in types:
+        for rule in t.decor:
+            category(rule.category)
+            if rule.category in REFERENCE_CLASSES:
+                out.append(f"{t.name}: decor {rule.category!r} is a reference class")
+            if not (0 < rule.p <= 1 and 1 <= rule.count[0] <= rule.count[1]):
+                out.append(f"{t.name}: decor {rule.category!r} has p {rule.p}, count {rule.count}")
+    return out
+
+
+def test_decor_is_none_of_the_reference_classes():
+    # Decor comes on top of a room type's cap and its objects: counted, it would move the empty and
+    # full rooms of the calibration.
+    assert decor_problems(ROOM_TYPES.values()) == []
+    assert sum(len(t.decor) for t in ROOM_TYPES.values()) >= 30
+    assert {"corridor", "bathroom", "staircase", "lobby"} <= {t.name for t in ROOM_TYPES.values() if t.decor}
+    bowl = dataclasses.replace(room_type("corridor"), decor=room_type("corridor").decor + (ObjectRule("bowl", 0.5),))
+    assert decor_problems([bowl]) == ["corridor: decor 'bowl' is a reference class"]
 
 
 def test_every_support_exposes_surfaces():

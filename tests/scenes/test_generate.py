@@ -8,7 +8,7 @@ import numpy as np
 from scenes import ApartmentSpec, generate
 from scenes.collision import collisions, containment, doorway_blockers
 from scenes.io import dumps, glb_bytes
-from scenes.room_types import STANFORD_ROOM_TYPES
+from scenes.room_types import ROOM_TYPES, STANFORD_ROOM_TYPES
 from scenes.stats import collect
 
 
@@ -37,7 +37,7 @@ def test_distributions_over_seeds_1_to_50(scenes_1_50):
     assert len(stats.categories) >= 35
     assert stats.multifunctional > 0
     # Rooms hold a few things each, halls and stairs stay nearly empty, but for what hangs on the walls.
-    decor = {"picture", "mirror", "towel"}
+    decor = {"picture", "mirror", "towel"} | {r.category for t in ROOM_TYPES.values() for r in t.decor}
     by_room = {}
     for s in scenes_1_50:
         for r in s.rooms:

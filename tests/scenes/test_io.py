@@ -24,7 +24,8 @@ def test_scene_json_has_the_documented_fields(two_floor, tmp_path):
     # Ids are append-only: the window (structure) and the wall decor came after the first 62 categories.
     assert cat["window"]["kind"] == "structure" and cat["window"]["id"] == 63
     assert [cat[n]["id"] for n in ("picture", "mirror", "towel")] == [64, 65, 66]
-    assert sorted(c["id"] for c in doc["categories"]) == list(range(1, 67))
+    assert sorted(c["id"] for c in doc["categories"]) == list(range(1, 77))
+    assert cat["radiator"]["id"] == 67 and cat["umbrella stand"]["id"] == 76  # halls' and bathrooms' decor after
     room_keys = {"id", "floor", "label", "labels", "polygon", "multifunctional", "description", "floor_material",
                  "wall_material"}
     assert all(room_keys <= set(r) for r in doc["rooms"])

@@ -35,6 +35,10 @@ NOMINAL: dict[str, tuple[float, float, float]] = {
     "tv stand": (1.4, 0.4, 0.5), "coffee table": (1.0, 0.55, 0.42), "washing machine": (0.6, 0.6, 0.85),
     "bathtub": (1.7, 0.75, 0.55), "treadmill": (0.8, 1.8, 1.3), "box": (0.5, 0.4, 0.35),
     "picture": (0.6, 0.03, 0.45), "mirror": (0.6, 0.03, 0.8), "towel": (0.5, 0.06, 0.7),
+    "radiator": (0.8, 0.1, 0.6), "coat rack": (0.9, 0.3, 1.1), "shoe rack": (0.8, 0.3, 0.5),
+    "console table": (1.0, 0.35, 0.8), "keys": (0.09, 0.05, 0.02), "waste bin": (0.28, 0.28, 0.35),
+    "laundry basket": (0.5, 0.36, 0.55), "bath mat": (0.8, 0.5, 0.012), "toilet paper": (0.16, 0.13, 0.13),
+    "umbrella stand": (0.25, 0.25, 0.6),
 }
 # Second forms of categories that change shape with their extents.
 VARIANTS: dict[str, tuple[float, float, float]] = {
@@ -54,6 +58,7 @@ STATES: dict[str, tuple[str, ...]] = {
 SURFACE_COUNTS = {
     "bed": 1, "couch": 1, "dining table": 1, "sink": 2, "bench": 1, "desk": 1, "bookshelf": 6, "shelf": 4,
     "cabinet": 1, "counter": 1, "nightstand": 1, "tv stand": 1, "coffee table": 1, "washing machine": 1, "box": 1,
+    "shoe rack": 1, "console table": 1,
 }
 
 
@@ -124,8 +129,8 @@ def _first_hit_colour(mesh: trimesh.Trimesh, origin, direction) -> tuple[int, ..
 # --- registry and API ---------------------------------------------------------------------
 
 
-def test_registry_lists_the_60_categories_sorted():
-    assert len(BUILDERS) == 60
+def test_registry_lists_the_70_categories_sorted():
+    assert len(BUILDERS) == 70
     assert CATEGORIES == tuple(sorted(BUILDERS))
     assert set(CATEGORIES) == set(NOMINAL)
 
@@ -391,3 +396,32 @@ def test_tv_screens_face_plus_y(extents):
     screen = np.all(rgb == (14, 15, 18), axis=1)  # the switched-off screen's colour
     panel = v[:, 2] > v[:, 2].min() + 0.1 * e[2]  # above the foot of a standing TV
     assert screen.any() and v[screen, 1].max() >= v[panel & ~screen, 1].max()
+
+
+def test_wall_decor_hangs_off_its_back_and_stands_out_to_the_front():
+    # Placement hangs these with their back (-y) on the wall face: the brackets and the rail touch
+    # it, the radiator's ribs and the coats stand out into the room.
+    for category in ("radiator", "coat rack", "toilet paper"):
+        e = np.array(NOMINAL[category])
+        v = _build(category, e).mesh.vertices
+        assert v[:, 1].min() == pytest.approx(-e[1] / 2) and v[:, 1].max() == pytest.approx(e[1] / 2)
+    rad = _build("radiator", NOMINAL["radiator"]).mesh
+    # Rays at mid-height from the room side meet ribs at the front face and the panel between them.
+    xs = np.linspace(-0.3, 0.3, 61)
+    locations, rays, _ = RayMeshIntersector(rad).intersects_location(
+        np.column_stack((xs, np.ones_like(xs), np.zeros_like(xs))), np.tile((0.0, -1.0, 0.0), (len(xs), 1)))
+    front = np.array([locations[rays == k, 1].max() for k in range(len(xs))])
+    assert np.isclose(front, 0.05).sum() >= 10 and (front < 0.05 - 0.02).sum() >= 10
+    coats = _build("coat rack", NOMINAL["coat rack"]).mesh
+    # The rail on the wall is the top; a coat in front hangs from below it to below the box's middle.
+    assert _first_hit_z(coats, (-0.3375, -0.14, 1.0), (0, 0, -1)) == pytest.approx(0.55, abs=1e-6)
+    assert _first_hit_z(coats, (-0.3375, 0.1, 1.0), (0, 0, -1)) < 0.55 - 0.02
+    assert _first_hit_z(coats, (-0.3375, 0.1, -1.0), (0, 0, 1)) < 0.0
+
+
+def test_a_shoe_rack_and_a_console_table_take_keys_on_top():
+    for category in ("shoe rack", "console table"):
+        e = NOMINAL[category]
+        (top,) = _build(category, e).surfaces
+        assert top.z == pytest.approx(e[2] / 2) and top.clearance == math.inf
+        assert top.rect[2] - top.rect[0] >= NOMINAL["keys"][0] and top.rect[3] - top.rect[1] >= NOMINAL["keys"][1]

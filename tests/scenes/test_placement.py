@@ -6,6 +6,7 @@ chairs, couches, beds and TVs are built facing +y).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import Counter
 
@@ -18,7 +19,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from scenes import ApartmentSpec, generate
 from scenes.errors import ScenesError
 from scenes.floorplan import Rect
-from scenes.placement import (RoomSite, arrange, furnish, interior_polygon, sample_contents,
+from scenes.placement import (RoomSite, arrange, decorate, furnish, interior_polygon, sample_contents,
                               wall_runs)
 
 # Free things that may stand at any angle; everything else is aligned to the walls.
@@ -321,3 +322,130 @@ def test_the_window_check_fails_on_a_wardrobe_in_front_of_a_window(apartments):
     broken = dataclasses.replace(scene, objects=scene.objects + (wardrobe,))
     assert window_problems(scene) == []
     assert window_problems(broken) == [f"seed {scene.seed} {w.room}: wardrobe O9999 blocks window {w.id}"]
+
+
+# -- decor: what halls, bathrooms and bare walls hold --------------------------------------------
+
+
+def bathroom_site() -> RoomSite:
+    """A 2.6 x 2.2 m bathroom, its door in the middle of the south wall, a window high on the east wall."""
+    return RoomSite("R0", "bathroom", None, Rect(0.0, 0.0, 2.6, 2.2), 0.0, 2.6, keepouts=[Rect(0.05, 0.0, 0.85, 0.04)],
+                    approaches=[Rect(0.85, 0.0, 1.75, 0.9)], openings=[("x", -0.05, 0.9, 1.7)],
+                    windows=[("y", 2.65, 0.6, 1.6, 0.8)])
+
+
+def test_toilet_paper_beside_the_toilet_and_a_mat_before_the_bath():
+    near, mats = 0, 0
+    for s in range(12):
+        placed = decorate(bathroom_site(), ["toilet", "sink", "bathtub"], ["toilet paper", "bath mat", "radiator"],
+                          np.random.default_rng(s))
+        by = {p.category: p for p in placed}
+        assert set(by) >= {"toilet", "sink"}, s
+        if "toilet paper" in by:
+            paper, toilet = by["toilet paper"], by["toilet"]
+            # On the toilet's wall, beside it, at hand's height: its back and the toilet's in one line.
+            assert paper.support == "wall" and paper.yaw == toilet.yaw
+            assert paper.center[2] == pytest.approx(0.7)
+            assert footprint(paper).distance(footprint(toilet)) == pytest.approx(0.12, abs=1e-6)
+            near += 1
+        if "bath mat" in by:
+            mat = by["bath mat"]
+            assert mat.support == "floor" and mat.center[2] < 0.02
+            mats += any(footprint(mat).distance(footprint(by[f])) < 0.06 for f in ("bathtub", "sink") if f in by)
+    assert near >= 10 and mats >= 6
+
+
+def test_no_toilet_no_toilet_paper():
+    for s in range(6):
+        placed = decorate(bathroom_site(), ["sink"], ["toilet paper"], np.random.default_rng(s))
+        assert [p.category for p in placed] == ["sink"]
+
+
+def test_radiators_hang_low_and_stay_below_window_sills():
+    under = 0
+    for s in range(20):
+        placed = decorate(l_site(), [], ["radiator"] * 4, np.random.default_rng(s))
+        for p in placed:
+            bottom, top = p.center[2] - p.extents[2] / 2, p.center[2] + p.extents[2] / 2
+            assert p.category == "radiator" and p.support == "wall" and bottom >= 0.1 - 1e-9
+            zones = wall_runs(l_site())[1]
+            if any(footprint(p).intersects(zone) for zone, _ in zones):
+                assert top <= min(sill for _, sill in zones) - 0.03
+                under += 1
+    assert under >= 5  # radiators do hang under windows, where real homes put them
+
+
+def test_deep_decor_leaves_a_narrow_corridor_walkable():
+    # A 1.1 m corridor with a door at each end: coat racks (0.3 m deep) and radiators stand out from
+    # the wall, so they must leave the robot its way through.
+    site = RoomSite("R0", "corridor", None, Rect(0.0, 0.0, 6.0, 1.1), 0.0, 2.6, keepouts=[],
+                    approaches=[Rect(0.0, 0.1, 0.9, 1.0), Rect(5.1, 0.1, 6.0, 1.0)],
+                    openings=[("y", -0.05, 0.1, 1.0), ("y", 6.05, 0.1, 1.0)])
+    hung = 0
+    for s in range(10):
+        placed = decorate(site, [], ["coat rack", "coat rack", "radiator", "radiator"], np.random.default_rng(s))
+        hung += len(placed)
+        # The independent check counts floor things only: what stands out from the wall counts as one.
+        deep = [dataclasses.replace(p, support="floor") for p in placed if p.extents[1] > 0.08]
+        assert walk_problems(site, deep, radius=0.22) == [], s
+    assert hung >= 10
+
+
+def test_decor_leaves_the_furniture_where_it_stood():
+    with_decor, rooms = 0, 0
+    for site in (bathroom_site(), l_site("corridor", None), l_site("bedroom", None)):
+        for s in range(8):
+            placed = furnish(site, 0.5, np.random.default_rng(s))
+            rng = np.random.default_rng(s)
+            plain = arrange(site, sample_contents(site, 0.5, rng), rng)
+            assert [(p.category, tuple(p.center), p.yaw) for p in placed[:len(plain)]] == \
+                [(p.category, tuple(p.center), p.yaw) for p in plain]
+            with_decor += len(placed) > len(plain)
+            rooms += 1
+    assert with_decor >= rooms // 2
+
+
+# -- kitchens -------------------------------------------------------------------------------------
+
+
+def narrow_kitchen() -> RoomSite:
+    """A 2.4 m wide kitchen open along its whole north side (open plan), its door in the south wall."""
+    return RoomSite("R0", "kitchen", None, Rect(0.0, 0.0, 2.4, 4.2), 0.0, 2.6, keepouts=[Rect(0.05, 0.0, 0.85, 0.04)],
+                    approaches=[Rect(0.0, 0.0, 1.1, 0.9), Rect(0.0, 3.3, 2.4, 4.2)],
+                    openings=[("x", -0.05, 0.1, 0.9), ("x", 4.25, 0.0, 2.4)], open_edges=[((2.4, 4.2), (0.0, 4.2))])
+
+
+def test_a_wide_opening_leaves_a_narrow_kitchen_its_walls():
+    # The opening keeps a passage through its middle and a strip along it clear, not its whole
+    # 0.9 m deep zone: the fridge, oven and sink all find a wall (15 sinks of 20 with the whole zone).
+    got = Counter()
+    for s in range(20):
+        placed = arrange(narrow_kitchen(), ["refrigerator", "oven", "counter", "counter", "sink"],
+                         np.random.default_rng(s))
+        got.update(p.category for p in placed)
+        for p in placed:
+            fp = footprint(p)
+            assert fp.bounds[3] <= 4.2 - 0.45 + 1e-9 or fp.intersection(box(0.6, 3.3, 1.8, 4.2)).area == 0, s
+            assert fp.distance(LineString([(0.0, 4.2), (2.4, 4.2)])) >= 0.45 - 1e-9, (s, p.category)
+        assert walk_problems(narrow_kitchen(), placed) == [], s
+    assert got["refrigerator"] == 20 and got["oven"] >= 18 and got["sink"] >= 18 and got["counter"] == 40
+
+
+def test_kitchen_chairs_come_with_their_table():
+    site = RoomSite("R0", "kitchen", None, Rect(0, 0, 4, 3.5), 0.0, 2.6, [], [], [])
+    tables = 0
+    for s in range(300):
+        counts = Counter(sample_contents(site, 0.5, np.random.default_rng(s)))
+        assert counts["chair"] == 0 or (counts["dining table"] == 1 and 2 <= counts["chair"] <= 4), s
+        tables += counts["dining table"]
+    assert 50 <= tables <= 100  # a quarter of kitchens eat in
+
+
+def test_no_kitchen_has_chairs_without_a_table_over_seeds_1_to_100(apartments):
+    lonely = []
+    for scene in apartments:
+        for r in scene.rooms:
+            cats = Counter(o.category for o in scene.objects if o.room == r.id)
+            if r.label == "kitchen" and cats["chair"] and not cats["dining table"]:
+                lonely.append((scene.seed, r.id, cats["chair"]))
+    assert lonely == []
