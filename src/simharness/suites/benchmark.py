@@ -133,7 +133,9 @@ def build_item(item: SuiteItem) -> ItemResult:
     try:
         scene = generate(item.spec)
         write_scene(scene, partial / "scene")
-        render_dataset(scene, partial / "dataset", item.intrinsics, item.render)
+        # A suite is parallel across items, one CPU each (as Ray is told): writer threads beside the
+        # render loop would only contend with the other workers. The bytes are the same either way.
+        render_dataset(scene, partial / "dataset", item.intrinsics, item.render, writer_threads=0)
         digest = seal(partial)
         if final.exists():
             shutil.rmtree(final)  # a failed or altered earlier attempt
