@@ -50,6 +50,8 @@ def test_the_grid_gives_its_cells_metrics_report_and_plot(swept):
         clean, drifted = by_cell[f"depth_sigma={d}+drift=0"], by_cell[f"depth_sigma={d}+drift=0.1"]
         assert drifted["objects.recall"] < clean["objects.recall"] - 0.3
         assert drifted["mesh.accuracy"] < clean["mesh.accuracy"] - 0.3
+        # The build trusts its poses here, so the trajectory it used is the drifted odometry.
+        assert clean["trajectory.used.ate_rmse_m"] < 0.01 < 0.05 < drifted["trajectory.used.ate_rmse_m"]
     summary = _read(swept / "summary.json")
     assert summary["schema"] == "simharness.sweep-summary/1"
     assert [c["cell"] for c in summary["cells"]] == CELLS

@@ -108,7 +108,7 @@ def report_markdown(results: dict, summary: dict) -> str:
              f"{len(summary['cells'])} cells ({results['grid']} grid) x {len(results['seeds'])} seeds "
              f"({', '.join(map(str, results['seeds']))}) on the {base['preset']} preset at "
              f"{base['size'][0]}x{base['size'][1]}, {base['fps']:g} frames/s, base noise {base['noise']}, "
-             f"LLM {base['llm']}.", ""]
+             f"poses {base['poses']}, LLM {base['llm']}.", ""]
     lines += [f"- **{a['name']}**: {', '.join(label(v) for v in a['values'])}" for a in results["axes"]]
     lines += ["", "![metrics against each condition: mean over seeds, band mean ± std, dots the seeds](sweep.png)",
               ""]
