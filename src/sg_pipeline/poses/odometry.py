@@ -16,9 +16,21 @@ import open3d as o3d
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.planar import information, motion
 
-#: Pixel stride of the shrunk depth a frame's point cloud is made from: at 160x120 and a 5 cm voxel
-#: every voxel within 4 m still gets a ray.
-_CLOUD_STRIDE = 2
+#: Pixel stride of the shrunk depth a frame's point cloud is made from. Every pixel: with every
+#: second one, ICP verified 35 instead of 58 of the 94 loop candidates of the seed-1 realistic tour,
+#: and its first floor's ATE grew from 0.018 to 0.058 m.
+_CLOUD_STRIDE = 1
+#: Gauss-Newton iterations per pyramid level, coarse to fine: the wheels' seed is close, and more
+#: iterations did not make the steps of the seed-1 realistic tour more accurate.
+_ITERATIONS = (10, 5, 3)
+#: Pixels whose depths differ by more than this (m) after warping are no correspondence.
+_DEPTH_DIFF_MAX = 0.07
+#: Depth beyond this (m) is left out of odometry: ToF noise grows with range.
+_ODOMETRY_DEPTH_MAX = 6.0
+#: An RGB-D result may stray from the wheels by the config's limits plus this share of the motion.
+_DEVIATION_SHARE = 0.2
+#: Floor of a wheel edge's heading standard deviation (degrees), so a standstill is no certainty.
+_WHEEL_FLOOR_DEG = 0.1
 #: Rec. 601 luma weights, scaled so that 0-255 colours give 0-1 intensity.
 _LUMA = np.array([0.299, 0.587, 0.114], np.float32) / 255.0
 
@@ -84,8 +96,9 @@ class Odometry:
         self.pinhole = o3d.camera.PinholeCameraIntrinsic(self.size[0], self.size[1], intrinsics.fx / s,
                                                          intrinsics.fy / s, intrinsics.cx / s, intrinsics.cy / s)
         self.depth_max = float(intrinsics.depth_max)
-        self.option = o3d.pipelines.odometry.OdometryOption(o3d.utility.IntVector([10, 5, 3]), 0.07,
-                                                            float(intrinsics.depth_min), min(self.depth_max, 6.0))
+        self.option = o3d.pipelines.odometry.OdometryOption(
+            o3d.utility.IntVector(list(_ITERATIONS)), _DEPTH_DIFF_MAX, float(intrinsics.depth_min),
+            min(self.depth_max, _ODOMETRY_DEPTH_MAX))
         self.jacobian = o3d.pipelines.odometry.RGBDOdometryJacobianFromHybridTerm()
 
     def frame_data(self, rgb: np.ndarray, depth: np.ndarray) -> FrameData:
@@ -106,12 +119,13 @@ class Odometry:
         wheel = np.linalg.inv(given_t) @ given_s
         dist, turn = motion(np.eye(4), wheel)
         wheel_info = information(c.wheel_floor_m + c.wheel_sigma_per_m * dist,
-                                 0.1 + c.wheel_sigma_deg_per_deg * turn + c.wheel_sigma_deg_per_m * dist)
+                                 _WHEEL_FLOOR_DEG + c.wheel_sigma_deg_per_deg * turn + c.wheel_sigma_deg_per_m * dist)
         ok, T, _ = o3d.pipelines.odometry.compute_rgbd_odometry(source.rgbd, target.rgbd, self.pinhole, wheel,
                                                                 self.jacobian, self.option)
         visual = None
         if ok:
             dev_m, dev_deg = motion(wheel, np.asarray(T))
-            if dev_m <= c.max_odom_deviation_m + 0.2 * dist and dev_deg <= c.max_odom_deviation_deg + 0.2 * turn:
+            if dev_m <= c.max_odom_deviation_m + _DEVIATION_SHARE * dist \
+                    and dev_deg <= c.max_odom_deviation_deg + _DEVIATION_SHARE * turn:
                 visual = np.asarray(T).copy()
         return OdometryEdge(wheel, visual, wheel_info)
