@@ -556,7 +556,7 @@ def _corridor_strip(rooms: list[RoomPlan], band_y: list[tuple[float, float]], we
                     break
                 run.append((i, k, c))
                 end = c.x0 if east else c.x1
-                if _clear_beyond(rooms, end, east, b) and abs(end - ends[0 if east else 1]) >= _CUT_KEEP:
+                if _clear_beyond(rooms, end, east, b) and (end - ends[0] if east else ends[1] - end) >= _CUT_KEEP:
                     options.append((b, list(run), end))
         if not options:
             continue

@@ -238,3 +238,16 @@ def test_upper_floors_shrink_to_their_rooms_instead_of_holding_big_halls():
         assert len(stairs) <= 1, seed
     assert smaller >= 0.3 * len(shares), (smaller, len(shares))
     assert float(np.mean(shares)) <= 0.25 and max(shares) <= 0.4, (np.mean(shares), max(shares))
+
+
+def test_a_corridor_cut_at_both_ends_keeps_its_middle():
+    # Large seed 29 once cut its corridor past the other cut (an inverted strip, no polygon).
+    from scenes.floorplan import _CUT_KEEP
+    from scenes.spec import preset
+    widths = []
+    for seed in range(1, 41):
+        spec = preset("large", seed=seed)
+        rng = np.random.default_rng([seed, 1])
+        plan = layout(spec, sample_program(spec, rng), rng)
+        widths += [fl.rooms[_corridor(fl)].cells[0].w for fl in plan.floors]
+    assert min(widths) >= _CUT_KEEP - 1e-9, min(widths)
