@@ -147,3 +147,31 @@ def test_noise_specs_override_a_preset_field_by_field():
         with pytest.raises(NoiseError) as info:
             noise_preset(bad)
         assert message in str(info.value), bad
+
+
+def test_every_axis_changes_its_setting_of_the_base_run():
+    from simharness.run import RunConfig
+    from simharness.suites.sweep import SweepConfig
+    from simharness.suites.sweep_axes import AXES
+    from simharness.suites.sweep_cli import parse_vary
+
+    samples = {"depth_sigma": "0.01", "drift": "0.04", "miss_rate": "0.2", "confusion_rate": "0.1", "detector": "poor",
+               "size": "80x60", "fps": "0.5", "poses": "corrected"}
+    assert set(samples) == set(AXES)  # a new axis needs its sample here
+    base = RunConfig(preset="tiny", size=(64, 48), noise="femto-bolt")
+    runs = {}
+    for name, value in samples.items():
+        config = SweepConfig((parse_vary(f"{name}={value}"),), (5,), "each", base)
+        (cell,) = config.cells()
+        runs[name] = config.run_config(cell, 5)
+        assert cell.id == f"{name}={value}" and runs[name].seed == 5
+    depth = noise_preset(runs["depth_sigma"].noise).depth
+    # On the base's femto-bolt model: its edge effects stay, only the level changes.
+    assert (depth.kind, depth.sigma_m, depth.sigma_per_m, depth.flying_pixels) == ("tof", 0.01, 0.005, 0.3)
+    drift = noise_preset(runs["drift"].noise).odometry
+    assert (drift.sigma_translation, drift.sigma_yaw, drift.sigma_yaw_per_m) == (0.04, 0.04, 0.01)
+    assert noise_preset(runs["miss_rate"].noise).detector.miss_rate == 0.2
+    assert noise_preset(runs["confusion_rate"].noise).detector.confusion_rate == 0.1
+    assert noise_preset(runs["detector"].noise).detector == noise_preset("detector-poor").detector
+    assert runs["size"].size == (80, 60) and runs["fps"].fps == 0.5 and runs["poses"].poses == "corrected"
+    assert runs["size"].noise == "femto-bolt" and noise_preset(runs["drift"].noise).depth == noise_preset("femto-bolt").depth
