@@ -188,17 +188,20 @@ def test_a_room_seen_only_from_its_doorway_counts(toured):
 
 
 def test_an_unreachable_room_is_named(two_floor):
-    door = next(d for d in two_floor.doors if "R11" in d.rooms)  # the closet's only door
     floor = two_floor.floors[1]
+    room = next(r for r in two_floor.rooms if r.floor == floor.id and r.label != "staircase"
+                and sum(r.id in d.rooms for d in two_floor.doors) == 1)
+    door = next(d for d in two_floor.doors if room.id in d.rooms)  # its only door
     T = np.eye(4)
     T[:3, 3] = (door.center[0], door.center[1], floor.elevation + 1.0)
-    block = dataclasses.replace(two_floor.objects[0], id="O999", instance_id=999, room="R11", support="floor",
+    block = dataclasses.replace(two_floor.objects[0], id="O999", instance_id=999, room=room.id, support="floor",
                                 T_world_object=T, extents=np.array([1.6, 1.6, 2.0]))
     mesh = trimesh.creation.box(extents=(1.6, 1.6, 2.0))
     mesh.visual.vertex_colors = np.full((8, 4), 200, np.uint8)
     walled = dataclasses.replace(two_floor, objects=two_floor.objects + (block,),
                                  object_meshes={**two_floor.object_meshes, "O999": mesh})
-    with World(walled) as w, pytest.raises(HarnessError, match=r"room R11 \(closet\) on floor 1 cannot be reached"):
+    with World(walled) as w, pytest.raises(HarnessError,
+                                           match=rf"room {room.id} \({room.label}\) on floor 1 cannot be reached"):
         plan_tour(walled, w, ROBOT, floor_index=1)
 
 
