@@ -175,3 +175,14 @@ def test_every_axis_changes_its_setting_of_the_base_run():
     assert noise_preset(runs["detector"].noise).detector == noise_preset("detector-poor").detector
     assert runs["size"].size == (80, 60) and runs["fps"].fps == 0.5 and runs["poses"].poses == "corrected"
     assert runs["size"].noise == "femto-bolt" and noise_preset(runs["drift"].noise).depth == noise_preset("femto-bolt").depth
+
+
+def test_a_detector_axis_crossed_with_a_rate_keeps_the_rate():
+    from simharness.run import RunConfig
+    from simharness.suites.sweep import Axis, SweepConfig
+
+    config = SweepConfig((Axis("miss_rate", (0.5,)), Axis("detector", ("good", "poor"))), (1,),
+                         base=RunConfig(preset="tiny"))
+    detectors = [noise_preset(config.run_config(c, 1).noise).detector for c in config.cells()]
+    assert [d.miss_rate for d in detectors] == [0.5, 0.5]
+    assert [d.confusion_rate for d in detectors] == [0.02, 0.2]

@@ -136,6 +136,9 @@ class SweepConfig:
             fields.update(change.run)
             items += change.noise
         if items:
+            # A whole model (detector=poor) before any field, so that a miss_rate axis crossed with a
+            # detector axis changes the chosen detector rather than being replaced by it.
+            items.sort(key=lambda item: "." in item.split("=", 1)[0])
             joiner = "," if ":" in self.base.noise else ":"
             fields["noise"] = self.base.noise + joiner + ",".join(items)
         return replace(self.base, **fields)
