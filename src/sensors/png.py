@@ -10,18 +10,18 @@ are the same whichever thread made them and whenever.
 The files are plain PNG (8-bit RGB, or 16-bit grayscale with big-endian samples as the format
 wants), readable by every PNG reader (the tests read them with Pillow and with libpng, through Open3D).
 
-Compression per kind of image (`CODECS`) trades size for speed: one 320x240 image of the 2-floor
-demo, CPU time on the 2-core development machine (``benchmarks/rendering.py --codecs`` prints
-the table for every zlib level):
+Compression per kind of image (`CODECS`) trades size for speed. One 320x240 image of the 2-floor
+benchmark apartment, CPU time, best of 3 on the busy 2-core development machine
+(``benchmarks/rendering.py --codecs`` prints the table for every zlib level):
 
-- rgb, zlib level 2: 2.3 ms, 50 KiB (Pillow at level 6, the writer before: 13 ms, 39 KiB; level 9
-  saves 11 KiB more for 50 times the time);
-- depth, zlib level 2: 1.7 ms, 16 KiB (Pillow level 6: 5.0 ms, 11 KiB);
-- labels, zlib's run-length strategy at level 1: under 1 ms and about 1 KiB, as small as level 6,
-  since up-filtered label rows are nearly all zeros.
+- rgb, zlib level 2: 2.4 ms, 57 KiB (Pillow at level 6, the writer before: 14 ms, 46 KiB; zlib
+  level 9 saves 12 KiB for 50 times the time);
+- depth, zlib level 2: 1.0 ms, 17 KiB (Pillow level 6: 5.0 ms, 12 KiB);
+- labels, zlib's run-length strategy at level 1: 0.2 ms, 1 KiB, as small as Pillow's 0.9 ms, since
+  up-filtered label rows are nearly all zeros.
 
-A full frame (rgb, depth, semantic, instance) takes about 5 ms to encode instead of 20, and 70
-KiB instead of 52.
+A full frame (rgb, depth, semantic, instance) encodes in about 4 ms instead of 21, for 76 KiB
+instead of 60.
 """
 
 from __future__ import annotations
