@@ -96,14 +96,15 @@ def _room_counts(spec: ApartmentSpec, floors: int, rng: np.random.Generator) -> 
         counts = [total // floors + (1 if i < total % floors else 0) for i in range(floors)]
         # The floors of a house rarely hold the same number of rooms: a few rooms move between
         # floors, each floor staying within one room of an even share and keeping its staircase
-        # and one more room.
+        # and one more room. Lower floors hold the more (a floor above may be shorter, one below
+        # would be left with a hall).
         lo, hi = max(2, total // floors - 1), min(MAX_ROOMS_PER_FLOOR, -(-total // floors) + 1)
         for _ in range(int(rng.integers(0, floors + 1)) if floors > 1 else 0):
             a, b = (int(v) for v in rng.choice(floors, 2, replace=False))
             if counts[a] > lo and counts[b] < hi:
                 counts[a] -= 1
                 counts[b] += 1
-        return counts
+        return sorted(counts, reverse=True)
     lo, hi = FLAT_ROOMS if floors == 1 else HOUSE_FLOOR_ROOMS
     return [int(rng.integers(lo, hi + 1)) for _ in range(floors)]
 

@@ -74,10 +74,11 @@ def test_room_type_shares_are_near_the_reference(programs):
 def test_rooms_and_floors_given_by_the_spec():
     p = _program(9, rooms=11, floors=2)
     assert [len(f) for f in p] == [6, 5]
-    # The floors of a house hold different numbers of rooms, each within one of an even share.
+    # The floors of a house hold different numbers of rooms, each within one of an even share,
+    # lower floors the more.
     splits = Counter(tuple(len(f) for f in _program(s, rooms=24, floors=3)) for s in range(1, 41))
-    assert all(sum(k) == 24 and min(k) >= 7 and max(k) <= 9 for k in splits)
-    assert splits[(8, 8, 8)] < 20 and len(splits) >= 5
+    assert all(sum(k) == 24 and min(k) >= 7 and max(k) <= 9 and list(k) == sorted(k, reverse=True) for k in splits)
+    assert splits[(8, 8, 8)] < 20 and len(splits) >= 2
     p = _program(9, rooms=5)  # floors drawn, but never more than the rooms can fill
     assert sum(len(f) for f in p) == 5 and len(p) == 1
 

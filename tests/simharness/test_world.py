@@ -14,9 +14,10 @@ from simharness.robot import RobotConfig, T_world_camera
 from simharness.world import World
 
 ROBOT = RobotConfig()
-# In seed 3's ground-floor corridor: an x with plain wall on the south side (y0), west of door D4,
-# and one with plain wall on the north side (y1), between door D0 and window W2.
-SOUTH_X, NORTH_X = 3.0, 8.05
+# In seed 3's ground-floor corridor strip: an x with plain wall on the south side (y0, the
+# bathroom's wall east of the hall, clear of its pictures), and one with plain wall on the north
+# side (y1, the kitchen's).
+SOUTH_X, NORTH_X = 13.2, 6.4
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +28,18 @@ def world(two_floor):
 
 def _room(scene, floor_id, label):
     return next(r for r in scene.rooms if r.floor == floor_id and r.label == label)
+
+
+def _strip(scene) -> tuple[float, float, float, float]:
+    """Bounds of the ground-floor corridor's strip along x (its widest part; a hall may hang off it)."""
+    poly = Polygon(_room(scene, "F0", "corridor").polygon)
+    ys = sorted({y for _, y in poly.exterior.coords})
+    def across(a: float, b: float) -> tuple[float, float, float, float]:
+        x0, _, x1, _ = poly.intersection(Polygon([(-1e3, a + 1e-6), (1e3, a + 1e-6), (1e3, b - 1e-6),
+                                                   (-1e3, b - 1e-6)])).bounds
+        return x0, a, x1, b
+
+    return max((across(a, b) for a, b in zip(ys, ys[1:])), key=lambda r: r[2] - r[0])
 
 
 def _cell(grid, origin, xy, res=0.05):
@@ -66,7 +79,7 @@ def _with_box(scene, xy, size, floor_index):
 def test_the_middle_of_an_empty_corridor_is_free_and_inside_a_wall_is_not(two_floor, world):
     corridor = _room(two_floor, "F0", "corridor")
     assert not [o for o in two_floor.objects if o.room == corridor.id and o.placement != "wall_mounted"]
-    x0, y0, x1, y1 = corridor.bounds
+    x0, y0, x1, y1 = _strip(two_floor)
     middle = ((x0 + x1) / 2, (y0 + y1) / 2)
     assert world.collisions(*middle, 0.3, 0, ROBOT) == []
     wall = next(w for w in two_floor.walls if w.floor == "F0" and w.aabb[0][2] == 0.0
@@ -78,8 +91,7 @@ def test_the_middle_of_an_empty_corridor_is_free_and_inside_a_wall_is_not(two_fl
 
 
 def test_the_margin_decides_near_misses(two_floor, world):
-    corridor = _room(two_floor, "F0", "corridor")
-    x0, y0, x1, y1 = corridor.bounds
+    x0, y0, x1, y1 = _strip(two_floor)
     x = SOUTH_X
     assert not any(abs(d.center[0] - x) < 0.9 and abs(d.center[1] - y0) < 0.2 for d in two_floor.doors)
     assert world.collisions(x, y0 + ROBOT.radius + 2 * world.margin, 0.0, 0, ROBOT) == []
@@ -135,8 +147,7 @@ def test_occupancy_marks_walls_and_furniture(two_floor, world):
     for o in two_floor.objects:
         if o.support == "floor" and two_floor.room(o.room).floor == "F0":
             assert _cell(grid, origin, o.T_world_object[:2, 3]), o.id
-    corridor = _room(two_floor, "F0", "corridor")
-    x0, y0, x1, y1 = corridor.bounds
+    x0, y0, x1, y1 = _strip(two_floor)
     assert not _cell(grid, origin, ((x0 + x1) / 2, (y0 + y1) / 2))
     inflated, _ = world.occupancy(0, 0.05)  # by the robot's radius
     assert inflated.sum() > grid.sum()
@@ -174,8 +185,7 @@ def test_occupancy_rejects_bad_values(world):
 # -- ray-cast depth ------------------------------------------------------------------------------
 
 def test_ray_depth_facing_a_wall_is_the_distance_to_it(two_floor, world):
-    corridor = _room(two_floor, "F0", "corridor")
-    x0, y0, x1, y1 = corridor.bounds
+    x0, y0, x1, y1 = _strip(two_floor)
     x, y = NORTH_X, (y0 + y1) / 2
     assert all(abs(d.center[0] - x) > 1.0 for d in two_floor.doors if abs(d.center[1] - y1) < 0.2)
     level = RobotConfig(camera_pitch_deg=0.0)
@@ -203,8 +213,7 @@ def test_ray_depth_sees_meshes_not_the_stairwell_blocker(two_floor, world):
 
 
 def test_ray_depth_is_zero_beyond_the_far_plane(two_floor, world):
-    corridor = _room(two_floor, "F0", "corridor")
-    x0, y0, x1, y1 = corridor.bounds
+    x0, y0, x1, y1 = _strip(two_floor)
     T = T_world_camera(NORTH_X, y1 - 0.6, np.pi / 2, 0.0, RobotConfig(camera_pitch_deg=0.0))
     intr = camera("femto-bolt", (16, 16))
     assert np.allclose(world.ray_depth(T, intr, zfar=0.7), 0.6, atol=1e-3)
