@@ -121,6 +121,15 @@ class LightingModel:
 
 #: Threads that light the lamps of a bake: one per core, up to 4 (the bake of 37 lamps takes seconds).
 BAKE_THREADS = min(4, os.cpu_count() or 1)
+#: Where a caller that runs several bakes side by side (a suite's worker processes) caps the threads
+#: of each: a positive integer, read at every bake.
+THREADS_ENV = "SIMHARNESS_THREADS"
+
+
+def bake_threads() -> int:
+    """`BAKE_THREADS`, or fewer where the environment's `THREADS_ENV` asks for fewer."""
+    cap = os.environ.get(THREADS_ENV, "")
+    return max(1, min(BAKE_THREADS, int(cap))) if cap.isdigit() and int(cap) > 0 else BAKE_THREADS
 
 
 def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel = LightingModel()
@@ -155,7 +164,7 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
     irradiance = np.repeat((model.ambient * (1.0 + model.sky * corner_normal[:, 2]))[:, None], 3, axis=1)
     # Lamps are lit on a few threads (numpy releases the GIL), a batch at a time so that few
     # per-corner arrays are alive at once, and summed in their order: the same sum as one thread's.
-    threads = min(BAKE_THREADS, len(lights)) or 1
+    threads = min(bake_threads(), len(lights)) or 1
     with ThreadPoolExecutor(threads, thread_name_prefix="bake") as pool:
         for first in range(0, len(lights), threads):
             batch = lights[first:first + threads]

@@ -12,10 +12,12 @@ from __future__ import annotations
 import concurrent.futures as cf
 import difflib
 import multiprocessing
+import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from sensors.render.lighting import THREADS_ENV
 from simharness.errors import HarnessError, UsageError
 
 #: How to get the optional Ray dependency, for the message of an executor that lacks it.
@@ -51,12 +53,22 @@ class Executor(Protocol):
         ...
 
 
-def _call(fn: Callable[[Any], Any], item: Any) -> tuple[Any, str | None]:
-    """Runs one item in the worker; an exception comes back as text (tracebacks do not pickle)."""
+def _call(fn: Callable[[Any], Any], item: Any, cpus: float = 1.0) -> tuple[Any, str | None]:
+    """Runs one item in the worker with `cpus` threads at most (`THREADS_ENV`: an item asked to run on
+    one CPU must not spread over every core, or items side by side fight for the cores and N workers
+    do not run N times as many items); an exception comes back as text
+    (tracebacks do not pickle)."""
+    before = os.environ.get(THREADS_ENV)
+    os.environ[THREADS_ENV] = str(max(1, int(cpus)))
     try:
         return fn(item), None
     except BaseException as exc:  # noqa: BLE001 - a failed item is reported, never fatal to the suite
         return None, f"{type(exc).__name__}: {exc}{_where(exc)}"
+    finally:
+        if before is None:
+            os.environ.pop(THREADS_ENV, None)
+        else:
+            os.environ[THREADS_ENV] = before
 
 
 def _where(exc: BaseException) -> str:
@@ -82,12 +94,12 @@ class LocalExecutor:
     def map(self, fn: Callable[[Any], Any], items: Sequence[Any], *, cpus: float = 1.0) -> Iterator[Outcome]:
         if self.workers <= 1:
             for i, item in enumerate(items):
-                value, error = _call(fn, item)
+                value, error = _call(fn, item, cpus)
                 yield Outcome(i, value, error)
             return
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
-            futures = {pool.submit(_call, fn, item): i for i, item in enumerate(items)}
+            futures = {pool.submit(_call, fn, item, cpus): i for i, item in enumerate(items)}
             for fut in cf.as_completed(futures):
                 try:
                     value, error = fut.result()
@@ -142,7 +154,7 @@ class RayExecutor:
         try:
             # Retries are the caller's (they are counted and reported), so Ray makes none of its own.
             task = ray.remote(_call).options(num_cpus=cpus, max_retries=0)
-            pending = {task.remote(fn, item): i for i, item in enumerate(items)}
+            pending = {task.remote(fn, item, cpus): i for i, item in enumerate(items)}
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
                 for ref in done:
