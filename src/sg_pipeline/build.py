@@ -266,8 +266,10 @@ def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig, second
     poses_optimisation); written to `path` (TUM) first."""
     path.parent.mkdir(parents=True, exist_ok=True)
     stamps = reader.timestamps[frames]
-    given = reader.noisy_poses() if config.noisy and reader.has("poses_noisy.txt") else reader.poses
-    if not config.poses.corrects(config.noisy):
+    odometry = config.noisy and reader.has("poses_noisy.txt")
+    given = reader.noisy_poses() if odometry else reader.poses
+    # "auto" corrects odometry, not exact poses: a build on noisy depth with the true poses keeps them.
+    if not config.poses.corrects(odometry):
         atomic_write(path, tum_bytes(stamps, given[frames]))
         return given[frames], {"mode": config.poses.mode, "used": "given"}
     est = correct_poses(reader, frames, config.poses, noisy=config.noisy)

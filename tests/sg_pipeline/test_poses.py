@@ -4,6 +4,7 @@ writes and times the poses it built on; bad settings are refused by name."""
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -158,3 +159,15 @@ def test_bad_settings_are_named(field, value, message):
     with pytest.raises(ConfigError) as e:
         PosesConfig(**{field: value})
     assert str(e.value) == message
+
+
+def test_auto_keeps_exact_poses_of_a_noisy_build_without_odometry(drifted, tmp_path):
+    """Depth noise alone (no poses_noisy.txt): the given poses are exact, so auto does not correct them."""
+    root = tmp_path / "depth-noise-only"
+    shutil.copytree(drifted, root)
+    (root / "poses_noisy.txt").unlink()
+    build(root, tmp_path / "graph", BuildConfig(noisy=True, frame_stride=3))
+    graph = json.loads((tmp_path / "graph" / "graph.json").read_text())["graph"]
+    assert graph["poses"] == {"mode": "auto", "used": "given"}
+    _, used = read_tum(tmp_path / "graph" / "trajectory.txt", "trajectory.txt")
+    np.testing.assert_allclose(used, DatasetReader(root).poses[::3], atol=1e-6)

@@ -95,6 +95,7 @@ class PosesConfig:
         if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0 < f <= 1:
             raise ConfigError(f"poses loop_min_fitness = {f!r}: must be a share in (0, 1]")
 
-    def corrects(self, noisy: bool) -> bool:
-        """Whether poses are estimated for a build that reads the noisy variants (`noisy`) or not."""
-        return self.mode == "corrected" or (self.mode == "auto" and noisy)
+    def corrects(self, odometry: bool) -> bool:
+        """Whether poses are estimated for a build whose given poses are odometry (`odometry`: it reads
+        the noisy variants and the dataset has poses_noisy.txt) or exact."""
+        return self.mode == "corrected" or (self.mode == "auto" and odometry)
