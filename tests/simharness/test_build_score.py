@@ -77,7 +77,9 @@ def test_objects_from_ground_truth_masks(clean):
 
 def test_mesh_and_places(clean):
     m, p = clean[1]["mesh"], clean[1]["places"]
-    assert m["accuracy"] >= 0.88 and m["completeness"] >= 0.88, m  # 0.888 / 0.893 here (0.90+ before issue 10)
+    # 0.875 / 0.890 here: radiators, coat racks and shoe racks on the walls are finer than the TSDF's voxels
+    # (0.888 / 0.893 before them, 0.90+ on the rectangular flats before issue 10).
+    assert m["accuracy"] >= 0.86 and m["completeness"] >= 0.88, m
     assert p["in_free_space"] >= 0.99 and p["min_clearance"] > 0 and p["connected_per_floor"], p
 
 
@@ -91,8 +93,9 @@ def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
     assert r["precision"] >= 0.9 and r["recall"] >= 0.9, r
     # Rooms open onto each other without a wall (open plan) are one space to a geometric segmenter: the pipeline
     # finds every walled room.
-    assert r["ground_truth"] == 12 and r["predicted"] == _walled_rooms(scene) == 11
-    assert r["object_parent_accuracy"] >= 0.8  # 0.833: the objects of the merged open-plan rooms count wrong
+    assert r["ground_truth"] == 12 and r["predicted"] == _walled_rooms(scene) == 10  # a hall and a kitchen-living pair
+    # 0.726 (0.833 with one open-plan pair): the objects of the second room of each merged pair count wrong.
+    assert r["object_parent_accuracy"] >= 0.7
     assert f["predicted"] == f["ground_truth"] == 2 and f["accuracy"] == 1.0 and f["room_floor_accuracy"] == 1.0
     assert f["elevation_error"] < 0.05
     # Without an LLM no room is labelled: coverage 0, accuracy undefined.
