@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageDraw
+from shapely.geometry import Point, Polygon
 
 from scenes import ApartmentSpec, generate
 from sensors.camera import camera
@@ -37,13 +38,13 @@ def false_colour(semantic: np.ndarray) -> np.ndarray:
 
 
 def room_at(scene, T: np.ndarray) -> str:
-    """The id and label of the room whose bounds hold the camera of `T` (on its floor), or '?'."""
+    """The id and label of the room whose polygon holds the camera of `T` (on its floor), or '?'.
+    The polygon, not its bounds: an L-shaped corridor's bounds hold the rooms in its corner."""
     x, y, z = T[:3, 3]
     floors = {f.id: f for f in scene.floors}
     for r in scene.rooms:
         f = floors[r.floor]
-        x0, y0, x1, y1 = r.bounds
-        if x0 <= x <= x1 and y0 <= y <= y1 and f.elevation <= z <= f.elevation + f.height:
+        if f.elevation <= z <= f.elevation + f.height and Polygon(r.polygon).covers(Point(x, y)):
             return f"{r.id} {r.label}"
     return "?"
 
