@@ -139,6 +139,9 @@ def tiny(tmp_path_factory):
     dataset = root / "dataset"
     shutil.copytree(run / "dataset", dataset)
     (dataset / "poses.txt").write_text("".join((dataset / "poses.txt").read_text().splitlines(True)[:3]))
+    # The poses the build used are scored against the dataset's: only those of the 3 frames kept.
+    used = run / "graph" / "trajectory.txt"
+    used.write_text("".join(used.read_text().splitlines(True)[:3]))
     for folder in (p for p in dataset.iterdir() if p.is_dir()):
         for f in folder.iterdir():
             if int(f.stem) >= 3:

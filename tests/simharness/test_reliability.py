@@ -61,13 +61,14 @@ def error_of(capsys) -> str:
 FIRST_STAGE = {
     "seed": "generate", "preset": "generate", "size": "render", "camera": "render", "fps": "render",
     "renderer": "render", "noise": "render", "llm": "build", "segmenter": "build", "rooms_rule": "build",
-    "room_method": "build", "max_llm_failures": "report", "queries": "score",
+    "room_method": "build", "poses": "build", "max_llm_failures": "report", "queries": "score",
     **{f"llm_options.{f.name}": "build" for f in dataclasses.fields(LLMOptions)},
 }
 #: A valid value other than the default, per field type or name.
 OTHER = {"seed": 4, "preset": "small", "size": (160, 120), "camera": "realsense-d435", "fps": 2.0,
          "renderer": "tiny", "noise": "realistic", "llm": "oracle", "segmenter": "detector",
-         "rooms_rule": "plateau", "room_method": "direct", "max_llm_failures": 0.5, "queries": True,
+         "rooms_rule": "plateau", "room_method": "direct", "poses": "corrected", "max_llm_failures": 0.5,
+         "queries": True,
          "llm_options.base_url": "http://127.0.0.1:8000/v1", "llm_options.model": "other-model",
          "llm_options.api_key_env": "OTHER_KEY"}
 

@@ -27,8 +27,22 @@ def frame_segments(root: str | Path, given: np.ndarray, config: PosesConfig = Po
                 from None
         if parts:
             seg = np.zeros(len(given), int)
-            for k, s in enumerate(parts):
-                seg[int(s["first"]):int(s["first"]) + int(s["count"])] = k
+            for k, s in enumerate(parts if isinstance(parts, list) else [parts]):
+                first, count = _span(s)
+                if first is None:
+                    raise ConfigError(f"{path}: segments[{k}] = {s!r}; expected {{'first': N, 'count': M}} "
+                                      "with whole numbers N, M >= 0")
+                seg[first:first + count] = k
             return seg
     jumps = np.linalg.norm(np.diff(given[:, :3, 3], axis=0), axis=1) > config.segment_jump_m
     return np.concatenate([[0], np.cumsum(jumps)]).astype(int)
+
+
+def _span(part) -> tuple[int | None, int]:
+    """(first, count) of one render.json segment, or (None, 0) where it is not two whole numbers >= 0."""
+    if not isinstance(part, dict):
+        return None, 0
+    first, count = part.get("first"), part.get("count")
+    if any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in (first, count)):
+        return None, 0
+    return first, count
