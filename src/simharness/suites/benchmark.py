@@ -241,9 +241,11 @@ def _build(folder: Path, config: SuiteConfig, executor: Executor, todo: list[int
                 failed[seed] = outcome.error
                 timings[item_name(seed)] = {"seconds": None, "attempts": attempts[seed]}
                 again.append(seed)
-            write_manifest(folder, records)
+            # Timings first: a run killed between the two writes leaves an item timed but not yet done
+            # (it is built again, and timed again), never done without its timing.
             write_timings(folder, {"executor": executor.name, "workers": getattr(executor, "workers", None),
                                    "wall_seconds": round(time.perf_counter() - t0, 3), "items": timings})
+            write_manifest(folder, records)
             if tick and (outcome.error is None or attempt == retries):
                 tick(1)
         pending = sorted(again)
