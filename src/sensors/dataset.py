@@ -235,17 +235,8 @@ class DatasetWriter:
         Raises the first failure of a writer thread (an `OSError` naming the file, as the write in
         the caller's thread would have raised); the files queued after it are still written.
         """
-        failure = None
-        while self._queued:
-            try:
-                self._queued.popleft().result()
-            except Exception as e:
-                failure = failure or e
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
-        if failure is not None:
-            raise failure
+        pool, self._pool = self._pool, None
+        drain(self._queued, pool)
 
     def _discard(self) -> None:
         """Drop the queued images not yet begun and wait for those being written (after a failure)."""
@@ -329,6 +320,21 @@ class DatasetWriter:
 
 def _write_png(path: Path, filtered: FilteredImage, codec: Deflate) -> None:
     atomic_write(path, filtered.encode(codec))
+
+
+def drain(queued: deque[Future], pool: ThreadPoolExecutor | None) -> None:
+    """Wait for every future in `queued` (emptying it), shut `pool` down, then raise the first
+    failure: the work queued after a failed item still finishes, and no failure is lost."""
+    failure = None
+    while queued:
+        try:
+            queued.popleft().result()
+        except Exception as e:
+            failure = failure or e
+    if pool is not None:
+        pool.shutdown()
+    if failure is not None:
+        raise failure
 
 
 def _check_poses(what: str, poses: np.ndarray) -> np.ndarray:

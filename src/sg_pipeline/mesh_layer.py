@@ -32,7 +32,7 @@ import open3d as o3d
 import open3d.core as o3c
 
 from sensors.camera import Intrinsics
-from sensors.dataset import file_mode
+from sensors.dataset import drain, file_mode
 from sensors.frame import Frame
 from sg_pipeline.errors import ConfigError, PipelineError
 
@@ -334,17 +334,8 @@ class SemanticTSDF:
         Raises the first error a frame's fusion raised. `mesh`, `free_space` and `voxel_labels`
         wait first.
         """
-        failure = None
-        while self._queued:
-            try:
-                self._queued.popleft().result()
-            except Exception as e:
-                failure = failure or e
-        if self._worker is not None:
-            self._worker.shutdown()
-            self._worker = None
-        if failure is not None:
-            raise failure
+        worker, self._worker = self._worker, None
+        drain(self._queued, worker)
 
     def _check_range(self, vox: np.ndarray, index: int) -> None:
         if len(vox) and (vox.min() < -_COORD_OFFSET or vox.max() >= _COORD_OFFSET):
