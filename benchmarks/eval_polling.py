@@ -17,9 +17,9 @@ from pathlib import Path
 
 from scenes.room_types import STANFORD_ROOM_TYPES
 from sg_pipeline.llm.cache import CachedLLM
-from simharness import eval_polling as ev
+from simharness.evaluation import polling_study as ev
 from simharness.cli import parse_seeds
-from simharness.mocks import PriorLLM
+from simharness.llm.mocks import PriorLLM
 
 
 def main() -> None:

@@ -17,8 +17,8 @@ from pathlib import Path
 
 from scenes.spec import PRESETS
 from simharness.cli import parse_seeds
-from simharness.queries import study
-from simharness.queries.report import effect_lines, write_report
+from simharness.evaluation.queries import study
+from simharness.evaluation.queries.report import effect_lines, write_report
 
 
 def main() -> None:

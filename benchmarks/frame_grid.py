@@ -21,10 +21,10 @@ from shapely.geometry import Point, Polygon
 from scenes import ApartmentSpec, generate
 from sensors.camera import camera
 from sensors.render.registry import RENDERERS, make_renderer
-from simharness.robot import RobotConfig
-from simharness.scene_render import render_meshes, room_lights
-from simharness.trajectory import plan_tours
-from simharness.world import World
+from simharness.sim.robot import RobotConfig
+from simharness.sim.scene_render import render_meshes, room_lights
+from simharness.sim.trajectory import plan_tours
+from simharness.sim.world import World
 
 CAPTION_PX = 14
 

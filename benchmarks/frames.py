@@ -19,10 +19,10 @@ import numpy as np
 from scenes import ApartmentSpec, generate
 from sensors.camera import camera
 from sensors.render.registry import make_renderer
-from simharness.robot import RobotConfig
-from simharness.scene_render import render_meshes, room_lights
-from simharness.trajectory import plan_tours
-from simharness.world import World
+from simharness.sim.robot import RobotConfig
+from simharness.sim.scene_render import render_meshes, room_lights
+from simharness.sim.trajectory import plan_tours
+from simharness.sim.world import World
 
 
 def seed_range(text: str) -> list[int]:

@@ -17,8 +17,8 @@ from pathlib import Path
 from scenes import ApartmentSpec, generate
 from sensors.camera import camera
 from sg_pipeline.build import BuildConfig, build
-from simharness.render_dataset import RenderConfig, render_dataset
-from simharness.robot import RobotConfig
+from simharness.sim.render_dataset import RenderConfig, render_dataset
+from simharness.sim.robot import RobotConfig
 
 
 def main() -> None:

@@ -23,9 +23,9 @@ from sensors.camera import camera
 from sensors.dataset import DatasetReader
 from sg_pipeline.build import BuildConfig, build
 from sg_pipeline.poses import PosesConfig
-from simharness.render_dataset import RenderConfig, render_dataset
-from simharness.robot import RobotConfig
-from simharness.trajectory_metrics import score_trajectory
+from simharness.sim.render_dataset import RenderConfig, render_dataset
+from simharness.sim.robot import RobotConfig
+from simharness.evaluation.trajectory_metrics import score_trajectory
 
 LAYER_STEPS = ("read", "segmentation", "tsdf", "objects")
 

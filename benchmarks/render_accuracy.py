@@ -17,9 +17,9 @@ import numpy as np
 from scenes import ApartmentSpec, generate
 from sensors.camera import camera
 from sensors.dataset import DatasetReader
-from simharness.render_dataset import RenderConfig, render_dataset
-from simharness.robot import RobotConfig
-from simharness.world import World
+from simharness.sim.render_dataset import RenderConfig, render_dataset
+from simharness.sim.robot import RobotConfig
+from simharness.sim.world import World
 
 
 def main() -> None:

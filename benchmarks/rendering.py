@@ -44,7 +44,7 @@ from sensors.frame import Frame
 from sensors.png import CODECS, Deflate, encode_png
 from sensors.render.lighting import bake
 from sensors.render.registry import RENDERERS
-from simharness.scene_render import render_meshes, room_lights
+from simharness.sim.scene_render import render_meshes, room_lights
 
 SIZES = [(320, 240), (640, 480)]
 #: TinyRenderer is several times slower; fewer frames keep the run short.

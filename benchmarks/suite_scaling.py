@@ -21,8 +21,8 @@ from pathlib import Path
 from scenes.spec import PRESETS
 from sensors.camera import camera
 from simharness.cli import parse_seeds
-from simharness.render_dataset import RenderConfig
-from simharness.robot import RobotConfig
+from simharness.sim.render_dataset import RenderConfig
+from simharness.sim.robot import RobotConfig
 from simharness.suites.benchmark import SuiteConfig, run_benchmark
 from simharness.suites.executors import make_executor
 

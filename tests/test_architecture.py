@@ -3,7 +3,7 @@
 import ast
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+ROOT = Path(__file__).resolve().parents[1]
 ALLOWED = {
     "scenes": set(),
     "sensors": set(),
@@ -32,9 +32,9 @@ def violations(package: str, source: str, filename: str = "<string>") -> list[st
 def test_packages_import_only_downward():
     found = []
     for package in ALLOWED:
-        assert (SRC / package / "__init__.py").exists(), package
-        for path in sorted((SRC / package).rglob("*.py")):
-            found += violations(package, path.read_text(), str(path.relative_to(SRC)))
+        assert (ROOT / package / "__init__.py").exists(), package
+        for path in sorted((ROOT / package).rglob("*.py")):
+            found += violations(package, path.read_text(), str(path.relative_to(ROOT)))
     assert found == []
 
 
@@ -43,3 +43,26 @@ def test_checker_catches_an_upward_import():
         "<string>:1 scenes imports simharness.cli"]
     assert violations("sg_pipeline", "import scenes.io") == ["<string>:1 sg_pipeline imports scenes.io"]
     assert violations("sg_pipeline", "from sensors import x") == []
+
+
+#: The design card's top level (DESIGN.md "Packages"), plus README, scripts, benchmarks, CI and docs.
+TOP_LEVEL = {"pyproject.toml", "simharness", "scenes", "sensors", "sg_pipeline", "prompts", "tests",
+             "README.md", "scripts", "benchmarks", ".ci", "docs", ".gitignore"}
+
+
+def tracked_top_level(files: list[str]) -> set[str]:
+    return {f.split("/")[0] for f in files}
+
+
+def test_the_top_level_is_the_design_cards():
+    import subprocess
+
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    if not files:  # not a git checkout (an unpacked sdist): nothing to check
+        return
+    assert tracked_top_level(files) - TOP_LEVEL == set()
+    assert {"simharness", "scenes", "sensors", "sg_pipeline", "prompts", "tests"} <= tracked_top_level(files)
+
+
+def test_the_top_level_check_catches_a_stray_folder():
+    assert tracked_top_level(["src/simharness/run.py", "README.md"]) - TOP_LEVEL == {"src"}

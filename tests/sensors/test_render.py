@@ -22,7 +22,7 @@ from sensors.render.lighting import bake, cut_along_grid
 from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer
 from sensors.render.registry import auto_backend, available, make_renderer
 from sensors.render.tiny import TinyRenderer
-from simharness.scene_render import render_meshes, room_lights
+from simharness.sim.scene_render import render_meshes, room_lights
 
 BACKENDS = ["egl", "osmesa", "tiny"]
 

@@ -25,7 +25,7 @@ from sensors.render.base import Light, RenderMesh, Texture
 from sensors.render.lighting import LightingModel, bake, color_temperature
 from sensors.render.registry import available
 from sensors.render.textures import NEUTRAL, PERIOD, PATTERNS, TILE_PX, atlas_uv, build_atlas, texels
-from simharness.scene_render import render_meshes, room_lights, texture
+from simharness.sim.scene_render import render_meshes, room_lights, texture
 from test_render import QVGA, pose, render_in_subprocess
 
 BACKENDS = ["egl", "osmesa", "tiny"]

@@ -12,7 +12,7 @@ from sg_pipeline.attributes import NodeAttributes, annotate, nearby_labels, pars
 from sg_pipeline.errors import LLMError, LLMTimeout
 from sg_pipeline.llm.port import ChatRequest, ChatResponse
 from sg_pipeline.objects import ObjectNode, oriented_box, View
-from simharness.mocks.prior import PriorLLM
+from simharness.llm.mocks.prior import PriorLLM
 
 
 def node(node_id: str, label: str, center: tuple[float, float, float], size: float = 0.2,

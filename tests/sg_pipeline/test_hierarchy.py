@@ -18,7 +18,7 @@ from sg_pipeline.hierarchy import HierarchySummary, add_hierarchy, annotate_hier
 from sg_pipeline.mesh_layer import FREE, OCCUPIED, UNKNOWN, VoxelGrid
 from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomSegmentation, segment_rooms
-from simharness.mocks.oracle import OracleLLM, RoomTruth
+from simharness.llm.mocks.oracle import OracleLLM, RoomTruth
 
 VS = 0.05
 NO_OBJECTS = np.zeros((0, 3), np.int64)

@@ -251,8 +251,8 @@ def sample_triangles(vertices: np.ndarray, faces: np.ndarray, per_m2: float, rng
 def apartment(tmp_path_factory):
     from scenes import ApartmentSpec, generate
     from sensors.camera import camera
-    from simharness.render_dataset import RenderConfig, render_dataset
-    from simharness.robot import RobotConfig
+    from simharness.sim.render_dataset import RenderConfig, render_dataset
+    from simharness.sim.robot import RobotConfig
 
     scene = generate(ApartmentSpec(seed=1, floors=1, rooms=3))
     out = tmp_path_factory.mktemp("apartment")
@@ -262,7 +262,7 @@ def apartment(tmp_path_factory):
 
 def test_apartment_mesh_accuracy_and_completeness(apartment, capsys):
     from sensors.dataset import DatasetReader
-    from simharness.scene_render import render_meshes
+    from simharness.sim.scene_render import render_meshes
 
     scene, root = apartment
     reader = DatasetReader(root)

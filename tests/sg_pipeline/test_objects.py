@@ -21,8 +21,8 @@ from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
 from sg_pipeline.segmentation.base import Mask
-from simharness.render_dataset import RenderConfig, render_dataset
-from simharness.robot import RobotConfig
+from simharness.sim.render_dataset import RenderConfig, render_dataset
+from simharness.sim.robot import RobotConfig
 
 W, H = 160, 120
 K = np.array([[120.0, 0, W / 2 - 0.5], [0, 120.0, H / 2 - 0.5], [0, 0, 1]])

@@ -1,7 +1,7 @@
 """The OpenAI-compatible client against the mock server over a real loopback socket.
 
 Retries, timeouts, garbage, auth, concurrency and key hygiene, each with faults injected by
-`simharness.mock_server`. Two checks (an HTTP-date ``Retry-After``, a server echoing the key
+`simharness.llm.mock_server`. Two checks (an HTTP-date ``Retry-After``, a server echoing the key
 back) need answers the mock never gives and use `httpx.MockTransport` instead.
 """
 
@@ -23,7 +23,7 @@ from sg_pipeline.llm.cache import CachedLLM
 from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig
 from sg_pipeline.llm.port import ChatRequest, ChatResponse, Message, Usage
 from simharness.errors import UsageError
-from simharness.mock_server import FaultConfig, MockLLMServer
+from simharness.llm.mock_server import FaultConfig, MockLLMServer
 
 KEY = "sk-test-SECRET-12345"
 # Not a real image decoder's concern: what matters is that every byte value survives the wire.

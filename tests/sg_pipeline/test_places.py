@@ -132,8 +132,8 @@ def apartment(tmp_path_factory):
     from scenes import ApartmentSpec, generate
     from sensors.camera import camera
     from sensors.dataset import DatasetReader
-    from simharness.render_dataset import RenderConfig, render_dataset
-    from simharness.robot import RobotConfig
+    from simharness.sim.render_dataset import RenderConfig, render_dataset
+    from simharness.sim.robot import RobotConfig
 
     scene = generate(ApartmentSpec(seed=1, floors=1, rooms=3))
     out = tmp_path_factory.mktemp("apartment")

@@ -21,11 +21,11 @@ from sg_pipeline.poses import PosesConfig, frame_segments
 from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.poses.manhattan import rotate_about, wall_direction
 from sg_pipeline.poses.planar import heading, planar, rot_z, wrap
-from simharness.robot import RobotConfig
-from simharness.scene_render import render_meshes, room_lights
-from simharness.trajectory import plan_tours
-from simharness.trajectory_metrics import trajectory_error
-from simharness.world import World
+from simharness.sim.robot import RobotConfig
+from simharness.sim.scene_render import render_meshes, room_lights
+from simharness.sim.trajectory import plan_tours
+from simharness.evaluation.trajectory_metrics import trajectory_error
+from simharness.sim.world import World
 
 #: Frames of the tiny seed-1 tour: a turn in place (frame 12 looks where frame 0 did), then two legs
 #: on to the next room, the first past the spot of frame 8 (frame 17): two revisits.

@@ -18,11 +18,11 @@ import scenes.spec
 import sensors.camera
 import sensors.dataset  # noqa: F401
 import sg_pipeline.build  # noqa: F401
-import simharness.check
-import simharness.render_dataset
-import simharness.robot
-import simharness.scoring  # noqa: F401
-from simharness.check import METRICS_SCHEMA
+import simharness.evaluation.check
+import simharness.sim.render_dataset
+import simharness.sim.robot
+import simharness.evaluation.scoring  # noqa: F401
+from simharness.evaluation.check import METRICS_SCHEMA
 
 pytest_plugins = ["pytester"]
 

@@ -20,9 +20,9 @@ from scenes.io import write_scene
 from scenes.spec import preset
 from sg_pipeline.llm.port import ChatRequest, Message
 from simharness.cli import main
-from simharness.llm_backends import LLMOptions
-from simharness.mock_server import FaultConfig, MockLLMServer
-from simharness.mocks import PriorLLM
+from simharness.llm.backends import LLMOptions
+from simharness.llm.mock_server import FaultConfig, MockLLMServer
+from simharness.llm.mocks import PriorLLM
 from simharness.run import STAGES, RunConfig, _stage_keys
 
 ARGS = ["--seed", "3", "--preset", "tiny", "--size", "96x72", "--quiet"]
@@ -209,12 +209,12 @@ def test_every_command_refuses_an_output_path_it_cannot_write(base, blocker, cap
         "check": ["check", str(base / "metrics.json"), "--baseline", str(base / "metrics.json"), "--out", inside],
         "eval-polling": ["eval-polling", "--seeds", "1", "--llm", "prior", "--quiet", "--out", str(blocker)],
     }
-    import simharness.scoring
+    import simharness.evaluation.scoring
 
     def no_scoring(*a, **k):
         raise AssertionError("score computed before it checked its output path")
 
-    monkeypatch.setattr(simharness.scoring, "score", no_scoring)
+    monkeypatch.setattr(simharness.evaluation.scoring, "score", no_scoring)
     for name, argv in commands.items():
         assert main(argv) == 2, name
         err = error_of(capsys)
@@ -223,12 +223,12 @@ def test_every_command_refuses_an_output_path_it_cannot_write(base, blocker, cap
 
 
 def test_an_internal_error_exits_3_not_the_regression_code(base, capsys, monkeypatch):
-    import simharness.check
+    import simharness.evaluation.check
 
     def broken(*a, **k):
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(simharness.check, "check", broken)
+    monkeypatch.setattr(simharness.evaluation.check, "check", broken)
     assert main(["check", str(base / "metrics.json"), "--baseline", str(base / "metrics.json")]) == 3
     err = capsys.readouterr().err
     assert "RuntimeError: a bug" in err and "internal error (a bug" in err

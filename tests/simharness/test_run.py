@@ -10,7 +10,7 @@ from sg_pipeline.build import BuildConfig, build
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.rooms import RoomsConfig
 from simharness.cli import main
-from simharness.scoring import score
+from simharness.evaluation.scoring import score
 
 ARGS = ["--seed", "3", "--preset", "small", "--size", "160x120", "--quiet"]
 
@@ -90,7 +90,7 @@ def test_check_passes_on_the_baseline_and_fails_on_a_degraded_pipeline(small_run
     baseline = small_run / "metrics.json"
     assert main(["check", str(baseline), "--baseline", str(baseline)]) == 0
     assert "ok:" in capsys.readouterr().out
-    from simharness.mocks import PriorConfig, PriorLLM
+    from simharness.llm.mocks import PriorConfig, PriorLLM
 
     # Degraded: no saddle counts as a door, so the floor becomes one room (same LLM as the run).
     build(small_run / "dataset", tmp_path / "g", BuildConfig(rooms=RoomsConfig(max_door_clearance=0.0)),
@@ -151,7 +151,7 @@ def test_run_with_simulated_detections_uses_the_detector(tmp_path):
 
 def test_the_same_dataset_gives_the_same_graph_bytes(small_run, tmp_path):
     from sg_pipeline.llm.cache import CachedLLM
-    from simharness.mocks import PriorConfig, PriorLLM
+    from simharness.llm.mocks import PriorConfig, PriorLLM
 
     import shutil
 
@@ -168,7 +168,7 @@ def test_the_same_dataset_gives_the_same_graph_bytes(small_run, tmp_path):
 def test_the_committed_ci_baseline_holds(small_run):
     from pathlib import Path
 
-    from simharness.check import check, load_metrics
+    from simharness.evaluation.check import check, load_metrics
 
     baseline = Path(__file__).parents[1] / "baselines" / "ci-small-prior.json"
     result = check(load_metrics(small_run / "metrics.json"), load_metrics(baseline))

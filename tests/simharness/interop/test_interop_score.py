@@ -11,7 +11,7 @@ from sg_pipeline.spark_export import export_spark
 from simharness.cli import main
 from simharness.errors import UsageError
 from simharness.interop.imports import score_prediction, sniff
-from simharness.scoring import score
+from simharness.evaluation.scoring import score
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,474 @@
+"""Scoring a scene graph against the simulator's ground truth, layer by layer.
+
+It reads only graph.json and the files it references, so it scores any pipeline that writes the
+format. Objects: a node matches a ground-truth object of its class within `match_radius` of the
+object's centre (one to one, nearest first); recall counts the objects the robot saw (when the
+dataset is given: at least `min_frames` frames with `min_pixels` pixels of the object). Mesh:
+accuracy is the share of mesh points within `surface_tolerance` of the true surface, completeness
+the share of the seen true surface (depth back-projected from the dataset) within it of the mesh.
+
+Rooms, Hydra's definition: on a grid of `room_cell` metres over each floor, a ground-truth room is
+the cells inside its polygon (the interior inside the wall faces); a predicted room is the cells inside its ``polygon`` (or, for graphs without polygons,
+within the clearance of its places). Precision is the mean over predicted rooms of their largest
+overlap with one true room divided by their size; recall the mean over true rooms of their largest
+overlap with one predicted room divided by theirs. Stair flights and stairwell openings (holes in
+the floor above a flight) belong to neither. Each predicted room stands for the true room it
+overlaps most: labels are right when they equal that room's label, objects when their parent room
+stands for the room they are in. Floors match one to one by elevation within `floor_tolerance`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import shapely
+import trimesh
+from scipy.optimize import linear_sum_assignment
+from scipy.spatial import cKDTree
+
+from scenes.model import Scene
+from sg_pipeline.graph import Layer, SceneGraph
+from simharness.errors import UsageError
+
+
+@dataclass(frozen=True)
+class ScoreConfig:
+    """How predictions are matched to ground truth.
+
+    Attributes
+    ----------
+    match_radius : float
+        A node matches a ground-truth object of its class whose centre is within this (m).
+    surface_tolerance : float
+        Distance under which a mesh point counts as on the true surface, and back (m).
+    min_frames : int
+        A ground-truth object counts as seen when it is in at least this many frames ...
+    min_pixels : int
+        ... with at least this many pixels each.
+    samples_per_m2 : float
+        Density of the points sampled on true and predicted surfaces.
+    room_cell : float
+        Edge in metres of the grid cells rooms are compared on.
+    floor_tolerance : float
+        A predicted floor matches a true one whose elevation is within this many metres.
+    """
+
+    match_radius: float = 0.3
+    surface_tolerance: float = 0.05
+    min_frames: int = 2
+    min_pixels: int = 50
+    samples_per_m2: float = 4000.0
+    room_cell: float = 0.05
+    floor_tolerance: float = 0.5
+
+
+def seen_objects(dataset, config: ScoreConfig) -> set[int]:
+    """Instance ids visible in at least `min_frames` frames with `min_pixels` pixels."""
+    frames: Counter[int] = Counter()
+    for i in range(len(dataset)):
+        inst = dataset.label(i, "instance")
+        ids, counts = np.unique(inst, return_counts=True)
+        frames.update(int(k) for k, n in zip(ids, counts) if k > 0 and n >= config.min_pixels)
+    return {k for k, n in frames.items() if n >= config.min_frames}
+
+
+@dataclass
+class ObjectMatch:
+    """Predicted object nodes against the ground-truth objects they are scored against."""
+
+    gt: list  # scenes.model.SceneObject
+    nodes: list[dict]
+    dist: np.ndarray  # (nodes, gt) metres between centres
+    same: np.ndarray  # (nodes, gt) bool, same class
+    pairs: list[tuple[int, int]]  # (node index, gt index), one to one
+
+
+def match_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig) -> ObjectMatch:
+    gt = [o for o in scene.objects if seen is None or o.instance_id in seen]
+    nodes = graph.nodes(Layer.OBJECTS)
+    gt_pos = np.array([o.T_world_object[:3, 3] for o in gt]).reshape(-1, 3)
+    pr_pos = np.array([n["position"] for n in nodes]).reshape(-1, 3)
+    dist = np.linalg.norm(pr_pos[:, None, :] - gt_pos[None, :, :], axis=-1) if len(gt) and len(nodes) else \
+        np.zeros((len(nodes), len(gt)))
+    same = np.array([[n["label"] == o.category for o in gt] for n in nodes], dtype=bool).reshape(len(nodes), len(gt))
+    ok = (dist <= config.match_radius) & same
+    pairs = []
+    if len(nodes) and len(gt):
+        rows, cols = linear_sum_assignment(np.where(ok, dist, 1e6))
+        pairs = [(int(r), int(c)) for r, c in zip(rows, cols) if ok[r, c]]
+    return ObjectMatch(gt, nodes, dist, same, pairs)
+
+
+def score_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig,
+                  graph_dir: Path, match: ObjectMatch | None = None) -> dict:
+    m = match or match_objects(scene, graph, seen, config)
+    gt, nodes, dist, same, pairs = m.gt, m.nodes, m.dist, m.same, m.pairs
+    ok = (dist <= config.match_radius) & same
+    tp = len(pairs)
+    precision = tp / len(nodes) if nodes else 0.0
+    recall = tp / len(gt) if gt else 0.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    # Splits: a seen object with two or more nodes of its class near it.
+    splits = int(sum((ok[:, j].sum() >= 2) for j in range(len(gt)))) if len(nodes) else 0
+    # Label accuracy over nodes that sit on some object, whatever their class.
+    near = dist <= config.match_radius
+    placed = [i for i in range(len(nodes)) if near[i].any()]
+    label_ok = sum(bool(same[i, int(np.argmin(np.where(near[i], dist[i], np.inf)))]) for i in placed)
+    cloud = _cloud_accuracy(scene, gt, nodes, pairs, graph_dir, config)
+    return {"nodes": len(nodes), "ground_truth": len(gt), "matched": tp, "precision": precision, "recall": recall,
+            "f1": f1, "splits": splits, "split_rate": splits / len(gt) if gt else 0.0,
+            "label_accuracy": label_ok / len(placed) if placed else 0.0,
+            "pointcloud_mean_error": cloud}
+
+
+def _cloud_accuracy(scene, gt, nodes, pairs, graph_dir: Path, config: ScoreConfig) -> float | None:
+    errors = []
+    for r, c in pairs:
+        rel = nodes[r].get("pointcloud")
+        if not rel:
+            continue
+        pts = _read_points(graph_dir / rel)
+        if len(pts) == 0:
+            continue
+        surface = _sample(scene.world_mesh(gt[c].id), config.samples_per_m2 * 4)
+        errors.append(float(_tree(surface).query(pts, workers=-1)[0].mean()))
+    return float(np.mean(errors)) if errors else None
+
+
+def score_mesh(scene: Scene, graph: SceneGraph, graph_dir: Path, dataset, config: ScoreConfig) -> dict | None:
+    rel = graph.g.graph.get("mesh")
+    if not rel:
+        return None
+    mesh = _load(graph_dir / rel, "graph.mesh", force="mesh")
+    truth = [scene.world_mesh(o.id) for o in scene.objects] + list(scene.structure_meshes.values())
+    true_pts = _sample(trimesh.util.concatenate(truth), config.samples_per_m2)
+    pred_pts = _sample(mesh, config.samples_per_m2) if len(mesh.faces) else np.asarray(mesh.vertices)
+    acc = _within(true_pts, np.asarray(mesh.vertices), config.surface_tolerance)
+    out = {"vertices": int(len(mesh.vertices)), "accuracy": acc, "completeness": None}
+    if dataset is not None:
+        seen = _seen_surface(dataset)
+        out["completeness"] = _within(pred_pts, seen, config.surface_tolerance)
+    return out
+
+
+def score_places(scene: Scene, graph: SceneGraph) -> dict | None:
+    places = graph.nodes(Layer.PLACES)
+    if not places:
+        return None
+    boxes = [np.asarray(w.aabb) for w in scene.walls] + [np.asarray(o.aabb) for o in scene.objects]
+    inside = 0
+    for p in places:
+        x, y, z = p["position"]
+        probe = np.array([x, y, z + 0.5])  # at robot height above the floor the place sits on
+        inside += any(np.all(probe >= b[0]) and np.all(probe <= b[1]) for b in boxes)
+    sub = graph.g.subgraph([p["id"] for p in places])
+    floors = sorted({p.get("floor", 0) for p in places})
+    connected = all(nx.is_connected(sub.subgraph([p["id"] for p in places if p.get("floor", 0) == f]))
+                    for f in floors)
+    return {"places": len(places), "in_free_space": 1.0 - inside / len(places),
+            "min_clearance": float(min(p.get("clearance", 0.0) for p in places)), "connected_per_floor": connected}
+
+
+def match_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict[str, str]:
+    """Predicted floor id -> true floor id, one to one by elevation within `floor_tolerance`.
+
+    Without floor nodes, the graph's ``floor_heights`` (the places' floors) stand in, as ``F<i>``.
+    """
+    pred = [(f["id"], float(f.get("elevation", f["position"][2]))) for f in graph.nodes(Layer.FLOORS)]
+    if not pred:
+        pred = [(f"F{i}", float(h)) for i, h in enumerate(graph.g.graph.get("floor_heights", []))]
+    if not pred or not scene.floors:
+        return {}
+    cost = np.abs(np.array([h for _, h in pred])[:, None] - np.array([f.elevation for f in scene.floors])[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    return {pred[r][0]: scene.floors[c].id for r, c in zip(rows, cols) if cost[r, c] <= config.floor_tolerance}
+
+
+@dataclass
+class RoomOverlap:
+    """Predicted rooms against true rooms on the scoring grid.
+
+    Attributes
+    ----------
+    gt : list of scenes.model.Room
+    pred : list of dict
+        Room nodes of the graph.
+    overlap : (len(gt), len(pred)) int64
+        Shared cells.
+    gt_cells, pred_cells : (len(gt),), (len(pred),) int64
+        Cells of each room.
+    """
+
+    gt: list
+    pred: list[dict]
+    overlap: np.ndarray
+    gt_cells: np.ndarray
+    pred_cells: np.ndarray
+
+    def best_gt(self) -> dict[str, str | None]:
+        """Predicted room id -> id of the true room it overlaps most (None: none)."""
+        out = {}
+        for j, r in enumerate(self.pred):
+            col = self.overlap[:, j] if len(self.gt) else np.zeros(0)
+            out[r["id"]] = self.gt[int(np.argmax(col))].id if len(col) and col.max() > 0 else None
+        return out
+
+
+def room_overlap(scene: Scene, graph: SceneGraph, config: ScoreConfig = ScoreConfig()) -> RoomOverlap:
+    """Cell overlaps of every predicted room with every true room on the same floor."""
+    floor_map = match_floors(scene, graph, config)
+    pred = graph.nodes(Layer.ROOMS)
+    pred_floor = [_room_floor(graph, r, floor_map) for r in pred]
+    gt = list(scene.rooms)
+    overlap = np.zeros((len(gt), len(pred)), np.int64)
+    gt_cells = np.zeros(len(gt), np.int64)
+    pred_cells = np.zeros(len(pred), np.int64)
+    places = graph.nodes(Layer.PLACES)
+    for floor in scene.floors:
+        g_idx = [i for i, r in enumerate(gt) if r.floor == floor.id]
+        p_idx = [j for j, f in enumerate(pred_floor) if f == floor.id]
+        if not g_idx:
+            continue
+        xmin, ymin, xmax, ymax = shapely.union_all([shapely.Polygon(gt[i].polygon) for i in g_idx]).bounds
+        pad = 2.0  # predicted rooms may spill past the true ones: they count against precision
+        xs = np.arange(xmin - pad, xmax + pad, config.room_cell) + config.room_cell / 2
+        ys = np.arange(ymin - pad, ymax + pad, config.room_cell) + config.room_cell / 2
+        X, Y = np.meshgrid(xs, ys, indexing="ij")
+        X, Y = X.ravel(), Y.ravel()
+        # Stair flights rising from this floor are structure, and the stairwell opening above one is
+        # a hole in this floor: neither is room, on either side.
+        flight = np.zeros(len(X), bool)
+        for st in scene.stairs:
+            lo, hi = np.asarray(st.aabb[0]), np.asarray(st.aabb[1])
+            if lo[2] <= floor.elevation + 0.5 <= hi[2]:
+                flight |= (X >= lo[0]) & (X <= hi[0]) & (Y >= lo[1]) & (Y <= hi[1])
+            if scene.room(st.rooms[1]).floor == floor.id:
+                (ox0, oy0), (ox1, oy1) = st.opening
+                flight |= (X >= ox0) & (X <= ox1) & (Y >= oy0) & (Y <= oy1)
+        g_masks = np.array([shapely.contains_xy(shapely.Polygon(gt[i].polygon), X, Y) & ~flight for i in g_idx])
+        gt_cells[g_idx] = g_masks.sum(axis=1)
+        if not p_idx:
+            continue
+        p_masks = np.array([_pred_room_mask(pred[j], places, X, Y) & ~flight for j in p_idx])
+        pred_cells[p_idx] = p_masks.sum(axis=1)
+        overlap[np.ix_(g_idx, p_idx)] = g_masks.astype(np.int64) @ p_masks.T.astype(np.int64)
+    return RoomOverlap(gt, pred, overlap, gt_cells, pred_cells)
+
+
+def _room_floor(graph: SceneGraph, room: dict, floor_map: dict[str, str]) -> str | None:
+    """The true floor a predicted room's floor stands for."""
+    parents = [n for n in graph.g.neighbors(room["id"]) if graph.g.nodes[n]["layer"] == Layer.FLOORS]
+    if parents:
+        return floor_map.get(parents[0])
+    return floor_map.get(f"F{room.get('floor', 0)}")
+
+
+def _pred_room_mask(room: dict, places: list[dict], X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    poly = room.get("polygon")
+    if poly and len(poly) >= 3:
+        return shapely.contains_xy(shapely.Polygon(poly), X, Y)
+    # A graph without room polygons: the discs of clearance around the room's places.
+    mask = np.zeros(len(X), bool)
+    for p in places:
+        if p.get("room") == room["id"]:
+            x, y, _ = p["position"]
+            mask |= (X - x) ** 2 + (Y - y) ** 2 <= p.get("clearance", 0.5) ** 2
+    return mask
+
+
+def score_rooms(scene: Scene, graph: SceneGraph, config: ScoreConfig, match: ObjectMatch | None = None) -> dict | None:
+    """Room segmentation (Hydra's precision and recall), count, labels and object parents."""
+    pred = graph.nodes(Layer.ROOMS)
+    if not pred:
+        return None
+    ov = room_overlap(scene, graph, config)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        prec = np.where(ov.pred_cells > 0, ov.overlap.max(axis=0, initial=0) / np.maximum(ov.pred_cells, 1), 0.0)
+        rec = np.where(ov.gt_cells > 0, ov.overlap.max(axis=1, initial=0) / np.maximum(ov.gt_cells, 1), 0.0)
+    precision, recall = float(prec.mean()), float(rec.mean()) if len(rec) else 0.0
+    best = ov.best_gt()
+    gt_by_id = {r.id: r for r in scene.rooms}
+    labels = _label_metrics(pred, best, gt_by_id)
+    out = {"predicted": len(pred), "ground_truth": len(scene.rooms), "count_error": len(pred) - len(scene.rooms),
+           "precision": precision, "recall": recall,
+           "f1": 2 * precision * recall / (precision + recall) if precision + recall else 0.0, **labels}
+    out["object_parent_accuracy"] = _parent_accuracy(graph, match, best) if match is not None else None
+    out["per_room"] = [{"id": r["id"], "gt": best[r["id"]], "precision": float(p), "label": r.get("label"),
+                        "direct_label": r.get("direct_label")} for r, p in zip(pred, prec)]
+    out["per_gt_room"] = [{"id": g.id, "label": g.label, "recall": float(x)} for g, x in zip(ov.gt, rec)]
+    return out
+
+
+def _label_metrics(pred: list[dict], best: dict, gt_by_id: dict) -> dict:
+    out: dict = {}
+    confusion: dict[str, dict[str, int]] = {}
+    for key, field_ in (("label", "label"), ("direct_label", "direct_label")):
+        matched = [r for r in pred if best[r["id"]] is not None]
+        labeled = [r for r in matched if r.get(field_)]
+        correct = sum(r[field_] == gt_by_id[best[r["id"]]].label for r in labeled)
+        out[f"{key}_accuracy"] = correct / len(labeled) if labeled else None
+        out[f"{key}_coverage"] = len(labeled) / len(matched) if matched else None
+        out[f"{key}ed_rooms"] = len(labeled)
+    for r in pred:
+        if best[r["id"]] is not None:
+            row = confusion.setdefault(gt_by_id[best[r["id"]]].label, {})
+            got = r.get("label") or "(none)"
+            row[got] = row.get(got, 0) + 1
+    out["confusion"] = {k: dict(sorted(v.items())) for k, v in sorted(confusion.items())}
+    return out
+
+
+def _parent_accuracy(graph: SceneGraph, match: ObjectMatch, best: dict) -> float | None:
+    """Share of matched objects whose parent room stands for the room the object is in."""
+    if not match.pairs:
+        return None
+    ok = 0
+    for r, c in match.pairs:
+        nid = match.nodes[r]["id"]
+        parents = [n for n in graph.g.neighbors(nid) if graph.g.nodes[n]["layer"] == Layer.ROOMS
+                   and graph.g.edges[nid, n]["kind"] == "parent"]
+        ok += bool(parents) and best.get(parents[0]) == match.gt[c].room
+    return ok / len(match.pairs)
+
+
+def score_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict | None:
+    floors = graph.nodes(Layer.FLOORS)
+    if not floors:
+        return None
+    fmap = match_floors(scene, graph, config)
+    gt_elev = {f.id: f.elevation for f in scene.floors}
+    errors = [abs(float(f.get("elevation", f["position"][2])) - gt_elev[fmap[f["id"]]]) for f in floors
+              if f["id"] in fmap]
+    ov = room_overlap(scene, graph, config)
+    best = ov.best_gt()
+    gt_floor = {r.id: r.floor for r in scene.rooms}
+    rooms = [r for r in ov.pred if best[r["id"]] is not None]
+    right = sum(_room_floor(graph, r, fmap) == gt_floor[best[r["id"]]] for r in rooms)
+    return {"predicted": len(floors), "ground_truth": len(scene.floors), "matched": len(fmap),
+            "accuracy": len(fmap) / max(len(floors), len(scene.floors)),
+            "room_floor_accuracy": right / len(rooms) if rooms else None,
+            "elevation_error": float(np.mean(errors)) if errors else None}
+
+
+def check_dataset_scene(scene: Scene, dataset_root: str | os.PathLike) -> None:
+    """Raise `UsageError` unless the dataset was rendered from `scene` (render.json's scene_sha256).
+
+    A dataset without render.json, or whose render.json predates the hash, is another tool's and
+    is taken as it is.
+    """
+    import json
+
+    from simharness.sim.scene_hash import scene_sha256
+
+    path = Path(dataset_root) / "render.json"
+    if not path.exists():
+        return
+    try:
+        doc = json.loads(path.read_bytes())
+    except (OSError, ValueError) as e:
+        raise UsageError(f"{path} is not readable JSON ({e}): the dataset is damaged; render it again") from None
+    recorded = doc.get("scene_sha256") if isinstance(doc, dict) else None
+    if recorded is None:
+        return
+    if recorded != scene_sha256(scene):
+        raise UsageError(f"dataset {dataset_root} was rendered from another scene (render.json scene_sha256 "
+                         f"{str(recorded)[:12]}..., seed {doc.get('seed')!r}) than --gt (sha256 "
+                         f"{scene_sha256(scene)[:12]}..., seed {scene.seed}): give the dataset of this scene")
+
+
+def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.PathLike | None = None,
+          config: ScoreConfig = ScoreConfig()) -> dict:
+    """metrics.json: every layer the graph has (rooms and floors are None for a graph without them)."""
+    graph_path = Path(graph_path)
+    if scene.objects and not scene.object_meshes:
+        raise UsageError("scoring needs the ground-truth meshes: give --gt a scene.json with its scene.glb beside it")
+    graph = SceneGraph.read(graph_path)
+    dataset = None
+    if dataset_root is not None:
+        from sensors.dataset import DatasetReader
+
+        dataset = DatasetReader(dataset_root)
+        if not dataset.has("instance"):
+            raise UsageError(f"dataset {dataset_root} has no instance images to tell which objects were seen")
+        check_dataset_scene(scene, dataset_root)
+    seen = seen_objects(dataset, config) if dataset is not None else None
+    match = match_objects(scene, graph, seen, config)
+    metrics = {"schema": "simharness.metrics/1", "config": asdict(config),
+               "objects": score_objects(scene, graph, seen, config, graph_path.parent, match),
+               "mesh": score_mesh(scene, graph, graph_path.parent, dataset, config),
+               "places": score_places(scene, graph),
+               "rooms": score_rooms(scene, graph, config, match),
+               "floors": score_floors(scene, graph, config)}
+    if dataset is not None:
+        from simharness.evaluation.trajectory_metrics import score_trajectory
+
+        # The poses the pipeline built on (trajectory.txt beside graph.json), where it wrote them.
+        metrics["trajectory"] = score_trajectory(graph_path.parent / "trajectory.txt", dataset)
+    # A layer the graph does not have is not scored (null), never scored as zero; say which.
+    metrics["not_scored"] = [k for k in NOT_SCORED_REASON if metrics[k] is None]
+    return metrics
+
+
+#: Layers that are None in metrics.json when the graph lacks them, and what it lacks then.
+NOT_SCORED_REASON = {"mesh": "no mesh file", "places": "no place nodes", "rooms": "no room nodes",
+                     "floors": "no floor nodes"}
+
+
+def _sample(mesh: trimesh.Trimesh, per_m2: float) -> np.ndarray:
+    n = int(np.clip(mesh.area * per_m2, 100, 2_000_000))
+    pts, _ = trimesh.sample.sample_surface(mesh, n, seed=0)
+    return np.asarray(pts)
+
+
+def _seen_surface(dataset, max_points: int = 400_000) -> np.ndarray:
+    """Back-projected clean depth of the dataset's frames: the true surface the robot saw."""
+    K = dataset.intrinsics.K
+    chunks = []
+    step = max(1, len(dataset) // 60)
+    for i in range(0, len(dataset), step):
+        depth, T = dataset.depth(i)[::4, ::4], dataset.poses[i]
+        v, u = np.nonzero(depth > 0)
+        z = depth[v, u]
+        u, v = u * 4, v * 4
+        p = np.stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z], -1)
+        chunks.append(p @ T[:3, :3].T + T[:3, 3])
+    pts = np.concatenate(chunks) if chunks else np.zeros((0, 3))
+    if len(pts) > max_points:
+        pts = pts[np.random.default_rng(0).choice(len(pts), max_points, replace=False)]
+    return pts
+
+
+def _tree(points: np.ndarray) -> cKDTree:
+    # Unbalanced, uncompacted trees build about three times faster on millions of surface samples;
+    # queries are exact either way, so the metrics do not move.
+    return cKDTree(points, balanced_tree=False, compact_nodes=False)
+
+
+def _within(surface: np.ndarray, points: np.ndarray, tolerance: float) -> float:
+    """Fraction of `points` within `tolerance` of the nearest of `surface`'s points."""
+    # The bound only prunes the search (farther neighbours come back as inf), so the answer is the
+    # unbounded one; the tiny margin keeps a distance of exactly `tolerance` inside.
+    d = _tree(surface).query(points, distance_upper_bound=tolerance * (1 + 1e-9), workers=-1)[0]
+    return float(np.mean(d <= tolerance))
+
+
+def _read_points(path: Path) -> np.ndarray:
+    pts = np.asarray(getattr(_load(path, "pointcloud"), "vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
+    if not np.isfinite(pts).all():
+        raise UsageError(f"pointcloud {path}: holds points that are not finite numbers")
+    return pts
+
+
+def _load(path: Path, what: str, **kwargs):
+    """A mesh or point-cloud file that graph.json names; `UsageError` naming it when it cannot be read."""
+    if not path.is_file():
+        raise UsageError(f"{what} {path}: no such file beside graph.json")
+    try:
+        return trimesh.load(path, process=False, **kwargs)
+    except Exception as e:  # trimesh raises whatever its parsers do on a damaged file
+        raise UsageError(f"{what} {path}: cannot be read as a mesh or point cloud ({type(e).__name__}: {e})") from None

@@ -1,0 +1,102 @@
+"""LLM backends by name, like any other backend kind: mocks and the real HTTP client.
+
+Names: ``oracle``, ``prior``, ``replay:PATH`` (a recording), ``openai:MODEL`` (an
+OpenAI-compatible endpoint, `LLMOptions.base_url`), or the endpoint URL itself
+(``http://127.0.0.1:8000/v1``, with `LLMOptions.model`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from scenes.errors import suggest
+from sg_pipeline.llm.port import LLM
+from simharness.errors import UsageError
+from simharness.llm.mocks import OracleLLM, PriorConfig, PriorLLM, ReplayLLM, RoomTruth
+
+
+@dataclass(frozen=True)
+class LLMOptions:
+    """Settings of the backend chosen with ``--llm``.
+
+    Attributes
+    ----------
+    base_url : str or None
+        Endpoint of ``openai:MODEL`` (default https://api.openai.com/v1).
+    model : str or None
+        Model name sent to a backend given by its URL.
+    api_key_env : str or None
+        Name of the environment variable that holds the API key; never the key itself ('' for none).
+    timeout_s : float
+        Per-request timeout of the HTTP client, seconds.
+    max_retries : int
+        Retries of a failed HTTP request (429, 5xx, timeouts, garbage) before it counts as failed.
+    max_backoff_s : float
+        Longest wait between retries in seconds, also for a server's Retry-After on 429 and 503.
+    hallucination_rate : float
+        `prior` mock: share of answers naming a label outside the allowed set.
+    malformed_rate : float
+        `prior` mock: share of malformed answers.
+    """
+
+    base_url: str | None = None
+    model: str | None = None
+    api_key_env: str | None = "OPENAI_API_KEY"
+    timeout_s: float = 60.0
+    max_retries: int = 4
+    max_backoff_s: float = 20.0
+    hallucination_rate: float = 0.02
+    malformed_rate: float = 0.02
+
+
+def _oracle(arg: str, o: LLMOptions, truth: Mapping[str, RoomTruth] | None) -> LLM:
+    if truth is None:
+        raise UsageError("the oracle mock needs ground truth: use it with --seeds or --stanford")
+    return OracleLLM(truth)
+
+
+def _prior(arg: str, o: LLMOptions, truth) -> LLM:
+    return PriorLLM(PriorConfig(o.hallucination_rate, o.malformed_rate))
+
+
+def _replay(arg: str, o: LLMOptions, truth) -> LLM:
+    if not arg:
+        raise UsageError("replay needs its recording: --llm replay:PATH")
+    return ReplayLLM(arg)
+
+
+def _openai(arg: str, o: LLMOptions, truth) -> LLM:
+    from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig
+
+    if not arg:
+        raise UsageError("openai needs a model: --llm openai:MODEL")
+    return OpenAIChatClient(OpenAIConfig(base_url=o.base_url or "https://api.openai.com/v1", model=arg,
+                                         api_key_env=o.api_key_env, timeout_s=o.timeout_s, max_retries=o.max_retries,
+                                         max_backoff_s=o.max_backoff_s))
+
+
+def _url(arg: str, o: LLMOptions, truth) -> LLM:
+    from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig, safe_url
+
+    if not o.model:
+        raise UsageError(f"a backend given by URL ({safe_url(arg)}) needs --llm-model")
+    return OpenAIChatClient(OpenAIConfig(base_url=arg, model=o.model, api_key_env=o.api_key_env,
+                                         timeout_s=o.timeout_s, max_retries=o.max_retries,
+                                         max_backoff_s=o.max_backoff_s))
+
+
+BACKENDS: dict[str, Callable[[str, LLMOptions, Mapping[str, RoomTruth] | None], LLM]] = {
+    "oracle": _oracle, "prior": _prior, "replay": _replay, "openai": _openai,
+}
+
+
+def make_llm(name: str, options: LLMOptions = LLMOptions(), truth: Mapping[str, RoomTruth] | None = None) -> LLM:
+    """The backend called `name` (see the module docstring)."""
+    if name.startswith(("http://", "https://")):
+        return _url(name, options, truth)
+    kind, _, arg = name.partition(":")
+    if kind not in BACKENDS:
+        raise UsageError(f"unknown LLM backend {name!r}.{suggest(kind, BACKENDS)} Known: oracle, prior, replay:PATH, "
+                         "openai:MODEL, or an endpoint URL")
+    return BACKENDS[kind](arg, options, truth)

@@ -1,0 +1,197 @@
+"""`render`: a scene rendered along the robot's tours into a dataset folder (DESIGN.md format).
+
+One tour per floor, frames numbered on across floors (the robot is carried between floors; the
+`segments` of render.json say which frames belong to which floor). Clean ground truth is always
+written; the noise preset adds its noisy variants beside it. The exact settings of the run go to
+render.json (with the sha256 of the scene rendered, `simharness.sim.scene_hash`, which scoring
+checks), the label map of the semantic images to categories.json, and scene.json is copied in for
+scoring with its scene.glb (pipelines must not read them).
+
+A folder is written whole for one scene and one setting: rendering into a folder that holds a
+dataset of other settings (or anything else) is refused unless `force` clears it, and one of the
+same settings is rendered again from scratch, so no frame of an earlier, longer or noisier render
+is left behind. A lock keeps a second writer out while frames are written.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from scenes.io import atomic_write, dumps, glb_bytes
+from scenes.model import Scene
+from sensors.camera import Intrinsics
+from sensors.dataset import DatasetWriter
+from sensors.detector import detect
+from sensors.frame import Frame
+from sensors.noise import noise_preset
+from sensors.render.registry import make_renderer
+from simharness.errors import UsageError
+from simharness.outdir import clear, locked, prepare
+from simharness.sim.robot import RobotConfig
+from simharness.sim.scene_hash import scene_sha256
+from simharness.sim.scene_render import render_meshes, room_lights
+from simharness.sim.trajectory import plan_tours
+from simharness.sim.world import World
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """How a dataset is rendered.
+
+    Attributes
+    ----------
+    renderer : str
+        Backend: auto, egl, osmesa or tiny.
+    noise : str
+        Noise preset (sensors.noise.NOISE_PRESETS); "none" writes clean data only.
+    seed : int
+        Seed of the tours and of every noise model.
+    robot : RobotConfig
+        The robot and its camera mount.
+    """
+
+    renderer: str = "auto"
+    noise: str = "none"
+    seed: int = 0
+    robot: RobotConfig = field(default_factory=RobotConfig)
+
+
+@dataclass
+class RenderSummary:
+    out: Path
+    renderer: str
+    frames: int
+    segments: list[dict]
+
+
+#: Written first and removed last: a folder holding it is a render that did not finish, of these settings.
+PARTIAL_NAME = ".render-partial.json"
+
+
+def render_settings(scene: Scene, intrinsics: Intrinsics, config: RenderConfig) -> dict:
+    """Everything a dataset's bytes depend on: the scene's sha256, the camera and `config`."""
+    doc = {"scene_sha256": scene_sha256(scene), "intrinsics": asdict(intrinsics), "renderer": config.renderer,
+           "noise": config.noise, "seed": config.seed, "robot": asdict(config.robot)}
+    return json.loads(json.dumps(doc))  # as render.json holds them, to compare with one read back
+
+
+def _recorded_settings(out: Path) -> dict | None:
+    """The settings of the dataset in `out` (finished or not), None when it records none."""
+    for name, key in (("render.json", "settings"), (PARTIAL_NAME, None)):
+        try:
+            doc = json.loads((out / name).read_text())
+        except (OSError, ValueError):
+            continue
+        got = doc.get(key) if key and isinstance(doc, dict) else doc
+        if isinstance(got, dict):
+            return got
+    return None
+
+
+#: Threads that compress and write the PNGs beside the render loop (`sensors.dataset.DatasetWriter`):
+#: two keep up with the renderer on a 2-core machine (benchmarks/rendering.py --write).
+WRITER_THREADS = 2
+#: More writer threads than this only add memory and contention.
+MAX_WRITER_THREADS = 64
+
+
+def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics, config: RenderConfig = RenderConfig(),
+                   *, progress: Callable[[str, int], Callable[[int], None]] | None = None,
+                   force: bool = False, writer_threads: int = WRITER_THREADS) -> RenderSummary:
+    """Render `scene` into the dataset folder `out` and return what was written.
+
+    `writer_threads` compress and write the images while the next frame renders (0: in the render
+    loop); the dataset's bytes do not depend on it, so it is no setting of the dataset.
+
+    Raises `UsageError` when `out` holds something other than a dataset of these settings and
+    `force` is not set, another process is writing into it, or `writer_threads` is not an integer
+    in [0, MAX_WRITER_THREADS].
+    """
+    if isinstance(writer_threads, bool) or not isinstance(writer_threads, int) \
+            or not 0 <= writer_threads <= MAX_WRITER_THREADS:
+        raise UsageError(f"writer threads = {writer_threads!r}: must be an integer from 0 (write in the render "
+                         f"loop) to {MAX_WRITER_THREADS}")
+    noise = noise_preset(config.noise)
+    settings = render_settings(scene, intrinsics, config)
+    with locked(out) as folder:
+        recorded = _recorded_settings(folder)
+        prepare(folder, records="render.json", same=None if recorded is None else recorded == settings, force=force)
+        clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives
+        atomic_write(folder / PARTIAL_NAME, (json.dumps(settings, indent=1) + "\n").encode())
+        summary = _render(scene, folder, intrinsics, config, noise, settings, progress, writer_threads)
+        (folder / PARTIAL_NAME).unlink()
+    return summary
+
+
+def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig, noise, settings: dict,
+            progress, writer_threads: int) -> RenderSummary:
+    with World(scene) as world:
+        tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
+    renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene))
+    structure_ids = [c.id for c in scene.categories if c.kind == "structure"]
+    object_ids = [c.id for c in scene.categories if c.kind == "object"]
+    poses, stamps, segments = [], [], []
+    index, t0 = 0, 0.0
+    total = sum(len(t.poses) for t in tours)
+    tick = progress("render", total) if progress else None
+    try:
+        # The writer's threads end with the block: on a failure the frames queued are dropped, the
+        # ones being written finish (atomically), and the failure is raised, not one of theirs.
+        with DatasetWriter(out, intrinsics, threads=writer_threads) as writer:
+            for tour in tours:
+                segments.append({"floor": tour.floor_index, "first": index, "count": len(tour.poses),
+                                 "rooms": list(tour.rooms_visited)})
+                for k, T in enumerate(tour.poses):
+                    frame = _frame(renderer, writer, intrinsics, config, noise, object_ids, structure_ids, index,
+                                   t0 + float(tour.timestamps[k]), T)
+                    poses.append(T)
+                    stamps.append(frame.timestamp)
+                    index += 1
+                    if tick:
+                        tick(1)
+                t0 = stamps[-1] + 1.0 / config.robot.fps if stamps else t0
+            poses_arr = np.array(poses)
+            noisy = noise.odometry.apply(poses_arr, _rng(config.seed, 4, 0)) if noise.odometry is not None else None
+            writer.close(poses_arr, np.array(stamps), noisy_poses=noisy)
+    finally:
+        renderer.close()
+    atomic_write(out / "scene.json", dumps(scene))
+    atomic_write(out / "scene.glb", glb_bytes(scene))
+    # The label map of the semantic images: pipelines may read it (it is no ground truth of the scene).
+    labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
+    atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
+    meta = {"schema": "simharness.render/1", "renderer": renderer.name, "camera": intrinsics.name,
+            "size": [intrinsics.width, intrinsics.height], "noise": config.noise, "seed": config.seed,
+            "robot": asdict(config.robot), "frames": index, "segments": segments,
+            "scene_sha256": settings["scene_sha256"], "settings": settings}
+    atomic_write(out / "render.json", (json.dumps(meta, indent=1) + "\n").encode())
+    return RenderSummary(out, renderer.name, index, segments)
+
+
+def _frame(renderer, writer: DatasetWriter, intrinsics: Intrinsics, config: RenderConfig, noise, object_ids: list,
+           structure_ids: list, index: int, timestamp: float, T: np.ndarray) -> Frame:
+    """Render frame `index` at pose `T` and hand its images (clean, noisy, detections) to `writer`."""
+    out_img = renderer.render(T)
+    frame = Frame(index, timestamp, out_img.rgb, out_img.depth, out_img.semantic, out_img.instance, T, intrinsics.K)
+    writer.write(frame)
+    # Noise streams are per frame and per model, so a frame's noise never depends on others.
+    if noise.depth is not None or noise.rgb is not None:
+        depth = noise.depth.apply(out_img.depth, intrinsics, _rng(config.seed, 1, index)) \
+            if noise.depth is not None else None
+        rgb = noise.rgb.apply(out_img.rgb, _rng(config.seed, 2, index)) if noise.rgb is not None else None
+        writer.write_noisy(index, depth=depth, rgb=rgb)
+    if noise.detector is not None:
+        dets = detect(out_img.semantic, out_img.instance, noise.detector, _rng(config.seed, 3, index),
+                      categories=object_ids, ignore=structure_ids)
+        writer.write_detections(index, dets)
+    return frame
+
+
+def _rng(seed: int, stream: int, index: int) -> np.random.Generator:
+    return np.random.default_rng([seed, stream, index])

@@ -1,0 +1,316 @@
+"""`benchmark`: a suite of apartments with their rendered datasets and ground truth, one folder per seed.
+
+Each item ``seed-NNNN/`` holds ``scene/`` (scene.json, scene.glb: what `generate` writes, the ground
+truth), ``dataset/`` (what `render` writes) and ``SHA256SUMS``. An item is built by one worker, in
+a hidden folder beside its place that is renamed into it when whole, so a folder under its own name
+is always complete. The suite folder holds ``suite.json`` (the settings every item shares),
+``manifest.jsonl`` (`simharness.suites.manifest`) and ``timings.json``.
+
+A suite resumes (``--resume``): an item that the manifest records as done, and whose files still
+hash to what it records, is skipped; a failed, missing, partial or altered one is built again.
+Items take every random number from their seed, so a suite's items and manifest are the same bytes
+on any executor and with any number of workers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from scenes.io import atomic_write
+from scenes.spec import ApartmentSpec
+from sensors.camera import Intrinsics
+from simharness.errors import UsageError
+from simharness.outdir import locked, prepare
+from simharness.sim.render_dataset import RenderConfig
+from simharness.suites.executors import EXECUTORS, Executor, make_executor
+from simharness.suites.manifest import (ItemRecord, TreeDigest, read_manifest, read_timings, seal, verify,
+                                        write_manifest, write_timings)
+
+SUITE_NAME = "suite.json"
+SCHEMA = "simharness.benchmark/1"
+
+
+def item_name(seed: int) -> str:
+    """The folder of a seed's item: ``seed-0007``."""
+    return f"seed-{seed:04d}"
+
+
+def _json(value: Any) -> Any:
+    """A dataclass as JSON holds it (tuples as lists), to compare with one read back."""
+    return json.loads(json.dumps(asdict(value)))
+
+
+@dataclass(frozen=True)
+class SuiteConfig:
+    """What a suite is made of.
+
+    Attributes
+    ----------
+    spec : ApartmentSpec
+        The apartment spec of every item; its seed is replaced by each item's.
+    seeds : tuple
+        The seeds of the items, one item each.
+    intrinsics : Intrinsics
+        The camera every dataset is rendered with.
+    render : RenderConfig
+        Renderer, noise preset and robot; its seed is replaced by each item's.
+    """
+
+    spec: ApartmentSpec
+    seeds: tuple[int, ...]
+    intrinsics: Intrinsics
+    render: RenderConfig
+
+    def settings(self) -> dict[str, Any]:
+        """The render settings every item shares (the manifest's ``settings``)."""
+        return {"camera": _json(self.intrinsics), "renderer": self.render.renderer, "noise": self.render.noise,
+                "robot": _json(self.render.robot)}
+
+    def suite_json(self) -> dict[str, Any]:
+        """``suite.json``: what a resumed suite must share with the one in the folder (seeds may differ)."""
+        spec = _json(self.spec)
+        spec.pop("seed")
+        return {"schema": SCHEMA, "spec": spec, "settings": self.settings()}
+
+    def item(self, seed: int, out: Path) -> SuiteItem:
+        return SuiteItem(seed, replace(self.spec, seed=seed), self.intrinsics, replace(self.render, seed=seed),
+                         str((out / item_name(seed)).absolute()))
+
+
+@dataclass(frozen=True)
+class SuiteItem:
+    """One item's work, as a worker gets it (picklable, the same on every executor).
+
+    Attributes
+    ----------
+    seed : int
+        The item's seed.
+    spec : ApartmentSpec
+        The apartment to generate.
+    intrinsics : Intrinsics
+        The camera.
+    render : RenderConfig
+        How to render it (seeded with the item's seed).
+    folder : str
+        Absolute path of the item's folder.
+    """
+
+    seed: int
+    spec: ApartmentSpec
+    intrinsics: Intrinsics
+    render: RenderConfig
+    folder: str
+
+
+@dataclass(frozen=True)
+class ItemResult:
+    """What a worker sends back: the folder's digest, and the seconds it took (timings.json only)."""
+
+    digest: TreeDigest
+    seconds: float
+
+
+def build_item(item: SuiteItem) -> ItemResult:
+    """Generate, write and render one item into a hidden folder, seal it, and rename it into place."""
+    from scenes.apartment import generate
+    from scenes.io import write_scene
+    from simharness.sim.render_dataset import render_dataset
+
+    t0 = time.perf_counter()
+    final = Path(item.folder)
+    partial = final.parent / f".{final.name}.partial-{os.getpid()}"
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.mkdir()
+    try:
+        scene = generate(item.spec)
+        write_scene(scene, partial / "scene")
+        # A suite is parallel across items, one CPU each (as Ray is told): writer threads beside the
+        # render loop would only contend with the other workers. The bytes are the same either way.
+        render_dataset(scene, partial / "dataset", item.intrinsics, item.render, writer_threads=0)
+        digest = seal(partial)
+        if final.exists():
+            shutil.rmtree(final)  # a failed or altered earlier attempt
+        os.replace(partial, final)
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    return ItemResult(digest, time.perf_counter() - t0)
+
+
+@dataclass
+class SuiteSummary:
+    """What a benchmark run did.
+
+    Attributes
+    ----------
+    out : Path
+        The suite folder.
+    built : list
+        Seeds built by this run, in seed order.
+    skipped : list
+        Seeds already done (and verified) before it.
+    failed : dict
+        Seed -> error of the items that failed after every retry.
+    """
+
+    out: Path
+    built: list[int]
+    skipped: list[int]
+    failed: dict[int, str]
+
+
+def _open_suite(folder: Path, config: SuiteConfig, *, resume: bool, force: bool) -> dict[int, ItemRecord]:
+    """Check the folder against this suite and return the records it holds ({} when fresh)."""
+    doc = config.suite_json()
+    try:
+        recorded = json.loads((folder / SUITE_NAME).read_text())
+    except (OSError, ValueError):
+        recorded = None
+    state = prepare(folder, records=SUITE_NAME, same=None if recorded is None else recorded == doc, force=force,
+                    resume_hint="its suite.json says which")
+    if state == "same" and not resume:
+        raise UsageError(f"--out {folder}: holds a suite of these settings; give --resume to finish it (done items "
+                         f"are kept), or --force to build it again from scratch")
+    if state == "fresh":
+        atomic_write(folder / SUITE_NAME, (json.dumps(doc, indent=1) + "\n").encode())
+        return {}
+    for stale in folder.glob(".seed-*.partial-*"):
+        shutil.rmtree(stale, ignore_errors=True)  # left by a killed worker: never renamed into place
+    return read_manifest(folder)
+
+
+def _is_done(folder: Path, record: ItemRecord | None, spec: ApartmentSpec) -> bool:
+    return (record is not None and record.status == "done" and record.digest is not None
+            and record.spec == _json(spec) and verify(folder / record.item, record.digest))
+
+
+def run_benchmark(config: SuiteConfig, out: str | os.PathLike, executor: Executor, *, resume: bool = False,
+                  force: bool = False, retries: int = 1,
+                  progress: Callable[[str, int], Callable[[int], None]] | None = None) -> SuiteSummary:
+    """Build every item of `config` into the suite folder `out` on `executor`.
+
+    Raises `UsageError` when `out` holds something other than this suite (unless `force`), or
+    holds this suite without `resume`, or another process is writing into it. A failing item
+    does not stop the others: it is tried ``1 + retries`` times and recorded as failed.
+    """
+    if retries < 0:
+        raise UsageError(f"--retries {retries}: must be 0 or more")
+    with locked(out) as folder:
+        records = _open_suite(folder, config, resume=resume, force=force)
+        skipped = [s for s in config.seeds if _is_done(folder, records.get(s), replace(config.spec, seed=s))]
+        todo = [s for s in config.seeds if s not in set(skipped)]
+        old = read_timings(folder) if resume else {}
+        timings = {item_name(s): old[item_name(s)] for s in skipped if item_name(s) in old}
+        tick = progress("benchmark", len(todo)) if progress and todo else None
+        failed = _build(folder, config, executor, todo, records, timings, retries, tick)
+    return SuiteSummary(folder, [s for s in todo if s not in failed], skipped, failed)
+
+
+def _build(folder: Path, config: SuiteConfig, executor: Executor, todo: list[int], records: dict[int, ItemRecord],
+           timings: dict[str, Any], retries: int, tick) -> dict[int, str]:
+    """Run the rounds of attempts; the manifest and timings are rewritten as each item finishes."""
+    settings = config.settings()
+    attempts = dict.fromkeys(todo, 0)
+    failed: dict[int, str] = {}
+    pending = list(todo)
+    t0 = time.perf_counter()
+    for attempt in range(retries + 1):
+        if not pending:
+            break
+        items = [config.item(s, folder) for s in pending]
+        again = []
+        for outcome in executor.map(build_item, items, cpus=1.0):
+            seed = pending[outcome.index]
+            attempts[seed] += 1
+            spec = _json(items[outcome.index].spec)
+            if outcome.error is None:
+                records[seed] = ItemRecord(item_name(seed), seed, "done", spec, settings, outcome.value.digest)
+                failed.pop(seed, None)
+                timings[item_name(seed)] = {"seconds": round(outcome.value.seconds, 3), "attempts": attempts[seed]}
+            else:
+                records[seed] = ItemRecord(item_name(seed), seed, "failed", spec, settings, error=outcome.error)
+                failed[seed] = outcome.error
+                timings[item_name(seed)] = {"seconds": None, "attempts": attempts[seed]}
+                again.append(seed)
+            # Timings first: a run killed between the two writes leaves an item timed but not yet done
+            # (it is built again, and timed again), never done without its timing.
+            write_timings(folder, {"executor": executor.name, "workers": getattr(executor, "workers", None),
+                                   "wall_seconds": round(time.perf_counter() - t0, 3), "items": timings})
+            write_manifest(folder, records)
+            if tick and (outcome.error is None or attempt == retries):
+                tick(1)
+        pending = sorted(again)
+    return failed
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """The `benchmark` subcommand, on the subparsers of the `simharness` parser."""
+    from sensors.camera import PRESETS as CAMERAS
+    from sensors.noise import NOISE_PRESETS, NOISE_SPEC_FORM
+    from simharness import cli
+    from simharness.sim.robot import RobotConfig
+
+    p = subparsers.add_parser(
+        "benchmark", help="a suite of apartments with datasets and ground truth, one folder per seed, and a manifest",
+        description="Generate and render one item per seed (scene/ with scene.json and scene.glb, dataset/ as "
+                    "`render` writes it, SHA256SUMS) into DIR/seed-NNNN/, with DIR/manifest.jsonl (one line per item: "
+                    "spec, settings, tree hash, sizes, status and error) and DIR/timings.json. Items are built on a "
+                    "local process pool or as Ray tasks; the bytes are the same either way. Exit 1 when an item "
+                    "failed after its retries (the others are still built).")
+    p.add_argument("--seeds", required=True, metavar="RANGE", help="one item per seed: N, N-M or a comma list")
+    p.add_argument("--out", required=True, metavar="DIR", help="the suite folder")
+    p.add_argument("--camera", default="femto-bolt", choices=sorted(CAMERAS), help="camera preset (default femto-bolt)")
+    p.add_argument("--size", type=cli._size, metavar="WxH", help="resize the camera, e.g. 320x240 (field of view kept)")
+    p.add_argument("--renderer", default="auto", choices=["auto", "egl", "osmesa", "tiny"],
+                   help="render backend (default auto); name one for a suite built on several machines, so that "
+                        "each renders with the same")
+    p.add_argument("--noise", default="none", metavar="SPEC",
+                   help=f"noise preset ({', '.join(sorted(NOISE_PRESETS))}; default none) or spec: {NOISE_SPEC_FORM}")
+    p.add_argument("--executor", default="local", metavar="{" + ",".join(EXECUTORS) + "}",
+                   help="where items run: local (a process pool, the default) or ray (Ray tasks; needs "
+                        "pip install 'simharness[ray]')")
+    p.add_argument("--workers", type=int, help="local: worker processes (default 1: in this process); ray without "
+                                               "--address: CPUs of the Ray started here (default all)")
+    p.add_argument("--address", metavar="ADDR", help="ray: the cluster to join (e.g. auto or ray://HOST:10001); its "
+                                                     "nodes must see DIR and have simharness installed")
+    p.add_argument("--retries", type=int, default=1, help="tries more for an item that failed (default 1)")
+    p.add_argument("--resume", action="store_true", help="finish a suite in DIR: skip items done and unaltered")
+    p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    cli._add_dataclass_options(p.add_argument_group("robot"), RobotConfig, prefix="robot-")
+    cli._add_spec_options(p)
+    p.set_defaults(func=cmd_benchmark)
+    return p
+
+
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    from sensors.camera import camera
+    from sensors.noise import noise_preset
+    from simharness import cli
+    from simharness.cli.progress import stage
+    from simharness.sim.robot import RobotConfig
+
+    seeds = tuple(sorted(set(cli.parse_seeds(args.seeds))))
+    noise_preset(args.noise)  # a bad preset or spec is named before any work
+    executor = make_executor(args.executor, workers=args.workers, address=args.address)
+    robot = cli._dataclass_from(args, RobotConfig, prefix="robot-")
+    config = SuiteConfig(cli._spec_from(args, seeds[0]), seeds, camera(args.camera, args.size),
+                         RenderConfig(renderer=args.renderer, noise=args.noise, robot=robot))
+    t0 = time.perf_counter()
+    summary = run_benchmark(config, args.out, executor, resume=args.resume, force=args.force, retries=args.retries,
+                            progress=None if args.quiet else stage)
+    print(f"benchmark: {len(seeds)} items, {len(summary.built)} built, {len(summary.skipped)} already done, "
+          f"{len(summary.failed)} failed ({executor.name} executor, {time.perf_counter() - t0:.1f} s)")
+    for seed, error in sorted(summary.failed.items()):
+        print(f"  failed {item_name(seed)}: {error}", file=sys.stderr)
+    print(f"wrote {summary.out / 'manifest.jsonl'}")
+    return 1 if summary.failed else 0

@@ -1,0 +1,193 @@
+"""Acceptance of every layer on a furnished 2-floor, 12-room apartment (320x240, 2 frames a second).
+
+One dataset serves both segmenters: the yolov8-like preset only adds simulated detections, so its
+colour, depth and label images are the clean ones. Rendering it and building and scoring it twice
+takes a few minutes: the fixtures are shared, and the tests that change a graph score only the layers
+they look at.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from scenes import ApartmentSpec, generate
+from sensors.camera import camera
+from sensors.dataset import DatasetReader
+from sg_pipeline.build import BuildConfig, build
+from sg_pipeline.graph import Layer, SceneGraph
+from simharness.cli import main
+from simharness.sim.render_dataset import RenderConfig, render_dataset
+from simharness.sim.robot import RobotConfig
+from simharness.evaluation.scoring import ScoreConfig, match_objects, score, score_objects, score_rooms, seen_objects
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return generate(ApartmentSpec(seed=3, floors=2, rooms=12))
+
+
+@pytest.fixture(scope="module")
+def root(tmp_path_factory):
+    """ds/ the dataset, graph/ the clean build, det/graph/ the detector's."""
+    return tmp_path_factory.mktemp("apartment")
+
+
+@pytest.fixture(scope="module")
+def dataset(scene, root):
+    render_dataset(scene, root / "ds", camera("femto-bolt", (320, 240)),
+                   RenderConfig(renderer="egl", noise="yolov8-like", robot=RobotConfig(fps=2.0)))
+    return root / "ds"
+
+
+def _run(scene, dataset, out, segmenter):
+    build(dataset, out / "graph", BuildConfig(segmenter=segmenter))
+    return score(scene, out / "graph" / "graph.json", dataset)
+
+
+@pytest.fixture(scope="module")
+def clean(scene, dataset, root):
+    return root, _run(scene, dataset, root, "gt")
+
+
+@pytest.fixture(scope="module")
+def seen(dataset):
+    return seen_objects(DatasetReader(dataset), ScoreConfig())
+
+
+def _walled_rooms(scene) -> int:
+    """Rooms once those joined by an open-plan opening (no wall, no door) count as one."""
+    import networkx as nx
+
+    g = nx.Graph()
+    g.add_nodes_from(r.id for r in scene.rooms)
+    g.add_edges_from(d.rooms for d in scene.doors if d.kind == "opening")
+    return nx.number_connected_components(g)
+
+
+def test_objects_from_ground_truth_masks(clean):
+    o = clean[1]["objects"]
+    # Homes like real ones (issue 10): furniture in tight groups and runs, pictures hung side by side; on this
+    # apartment recall 0.957, precision 0.904 (0.98 / 0.96 on the old rectangular flats).
+    assert o["recall"] >= 0.95 and o["precision"] >= 0.88, o
+    assert o["split_rate"] <= 0.08  # 0.072: appliances in a run and pictures side by side split
+    assert o["pointcloud_mean_error"] <= 0.02
+    assert o["label_accuracy"] == 1.0
+
+
+def test_mesh_and_places(clean):
+    m, p = clean[1]["mesh"], clean[1]["places"]
+    # 0.875 / 0.890 here: radiators, coat racks and shoe racks on the walls are finer than the TSDF's voxels
+    # (0.888 / 0.893 before them, 0.90+ on the rectangular flats before issue 10).
+    assert m["accuracy"] >= 0.86 and m["completeness"] >= 0.88, m
+    assert p["in_free_space"] >= 0.99 and p["min_clearance"] > 0 and p["connected_per_floor"], p
+
+
+def test_objects_from_the_yolov8_like_detector(scene, dataset, root):
+    o = _run(scene, dataset, root / "det", "detector")["objects"]
+    assert o["recall"] > 0.8 and o["precision"] > 0.8, o
+
+
+def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
+    r, f = clean[1]["rooms"], clean[1]["floors"]
+    assert r["precision"] >= 0.9 and r["recall"] >= 0.9, r
+    # Rooms open onto each other without a wall (open plan) are one space to a geometric segmenter: the pipeline
+    # finds every walled room.
+    assert r["ground_truth"] == 12 and r["predicted"] == _walled_rooms(scene) == 10  # a hall and a kitchen-living pair
+    # 0.726 (0.833 with one open-plan pair): the objects of the second room of each merged pair count wrong.
+    assert r["object_parent_accuracy"] >= 0.7
+    assert f["predicted"] == f["ground_truth"] == 2 and f["accuracy"] == 1.0 and f["room_floor_accuracy"] == 1.0
+    assert f["elevation_error"] < 0.05
+    # Without an LLM no room is labelled: coverage 0, accuracy undefined.
+    assert r["label_coverage"] == 0.0 and r["label_accuracy"] is None
+    # Every walled room is some predicted room's best match (one room of an open-plan pair is not).
+    best = {x["gt"] for x in r["per_room"]}
+    assert best <= {room.id for room in scene.rooms} and len(best) == _walled_rooms(scene)
+
+
+def test_oracle_labels_every_labeled_room_right(clean, scene, seen):
+    from sg_pipeline.hierarchy import annotate_hierarchy
+    from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES
+    from simharness.run import oracle_factory
+
+    root = clean[0]
+    g = SceneGraph.read(root / "graph" / "graph.json")
+    annotate_hierarchy(g, oracle_factory(scene)(g))
+    config = ScoreConfig()
+    r = score_rooms(scene, g, config, match_objects(scene, g, seen, config))
+    assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0
+    # Polling labels exactly the rooms whose true label is typical; the others get a description.
+    typical = sum(scene.room(x["gt"]).label in TYPICAL_ROOM_TYPES for x in r["per_room"])
+    assert r["labeled_rooms"] == typical and 0 < typical < 12
+    unlabeled = [n for n in g.nodes(Layer.ROOMS) if n["label"] is None]
+    assert unlabeled and all(n["description"] for n in unlabeled)
+    assert all(f["description"] for f in g.nodes(Layer.FLOORS))
+
+
+def test_graph_json_round_trips_and_exports_to_spark_dsg(clean, tmp_path):
+    import networkx as nx
+    import spark_dsg
+
+    from sg_pipeline.spark_export import export_spark
+
+    path = clean[0] / "graph" / "graph.json"
+    doc = json.loads(path.read_text())
+    g = nx.node_link_graph(doc, edges="edges")
+    back = SceneGraph.read(path)
+    assert g.number_of_nodes() == back.g.number_of_nodes() and g.number_of_edges() == back.g.number_of_edges()
+    back.write(tmp_path / "again.json")
+    assert (tmp_path / "again.json").read_bytes() == path.read_bytes()
+    export_spark(back, tmp_path / "dsg.json")
+    dsg = spark_dsg.DynamicSceneGraph.load(str(tmp_path / "dsg.json"))
+    layers = {name: dsg.get_layer(getattr(spark_dsg.DsgLayers, name)).num_nodes()
+              for name in ("PLACES", "OBJECTS", "ROOMS", "BUILDINGS")}
+    assert layers == {"PLACES": len(back.nodes(Layer.PLACES)), "OBJECTS": len(back.nodes(Layer.OBJECTS)),
+                      "ROOMS": len(back.nodes(Layer.ROOMS)), "BUILDINGS": 1}
+
+
+def test_graph_json_is_the_documented_format(clean):
+    root = clean[0]
+    doc = json.loads((root / "graph" / "graph.json").read_text())
+    assert doc["graph"]["schema"] == "sg_pipeline.graph/1" and doc["graph"]["mesh"] == "mesh.ply"
+    g = SceneGraph.read(root / "graph" / "graph.json")
+    objects, places = g.nodes(Layer.OBJECTS), g.nodes(Layer.PLACES)
+    assert objects and places
+    for n in objects:
+        assert {"id", "layer", "kind", "position", "label", "bbox", "description", "attributes", "operable"} <= set(n)
+        assert (root / "graph" / n["pointcloud"]).exists()
+    for a, b, d in g.g.edges(data=True):
+        assert abs(g.g.nodes[a]["layer"] - g.g.nodes[b]["layer"]) <= 1 and d["kind"]
+    assert {d["kind"] for _, _, d in g.g.edges(data=True)} >= {"adjacent", "on", "parent"}
+    for n in g.nodes(Layer.ROOMS):
+        assert {"label", "votes", "description", "polygon", "floor", "area"} <= set(n)
+    assert all(p["room"] is None or p["room"].startswith("R") for p in places)
+    assert len(g.nodes(Layer.FLOORS)) == 2 and len(g.nodes(Layer.BUILDING)) == 1
+
+
+def test_the_scorer_sees_a_broken_graph(clean, scene, seen):
+    root = clean[0]
+    g = SceneGraph.read(root / "graph" / "graph.json")
+    config = ScoreConfig()
+    o = score_objects(scene, g, seen, config, root / "graph")
+    assert o["recall"] >= 0.95, o  # the same call on the unbroken graph
+    for n in g.nodes(Layer.OBJECTS)[::2]:
+        g.g.nodes[n["id"]]["position"] = list(np.asarray(n["position"]) + [1.0, 0.0, 0.0])
+    o = score_objects(scene, g, seen, config, root / "graph")
+    assert o["recall"] < 0.6 and o["precision"] < 0.6
+
+
+def test_build_and_score_commands_with_llm_attributes(tmp_path, capsys):
+    small = generate(ApartmentSpec(seed=1, floors=1, rooms=3))
+    render_dataset(small, tmp_path / "ds", camera("femto-bolt", (160, 120)),
+                   RenderConfig(renderer="egl", robot=RobotConfig(fps=2.0)))
+    assert main(["build", str(tmp_path / "ds"), "--out", str(tmp_path / "g"), "--llm", "prior", "--quiet"]) == 0
+    assert "ms/frame" in capsys.readouterr().out
+    g = SceneGraph.read(tmp_path / "g" / "graph.json")
+    described = [n for n in g.nodes(Layer.OBJECTS) if n["description"]]
+    assert described and all(isinstance(n["operable"], bool) for n in g.nodes(Layer.OBJECTS))
+    assert main(["score", "--gt", str(tmp_path / "ds" / "scene.json"), "--pred", str(tmp_path / "g" / "graph.json"),
+                 "--dataset", str(tmp_path / "ds"), "--out", str(tmp_path / "metrics.json")]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["schema"] == "simharness.metrics/1" and metrics["objects"]["nodes"] == len(g.nodes(Layer.OBJECTS))
+    assert main(["build", str(tmp_path / "ds"), "--out", str(tmp_path / "x"), "--segmenter", "gtt"]) == 2
+    assert "Did you mean 'gt'" in capsys.readouterr().err
