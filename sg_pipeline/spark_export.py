@@ -50,7 +50,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -183,139 +183,199 @@ def export_spark(graph: SceneGraph, path: str | os.PathLike) -> SparkExportSumma
         raise SparkExportError(f"Spark-DSG path {str(path)!r} must end in '.json': "
                                "spark_dsg picks JSON or binary by the suffix")
     sd = _spark()
-    g = graph.g
+    h = _hierarchy(graph.g)
+    dsg = _dynamic_scene_graph(sd, graph.g, h)
+    _save(dsg, path)
+    counts = {name: dsg.get_layer(name).num_nodes() for name in _SPARK_LAYER_ID}
+    return SparkExportSummary(path=path, objects=counts["OBJECTS"], places=counts["PLACES"],
+                              rooms=counts["ROOMS"], buildings=counts["BUILDINGS"], floors=len(h.floors),
+                              edges=dsg.num_edges())
+
+
+@dataclass
+class _Hierarchy:
+    """Our graph rearranged for Spark-DSG, which has no floor layer.
+
+    Attributes
+    ----------
+    by_layer : dict
+        Our layer -> its node ids, in `_order`.
+    spark_edges : list of (str, str, dict)
+        The Spark-DSG edges (source, target, data), each from its parent (see `_oriented`).
+    floor_edges : list of dict
+        Floor-floor edges, kept in the graph metadata.
+    room_floor, floor_building : dict
+        Room id -> its floor id; floor id -> its building id.
+    floors : list of dict
+        Per floor, the record kept in the metadata (see the module docstring).
+    """
+
+    by_layer: dict[Layer, list[str]]
+    spark_edges: list[tuple[str, str, dict]] = field(default_factory=list)
+    floor_edges: list[dict] = field(default_factory=list)
+    room_floor: dict[str, str] = field(default_factory=dict)
+    floor_building: dict[str, str] = field(default_factory=dict)
+    floors: list[dict] = field(default_factory=list)
+
+
+def _hierarchy(g: Any) -> _Hierarchy:
+    """Check every node, sort nodes and edges, and replace the floors by metadata and parent edges."""
     for node_id, data in g.nodes(data=True):
         _check_node(node_id, data)
-    by_layer = {layer: sorted((n for n, d in g.nodes(data=True) if d["layer"] == layer), key=_order)
-                for layer in Layer}
+    h = _Hierarchy({layer: sorted((n for n, d in g.nodes(data=True) if d["layer"] == layer), key=_order)
+                    for layer in Layer})
+    _split_edges(g, h)
+    _parent_edges(g, h)
+    h.spark_edges.sort(key=lambda e: (_order(e[0]), _order(e[1])))
+    _check_single_parents(h.spark_edges)
+    h.floors = [_floor_record(g, h, floor) for floor in h.by_layer[Layer.FLOORS]]
+    return h
 
+
+def _split_edges(g: Any, h: _Hierarchy) -> None:
+    """Copy the edges without a floor; record those with one as links and metadata."""
     edges = sorted((_canonical(a, b) + (dict(d),) for a, b, d in g.edges(data=True)),
                    key=lambda e: (_order(e[0]), _order(e[1])))
-    room_floor: dict[str, str] = {}
-    floor_building: dict[str, str] = {}
-    floor_edges: list[dict] = []
-    spark_edges: list[tuple[str, str, dict]] = []
     for a, b, d in edges:
         pair = {a[:1], b[:1]}
         if "F" not in pair:
-            spark_edges.append(_oriented(a, b, d))
+            h.spark_edges.append(_oriented(a, b, d))
         elif pair == {"F"}:
-            floor_edges.append({"source": a, "target": b, **_plain(d, f"edge {a}-{b}")})
+            h.floor_edges.append({"source": a, "target": b, **_plain(d, f"edge {a}-{b}")})
         elif pair == {"R", "F"}:
             room, floor = (a, b) if a[:1] == "R" else (b, a)
-            _link(room_floor, room, floor, "floor")
+            _link(h.room_floor, room, floor, "floor")
         elif pair == {"F", "B"}:
             floor, building = (a, b) if a[:1] == "F" else (b, a)
-            _link(floor_building, floor, building, "building")
+            _link(h.floor_building, floor, building, "building")
         else:
             raise SparkExportError(f"edge {a}-{b} ({d.get('kind')!r}) joins a floor to a node of layer "
                                    f"{g.nodes[a if b[:1] == 'F' else b]['layer']}: a floor joins only rooms, "
                                    "floors and buildings")
 
-    rooms = set(by_layer[Layer.ROOMS])
-    for place in by_layer[Layer.PLACES]:
+
+def _parent_edges(g: Any, h: _Hierarchy) -> None:
+    """Room -> place edges from each place's room, building -> room edges through the floors."""
+    rooms = set(h.by_layer[Layer.ROOMS])
+    for place in h.by_layer[Layer.PLACES]:
         room = g.nodes[place].get("room")
         if room is None:
             continue
         if room not in rooms:
             raise SparkExportError(f"place {place} has room {room!r}, which is not a room node of the graph "
                                    f"(rooms: {sorted(rooms, key=_order)})")
-        spark_edges.append((room, place, {"kind": "parent"}))
-    for room in by_layer[Layer.ROOMS]:
-        floor = room_floor.get(room)
-        if floor is not None and floor in floor_building:
+        h.spark_edges.append((room, place, {"kind": "parent"}))
+    for room in h.by_layer[Layer.ROOMS]:
+        floor = h.room_floor.get(room)
+        if floor is not None and floor in h.floor_building:
             # The floor has no Spark-DSG node: the building becomes the room's parent.
-            spark_edges.append((floor_building[floor], room, {"kind": "parent", "floor": floor}))
-    spark_edges.sort(key=lambda e: (_order(e[0]), _order(e[1])))
-    _check_single_parents(spark_edges)
+            h.spark_edges.append((h.floor_building[floor], room, {"kind": "parent", "floor": floor}))
 
-    floors = []
-    for floor in by_layer[Layer.FLOORS]:
-        d = g.nodes[floor]
-        floors.append(_plain({
-            "id": floor, "index": d.get("index"), "elevation": d.get("elevation"),
-            "description": d.get("description"), "position": d["position"],
-            "building": floor_building.get(floor),
-            "rooms": [r for r in by_layer[Layer.ROOMS] if room_floor.get(r) == floor],
-        }, f"floor {floor}"))
-    floor_by_id = {f["id"]: f for f in floors}
 
+def _floor_record(g: Any, h: _Hierarchy, floor: str) -> dict:
+    d = g.nodes[floor]
+    return _plain({
+        "id": floor, "index": d.get("index"), "elevation": d.get("elevation"),
+        "description": d.get("description"), "position": d["position"],
+        "building": h.floor_building.get(floor),
+        "rooms": [r for r in h.by_layer[Layer.ROOMS] if h.room_floor.get(r) == floor],
+    }, f"floor {floor}")
+
+
+def _dynamic_scene_graph(sd: Any, g: Any, h: _Hierarchy) -> Any:
+    """The Spark-DSG graph: nodes layer by layer, then edges, metadata and labelspaces."""
     object_labels = [str(v) for v in g.graph.get("labels") or []]
-    room_labels = sorted({str(g.nodes[r]["label"]) for r in by_layer[Layer.ROOMS]
+    room_labels = sorted({str(g.nodes[r]["label"]) for r in h.by_layer[Layer.ROOMS]
                           if g.nodes[r].get("label") is not None})
-
+    floor_by_id = {f["id"]: f for f in h.floors}
     dsg = sd.DynamicSceneGraph()
-    for place in by_layer[Layer.PLACES]:
-        d = g.nodes[place]
-        attrs = sd.PlaceNodeAttributes()
-        _common(attrs, place, d)
-        if d.get("clearance") is not None:
-            attrs.distance = _number(d["clearance"], place, "clearance")
-        attrs.metadata.set(_plain({"floor": d.get("floor"), "room": d.get("room")}, f"place {place}"))
-        _add(dsg, place, attrs)
-    for obj in by_layer[Layer.OBJECTS]:
-        d = g.nodes[obj]
-        attrs = sd.ObjectNodeAttributes()
-        _common(attrs, obj, d)
-        if d.get("label") is not None:
-            attrs.name = str(d["label"])
-            if attrs.name in object_labels:
-                attrs.semantic_label = object_labels.index(attrs.name)
-        bbox = d.get("bbox") or {}
-        if bbox.get("aabb") is not None:
-            attrs.bounding_box = _aabb(sd, obj, bbox["aabb"])
-        meta = {k: d[k] for k in ("description", "attributes", "operable") if k in d}
-        obb = {k: bbox[k] for k in ("center", "extents", "yaw") if k in bbox}
-        if obb:
-            meta["obb"] = obb
-        attrs.metadata.set(_plain(meta, f"object {obj}"))
-        _add(dsg, obj, attrs)
-    for room in by_layer[Layer.ROOMS]:
-        d = g.nodes[room]
-        attrs = sd.RoomNodeAttributes()
-        _common(attrs, room, d)
-        label = d.get("label")
-        attrs.name = "" if label is None else str(label)
-        if label is not None:
-            attrs.semantic_label = room_labels.index(str(label))
-        floor = floor_by_id.get(room_floor.get(room, ""))
-        index = d.get("floor")
-        if floor is not None and index is not None and floor["index"] is not None and index != floor["index"]:
-            raise SparkExportError(f"room {room} has floor {index!r} but its parent {floor['id']} has index "
-                                   f"{floor['index']!r}: they must agree")
-        attrs.metadata.set(_plain({
-            "description": d.get("description"), "votes": d.get("votes", {}),
-            "floor": index if index is not None else (floor or {}).get("index"),
-            "floor_id": (floor or {}).get("id"), "floor_elevation": (floor or {}).get("elevation"),
-            "direct_label": d.get("direct_label"), "area": d.get("area"), "polygon": d.get("polygon"),
-        }, f"room {room}"))
-        _add(dsg, room, attrs)
-    for building in by_layer[Layer.BUILDING]:
-        d = g.nodes[building]
-        attrs = sd.SemanticNodeAttributes()
-        _common(attrs, building, d)
-        if d.get("label") is not None:
-            attrs.name = str(d["label"])
-        attrs.metadata.set(_plain({
-            "description": d.get("description"),
-            "floors": [f for f in floors if f["building"] == building],
-        }, f"building {building}"))
-        _add(dsg, building, attrs)
+    for place in h.by_layer[Layer.PLACES]:
+        _add(dsg, place, _place_attributes(sd, place, g.nodes[place]))
+    for obj in h.by_layer[Layer.OBJECTS]:
+        _add(dsg, obj, _object_attributes(sd, obj, g.nodes[obj], object_labels))
+    for room in h.by_layer[Layer.ROOMS]:
+        floor = floor_by_id.get(h.room_floor.get(room, ""))
+        _add(dsg, room, _room_attributes(sd, room, g.nodes[room], floor, room_labels))
+    for building in h.by_layer[Layer.BUILDING]:
+        _add(dsg, building, _building_attributes(sd, building, g.nodes[building], h.floors))
 
-    for source, target, d in spark_edges:
+    for source, target, d in h.spark_edges:
         info = sd.EdgeAttributes()
         info.metadata.set(_plain(d, f"edge {source}-{target}"))
         if not dsg.insert_edge(node_symbol(source), node_symbol(target), info):
             raise SparkExportError(f"spark_dsg refused edge {source}-{target} ({d.get('kind')!r}): an edge "
                                    "joins two distinct nodes, once")
 
-    dsg.metadata.add(_plain({"source_schema": g.graph.get("schema", SCHEMA), "floors": floors,
-                             "floor_edges": floor_edges, "room_labels": room_labels}, "graph metadata"))
+    dsg.metadata.add(_plain({"source_schema": g.graph.get("schema", SCHEMA), "floors": h.floors,
+                             "floor_edges": h.floor_edges, "room_labels": room_labels}, "graph metadata"))
     if object_labels:
         dsg.set_labelspace(sd.Labelspace(dict(enumerate(object_labels))), "OBJECTS")
     if room_labels:
         dsg.set_labelspace(sd.Labelspace(dict(enumerate(room_labels))), "ROOMS")
+    return dsg
 
+
+def _place_attributes(sd: Any, place: str, d: dict) -> Any:
+    attrs = sd.PlaceNodeAttributes()
+    _common(attrs, place, d)
+    if d.get("clearance") is not None:
+        attrs.distance = _number(d["clearance"], place, "clearance")
+    attrs.metadata.set(_plain({"floor": d.get("floor"), "room": d.get("room")}, f"place {place}"))
+    return attrs
+
+
+def _object_attributes(sd: Any, obj: str, d: dict, object_labels: list[str]) -> Any:
+    attrs = sd.ObjectNodeAttributes()
+    _common(attrs, obj, d)
+    if d.get("label") is not None:
+        attrs.name = str(d["label"])
+        if attrs.name in object_labels:
+            attrs.semantic_label = object_labels.index(attrs.name)
+    bbox = d.get("bbox") or {}
+    if bbox.get("aabb") is not None:
+        attrs.bounding_box = _aabb(sd, obj, bbox["aabb"])
+    meta = {k: d[k] for k in ("description", "attributes", "operable") if k in d}
+    obb = {k: bbox[k] for k in ("center", "extents", "yaw") if k in bbox}
+    if obb:
+        meta["obb"] = obb
+    attrs.metadata.set(_plain(meta, f"object {obj}"))
+    return attrs
+
+
+def _room_attributes(sd: Any, room: str, d: dict, floor: dict | None, room_labels: list[str]) -> Any:
+    """A room's attributes; `floor` is the record of its floor (None without one)."""
+    attrs = sd.RoomNodeAttributes()
+    _common(attrs, room, d)
+    label = d.get("label")
+    attrs.name = "" if label is None else str(label)
+    if label is not None:
+        attrs.semantic_label = room_labels.index(str(label))
+    index = d.get("floor")
+    if floor is not None and index is not None and floor["index"] is not None and index != floor["index"]:
+        raise SparkExportError(f"room {room} has floor {index!r} but its parent {floor['id']} has index "
+                               f"{floor['index']!r}: they must agree")
+    attrs.metadata.set(_plain({
+        "description": d.get("description"), "votes": d.get("votes", {}),
+        "floor": index if index is not None else (floor or {}).get("index"),
+        "floor_id": (floor or {}).get("id"), "floor_elevation": (floor or {}).get("elevation"),
+        "direct_label": d.get("direct_label"), "area": d.get("area"), "polygon": d.get("polygon"),
+    }, f"room {room}"))
+    return attrs
+
+
+def _building_attributes(sd: Any, building: str, d: dict, floors: list[dict]) -> Any:
+    attrs = sd.SemanticNodeAttributes()
+    _common(attrs, building, d)
+    if d.get("label") is not None:
+        attrs.name = str(d["label"])
+    attrs.metadata.set(_plain({
+        "description": d.get("description"),
+        "floors": [f for f in floors if f["building"] == building],
+    }, f"building {building}"))
+    return attrs
+
+
+def _save(dsg: Any, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     # The ".json" suffix of the temporary file is what makes spark_dsg write JSON.
     fd, tmp = tempfile.mkstemp(prefix=".spark.", suffix=".json", dir=path.parent)
@@ -327,10 +387,6 @@ def export_spark(graph: SceneGraph, path: str | os.PathLike) -> SparkExportSumma
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    counts = {name: dsg.get_layer(name).num_nodes() for name in _SPARK_LAYER_ID}
-    return SparkExportSummary(path=path, objects=counts["OBJECTS"], places=counts["PLACES"],
-                              rooms=counts["ROOMS"], buildings=counts["BUILDINGS"], floors=len(floors),
-                              edges=dsg.num_edges())
 
 
 def _parse_id(node_id: Any) -> tuple[str, int]:
