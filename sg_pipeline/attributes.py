@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import prompts
-from sg_pipeline.errors import ConfigError
+from sg_pipeline.errors import ConfigError, LLMError
 from sg_pipeline.llm.batch import chat_many
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Message
 from sg_pipeline.objects import ObjectNode
@@ -107,6 +107,14 @@ def annotate(llm: LLM, nodes: Sequence[ObjectNode], crops: Callable[[ObjectNode]
         raise ConfigError(f"max_views = {max_views!r}: must be >= 1")
     near = nearby_labels(nodes)
     views = [list(crops(n))[:max_views] for n in nodes]
+    texts, errors = _describe(llm, nodes, views, near, concurrency, temperature, seed)
+    summaries = _summarise(llm, nodes, texts, concurrency, temperature, seed)
+    return {n.id: _node_attributes(n, texts[i], errors[i], summaries.get(i)) for i, n in enumerate(nodes)}
+
+
+def _describe(llm: LLM, nodes: Sequence[ObjectNode], views: list[list[bytes]], near: list[list[str]],
+              concurrency: int, temperature: float, seed: int) -> tuple[list[list[str]], list[list[str]]]:
+    """Per node, the texts of its describe answers that succeeded and the messages of those that failed."""
     describe = []
     for n, png_list, others in zip(nodes, views, near):
         p = prompts.render("object_describe", label=n.label, nearby=", ".join(others) or "none")
@@ -126,42 +134,47 @@ def annotate(llm: LLM, nodes: Sequence[ObjectNode], crops: Callable[[ObjectNode]
                 err.append(f"describe view {v}: {a}")
         texts.append(ok)
         errors.append(err)
+    return texts, errors
 
+
+def _summarise(llm: LLM, nodes: Sequence[ObjectNode], texts: list[list[str]], concurrency: int,
+               temperature: float, seed: int) -> dict[int, ChatResponse | LLMError]:
+    """The summary answer (or failure) of every node with at least one description, by node index."""
     todo = [i for i, t in enumerate(texts) if t]
     summary = []
     for i in todo:
         listing = "\n".join("- " + " ".join(t.split()) for t in texts[i])
         p = prompts.render("object_summary", label=nodes[i].label, count=len(texts[i]), descriptions=listing)
         summary.append(_request(p, (), temperature, seed))
-    results = dict(zip(todo, chat_many(llm, summary, concurrency=concurrency)))
+    return dict(zip(todo, chat_many(llm, summary, concurrency=concurrency)))
 
-    out = {}
-    for i, n in enumerate(nodes):
-        parsed, err = [], list(errors[i])
-        for v, t in enumerate(texts[i]):
-            doc = parse_answer(t)
-            if doc is None:
-                err.append(f"describe view {v}: no JSON object in answer {t[:80]!r}")
-            else:
-                parsed.append(doc)
-        description, merged = "", None
-        res = results.get(i)
-        if isinstance(res, ChatResponse):
-            description = res.text.strip()
-            merged = parse_answer(description)
-            if merged is None:
-                err.append(f"summary: no JSON object in answer {description[:80]!r}")
-        elif res is not None:
-            err.append(f"summary: {res}")
-        # Without a readable summary, the union of the readable descriptions stands in for it.
-        fields = merged if merged is not None else _union(parsed)
-        operable = fields.get("operable")
-        if not isinstance(operable, bool):
-            operable = is_operable(n.label, n.aabb[1] - n.aabb[0])
-        out[n.id] = NodeAttributes(description, fields.get("state"), tuple(fields.get("predicates", ())),
-                                   tuple(fields.get("affordances", ())), tuple(fields.get("attributes", ())),
-                                   operable, tuple(texts[i]), tuple(err))
-    return out
+
+def _node_attributes(n: ObjectNode, texts: list[str], errors: list[str],
+                     res: ChatResponse | LLMError | None) -> NodeAttributes:
+    """One node's attributes from its describe texts, their errors and its summary answer (None: not asked)."""
+    parsed, err = [], list(errors)
+    for v, t in enumerate(texts):
+        doc = parse_answer(t)
+        if doc is None:
+            err.append(f"describe view {v}: no JSON object in answer {t[:80]!r}")
+        else:
+            parsed.append(doc)
+    description, merged = "", None
+    if isinstance(res, ChatResponse):
+        description = res.text.strip()
+        merged = parse_answer(description)
+        if merged is None:
+            err.append(f"summary: no JSON object in answer {description[:80]!r}")
+    elif res is not None:
+        err.append(f"summary: {res}")
+    # Without a readable summary, the union of the readable descriptions stands in for it.
+    fields = merged if merged is not None else _union(parsed)
+    operable = fields.get("operable")
+    if not isinstance(operable, bool):
+        operable = is_operable(n.label, n.aabb[1] - n.aabb[0])
+    return NodeAttributes(description, fields.get("state"), tuple(fields.get("predicates", ())),
+                          tuple(fields.get("affordances", ())), tuple(fields.get("attributes", ())),
+                          operable, tuple(texts), tuple(err))
 
 
 def parse_answer(text: str) -> dict | None:
