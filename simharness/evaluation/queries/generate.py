@@ -242,117 +242,28 @@ def generate_queries(doc: dict, seed: int = 0, *, per_type: int = 8, scene: str 
     """Up to `per_type` queries of every type for the scene.json document `doc`."""
     if per_type < 1:
         raise UsageError(f"per_type = {per_type!r}: must be >= 1")
-    s = _Scene(doc)
+    m = _Maker(_Scene(doc))
+    # One stream for every sample, drawn in this order: a change of order changes every query set.
     rng = np.random.default_rng([seed, 15])
-    made: dict[str, list[dict]] = {}
-    by_cat: dict[str, list[dict]] = defaultdict(list)
-    for o in s.objects:
-        by_cat[o["category"]].append(o)
-    cats = sorted(by_cat)
-    # Every (room label, floor) a room can be named by, main and second functions alike.
-    named = sorted({(lab, s.room_floor[rid]) for rid in s.rooms for lab in s.labels(rid)})
-
-    def objs(criteria: dict) -> tuple[str, ...]:
-        return tuple(_select(s, criteria))
-
-    def rooms_of(ids: Iterable[str]) -> tuple[str, ...]:
-        return tuple(sorted({s.by_id[i]["room"] for i in ids}, key=_id_order))
-
-    def q(type_: str, text: str, criteria: dict, form: str = "nodes", **kw) -> dict:
-        ids = kw.pop("objects", None)
-        if ids is None:
-            ids = objs(criteria)
-        ids = tuple(ids or ())
-        cat = criteria.get("category")
-        distractors = tuple(o["id"] for o in by_cat.get(cat, []) if o["id"] not in ids) if cat else ()
-        rooms = kw.pop("rooms", None) or rooms_of(ids)
-        return {"type": type_, "text": text, "form": form, "objects": ids, "rooms": tuple(rooms),
-                "distractors": distractors, "criteria": criteria, **kw}
-
-    made["object"] = [q("object", f"Find {article(c)} {c}.", {"category": c}) for c in cats]
-
-    colour, state = [], []
-    for c in cats:
-        group = by_cat[c]
-        colours = sorted({o.get("color") for o in group if o.get("color")})
-        if len(group) >= 2 and len(colours) >= 2:
-            colour += [q("attribute", f"Find the {k} {c}.", {"category": c, "color": k}) for k in colours]
-        states = sorted({o.get("state") for o in group if o.get("state")})
-        if len(group) >= 2 and len(states) >= 2:
-            for st in states:
-                text = f"Find {article(c)} {c} with its {st}." if " " in st else f"Find {article(c)} {c} that is {st}."
-                state.append(q("attribute", text, {"category": c, "state": st}))
     half = per_type // 2
+    made: dict[str, list[dict]] = {"object": [m.q("object", f"Find {article(c)} {c}.", {"category": c})
+                                              for c in m.cats]}
+    colour, state = _attribute_queries(m)
     made["attribute"] = _sample(rng, state, half) + _sample(rng, colour, per_type - min(half, len(state)))
-
-    affs = sorted({a for o in s.objects for a in o.get("affordances") or ()} - _GENERIC_AFFORDANCES)
-    made["affordance"] = [q("affordance", f"Find something to {a}.", {"affordances": [a]}) for a in affs]
-
-    rel_keys = sorted({(o["category"], o["relation"], s.support_category(o)) for o in s.objects
-                       if s.support_category(o)})
-    rels = [q("relation", f"Find the {c} {r} the {sc}.", {"category": c, "relation": r, "support": sc})
-            for c, r, sc in rel_keys]
-    # Prefer relations that tell the object apart from others of its class.
-    rels.sort(key=lambda d: not d["distractors"])
-    made["relation"] = rels
-
-    hier, counts, room_absent = [], [], []
-    for lab, fl in named:
-        rooms_here = s.rooms_named(lab, fl)
-        here = {o["category"] for o in s.objects if o["room"] in rooms_here}
-        for c in sorted(here):
-            crit = {"category": c, "room_label": lab, "floor": fl}
-            d = q("hierarchical", f"Find the {c} in {s.phrase(lab, fl)}.", crit)
-            if d["distractors"]:
-                hier.append(d)
-            n = len(d["objects"])
-            counts.append(q("count", f"How many {plural(c)} are there in {s.phrase(lab, fl)}?", crit, "count",
-                            count=n))
-        for c in sorted(set(cats) - here):
-            room_absent.append(q("none", f"Find the {c} in {s.phrase(lab, fl)}.",
-                                 {"category": c, "room_label": lab, "floor": fl, "absent": True}, objects=(),
-                                 rooms=()))
-    made["hierarchical"] = hier
-    home = [q("count", f"How many {plural(c)} are there in the home?", {"category": c}, "count",
-              count=len(by_cat[c])) for c in cats]
+    affs = sorted({a for o in m.s.objects for a in o.get("affordances") or ()} - _GENERIC_AFFORDANCES)
+    made["affordance"] = [m.q("affordance", f"Find something to {a}.", {"affordances": [a]}) for a in affs]
+    made["relation"] = _relation_queries(m)
+    made["hierarchical"], counts, room_absent = _room_object_queries(m)
+    home = [m.q("count", f"How many {plural(c)} are there in the home?", {"category": c}, "count",
+                count=len(m.by_cat[c])) for c in m.cats]
     made["count"] = _sample(rng, counts, per_type - per_type // 3) + _sample(rng, home, per_type // 3)
-    absent = [q("none", f"Find {article(c)} {c}.", {"category": c, "absent": True}, objects=(), rooms=())
-              for c in s.absent]
+    absent = [m.q("none", f"Find {article(c)} {c}.", {"category": c, "absent": True}, objects=(), rooms=())
+              for c in m.s.absent]
     made["none"] = _sample(rng, absent, half) + _sample(rng, room_absent, per_type - min(half, len(absent)))
-
-    tasks = []
-    for text, task_affs in TASKS:
-        crit = {"affordances": list(task_affs)}
-        d = q("task", text, crit)
-        if d["objects"]:
-            tasks.append(d)
-    made["task"] = tasks
-
-    second = [(lab, fl) for lab, fl in named
-              if any(lab != s.rooms[r]["label"] for r in s.rooms_named(lab, fl))]
-    rooms_q = [q("room", f"Find the room that serves as {article(lab)} {human(lab)}"
-                 + (f" on floor {fl}." if s.many_floors else "."), {"room_label": lab, "floor": fl},
-                 rooms=tuple(s.rooms_named(lab, fl)), objects=()) for lab, fl in second]
-    main = [(lab, fl) for lab, fl in named if (lab, fl) not in second]
-    rooms_q += _sample(rng, [q("room", f"Go to {s.phrase(lab, fl)}.", {"room_label": lab, "floor": fl},
-                               rooms=tuple(s.rooms_named(lab, fl)), objects=()) for lab, fl in main],
-                       max(per_type - len(rooms_q), 0))
-    made["room"] = rooms_q
-
-    unique = [rid for rid in sorted(s.rooms, key=_id_order)
-              if len(s.rooms_named(s.rooms[rid]["label"], s.room_floor[rid])) == 1]
-    plans = []
-    for a in unique:
-        for b in unique:
-            if a == b or shortest_path(s.adjacency, a, b) is None:
-                continue
-            ra, rb = s.rooms[a], s.rooms[b]
-            fa, fb = s.room_floor[a], s.room_floor[b]
-            plans.append(q("plan", f"Plan a route from {s.phrase(ra['label'], fa)} to {s.phrase(rb['label'], fb)}: "
-                                   "list the rooms to pass through, in order.",
-                           {"start_label": ra["label"], "start_floor": fa, "goal_label": rb["label"], "goal_floor": fb},
-                           "path", start=a, goal=b, rooms=(a, b), objects=()))
-    made["plan"] = plans
+    made["task"] = [d for d in (m.q("task", text, {"affordances": list(task_affs)}) for text, task_affs in TASKS)
+                    if d["objects"]]
+    made["room"] = _room_queries(m, rng, per_type)
+    made["plan"] = _plan_queries(m)
 
     out: list[Query] = []
     seen: set[str] = set()
@@ -362,6 +273,115 @@ def generate_queries(doc: dict, seed: int = 0, *, per_type: int = 8, scene: str 
             seen.add(d["text"])
             out.append(Query(id=f"q{len(out)}", **d))
     return QuerySet(scene or f"seed{doc.get('seed')}", seed, tuple(out))
+
+
+class _Maker:
+    """A scene's objects by category and its room names, and the making of one query's fields."""
+
+    def __init__(self, s: _Scene) -> None:
+        self.s = s
+        self.by_cat: dict[str, list[dict]] = defaultdict(list)
+        for o in s.objects:
+            self.by_cat[o["category"]].append(o)
+        self.cats = sorted(self.by_cat)
+        # Every (room label, floor) a room can be named by, main and second functions alike.
+        self.named = sorted({(lab, s.room_floor[rid]) for rid in s.rooms for lab in s.labels(rid)})
+
+    def q(self, type_: str, text: str, criteria: dict, form: str = "nodes", **kw) -> dict:
+        """The fields of a `Query`; its objects (unless given) are those that meet `criteria`."""
+        ids = kw.pop("objects", None)
+        if ids is None:
+            ids = tuple(_select(self.s, criteria))
+        ids = tuple(ids or ())
+        cat = criteria.get("category")
+        distractors = tuple(o["id"] for o in self.by_cat.get(cat, []) if o["id"] not in ids) if cat else ()
+        rooms = kw.pop("rooms", None) or tuple(sorted({self.s.by_id[i]["room"] for i in ids}, key=_id_order))
+        return {"type": type_, "text": text, "form": form, "objects": ids, "rooms": tuple(rooms),
+                "distractors": distractors, "criteria": criteria, **kw}
+
+
+def _attribute_queries(m: _Maker) -> tuple[list[dict], list[dict]]:
+    """(colour, state) queries of the categories with two objects or more that differ in it."""
+    colour, state = [], []
+    for c in m.cats:
+        group = m.by_cat[c]
+        colours = sorted({o.get("color") for o in group if o.get("color")})
+        if len(group) >= 2 and len(colours) >= 2:
+            colour += [m.q("attribute", f"Find the {k} {c}.", {"category": c, "color": k}) for k in colours]
+        states = sorted({o.get("state") for o in group if o.get("state")})
+        if len(group) >= 2 and len(states) >= 2:
+            for st in states:
+                text = f"Find {article(c)} {c} with its {st}." if " " in st else f"Find {article(c)} {c} that is {st}."
+                state.append(m.q("attribute", text, {"category": c, "state": st}))
+    return colour, state
+
+
+def _relation_queries(m: _Maker) -> list[dict]:
+    s = m.s
+    rel_keys = sorted({(o["category"], o["relation"], s.support_category(o)) for o in s.objects
+                       if s.support_category(o)})
+    rels = [m.q("relation", f"Find the {c} {r} the {sc}.", {"category": c, "relation": r, "support": sc})
+            for c, r, sc in rel_keys]
+    # Prefer relations that tell the object apart from others of its class.
+    rels.sort(key=lambda d: not d["distractors"])
+    return rels
+
+
+def _room_object_queries(m: _Maker) -> tuple[list[dict], list[dict], list[dict]]:
+    """Per room name: (hierarchical, count, none) queries of the categories in it and not in it."""
+    s = m.s
+    hier, counts, room_absent = [], [], []
+    for lab, fl in m.named:
+        rooms_here = s.rooms_named(lab, fl)
+        here = {o["category"] for o in s.objects if o["room"] in rooms_here}
+        for c in sorted(here):
+            crit = {"category": c, "room_label": lab, "floor": fl}
+            d = m.q("hierarchical", f"Find the {c} in {s.phrase(lab, fl)}.", crit)
+            if d["distractors"]:
+                hier.append(d)
+            n = len(d["objects"])
+            counts.append(m.q("count", f"How many {plural(c)} are there in {s.phrase(lab, fl)}?", crit, "count",
+                              count=n))
+        for c in sorted(set(m.cats) - here):
+            room_absent.append(m.q("none", f"Find the {c} in {s.phrase(lab, fl)}.",
+                                   {"category": c, "room_label": lab, "floor": fl, "absent": True}, objects=(),
+                                   rooms=()))
+    return hier, counts, room_absent
+
+
+def _room_queries(m: _Maker, rng: np.random.Generator, per_type: int) -> list[dict]:
+    """Every room by a second function, then a sample of those by their main one."""
+    s = m.s
+    second = [(lab, fl) for lab, fl in m.named
+              if any(lab != s.rooms[r]["label"] for r in s.rooms_named(lab, fl))]
+    rooms_q = [m.q("room", f"Find the room that serves as {article(lab)} {human(lab)}"
+                   + (f" on floor {fl}." if s.many_floors else "."), {"room_label": lab, "floor": fl},
+                   rooms=tuple(s.rooms_named(lab, fl)), objects=()) for lab, fl in second]
+    main = [(lab, fl) for lab, fl in m.named if (lab, fl) not in second]
+    rooms_q += _sample(rng, [m.q("room", f"Go to {s.phrase(lab, fl)}.", {"room_label": lab, "floor": fl},
+                                 rooms=tuple(s.rooms_named(lab, fl)), objects=()) for lab, fl in main],
+                       max(per_type - len(rooms_q), 0))
+    return rooms_q
+
+
+def _plan_queries(m: _Maker) -> list[dict]:
+    """A route between every two connected rooms that their names tell apart."""
+    s = m.s
+    unique = [rid for rid in sorted(s.rooms, key=_id_order)
+              if len(s.rooms_named(s.rooms[rid]["label"], s.room_floor[rid])) == 1]
+    plans = []
+    for a in unique:
+        for b in unique:
+            if a == b or shortest_path(s.adjacency, a, b) is None:
+                continue
+            ra, rb = s.rooms[a], s.rooms[b]
+            fa, fb = s.room_floor[a], s.room_floor[b]
+            plans.append(m.q("plan", f"Plan a route from {s.phrase(ra['label'], fa)} to {s.phrase(rb['label'], fb)}: "
+                                     "list the rooms to pass through, in order.",
+                             {"start_label": ra["label"], "start_floor": fa, "goal_label": rb["label"],
+                              "goal_floor": fb},
+                             "path", start=a, goal=b, rooms=(a, b), objects=()))
+    return plans
 
 
 def shortest_path(adjacency: dict[str, set[str]], a: str, b: str) -> list[str] | None:
