@@ -88,125 +88,20 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
     h = spec.floor_height
     out = Structure()
     facade = str(rng.choice(_FACADES))
-    door_id = window_id = stair_id = 0
     for fl in plan.floors:
         fid = f"F{fl.index}"
-        z0 = fl.elevation
         for i in range(len(fl.rooms)):
             out.keepouts[(fl.index, i)] = []
             out.approaches[(fl.index, i)] = []
-        door_parts, window_parts, stair_parts = [], [], []
-        cuts: dict[tuple[str, float], list[_Cut]] = {}
-        for d in fl.doors:
-            key = (d.axis, round(d.coord, 6))
-            if d.kind == "opening":
-                cuts.setdefault(key, []).append(_Cut(d.center - d.width / 2, d.center + d.width / 2, 0.0, h))
-            else:
-                cuts.setdefault(key, []).append(
-                    _Cut(d.center - d.width / 2 - JAMB, d.center + d.width / 2 + JAMB, 0.0, DOOR_HEIGHT))
-        for w in fl.windows:
-            cuts.setdefault((w.axis, round(w.coord, 6)), []).append(
-                _Cut(w.center - w.width / 2 - JAMB, w.center + w.width / 2 + JAMB, w.sill, w.sill + w.height))
+        cuts = _cuts(fl, h)
         lines = _wall_lines(fl)
-        first = len(out.walls)
-        line_of = []
-        spans = []  # per wall record: its mesh's extent along the line (see _end)
-        for (axis, coord), segments in sorted(lines.items()):
-            here = sorted(cuts.get((axis, coord), []), key=lambda c: c.lo)
-            placed = 0
-            for lo, hi in segments:
-                inside = [c for c in here if lo < c.lo and c.hi < hi]
-                placed += len(inside)
-                edges = [lo - t / 2] + [v for c in inside for v in (c.lo, c.hi)] + [hi + t / 2]
-                ends = (lo + _end(lines, axis, coord, lo, t), hi - _end(lines, axis, coord, hi, t))
-                for k, (a, b) in enumerate(zip(edges[::2], edges[1::2])):
-                    out.walls.append(_wall(fid, axis, coord, a, b, z0, z0 + h, t))
-                    spans.append((ends[0] if k == 0 else a, ends[1] if b == edges[-1] else b))
-                for c in inside:
-                    if c.bottom > 0:
-                        out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0, z0 + c.bottom, t))
-                        spans.append((c.lo, c.hi))
-                    if c.top < h:
-                        out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0 + c.top, z0 + h, t))
-                        spans.append((c.lo, c.hi))
-            line_of += [(axis, coord)] * (len(out.walls) - first - len(line_of))
-            if placed != len(here):
-                raise FloorplanError(f"floor {fl.index}: an opening on the wall line {axis} = {coord:.3f} falls "
-                                     f"outside its walls {segments}")
-
-        def rid(i: int) -> str:
-            return "outside" if i < 0 else room_ids[fl.index][i]
-
-        for d in fl.doors:
-            height = h if d.kind == "opening" else DOOR_HEIGHT
-            along = (d.center, d.coord) if d.axis == "x" else (d.coord, d.center)
-            out.doors.append(Door(f"D{door_id}", (rid(d.a), rid(d.b)), _r((along[0], along[1], z0 + height / 2)),
-                                  round(d.width, 6), height, d.axis, fid, d.kind))
-            door_id += 1
-            for side in (d.a, d.b):
-                if side >= 0:
-                    out.approaches[(fl.index, side)].append(_approach(fl, side, d, t))
-            if d.kind == "opening":
-                continue
-            door_parts += _door_frame(d, z0, t)
-            if d.kind == "entrance":
-                r = _along(d, d.center - d.width / 2, d.center + d.width / 2, d.coord - LEAF / 2, d.coord + LEAF / 2)
-                door_parts.append(_box((r.x0, r.y0, z0 + 0.01), (r.x1, r.y1, z0 + DOOR_HEIGHT - 0.01), COLORS["oak"]))
-                continue
-            leaf = _door_leaf(fl, d, t, lines, cuts, rng)
-            if leaf is not None:
-                room, rect = leaf
-                door_parts.append(_box((rect.x0, rect.y0, z0 + 0.01), (rect.x1, rect.y1, z0 + DOOR_HEIGHT - 0.01),
-                                       COLORS["oak"]))
-                out.keepouts[(fl.index, room)].append(rect)
-        for w in fl.windows:
-            along = (w.center, w.coord) if w.axis == "x" else (w.coord, w.center)
-            out.windows.append(Window(f"W{window_id}", room_ids[fl.index][w.room], fid,
-                                      _r((along[0], along[1], z0 + w.sill + w.height / 2)), round(w.width, 6),
-                                      round(w.height, 6), round(w.sill, 6), w.axis))
-            window_id += 1
-            window_parts += _window_frame(w, z0, t)
-        lined = [(axis, coord, w, span) for (axis, coord), w, span in zip(line_of, out.walls[first:], spans)]
-        paints = [f[1] for f in finishes[fl.index]] if finishes is not None else ["white_paint"] * len(fl.rooms)
-        wall_parts: dict[str, list[trimesh.Trimesh]] = {}
-        for axis, coord, w, span in lined:
-            if span[1] - span[0] < 1e-9:
-                continue  # a stub inside the wall it abuts
-            for name, lo, hi in _wall_faces(fl, w, span, axis, coord, t, paints, facade):
-                wall_parts.setdefault(name, []).append(_box(lo, hi, material(name).rgb))
-
-        stair = fl.stair
-        hole_here = stair.hole if stair is not None else None
-        above = plan.floors[fl.index + 1].stair if fl.index + 1 < len(plan.floors) else None
-        hole_above = above.hole if above is not None else None
-        floor_parts: dict[str, list[trimesh.Trimesh]] = {}
-        for i, cell in fl.cells:
-            name = finishes[fl.index][i][0] if finishes is not None else "oak_parquet"
-            rgb = material(name).rgb
-            pieces = cell.minus(hole_here) if hole_here is not None else [cell]
-            floor_parts.setdefault(name, []).extend(
-                _box((p.x0, p.y0, z0 - PLATE), (p.x1, p.y1, z0), rgb) for p in pieces)
-        ceiling_parts = []
-        for _, cell in fl.cells:
-            pieces = cell.minus(hole_above) if hole_above is not None else [cell]
-            ceiling_parts += [_box((p.x0, p.y0, z0 + h), (p.x1, p.y1, z0 + h + PLATE), COLORS["white"]) for p in pieces]
-
-        if stair is not None:
-            keep = out.keepouts[(fl.index, stair.room)]
-            rise = spec.floor_height + spec.slab_thickness
-            if stair.flight is not None:
-                stair_parts += _flight(stair.flight, z0, rise)
-                lower, upper = room_ids[fl.index][stair.room], room_ids[fl.index + 1][above.room]
-                f, hole = stair.flight, above.hole
-                out.stairs.append(Stair(f"S{stair_id}", (lower, upper), (_r((f.x0, f.y0, z0)), _r((f.x1, f.y1, z0 + rise))),
-                                        (_r((hole.x0, hole.y0)), _r((hole.x1, hole.y1)))))
-                stair_id += 1
-                keep.append(f)
-            if stair.hole is not None:
-                rails = _railings(stair.hole, fl.rooms[stair.room].bbox.shrink(t / 2))
-                stair_parts += [_box((r.x0, r.y0, z0), (r.x1, r.y1, z0 + RAIL_HEIGHT), COLORS["dark grey"]) for r in rails]
-                keep.append(Rect(stair.hole.x0, stair.hole.y0, stair.hole.x1, stair.hole.y1))
-                keep += rails
+        lined = _place_walls(out, fl, fid, lines, cuts, h, t)
+        door_parts = _place_doors(out, fl, fid, room_ids[fl.index], lines, cuts, h, t, rng)
+        window_parts = _place_windows(out, fl, fid, room_ids[fl.index], t)
+        here = finishes[fl.index] if finishes is not None else [("oak_parquet", "white_paint")] * len(fl.rooms)
+        wall_parts = _wall_meshes(fl, lined, [f[1] for f in here], facade, t)
+        floor_parts, ceiling_parts = _plates(plan, fl, [f[0] for f in here], h)
+        stair_parts = _place_stairs(out, spec, plan, fl, room_ids)
         groups = [(f"wall/{m}", p) for m, p in sorted(wall_parts.items())] + [
             (f"floor/{m}", p) for m, p in sorted(floor_parts.items())] + [
             ("ceiling", ceiling_parts), ("door", door_parts), ("window", window_parts), ("stairs", stair_parts)]
@@ -214,6 +109,169 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
             if parts:
                 out.meshes[f"{fid}/{name}"] = trimesh.util.concatenate(parts)
     return out
+
+
+def _cuts(fl: FloorLayout, h: float) -> dict[tuple[str, float], list[_Cut]]:
+    """The openings of every wall line, {(axis, coord): [_Cut, ...]}: doors with their jambs, windows."""
+    cuts: dict[tuple[str, float], list[_Cut]] = {}
+    for d in fl.doors:
+        key = (d.axis, round(d.coord, 6))
+        if d.kind == "opening":
+            cuts.setdefault(key, []).append(_Cut(d.center - d.width / 2, d.center + d.width / 2, 0.0, h))
+        else:
+            cuts.setdefault(key, []).append(
+                _Cut(d.center - d.width / 2 - JAMB, d.center + d.width / 2 + JAMB, 0.0, DOOR_HEIGHT))
+    for w in fl.windows:
+        cuts.setdefault((w.axis, round(w.coord, 6)), []).append(
+            _Cut(w.center - w.width / 2 - JAMB, w.center + w.width / 2 + JAMB, w.sill, w.sill + w.height))
+    return cuts
+
+
+def _place_walls(out: Structure, fl: FloorLayout, fid: str,
+                 lines: dict[tuple[str, float], list[tuple[float, float]]],
+                 cuts: dict[tuple[str, float], list[_Cut]], h: float,
+                 t: float) -> list[tuple[str, float, Wall, tuple[float, float]]]:
+    """Append the floor's wall records, cut by the openings, to `out.walls`.
+
+    Returns (axis, coord, wall, span) per new record: its line and its mesh's extent along it
+    (see `_end`).
+    """
+    z0 = fl.elevation
+    first = len(out.walls)
+    line_of = []
+    spans = []
+    for (axis, coord), segments in sorted(lines.items()):
+        here = sorted(cuts.get((axis, coord), []), key=lambda c: c.lo)
+        placed = 0
+        for lo, hi in segments:
+            inside = [c for c in here if lo < c.lo and c.hi < hi]
+            placed += len(inside)
+            edges = [lo - t / 2] + [v for c in inside for v in (c.lo, c.hi)] + [hi + t / 2]
+            ends = (lo + _end(lines, axis, coord, lo, t), hi - _end(lines, axis, coord, hi, t))
+            for k, (a, b) in enumerate(zip(edges[::2], edges[1::2])):
+                out.walls.append(_wall(fid, axis, coord, a, b, z0, z0 + h, t))
+                spans.append((ends[0] if k == 0 else a, ends[1] if b == edges[-1] else b))
+            for c in inside:
+                if c.bottom > 0:
+                    out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0, z0 + c.bottom, t))
+                    spans.append((c.lo, c.hi))
+                if c.top < h:
+                    out.walls.append(_wall(fid, axis, coord, c.lo, c.hi, z0 + c.top, z0 + h, t))
+                    spans.append((c.lo, c.hi))
+        line_of += [(axis, coord)] * (len(out.walls) - first - len(line_of))
+        if placed != len(here):
+            raise FloorplanError(f"floor {fl.index}: an opening on the wall line {axis} = {coord:.3f} falls "
+                                 f"outside its walls {segments}")
+    return [(axis, coord, w, span) for (axis, coord), w, span in zip(line_of, out.walls[first:], spans)]
+
+
+def _place_doors(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str], lines, cuts, h: float, t: float,
+                 rng: np.random.Generator) -> list[trimesh.Trimesh]:
+    """Append the floor's door records, approaches and leaf keep-outs to `out`; returns the door meshes.
+
+    `room_ids` are this floor's. Only a door's leaf draws from `rng`, in door order.
+    """
+    z0 = fl.elevation
+    parts = []
+    for d in fl.doors:
+        height = h if d.kind == "opening" else DOOR_HEIGHT
+        along = (d.center, d.coord) if d.axis == "x" else (d.coord, d.center)
+        rooms = tuple("outside" if i < 0 else room_ids[i] for i in (d.a, d.b))
+        out.doors.append(Door(f"D{len(out.doors)}", rooms, _r((along[0], along[1], z0 + height / 2)),
+                              round(d.width, 6), height, d.axis, fid, d.kind))
+        for side in (d.a, d.b):
+            if side >= 0:
+                out.approaches[(fl.index, side)].append(_approach(fl, side, d, t))
+        if d.kind == "opening":
+            continue
+        parts += _door_frame(d, z0, t)
+        if d.kind == "entrance":
+            r = _along(d, d.center - d.width / 2, d.center + d.width / 2, d.coord - LEAF / 2, d.coord + LEAF / 2)
+            parts.append(_box((r.x0, r.y0, z0 + 0.01), (r.x1, r.y1, z0 + DOOR_HEIGHT - 0.01), COLORS["oak"]))
+            continue
+        leaf = _door_leaf(fl, d, t, lines, cuts, rng)
+        if leaf is not None:
+            room, rect = leaf
+            parts.append(_box((rect.x0, rect.y0, z0 + 0.01), (rect.x1, rect.y1, z0 + DOOR_HEIGHT - 0.01),
+                              COLORS["oak"]))
+            out.keepouts[(fl.index, room)].append(rect)
+    return parts
+
+
+def _place_windows(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str], t: float) -> list[trimesh.Trimesh]:
+    """Append the floor's window records to `out.windows`; returns their frames' meshes."""
+    z0 = fl.elevation
+    parts = []
+    for w in fl.windows:
+        along = (w.center, w.coord) if w.axis == "x" else (w.coord, w.center)
+        out.windows.append(Window(f"W{len(out.windows)}", room_ids[w.room], fid,
+                                  _r((along[0], along[1], z0 + w.sill + w.height / 2)), round(w.width, 6),
+                                  round(w.height, 6), round(w.sill, 6), w.axis))
+        parts += _window_frame(w, z0, t)
+    return parts
+
+
+def _wall_meshes(fl: FloorLayout, lined: list[tuple[str, float, Wall, tuple[float, float]]], paints: list[str],
+                 facade: str, t: float) -> dict[str, list[trimesh.Trimesh]]:
+    """The floor's wall face boxes by paint; `paints` is each room's wall material."""
+    wall_parts: dict[str, list[trimesh.Trimesh]] = {}
+    for axis, coord, w, span in lined:
+        if span[1] - span[0] < 1e-9:
+            continue  # a stub inside the wall it abuts
+        for name, lo, hi in _wall_faces(fl, w, span, axis, coord, t, paints, facade):
+            wall_parts.setdefault(name, []).append(_box(lo, hi, material(name).rgb))
+    return wall_parts
+
+
+def _plates(plan: Layout, fl: FloorLayout, floorings: list[str],
+            h: float) -> tuple[dict[str, list[trimesh.Trimesh]], list[trimesh.Trimesh]]:
+    """(floor plates by material, ceiling plates) of the floor, less the stairwells here and above.
+
+    `floorings` is each room's floor material.
+    """
+    z0 = fl.elevation
+    hole_here = fl.stair.hole if fl.stair is not None else None
+    above = plan.floors[fl.index + 1].stair if fl.index + 1 < len(plan.floors) else None
+    hole_above = above.hole if above is not None else None
+    floor_parts: dict[str, list[trimesh.Trimesh]] = {}
+    for i, cell in fl.cells:
+        name = floorings[i]
+        rgb = material(name).rgb
+        pieces = cell.minus(hole_here) if hole_here is not None else [cell]
+        floor_parts.setdefault(name, []).extend(
+            _box((p.x0, p.y0, z0 - PLATE), (p.x1, p.y1, z0), rgb) for p in pieces)
+    ceiling_parts = []
+    for _, cell in fl.cells:
+        pieces = cell.minus(hole_above) if hole_above is not None else [cell]
+        ceiling_parts += [_box((p.x0, p.y0, z0 + h), (p.x1, p.y1, z0 + h + PLATE), COLORS["white"]) for p in pieces]
+    return floor_parts, ceiling_parts
+
+
+def _place_stairs(out: Structure, spec: ApartmentSpec, plan: Layout, fl: FloorLayout,
+                  room_ids: list[list[str]]) -> list[trimesh.Trimesh]:
+    """Append the floor's stair record and keep-outs (flight, stairwell, railings) to `out`; returns their meshes."""
+    stair = fl.stair
+    if stair is None:
+        return []
+    z0 = fl.elevation
+    parts = []
+    keep = out.keepouts[(fl.index, stair.room)]
+    rise = spec.floor_height + spec.slab_thickness
+    above = plan.floors[fl.index + 1].stair if fl.index + 1 < len(plan.floors) else None
+    if stair.flight is not None:
+        parts += _flight(stair.flight, z0, rise)
+        lower, upper = room_ids[fl.index][stair.room], room_ids[fl.index + 1][above.room]
+        f, hole = stair.flight, above.hole
+        out.stairs.append(Stair(f"S{len(out.stairs)}", (lower, upper),
+                                (_r((f.x0, f.y0, z0)), _r((f.x1, f.y1, z0 + rise))),
+                                (_r((hole.x0, hole.y0)), _r((hole.x1, hole.y1)))))
+        keep.append(f)
+    if stair.hole is not None:
+        rails = _railings(stair.hole, fl.rooms[stair.room].bbox.shrink(spec.wall_thickness / 2))
+        parts += [_box((r.x0, r.y0, z0), (r.x1, r.y1, z0 + RAIL_HEIGHT), COLORS["dark grey"]) for r in rails]
+        keep.append(Rect(stair.hole.x0, stair.hole.y0, stair.hole.x1, stair.hole.y1))
+        keep += rails
+    return parts
 
 
 def _wall_lines(fl: FloorLayout) -> dict[tuple[str, float], list[tuple[float, float]]]:
