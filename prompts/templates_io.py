@@ -19,6 +19,15 @@ class PromptError(ValueError):
     """An unknown template, a missing variable, or a malformed template file."""
 
 
+def did_you_mean(name: object, known: Iterable[str], cutoff: float = 0.6) -> str:
+    """``" Did you mean 'x'?"`` for the known name closest to `name`, or ``""`` when none is close.
+
+    The one "did you mean" of `prompts`, which imports nothing of ours.
+    """
+    close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=cutoff)
+    return f" Did you mean {close[0]!r}?" if close else ""
+
+
 @dataclass(frozen=True)
 class Template:
     """A prompt template: `system` and `user` texts with ``$variables``."""
@@ -67,9 +76,8 @@ def load(name: str, version: int | None = None) -> Template:
         if m and m.group("name") == name:
             found[int(m.group("version"))] = p
     if not found:
-        close = difflib.get_close_matches(name, names(), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise PromptError(f"unknown prompt template {name!r}.{hint} Known: {', '.join(names())}")
+        raise PromptError(f"unknown prompt template {name!r}.{did_you_mean(name, names())} "
+                          f"Known: {', '.join(names())}")
     v = max(found) if version is None else version
     if v not in found:
         raise PromptError(f"template {name!r} has no version {v}; versions: {sorted(found)}")

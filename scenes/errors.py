@@ -38,7 +38,7 @@ class UnknownNameError(ScenesError, KeyError):
         known = sorted(known)
         self.kind = kind
         self.name = name
-        super().__init__(f"unknown {kind} {name!r}.{suggest(name, known)} Known: {', '.join(known)}")
+        super().__init__(f"unknown {kind} {name!r}.{did_you_mean(name, known)} Known: {', '.join(known)}")
 
     def __str__(self) -> str:  # KeyError would quote the whole message otherwise
         return self.args[0]
@@ -56,7 +56,11 @@ class SceneFormatError(ScenesError, ValueError):
     """A scene file is malformed or has an unsupported schema."""
 
 
-def suggest(name: str, known: Iterable[str]) -> str:
-    """Return ``" Did you mean 'x'?"`` for the closest known name, or ``""``."""
-    close = difflib.get_close_matches(str(name), sorted(known), n=1)
+def did_you_mean(name: object, known: Iterable[str], cutoff: float = 0.6) -> str:
+    """``" Did you mean 'x'?"`` for the known name closest to `name`, or ``""`` when none is close.
+
+    The one "did you mean" of `scenes` (each package keeps one: none may import another's upward).
+    `cutoff` is difflib's similarity ratio in [0, 1] below which a name is not suggested.
+    """
+    close = difflib.get_close_matches(str(name), sorted(known), n=1, cutoff=cutoff)
     return f" Did you mean {close[0]!r}?" if close else ""

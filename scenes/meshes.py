@@ -21,7 +21,6 @@ they stay exact.  Nothing here is random: equal inputs give identical arrays.
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -29,6 +28,8 @@ from typing import Callable, Sequence
 import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
+
+from scenes.errors import did_you_mean
 
 __all__ = ["Surface", "ObjectModel", "build_object", "BUILDERS", "CATEGORIES"]
 
@@ -1445,9 +1446,8 @@ def build_object(category: str, extents: ArrayLike, primary: ArrayLike, secondar
     """
     builder = BUILDERS.get(category)
     if builder is None:
-        close = difflib.get_close_matches(str(category), CATEGORIES, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise ValueError(f"unknown object category {category!r}; known: {', '.join(CATEGORIES)}.{hint}")
+        raise ValueError(f"unknown object category {category!r}; known: {', '.join(CATEGORIES)}."
+                         f"{did_you_mean(category, CATEGORIES)}")
     if state is not None and state not in _STATES.get(category, ()):
         raise ValueError(f"invalid state {state!r} for {category!r}; allowed: {_STATES.get(category, ())} or None")
     e = np.asarray(extents, dtype=float)

@@ -6,7 +6,7 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-from scenes.errors import SpecError, UnknownNameError, suggest
+from scenes.errors import SpecError, UnknownNameError, did_you_mean
 from scenes.room_types import ROOM_TYPES, room_type
 
 #: Rooms a floor may hold at most (beyond that a single corridor spine gets implausibly long).
@@ -102,7 +102,7 @@ class ApartmentSpec:
                                                              f"entry, separated by single commas (kitchen,bedroom)")
                 if name not in ROOM_TYPES:
                     raise SpecError("program", self.program, f"unknown room type {name!r}."
-                                    f"{suggest(name, ROOM_TYPES)} Known: {', '.join(sorted(ROOM_TYPES))}")
+                                    f"{did_you_mean(name, ROOM_TYPES)} Known: {', '.join(sorted(ROOM_TYPES))}")
             for name in self.program:
                 t = room_type(name)
                 if t.unique and self.program.count(name) > 1:
@@ -132,7 +132,7 @@ class ApartmentSpec:
         names = {f.name for f in fields(cls)}
         for k in data:
             if k not in names:
-                raise SpecError(k, data[k], f"not a spec field.{suggest(k, names)} Fields: {', '.join(sorted(names))}")
+                raise SpecError(k, data[k], f"not a spec field.{did_you_mean(k, names)} Fields: {', '.join(sorted(names))}")
         return cls(**data)
 
     def with_seed(self, seed: int) -> ApartmentSpec:

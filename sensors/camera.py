@@ -6,13 +6,12 @@ z coordinate in the camera frame, in metres. A preset keeps its field of view wh
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sensors.errors import CameraError
+from sensors.errors import CameraError, unknown_name_error
 
 
 @dataclass(frozen=True)
@@ -93,8 +92,6 @@ PRESETS: dict[str, Intrinsics] = {
 def camera(name: str, size: tuple[int, int] | None = None) -> Intrinsics:
     """A preset by name, optionally resized to (width, height)."""
     if name not in PRESETS:
-        close = difflib.get_close_matches(name, list(PRESETS), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise CameraError(f"unknown camera preset {name!r}.{hint} Known: {', '.join(PRESETS)}")
+        raise unknown_name_error("camera preset", name, PRESETS, CameraError)
     cam = PRESETS[name]
     return cam.resized(*size) if size is not None else cam

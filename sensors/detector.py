@@ -9,7 +9,6 @@ hold no ground-truth instance ids, because pipelines read them.
 
 from __future__ import annotations
 
-import difflib
 import io
 import json
 import math
@@ -21,7 +20,7 @@ import numpy as np
 from PIL import Image
 from scipy import ndimage
 
-from sensors.errors import DatasetError, SensorsError
+from sensors.errors import DatasetError, SensorsError, unknown_name_error
 
 
 class NoiseError(SensorsError, ValueError):
@@ -116,9 +115,7 @@ T = TypeVar("T")
 def preset_lookup(kind: str, name: str, presets: Mapping[str, T]) -> T:
     """`presets[name]`, or a `NoiseError` naming the nearest preset of this `kind` ("detector", "noise")."""
     if name not in presets:
-        close = difflib.get_close_matches(name, list(presets), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise NoiseError(f"unknown {kind} preset {name!r}.{hint} Known: {', '.join(presets)}")
+        raise unknown_name_error(f"{kind} preset", name, presets, NoiseError)
     return presets[name]
 
 

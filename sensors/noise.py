@@ -4,22 +4,106 @@ Each model is a frozen, documented config with ``apply(..., rng)``; every random
 the `numpy.random.Generator` passed in, so the same seed gives the same bytes. Noise is off unless
 asked: the default preset, "none", has no model at all. A `NoiseConfig` bundles one optional model
 per channel (the detector's lives in `sensors.detector`).
+
+Depth cameras err in two ways (`DEPTH_MODELS`, by `DepthNoise.kind`): each kind is one class of the
+`DepthModel` protocol; `DepthNoise` holds the settings of every kind (so that a noise spec can switch
+``depth.kind`` and set fields in any order) and the edge and speckle effects they share.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from scipy import ndimage
 
 from sensors.camera import Intrinsics
 from sensors.detector import DETECTOR_PRESETS, DetectorConfig, NoiseError, check_range, preset_lookup
+from sensors.errors import did_you_mean
 
-DEPTH_KINDS = ("structured_light", "tof")
+
+@runtime_checkable
+class DepthModel(Protocol):
+    """How one kind of depth camera measures: noisy depth from true depth and one normal draw per pixel."""
+
+    def measure(self, z: np.ndarray, valid: np.ndarray, gauss: np.ndarray,
+                intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+        """The depth the camera reports, before range limits, edge effects and speckle.
+
+        Parameters
+        ----------
+        z : (H, W) float64
+            True depth, metres along the camera z axis; 0 where not `valid`.
+        valid : (H, W) bool
+            Pixels inside the camera's depth range.
+        gauss : (H, W) float64
+            Standard normal draws, one per pixel (drawn by the caller in a fixed order).
+        intrinsics : Intrinsics
+
+        Returns
+        -------
+        noisy : (H, W) float64
+            Measured depth, metres (any value where not valid).
+        valid : (H, W) bool
+            Pixels that still measure something (`valid` less any the model loses).
+        """
+        ...
+
+
+@dataclass(frozen=True)
+class StructuredLight:
+    """RealSense-like active stereo: noise in disparity, so the depth error grows with z^2.
+
+    Attributes
+    ----------
+    baseline_m : float
+        Stereo baseline in metres.
+    sigma_disparity_px : float
+        Disparity noise in pixels: sigma_z = z^2 * sigma_disparity_px / (fx * baseline_m).
+    subpixel_px : float
+        Disparity quantisation step in pixels; 0 turns it off.
+    """
+
+    baseline_m: float = 0.05
+    sigma_disparity_px: float = 0.08
+    subpixel_px: float = 1 / 32
+
+    def measure(self, z: np.ndarray, valid: np.ndarray, gauss: np.ndarray,
+                intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+        scale = intrinsics.fx * self.baseline_m  # disparity (px) = scale / z
+        disparity = scale / np.where(valid, z, 1.0) + self.sigma_disparity_px * gauss
+        if self.subpixel_px > 0:
+            disparity = np.round(disparity / self.subpixel_px) * self.subpixel_px
+        valid = valid & (disparity > 0)
+        return scale / np.where(valid, disparity, 1.0), valid
+
+
+@dataclass(frozen=True)
+class TimeOfFlight:
+    """Femto Bolt / Azure Kinect-like time of flight: roughly constant error.
+
+    Attributes
+    ----------
+    sigma_m : float
+        Constant depth noise in metres.
+    sigma_per_m : float
+        Depth noise growth in metres per metre of depth: sigma_z = sigma_m + sigma_per_m * z.
+    """
+
+    sigma_m: float = 0.002
+    sigma_per_m: float = 0.001
+
+    def measure(self, z: np.ndarray, valid: np.ndarray, gauss: np.ndarray,
+                intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+        return z + (self.sigma_m + self.sigma_per_m * z) * gauss, valid
+
+
+#: Depth camera models by `DepthNoise.kind`; each takes its fields from the `DepthNoise`.
+DEPTH_MODELS: dict[str, type[DepthModel]] = {"structured_light": StructuredLight, "tof": TimeOfFlight}
+DEPTH_KINDS = tuple(DEPTH_MODELS)
 
 
 @dataclass(frozen=True)
@@ -29,18 +113,12 @@ class DepthNoise:
     Attributes
     ----------
     kind : str
-        "structured_light" (RealSense-like active stereo: noise in disparity, so the depth error
-        grows with z^2) or "tof" (Femto Bolt / Azure Kinect-like: roughly constant error).
-    baseline_m : float
-        Stereo baseline in metres (structured light).
-    sigma_disparity_px : float
-        Disparity noise in pixels (structured light): sigma_z = z^2 * sigma_disparity_px / (fx * baseline_m).
-    subpixel_px : float
-        Disparity quantisation step in pixels (structured light); 0 turns it off.
-    sigma_m : float
-        Constant depth noise in metres (tof).
-    sigma_per_m : float
-        Depth noise growth in metres per metre of depth (tof): sigma_z = sigma_m + sigma_per_m * z.
+        The camera's model, a name of `DEPTH_MODELS`: "structured_light" (`StructuredLight`) or
+        "tof" (`TimeOfFlight`).
+    baseline_m, sigma_disparity_px, subpixel_px : float
+        `StructuredLight`'s fields (used when kind is "structured_light").
+    sigma_m, sigma_per_m : float
+        `TimeOfFlight`'s fields (used when kind is "tof").
     edge_jump_m : float
         A depth discontinuity is a step larger than this between 8-neighbouring valid pixels, metres.
     edge_px : int
@@ -68,8 +146,9 @@ class DepthNoise:
     dropout_rate: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.kind not in DEPTH_KINDS:
-            raise NoiseError(f"DepthNoise kind = {self.kind!r}: must be one of {', '.join(DEPTH_KINDS)}")
+        if self.kind not in DEPTH_MODELS:
+            raise NoiseError(f"DepthNoise kind = {self.kind!r}: must be one of {', '.join(DEPTH_MODELS)}."
+                             f"{did_you_mean(self.kind, DEPTH_MODELS)}")
         if not isinstance(self.edge_px, (int, np.integer)) or self.edge_px < 0:
             raise NoiseError(f"DepthNoise edge_px = {self.edge_px!r}: must be an integer >= 0")
         for name in ("edge_dropout", "flying_pixels", "dropout_rate"):
@@ -78,6 +157,12 @@ class DepthNoise:
             check_range(self, name, 0.0, math.inf)
         for name in ("baseline_m", "edge_jump_m"):
             check_range(self, name, 1e-9, math.inf)
+
+    @property
+    def model(self) -> DepthModel:
+        """The `DEPTH_MODELS` entry of `kind`, made from this config's fields of that model."""
+        cls = DEPTH_MODELS[self.kind]
+        return cls(**{f.name: getattr(self, f.name) for f in dataclasses.fields(cls)})
 
     def apply(self, depth: np.ndarray, intrinsics: Intrinsics, rng: np.random.Generator) -> np.ndarray:
         """Noisy depth.
@@ -118,15 +203,7 @@ class DepthNoise:
             z = np.where(flying, near + u_mix * (far - near), z)
         drop = (edges & (u_edge < self.edge_dropout)) | (u_drop < self.dropout_rate)
 
-        if self.kind == "structured_light":
-            scale = intrinsics.fx * self.baseline_m  # disparity (px) = scale / z
-            disparity = scale / np.where(valid, z, 1.0) + self.sigma_disparity_px * gauss
-            if self.subpixel_px > 0:
-                disparity = np.round(disparity / self.subpixel_px) * self.subpixel_px
-            valid &= disparity > 0
-            noisy = scale / np.where(valid, disparity, 1.0)
-        else:
-            noisy = z + (self.sigma_m + self.sigma_per_m * z) * gauss
+        noisy, valid = self.model.measure(z, valid, gauss, intrinsics)
         keep = valid & ~drop & (noisy >= intrinsics.depth_min) & (noisy <= intrinsics.depth_max)
         return np.where(keep, noisy, 0.0).astype(np.float32)
 
@@ -347,14 +424,14 @@ def _override(config: NoiseConfig, item: str, spec: str) -> NoiseConfig:
     if not eq or not value:
         raise NoiseError(f"noise {spec!r}: item {item!r} is not CHANNEL.FIELD=VALUE or CHANNEL=NAME")
     if channel not in _CHANNEL_TYPES:
-        raise NoiseError(f"noise {spec!r}: unknown channel {channel!r}.{_hint(channel, _CHANNEL_TYPES)}")
+        raise NoiseError(f"noise {spec!r}: unknown channel {channel!r}.{_known(channel, _CHANNEL_TYPES)}")
     if not dot:
         model = None if value == "none" else preset_lookup(channel, value, CHANNEL_PRESETS[channel])
         return dataclasses.replace(config, **{channel: model})
     cls = _CHANNEL_TYPES[channel]
     fields = {f.name: f for f in dataclasses.fields(cls)}
     if field not in fields:
-        raise NoiseError(f"noise {spec!r}: {channel} has no field {field!r}.{_hint(field, fields)}")
+        raise NoiseError(f"noise {spec!r}: {channel} has no field {field!r}.{_known(field, fields)}")
     # The default's type is the field's: kind is text, pixel counts are integers, the rest numbers.
     default = getattr(cls(), field)
     kind = str if isinstance(default, str) else int if isinstance(default, int) else float
@@ -367,6 +444,5 @@ def _override(config: NoiseConfig, item: str, spec: str) -> NoiseConfig:
     return dataclasses.replace(config, **{channel: dataclasses.replace(model, **{field: parsed})})
 
 
-def _hint(name: str, known) -> str:
-    close = difflib.get_close_matches(name, list(known), n=1)
-    return (f" Did you mean {close[0]!r}?" if close else "") + f" Known: {', '.join(known)}"
+def _known(name: str, known) -> str:
+    return f"{did_you_mean(name, known)} Known: {', '.join(known)}"

@@ -2,6 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
+# One "did you mean" for the project's lower packages: sg_pipeline may import sensors, so it uses
+# sensors' instead of keeping a copy.
+from sensors.errors import did_you_mean
+from sensors.errors import unknown_name_error as _unknown_name_error
+
+__all__ = ["did_you_mean", "unknown_name_error"]
+
 
 class PipelineError(Exception):
     """Root of every error raised by the `sg_pipeline` package."""
@@ -9,6 +18,12 @@ class PipelineError(Exception):
 
 class ConfigError(PipelineError, ValueError):
     """A configuration value that cannot be used (a missing API key variable, a bad URL, ...)."""
+
+
+def unknown_name_error(kind: str, name: object, known: Iterable[str], error: type[Exception] = ConfigError,
+                       cutoff: float = 0.6) -> Exception:
+    """A `ConfigError` (or `error`): ``unknown KIND 'name'. Did you mean 'x'? Known: a, b``."""
+    return _unknown_name_error(kind, name, known, error, cutoff)
 
 
 class LLMError(PipelineError):

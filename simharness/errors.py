@@ -6,10 +6,15 @@ Packages lower in the import order cannot import this module, so each keeps its 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from prompts.templates_io import PromptError
 from scenes.errors import ScenesError
 from sensors.errors import SensorsError
-from sg_pipeline.errors import PipelineError
+from sensors.errors import unknown_name_error as _unknown_name_error
+from sg_pipeline.errors import PipelineError, did_you_mean
+
+__all__ = ["ERRORS", "HarnessError", "UsageError", "did_you_mean", "unknown_name_error"]
 
 
 class HarnessError(Exception):
@@ -18,6 +23,15 @@ class HarnessError(Exception):
 
 class UsageError(HarnessError, ValueError):
     """A command-line value that cannot be used; the message names it and what is valid."""
+
+
+def unknown_name_error(kind: str, name: object, known: Iterable[str], error: type[Exception] = UsageError,
+                       cutoff: float = 0.6) -> Exception:
+    """A `UsageError` (or `error`): ``unknown KIND 'name'. Did you mean 'x'? Known: a, b``.
+
+    The harness's one "did you mean" is the lower packages' (`sensors.errors`), re-exported here.
+    """
+    return _unknown_name_error(kind, name, known, error, cutoff)
 
 
 #: Every project error root: what the CLI reports as a one-line error instead of a traceback.

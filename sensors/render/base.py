@@ -6,7 +6,6 @@ into `RenderMesh` records (one per object, structure merged per floor and catego
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -46,14 +45,11 @@ class Texture:
     contrast: float = 0.0
 
     def __post_init__(self) -> None:
-        from sensors.errors import SensorsError
+        from sensors.errors import SensorsError, unknown_name_error
         from sensors.render.textures import PATTERNS
 
         if self.pattern not in PATTERNS:
-            close = difflib.get_close_matches(str(self.pattern), list(PATTERNS), n=1)
-            hint = f" Did you mean {close[0]!r}?" if close else ""
-            raise SensorsError(f"texture {self.name!r}: unknown pattern {self.pattern!r}.{hint} "
-                               f"Known: {', '.join(PATTERNS)}")
+            raise SensorsError(f"texture {self.name!r}: {unknown_name_error('pattern', self.pattern, PATTERNS)}")
         if not (0.01 <= self.scale <= 100.0 and 0.0 <= self.contrast <= 1.0):
             raise SensorsError(f"texture {self.name!r}: scale {self.scale!r} m and contrast {self.contrast!r}: "
                                "need scale in [0.01, 100] and contrast in [0, 1]")

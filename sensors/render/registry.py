@@ -9,7 +9,6 @@ their results are cached.
 
 from __future__ import annotations
 
-import difflib
 import logging
 import os
 import subprocess
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from sensors.camera import Intrinsics
-from sensors.errors import RendererUnavailable, SensorsError
+from sensors.errors import RendererUnavailable, unknown_name_error
 from sensors.render.base import Light, Renderer, RenderMesh
 from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer, opengl_platform_in_use
 from sensors.render.tiny import TinyRenderer
@@ -29,6 +28,9 @@ logger = logging.getLogger(__name__)
 
 #: Backend classes by name, in the order ``auto`` tries them.
 RENDERERS: dict[str, type] = {"egl": EGLRenderer, "osmesa": OSMesaRenderer, "tiny": TinyRenderer}
+
+#: Every name `make_renderer` takes: ``auto`` and the backends (the CLI's choices).
+RENDERER_NAMES: tuple[str, ...] = ("auto", *RENDERERS)
 
 _OPENGL = {"egl", "osmesa"}
 _PROBE_TIMEOUT_S = 120.0
@@ -102,10 +104,7 @@ def make_renderer(kind: str, meshes: Sequence[RenderMesh], intrinsics: Intrinsic
         raise RendererUnavailable("no render backend could start: "
                                   + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
     if kind not in RENDERERS:
-        known = ["auto", *RENDERERS]
-        close = difflib.get_close_matches(str(kind), known, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise SensorsError(f"unknown renderer {kind!r}.{hint} Known: {', '.join(known)}")
+        raise unknown_name_error("renderer", kind, RENDERER_NAMES)
     return RENDERERS[kind](meshes, intrinsics, lights, **kw)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sg_pipeline.errors import ConfigError
+from sg_pipeline.errors import ConfigError, did_you_mean
 
 #: Pose modes: "given" trusts the dataset's poses; "corrected" estimates them (RGB-D odometry fused
 #: with the given ones, loop closures, a pose graph); "auto" corrects where the build reads odometry
@@ -74,11 +74,8 @@ class PosesConfig:
 
     def __post_init__(self) -> None:
         if self.mode not in POSE_MODES:
-            from difflib import get_close_matches
-
-            near = get_close_matches(str(self.mode), POSE_MODES, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise ConfigError(f"poses mode = {self.mode!r}: valid are {', '.join(POSE_MODES)}{hint}")
+            raise ConfigError(f"poses mode = {self.mode!r}: valid are {', '.join(POSE_MODES)}."
+                              f"{did_you_mean(self.mode, POSE_MODES)}")
         for name in ("scale", "loop_min_gap", "loop_per_frame"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:

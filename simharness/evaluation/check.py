@@ -20,9 +20,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Literal
 
-from scenes.errors import suggest
 from scenes.io import atomic_write
-from simharness.errors import UsageError
+from simharness.errors import UsageError, did_you_mean
 
 #: The schema of the metrics files this module reads (what `simharness.evaluation.scoring.score` writes).
 METRICS_SCHEMA = "simharness.metrics/1"
@@ -102,7 +101,7 @@ def _check_tolerance(key: str | None, value: float) -> None:
     what = "tolerance" if key is None else f"tolerance of {key}"
     if key is not None:
         if key not in CHECKED:
-            raise UsageError(f"{what}: {key!r} is not a checked metric.{suggest(key, CHECKED)} "
+            raise UsageError(f"{what}: {key!r} is not a checked metric.{did_you_mean(key, CHECKED)} "
                              f"Checked: {', '.join(CHECKED)}")
         if CHECKED[key] == "stays_true":
             raise UsageError(f"{what}: {key} is true or false, so it takes no tolerance")

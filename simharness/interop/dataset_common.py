@@ -11,7 +11,7 @@ from __future__ import annotations
 import io
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from PIL import Image
@@ -45,6 +45,7 @@ class ExportSummary:
     files: tuple[str, ...]
 
 
+@runtime_checkable
 class DatasetFormat(Protocol):
     """A dataset layout another pipeline reads."""
 

@@ -9,9 +9,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from scenes.errors import suggest
 from sensors.dataset import DatasetReader
-from simharness.errors import UsageError
+from simharness.errors import UsageError, unknown_name_error
 from simharness.interop.dataset_common import DatasetFormat, ExportSummary
 from simharness.interop.dataset_hydra import HydraFormat
 from simharness.interop.dataset_replica import ReplicaFormat
@@ -26,8 +25,7 @@ DATASET_FORMATS: dict[str, DatasetFormat] = {f.name: f for f in (ReplicaFormat()
 def dataset_format(name: str) -> DatasetFormat:
     """The registered layout `name`; `UsageError` with the nearest name otherwise."""
     if name not in DATASET_FORMATS:
-        raise UsageError(f"unknown dataset format {name!r}.{suggest(name, DATASET_FORMATS)} "
-                         f"Known: {', '.join(DATASET_FORMATS)}")
+        raise unknown_name_error("dataset format", name, DATASET_FORMATS)
     return DATASET_FORMATS[name]
 
 

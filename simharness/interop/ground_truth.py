@@ -5,16 +5,16 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
-from scenes.errors import suggest
 from scenes.model import Scene
 from sensors.dataset import atomic_write
-from simharness.errors import UsageError
+from simharness.errors import unknown_name_error
 from simharness.interop.gt_hovsg import write_hovsg
 from simharness.interop.gt_hydra_rooms import hydra_rooms_yaml
 
 
+@runtime_checkable
 class GroundTruthFormat(Protocol):
     """A ground-truth file another tool's evaluator reads."""
 
@@ -52,8 +52,7 @@ GT_FORMATS: dict[str, GroundTruthFormat] = {f.name: f for f in (HydraRooms(), Ho
 def export_gt(scene: Scene, name: str, path: str | os.PathLike) -> tuple[Path, ...]:
     """Write `scene`'s ground truth in format `name` at `path`."""
     if name not in GT_FORMATS:
-        raise UsageError(f"unknown ground-truth format {name!r}.{suggest(name, GT_FORMATS)} "
-                         f"Known: {', '.join(GT_FORMATS)}")
+        raise unknown_name_error("ground-truth format", name, GT_FORMATS)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return GT_FORMATS[name].write(scene, path)

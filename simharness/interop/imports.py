@@ -14,15 +14,15 @@ import os
 import tempfile
 from dataclasses import asdict
 from pathlib import Path
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
-from scenes.errors import suggest
 from scenes.model import Scene
 from sg_pipeline.graph import SCHEMA, SceneGraph
-from simharness.errors import UsageError
+from simharness.errors import UsageError, unknown_name_error
 from simharness.evaluation.scoring import ScoreConfig, match_objects, score, seen_objects
 
 
+@runtime_checkable
 class PredictionFormat(Protocol):
     """A kind of prediction file that becomes our graph records."""
 
@@ -115,8 +115,7 @@ def score_prediction(scene: Scene, pred: str | os.PathLike, fmt: str | None = No
     """metrics.json of a prediction file of format `fmt` (sniffed when None) against `scene`."""
     fmt = fmt or sniff(pred)
     if fmt not in PRED_FORMATS:
-        raise UsageError(f"unknown prediction format {fmt!r}.{suggest(fmt, PRED_FORMATS)} "
-                         f"Known: {', '.join(PRED_FORMATS)}")
+        raise unknown_name_error("prediction format", fmt, PRED_FORMATS)
     with tempfile.TemporaryDirectory(prefix="simharness-import-") as tmp:
         graph_path, report = PRED_FORMATS[fmt].graph_json(Path(pred), Path(tmp), label_map or {})
         metrics = score(scene, graph_path, dataset, config)

@@ -2,7 +2,8 @@
 
 Names: ``oracle``, ``prior``, ``replay:PATH`` (a recording), ``openai:MODEL`` (an
 OpenAI-compatible endpoint, `LLMOptions.base_url`), or the endpoint URL itself
-(``http://127.0.0.1:8000/v1``, with `LLMOptions.model`).
+(``http://127.0.0.1:8000/v1``, with `LLMOptions.model`). `BACKENDS` registers each by the part
+before its first colon (``replay``, ``openai``, ``http``, ``https``).
 """
 
 from __future__ import annotations
@@ -10,9 +11,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from scenes.errors import suggest
 from sg_pipeline.llm.port import LLM
-from simharness.errors import UsageError
+from simharness.errors import UsageError, did_you_mean
 from simharness.llm.mocks import OracleLLM, PriorConfig, PriorLLM, ReplayLLM, RoomTruth
 
 
@@ -50,25 +50,27 @@ class LLMOptions:
     malformed_rate: float = 0.02
 
 
-def _oracle(arg: str, o: LLMOptions, truth: Mapping[str, RoomTruth] | None) -> LLM:
+def _oracle(name: str, o: LLMOptions, truth: Mapping[str, RoomTruth] | None) -> LLM:
     if truth is None:
         raise UsageError("the oracle mock needs ground truth: use it with --seeds or --stanford")
     return OracleLLM(truth)
 
 
-def _prior(arg: str, o: LLMOptions, truth) -> LLM:
+def _prior(name: str, o: LLMOptions, truth) -> LLM:
     return PriorLLM(PriorConfig(o.hallucination_rate, o.malformed_rate))
 
 
-def _replay(arg: str, o: LLMOptions, truth) -> LLM:
+def _replay(name: str, o: LLMOptions, truth) -> LLM:
+    arg = name.partition(":")[2]
     if not arg:
         raise UsageError("replay needs its recording: --llm replay:PATH")
     return ReplayLLM(arg)
 
 
-def _openai(arg: str, o: LLMOptions, truth) -> LLM:
+def _openai(name: str, o: LLMOptions, truth) -> LLM:
     from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig
 
+    arg = name.partition(":")[2]
     if not arg:
         raise UsageError("openai needs a model: --llm openai:MODEL")
     return OpenAIChatClient(OpenAIConfig(base_url=o.base_url or "https://api.openai.com/v1", model=arg,
@@ -76,27 +78,28 @@ def _openai(arg: str, o: LLMOptions, truth) -> LLM:
                                          max_backoff_s=o.max_backoff_s))
 
 
-def _url(arg: str, o: LLMOptions, truth) -> LLM:
+def _url(name: str, o: LLMOptions, truth) -> LLM:
     from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig, safe_url
 
     if not o.model:
-        raise UsageError(f"a backend given by URL ({safe_url(arg)}) needs --llm-model")
-    return OpenAIChatClient(OpenAIConfig(base_url=arg, model=o.model, api_key_env=o.api_key_env,
+        raise UsageError(f"a backend given by URL ({safe_url(name)}) needs --llm-model")
+    return OpenAIChatClient(OpenAIConfig(base_url=name, model=o.model, api_key_env=o.api_key_env,
                                          timeout_s=o.timeout_s, max_retries=o.max_retries,
                                          max_backoff_s=o.max_backoff_s))
 
 
+#: Backend factories ``(name, options, truth)`` by the part of the name before its first colon.
 BACKENDS: dict[str, Callable[[str, LLMOptions, Mapping[str, RoomTruth] | None], LLM]] = {
-    "oracle": _oracle, "prior": _prior, "replay": _replay, "openai": _openai,
+    "oracle": _oracle, "prior": _prior, "replay": _replay, "openai": _openai, "http": _url, "https": _url,
 }
+
+#: The forms of the names `make_llm` takes, as help and errors show them.
+LLM_NAMES: tuple[str, ...] = ("oracle", "prior", "replay:PATH", "openai:MODEL", "http(s)://HOST/v1")
 
 
 def make_llm(name: str, options: LLMOptions = LLMOptions(), truth: Mapping[str, RoomTruth] | None = None) -> LLM:
     """The backend called `name` (see the module docstring)."""
-    if name.startswith(("http://", "https://")):
-        return _url(name, options, truth)
-    kind, _, arg = name.partition(":")
+    kind = name.partition(":")[0]
     if kind not in BACKENDS:
-        raise UsageError(f"unknown LLM backend {name!r}.{suggest(kind, BACKENDS)} Known: oracle, prior, replay:PATH, "
-                         "openai:MODEL, or an endpoint URL")
-    return BACKENDS[kind](arg, options, truth)
+        raise UsageError(f"unknown LLM backend {name!r}.{did_you_mean(kind, BACKENDS)} Known: {', '.join(LLM_NAMES)}")
+    return BACKENDS[kind](name, options, truth)

@@ -10,15 +10,14 @@ function gets the same argument wherever it runs and takes every random number f
 from __future__ import annotations
 
 import concurrent.futures as cf
-import difflib
 import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 from sensors.render.lighting import THREADS_ENV
-from simharness.errors import HarnessError, UsageError
+from simharness.errors import HarnessError, UsageError, unknown_name_error
 
 #: How to get the optional Ray dependency, for the message of an executor that lacks it.
 RAY_INSTALL = "pip install 'simharness[ray]'"
@@ -43,6 +42,7 @@ class Outcome:
     error: str | None = None
 
 
+@runtime_checkable
 class Executor(Protocol):
     """Runs ``fn(item)`` for every item and yields an `Outcome` per item as each finishes."""
 
@@ -196,9 +196,7 @@ def make_executor(name: str, *, workers: int | None = None, address: str | None 
         For ``ray`` where Ray is not installed.
     """
     if name not in EXECUTORS:
-        close = difflib.get_close_matches(str(name), list(EXECUTORS), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise UsageError(f"unknown executor {name!r}.{hint} Known: {', '.join(EXECUTORS)}")
+        raise unknown_name_error("executor", name, EXECUTORS)
     if workers is not None and workers < 1:
         raise UsageError(f"--workers {workers}: must be 1 or more")
     return EXECUTORS[name](workers, address)

@@ -13,10 +13,9 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from scenes.errors import suggest
 from sensors.detector import DETECTOR_PRESETS
 from sg_pipeline.poses import POSE_MODES
-from simharness.errors import UsageError
+from simharness.errors import UsageError, did_you_mean
 
 #: A value of an axis: a number (noise levels, rates, frame rates) or a name (presets, image sizes).
 Value = float | str
@@ -74,7 +73,7 @@ def _number(lo: float, hi: float, *, lo_open: bool = False) -> Callable[[str], f
 def _name_of(names) -> Callable[[str], str]:
     def parse(text: str) -> str:
         if text not in names:
-            raise ValueError(f"is unknown.{suggest(text, names)}")
+            raise ValueError(f"is unknown.{did_you_mean(text, names)}")
         return text
 
     return parse
@@ -130,7 +129,7 @@ AXES: dict[str, AxisKind] = {k.name: k for k in _KINDS}
 def axis_kind(name: str) -> AxisKind:
     """The axis called `name`; `UsageError` naming it, the nearest name and every valid one otherwise."""
     if name not in AXES:
-        raise UsageError(f"unknown sweep axis {name!r}.{suggest(name, AXES)} Valid axes: {', '.join(AXES)}")
+        raise UsageError(f"unknown sweep axis {name!r}.{did_you_mean(name, AXES)} Valid axes: {', '.join(AXES)}")
     return AXES[name]
 
 

@@ -149,7 +149,7 @@ def test_wall_direction_is_found_modulo_a_quarter_turn():
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("mode", "corected", "poses mode = 'corected': valid are given, corrected, auto (did you mean 'corrected'?)"),
+    ("mode", "corected", "poses mode = 'corected': valid are given, corrected, auto. Did you mean 'corrected'?"),
     ("scale", 0, "poses scale = 0: must be a whole number >= 1"),
     ("loop_radius_m", -1.0, "poses loop_radius_m = -1.0: must be a number > 0"),
     ("loop_min_fitness", 1.5, "poses loop_min_fitness = 1.5: must be a share in (0, 1]"),

@@ -16,11 +16,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
-from scenes.errors import suggest
 from sg_pipeline.graph import SceneGraph
 from sg_pipeline.llm.port import LLM
 from sg_pipeline.search import GraphView, SearchConfig, SearchTask, search_many
-from simharness.errors import UsageError
+from simharness.errors import UsageError, did_you_mean
 from simharness.evaluation.gt_graph import gt_graph
 from simharness.llm.backends import LLMOptions, make_llm
 from simharness.evaluation.queries.generate import QUERY_TYPES, QuerySet, generate_queries, shortest_path
@@ -73,7 +72,7 @@ class QueryStudyConfig:
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad or not self.variants:
             raise UsageError(f"query variants {list(self.variants)}: {bad[0] if bad else 'none'!r} is not a variant."
-                             f"{suggest(bad[0], VARIANTS) if bad else ''} Known: {', '.join(VARIANTS)}")
+                             f"{did_you_mean(bad[0], VARIANTS) if bad else ''} Known: {', '.join(VARIANTS)}")
         if not 1 <= self.repeats <= 20:
             raise UsageError(f"repeats = {self.repeats!r}: must be in [1, 20]")
 
