@@ -365,49 +365,11 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
 
     slots = [_slots(f, a, corridor, door_need, t, rng) for f, a in zip(program, areas)]
     bands = [_bands(f, s, two_bands, north_share, stair_east, rng) for f, s in zip(program, slots)]
-
-    # Band depths.
     nb = 2 if two_bands else 1
-    mins = [max([2.0] + [_slot_min_depth(f, s, t) for f, fb in zip(program, bands) for s in fb[b]])
-            for b in range(nb)]
-    if spec.footprint is not None:
-        width, depth = spec.footprint
-        avail = depth - cw
-        if sum(mins) > avail + 1e-9:
-            raise SpecError("footprint", spec.footprint,
-                            f"depth {depth:g} m is too shallow: this program needs at least "
-                            f"{sum(mins) + cw:.2f} m (bands {', '.join(f'{m:.2f}' for m in mins)} m"
-                            f"{f' + corridor {cw:.2f} m' if corridor else ''})")
-        if nb == 1:
-            depths = [avail]
-        else:
-            load = [sum(s.area for fb in bands for s in fb[b]) for b in range(2)]
-            d0 = float(np.clip(avail * load[0] / max(sum(load), 1e-9), mins[0], avail - mins[1]))
-            depths = [round(d0, 6), round(avail - d0, 6)]
-    else:
-        depths = [round(max(m, float(rng.uniform(3.8, 5.0))), 6) for m in mins]
-        width = None
-
+    depths, width = _band_depths(spec, program, bands, nb, cw, rng)
     if stepped:
         return _stepped(spec, program, bands[0][0], areas[0], t, rng)
-
-    # Band lengths: the staircase keeps one width on every floor; other slots share the rest.
-    stair_w = max(room_type("staircase").min_side + t + 1e-3, 10.5 / depths[0], door_need + 0.3) if multi else 0.0
-    need = [0.0] * nb
-    for f, fb in zip(program, bands):
-        for b in range(nb):
-            fixed = stair_w if any(s.kind == "stair" for s in fb[b]) else 0.0
-            free = [s for s in fb[b] if s.kind != "stair"]
-            need[b] = max(need[b], fixed + sum(max(_slot_target(f, s, depths[b], t, cw),
-                                                   _slot_min_width(f, s, depths[b], spec, door_need, cw))
-                                               for s in free))
-    if width is None:
-        width = _ceil_mm(max(need))
-        lengths = [width] * nb
-        if nb == 2 and width - need[1] >= NOTCH_MIN:
-            lengths[1] = _ceil_mm(need[1])
-    else:
-        lengths = [float(width)] * nb
+    stair_w, width, lengths = _band_lengths(spec, program, bands, depths, width, cw, door_need)
     if nb == 2:
         # A floor whose rooms fill the bands unevenly (one huge room where another floor needed the
         # length) is split again in proportion to the bands' areas, where its rooms still fit.
@@ -443,6 +405,60 @@ def layout(spec: ApartmentSpec, program: list[list[tuple[str, str | None]]], rng
             _finish(floor, spec, door_need, rng)
         out.floors.append(floor)
     return out
+
+
+def _band_depths(spec: ApartmentSpec, program, bands: list[list[list[_Slot]]], nb: int, cw: float,
+                 rng: np.random.Generator) -> tuple[list[float], float | None]:
+    """Each band's depth (m), and the footprint's width where the spec fixes it (else None).
+
+    `cw` is the corridor's width (0 without one). Raises `SpecError` on ``footprint`` when the
+    program's bands do not fit its depth.
+    """
+    t = spec.wall_thickness
+    mins = [max([2.0] + [_slot_min_depth(f, s, t) for f, fb in zip(program, bands) for s in fb[b]])
+            for b in range(nb)]
+    if spec.footprint is None:
+        return [round(max(m, float(rng.uniform(3.8, 5.0))), 6) for m in mins], None
+    width, depth = spec.footprint
+    avail = depth - cw
+    if sum(mins) > avail + 1e-9:
+        raise SpecError("footprint", spec.footprint,
+                        f"depth {depth:g} m is too shallow: this program needs at least "
+                        f"{sum(mins) + cw:.2f} m (bands {', '.join(f'{m:.2f}' for m in mins)} m"
+                        f"{f' + corridor {cw:.2f} m' if cw else ''})")
+    if nb == 1:
+        return [avail], width
+    load = [sum(s.area for fb in bands for s in fb[b]) for b in range(2)]
+    d0 = float(np.clip(avail * load[0] / max(sum(load), 1e-9), mins[0], avail - mins[1]))
+    return [round(d0, 6), round(avail - d0, 6)], width
+
+
+def _band_lengths(spec: ApartmentSpec, program, bands: list[list[list[_Slot]]], depths: list[float],
+                  width: float | None, cw: float, door_need: float) -> tuple[float, float, list[float]]:
+    """(staircase width, footprint width, each band's length) (m); `width` None: as the rooms need.
+
+    The staircase keeps one width on every floor; other slots share the rest.
+    """
+    t = spec.wall_thickness
+    nb = len(depths)
+    multi = len(program) > 1
+    stair_w = max(room_type("staircase").min_side + t + 1e-3, 10.5 / depths[0], door_need + 0.3) if multi else 0.0
+    need = [0.0] * nb
+    for f, fb in zip(program, bands):
+        for b in range(nb):
+            fixed = stair_w if any(s.kind == "stair" for s in fb[b]) else 0.0
+            free = [s for s in fb[b] if s.kind != "stair"]
+            need[b] = max(need[b], fixed + sum(max(_slot_target(f, s, depths[b], t, cw),
+                                                   _slot_min_width(f, s, depths[b], spec, door_need, cw))
+                                               for s in free))
+    if width is None:
+        width = _ceil_mm(max(need))
+        lengths = [width] * nb
+        if nb == 2 and width - need[1] >= NOTCH_MIN:
+            lengths[1] = _ceil_mm(need[1])
+    else:
+        lengths = [float(width)] * nb
+    return stair_w, width, lengths
 
 
 def _fill_band(rooms: list[RoomPlan], f, fi: int, band: list[_Slot], b: int, ys: tuple[float, float],
@@ -946,44 +962,62 @@ def door_interval(floor: FloorLayout, a: int, b: int, spec: ApartmentSpec,
 
 def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.random.Generator) -> list[DoorPlan]:
     rooms = floor.rooms
-    n = len(rooms)
-    t = spec.wall_thickness
-    if n == 1:
+    if len(rooms) == 1:
         return []
     types = [r.type for r in rooms]
     ci = types.index("corridor") if "corridor" in types else None
     joined: dict[tuple[int, int], str] = {}
+    _host_doors(floor, spec, ci, joined, rng)
+    off = _corridor_doors(floor, spec, ci, joined, rng) if ci is not None else set()
+    _join_the_rest(floor, spec, ci, off, joined, rng)
+    kinds = _open_plan_and_second_doors(floor, spec, joined, rng)
+    return [_door_plan(floor, spec, a, b, kind, rng) for (a, b), kind in kinds.items()]
 
-    def join(a: int, b: int) -> None:
-        joined[(a, b)] = "door"
 
-    def linked(a: int, b: int) -> bool:
-        return (a, b) in joined or (b, a) in joined
-
+def _host_doors(floor: FloorLayout, spec: ApartmentSpec, ci: int | None, joined: dict[tuple[int, int], str],
+                rng: np.random.Generator) -> None:
+    """A door for every carved room: into its host, or (a hall closet) onto the corridor `ci`."""
+    rooms = floor.rooms
     for i, r in enumerate(rooms):
         if r.host is not None:
             if (r.corner == "front" and ci is not None and r.type != "bathroom" and rng.random() < 0.5
                     and door_interval(floor, ci, i, spec) is not None):
-                join(ci, i)  # a hall closet: the corner opens onto the corridor, not into its host
+                joined[(ci, i)] = "door"  # a hall closet: the corner opens onto the corridor, not into its host
                 continue
             if door_interval(floor, i, r.host, spec) is None:
                 raise FloorplanError(f"floor {floor.index}: no room for a door between {r.type} and its host "
                                      f"{rooms[r.host].type}")
-            join(i, r.host)  # the leaf folds into the host
-    off: set[int] = set()  # rooms that open off a neighbour rather than onto the corridor
-    if ci is not None:
-        for i, r in enumerate(rooms):
-            if i == ci or (r.host is not None and not (r.corner == "front" and r.type == "bathroom")):
-                continue
-            # Some rooms open only off a neighbour (a dining room off the kitchen, a study off the
-            # living room), as in real flats; the tree below then reaches them through it.
-            if r.host is None and r.type in _OFF_NEIGHBOUR and rng.random() < 0.6 and any(
-                    j != ci and rooms[j].host is None and _may_lead(types[j], r.type)
-                    and door_interval(floor, i, j, spec) is not None for j in range(n) if j != i):
-                off.add(i)
-                continue
-            if door_interval(floor, ci, i, spec) is not None:
-                join(ci, i)
+            joined[(i, r.host)] = "door"  # the leaf folds into the host
+
+
+def _corridor_doors(floor: FloorLayout, spec: ApartmentSpec, ci: int, joined: dict[tuple[int, int], str],
+                    rng: np.random.Generator) -> set[int]:
+    """Doors onto the corridor `ci`; returns the rooms that open off a neighbour instead."""
+    rooms = floor.rooms
+    n = len(rooms)
+    types = [r.type for r in rooms]
+    off: set[int] = set()
+    for i, r in enumerate(rooms):
+        if i == ci or (r.host is not None and not (r.corner == "front" and r.type == "bathroom")):
+            continue
+        # Some rooms open only off a neighbour (a dining room off the kitchen, a study off the
+        # living room), as in real flats; the tree below then reaches them through it.
+        if r.host is None and r.type in _OFF_NEIGHBOUR and rng.random() < 0.6 and any(
+                j != ci and rooms[j].host is None and _may_lead(types[j], r.type)
+                and door_interval(floor, i, j, spec) is not None for j in range(n) if j != i):
+            off.add(i)
+            continue
+        if door_interval(floor, ci, i, spec) is not None:
+            joined[(ci, i)] = "door"
+    return off
+
+
+def _join_the_rest(floor: FloorLayout, spec: ApartmentSpec, ci: int | None, off: set[int],
+                   joined: dict[tuple[int, int], str], rng: np.random.Generator) -> None:
+    """Doors, one at a time, from the rooms the hub reaches to those it does not, until it reaches all."""
+    rooms = floor.rooms
+    n = len(rooms)
+    types = [r.type for r in rooms]
     hub = _hub(rooms)
     while True:
         comp = _component(hub, n, joined)
@@ -1010,9 +1044,16 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
         cands = [c for c in cands if c[0][:2] == best]
         w = np.array([2.0 if not c[0][2] else 1.0 for c in cands])
         _, u, v = cands[int(rng.choice(len(cands), p=w / w.sum()))]
-        join(u, v)
+        joined[(u, v)] = "door"
 
-    # Open plan, wide openings and second doors.
+
+def _open_plan_and_second_doors(floor: FloorLayout, spec: ApartmentSpec, joined: dict[tuple[int, int], str],
+                                rng: np.random.Generator) -> dict[tuple[int, int], str]:
+    """The `joined` pairs, some made wall-free (open plan), with second doors added: pair -> kind."""
+    rooms = floor.rooms
+    n = len(rooms)
+    types = [r.type for r in rooms]
+    t = spec.wall_thickness
     kinds: dict[tuple[int, int], str] = dict(joined)
     for a in range(n):
         for b in range(a + 1, n):
@@ -1030,28 +1071,31 @@ def _doors(floor: FloorLayout, spec: ApartmentSpec, door_need: float, rng: np.ra
                         kinds.pop(k, None)
                     kinds[(a, b)] = "wall-free"
                     continue
-            if linked(a, b):
+            if (a, b) in joined or (b, a) in joined:
                 continue
             p = _second_door_p(pair)
             if p > 0.0 and rng.random() < p and door_interval(floor, a, b, spec) is not None:
                 kinds[(a, b)] = "door"
-    out = []
-    for (a, b), kind in kinds.items():
-        if kind == "wall-free":
-            axis, coord, lo, hi = max(shared_between(floor, a, b), key=lambda s: s[3] - s[2])
-            out.append(DoorPlan(a, b, axis, coord, (lo + hi) / 2, hi - lo - t, "opening", open_wall=True))
-            continue
-        pair = {types[a], types[b]}
-        if pair & _HALLS and pair & _OPEN_PLAN and rng.random() < _WIDE_P:
-            width = float(rng.uniform(1.4, 2.2))
-            iv = door_interval(floor, a, b, spec, width)
-            if iv is not None:
-                axis, coord, lo, hi = iv
-                out.append(DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), width, "opening"))
-                continue
-        axis, coord, lo, hi = door_interval(floor, a, b, spec)
-        out.append(DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), spec.door_width))
-    return out
+    return kinds
+
+
+def _door_plan(floor: FloorLayout, spec: ApartmentSpec, a: int, b: int, kind: str,
+               rng: np.random.Generator) -> DoorPlan:
+    """The door between rooms `a` and `b`: a wall-free opening, a wide opening, or a door."""
+    t = spec.wall_thickness
+    types = [r.type for r in floor.rooms]
+    if kind == "wall-free":
+        axis, coord, lo, hi = max(shared_between(floor, a, b), key=lambda s: s[3] - s[2])
+        return DoorPlan(a, b, axis, coord, (lo + hi) / 2, hi - lo - t, "opening", open_wall=True)
+    pair = {types[a], types[b]}
+    if pair & _HALLS and pair & _OPEN_PLAN and rng.random() < _WIDE_P:
+        width = float(rng.uniform(1.4, 2.2))
+        iv = door_interval(floor, a, b, spec, width)
+        if iv is not None:
+            axis, coord, lo, hi = iv
+            return DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), width, "opening")
+    axis, coord, lo, hi = door_interval(floor, a, b, spec)
+    return DoorPlan(a, b, axis, coord, float(rng.uniform(lo, hi)), spec.door_width)
 
 
 def _may_lead(via: str, room: str) -> bool:
