@@ -19,7 +19,7 @@ from sg_pipeline.floors import FloorsConfig, cluster_floors, describe_floors, ro
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.llm.port import LLM
 from sg_pipeline.room_classification import RoomAnnotationConfig, RoomQuery, annotate_rooms
-from sg_pipeline.rooms import RoomSegmentation
+from sg_pipeline.rooms import RoomSegmentation, split_by_function
 
 #: Metres an object's bottom may lie below a floor's elevation and still stand on that floor
 #: (the floor estimate and the lowest fused points each blur by a few centimetres).
@@ -49,12 +49,14 @@ def add_hierarchy(graph: SceneGraph, seg: RoomSegmentation, floor_heights: np.nd
     """Add rooms, floors and the building to a graph of places and objects, in place."""
     places = graph.nodes(Layer.PLACES)
     objects = graph.nodes(Layer.OBJECTS)
-    p_xy = np.array([p["position"][:2] for p in places]).reshape(-1, 2)
-    p_room = seg.room_at(p_xy, np.array([p.get("floor", 0) for p in places], np.int64), max_distance=0.5)
     o_bottom = np.array([o["bbox"]["aabb"][0][2] if "bbox" in o else o["position"][2] for o in objects])
     o_floor = object_floor(o_bottom, floor_heights)
     o_xy = np.array([o["position"][:2] for o in objects]).reshape(-1, 2)
+    # Open plan: one space to the geometry, two rooms to what stands in it (`split_by_function`).
+    seg = split_by_function(seg, o_xy, o_floor, [o.get("label") or "" for o in objects], _OBJECT_REACH_M)
     o_room = seg.room_at(o_xy, o_floor, max_distance=_OBJECT_REACH_M)
+    p_xy = np.array([p["position"][:2] for p in places]).reshape(-1, 2)
+    p_room = seg.room_at(p_xy, np.array([p.get("floor", 0) for p in places], np.int64), max_distance=0.5)
     # A room holds a place or an object, or it is free space the robot neither reached nor saw
     # anything in (the far side of a stairwell): no room.
     used = sorted(set(p_room[p_room >= 0].tolist()) | set(o_room[o_room >= 0].tolist()))

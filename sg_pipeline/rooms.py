@@ -39,8 +39,9 @@ touch along at least `min_contact` metres are adjacent.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -50,6 +51,16 @@ from sg_pipeline.errors import ConfigError, PipelineError
 from sg_pipeline.mesh_layer import OCCUPIED, UNKNOWN, VoxelGrid
 
 RULES = ("persistence", "plateau")
+
+#: What a room is for, from the objects that say so clearly, for the functions that homes open onto
+#: each other without a wall (kitchens, living rooms and halls share one open-plan space; bedrooms
+#: and bathrooms are walled). The pipeline's own common sense of homes, read from its detections'
+#: class names; objects found in rooms of many kinds (chairs, tables, sinks, TVs, pictures) say nothing.
+FUNCTIONS: dict[str, str] = {
+    "refrigerator": "cooking", "oven": "cooking", "microwave": "cooking", "toaster": "cooking", "counter": "cooking",
+    "couch": "lounging", "coffee table": "lounging", "tv stand": "lounging",
+    "coat rack": "entering", "shoe rack": "entering", "umbrella stand": "entering",
+}
 
 
 @dataclass(frozen=True)
@@ -95,6 +106,12 @@ class RoomsConfig:
         Square metres a room needs, after growing; smaller regions join no room.
     min_contact : float
         Rooms whose regions share at least this many metres of boundary are adjacent.
+    split_open_plan : bool
+        Split a room whose objects show two open-plan functions apart (`split_by_function`).
+    min_function_objects : int
+        Objects of one function (`FUNCTIONS`) a room needs before that function may claim a part of it.
+    min_split_area : float
+        Square metres each part of a split room needs; a smaller part stays with the room.
     """
 
     band: tuple[float, float] = (0.1, 1.9)
@@ -111,6 +128,9 @@ class RoomsConfig:
     plateau_range: tuple[float, float] = (0.1, 1.0)
     min_area: float = 0.5
     min_contact: float = 0.3
+    split_open_plan: bool = True
+    min_function_objects: int = 2
+    min_split_area: float = 4.0
 
     def __post_init__(self) -> None:
         lo, hi = self.band
@@ -126,8 +146,11 @@ class RoomsConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"RoomsConfig.{name} = {v!r}: must be > 0 metres")
+        n = self.min_function_objects
+        if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
+            raise ConfigError(f"RoomsConfig.min_function_objects = {n!r}: must be an integer >= 1")
         for name in ("min_persistence", "max_door_clearance", "min_peak", "min_area", "min_contact", "sliver_width",
-                     "min_sliver_area"):
+                     "min_sliver_area", "min_split_area"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"RoomsConfig.{name} = {v!r}: must be >= 0")
@@ -226,11 +249,14 @@ class RoomSegmentation:
         One per floor height, in order.
     adjacency : list of (int, int)
         Pairs of room indices (i < j) whose regions touch along at least `min_contact`.
+    config : RoomsConfig
+        The settings it was made with (`split_by_function` reads its own from here).
     """
 
     rooms: list[Room]
     floors: list[FloorRooms]
     adjacency: list[tuple[int, int]] = field(default_factory=list)
+    config: RoomsConfig = field(default_factory=RoomsConfig)
 
     def room_at(self, xy: np.ndarray, floor: np.ndarray | int, max_distance: float = 1.0) -> np.ndarray:
         """(k,) room index of each (k, 2) world point on its floor: the room of its cell, or of the
@@ -342,15 +368,142 @@ def segment_rooms(free_space: VoxelGrid, object_voxels: np.ndarray, floor_height
         fr, found = _floor_rooms(D, origin, vs, config)
         base = len(rooms)
         for k, (peak, birth, pers) in enumerate(found):
-            mask = fr.labels == k
-            cells = np.argwhere(mask)
-            centroid = origin + (cells.mean(axis=0) + 0.5) * vs
-            rooms.append(Room(base + k, f, float(h), origin + (np.asarray(peak) + 0.5) * vs, float(birth),
-                              float(pers), float(mask.sum() * vs * vs), centroid, _polygon(mask, origin, vs)))
+            rooms.append(_room(base + k, f, float(h), fr, fr.labels == k, peak, birth, pers))
         adjacency += [(a + base, b + base) for a, b in _adjacent(fr.labels, len(found), config.min_contact / vs)]
         fr.labels = np.where(fr.labels >= 0, fr.labels + base, -1).astype(np.int32)
         floors.append(fr)
-    return RoomSegmentation(rooms, floors, adjacency)
+    return RoomSegmentation(rooms, floors, adjacency, config)
+
+
+def _room(index: int, floor: int, elevation: float, fr: FloorRooms, mask: np.ndarray, peak: tuple[int, int],
+          birth: float, persistence: float) -> Room:
+    """The `Room` of the (nx, ny) bool cells `mask` of floor map `fr`, born at cell `peak`."""
+    res = fr.resolution
+    centroid = fr.origin + (np.argwhere(mask).mean(axis=0) + 0.5) * res
+    return Room(index, floor, elevation, fr.origin + (np.asarray(peak) + 0.5) * res, float(birth), float(persistence),
+                float(mask.sum() * res * res), centroid, _polygon(mask, fr.origin, res))
+
+
+def split_by_function(seg: RoomSegmentation, xy: np.ndarray, floor: np.ndarray, labels: Sequence[str],
+                      reach: float = 1.0) -> RoomSegmentation:
+    """`seg` with each room whose objects show open-plan functions apart split into one room per
+    function (see the module docstring); rooms renumbered in order, each split room's parts in its place.
+
+    Parameters
+    ----------
+    seg : RoomSegmentation
+        Its ``config`` says whether and how to split.
+    xy : (k, 2) float64
+        World (x, y) in metres of each object's centre.
+    floor : (k,) int64
+        Index of the floor each object stands on.
+    labels : sequence of k str
+        Each object's class name (`FUNCTIONS` reads it).
+    reach : float
+        Metres from a room's cells within which an object still counts for it (objects on walls).
+    """
+    config = seg.config
+    if not config.split_open_plan:
+        return seg
+    xy = np.asarray(xy, np.float64).reshape(-1, 2)
+    function = np.array([FUNCTIONS.get(name, "") for name in labels], dtype=object)
+    room = seg.room_at(xy, floor, max_distance=reach)
+    rooms: list[Room] = []
+    floors: list[FloorRooms] = []
+    for f, fr in enumerate(seg.floors):
+        labels_new = np.full(fr.labels.shape, -1, np.int32)
+        for r in [x for x in seg.rooms if x.floor == f]:
+            mask = fr.labels == r.index
+            sel = np.flatnonzero((room == r.index) & (function != ""))
+            parts = _function_parts(fr, mask, r, xy[sel], function[sel], config)
+            if parts is None:
+                labels_new[mask] = len(rooms)
+                rooms.append(replace(r, index=len(rooms)))
+                continue
+            for part, peak, birth, pers in parts:
+                labels_new[part] = len(rooms)
+                rooms.append(_room(len(rooms), f, r.elevation, fr, part, peak, birth, pers))
+        floors.append(replace(fr, labels=labels_new))
+    adjacency = sorted({p for fr in floors for p in _adjacent(fr.labels, len(rooms), config.min_contact / fr.resolution)})
+    return RoomSegmentation(rooms, floors, adjacency, config)
+
+
+def _function_parts(fr: FloorRooms, mask: np.ndarray, room: Room, xy: np.ndarray, function: np.ndarray,
+                    config: RoomsConfig) -> list[tuple[np.ndarray, tuple[int, int], float, float]] | None:
+    """The parts (cells, peak cell, birth, persistence) of one room split by the functions of its
+    (k, 2) world-metre objects `xy`, or None where it stays whole. Each function with at least
+    `min_function_objects` objects seeds a part; the split stands if every part is at least
+    `min_split_area` and holds more objects of its own function than of the others, else the
+    function with the fewest objects is dropped and the rest tried again."""
+    counts = Counter(function.tolist())
+    strong = sorted((fn for fn, n in counts.items() if n >= config.min_function_objects), key=lambda fn: (-counts[fn], fn))
+    if len(strong) < 2:
+        return None
+    # Objects stand on walls and in corners: each counts at the room cell nearest to its centre.
+    _, (ix, iy) = ndimage.distance_transform_edt(~mask, return_indices=True)
+    c, inside = fr.cells_of(xy)
+    c = np.clip(c, 0, np.array(mask.shape) - 1)
+    cells = np.stack([ix[c[:, 0], c[:, 1]], iy[c[:, 0], c[:, 1]]], axis=1)
+    D = fr.clearance
+    while len(strong) >= 2:
+        seeds = np.full(mask.shape, -1, np.int32)
+        for k, fn in enumerate(strong):
+            sel = cells[function == fn]
+            seeds[sel[:, 0], sel[:, 1]] = k
+        # Each function's part is born at the most open cell of the space nearest to its objects,
+        # and the parts grow down the clearance from there: the cut falls on the narrowing between
+        # them where there is one, midway where there is none.
+        _grow(seeds, mask)
+        peaks = [np.unravel_index(np.argmax(np.where(seeds == k, D, -1.0)), D.shape) for k in range(len(strong))]
+        parts = _watershed(D, mask, peaks, fr.levels)
+        own = [int(sum(parts[x, y] == k for x, y in cells[function == fn])) for k, fn in enumerate(strong)]
+        other = [int(sum(parts[x, y] == k for x, y in cells[np.isin(function, strong) & (function != fn)]))
+                 for k, fn in enumerate(strong)]
+        area = [float((parts == k).sum() * fr.resolution ** 2) for k in range(len(strong))]
+        ok = [a >= config.min_split_area and o >= config.min_function_objects and o > x
+              for a, o, x in zip(area, own, other)]
+        if all(ok):
+            return _parts(parts, peaks, D, room, fr)
+        strong.pop()
+    return None
+
+
+def _watershed(D: np.ndarray, mask: np.ndarray, peaks: list[tuple[int, int]], levels: np.ndarray) -> np.ndarray:
+    """(nx, ny) int32 part of every `mask` cell: grown from `peaks` down the thresholds `levels` of
+    the clearance `D`, then to the cells of `mask` no peak reached (the nearest part)."""
+    parts = np.full(D.shape, -1, np.int32)
+    for lv in list(levels) + [0.0]:
+        allowed = mask & (D >= lv)
+        for k, p in enumerate(peaks):
+            if allowed[p] and parts[p] < 0:
+                parts[p] = k
+        _grow(parts, allowed)
+    _grow(parts, mask)
+    left = mask & (parts < 0)
+    if left.any():
+        _, (ix, iy) = ndimage.distance_transform_edt(parts < 0, return_indices=True)
+        parts[left] = parts[ix[left], iy[left]]
+    return parts
+
+
+def _parts(parts: np.ndarray, peaks: list[tuple[int, int]], D: np.ndarray, room: Room,
+           fr: FloorRooms) -> list[tuple[np.ndarray, tuple[int, int], float, float]]:
+    """(cells, peak, birth, persistence) of each part: the part holding the room's own peak keeps its
+    persistence; each other part lives from its peak down to the most open cell of its cut."""
+    saddle = np.zeros(len(peaks))
+    for a, b, da, db in ((parts[1:, :], parts[:-1, :], D[1:, :], D[:-1, :]),
+                         (parts[:, 1:], parts[:, :-1], D[:, 1:], D[:, :-1])):
+        cut = (a >= 0) & (b >= 0) & (a != b)
+        level = np.minimum(da[cut], db[cut])
+        for side in (a[cut], b[cut]):
+            np.maximum.at(saddle, side, level)
+    own, _ = fr.cells_of(room.peak)
+    main = int(parts[tuple(own[0])])
+    out = []
+    for k, p in enumerate(peaks):
+        pers = room.persistence if k == main else float(D[p] - saddle[k])
+        out.append((parts == k, (int(p[0]), int(p[1])), float(D[p]), pers))
+    return out
 
 
 def _levels(top: float, step: float) -> np.ndarray:
