@@ -13,7 +13,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import tempfile
 import time
 from collections import defaultdict
 from collections.abc import Callable
@@ -25,9 +24,9 @@ import numpy as np
 import trimesh
 from PIL import Image
 
-from sensors.dataset import DatasetReader, atomic_write, file_mode, read_tum, tum_bytes
+from sensors.dataset import DatasetReader, atomic_write, read_tum, tum_bytes
 from sg_pipeline.attributes import annotate
-from sg_pipeline.descriptors.builtin import BuiltinDescriptor
+from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.floors import FloorsConfig
 from sg_pipeline.graph import Layer, SceneGraph
@@ -102,16 +101,6 @@ class BuildResult:
     seconds: dict[str, float]
 
 
-def _descriptor(spec: str):
-    if spec == "builtin":
-        return BuiltinDescriptor()
-    if spec.startswith("onnx:"):
-        from sg_pipeline.descriptors.onnx_encoder import OnnxImageEncoder
-
-        return OnnxImageEncoder(spec[5:])
-    raise ConfigError(f"unknown descriptor {spec!r}; known: builtin, onnx:PATH")
-
-
 #: An LLM for rooms and floors, or a factory that makes one from the graph whose rooms are segmented
 #: but not yet labelled (the harness's oracle mock must see the rooms to know their truth).
 RoomLLM = LLM | Callable[[SceneGraph], LLM]
@@ -137,7 +126,7 @@ class Pipeline:
         self.index = {n: i + 1 for i, n in enumerate(self.names)}
         self.tsdf = SemanticTSDF(config.mesh, intrinsics, len(self.names) + 1)
         objects_config = config.objects or OBJECTS_PRESETS["gt" if config.segmenter == "gt" else "detector"]
-        self.objects = ObjectMap(objects_config, _descriptor(config.descriptor))
+        self.objects = ObjectMap(objects_config, make_descriptor(config.descriptor))
         self.seconds: dict[str, float] = defaultdict(float)
         self.frames = 0
 
@@ -326,12 +315,7 @@ def _crops(reader: DatasetReader, noisy: bool) -> Callable[[ObjectNode], list[by
 
 
 def _write_json(path: Path, doc: dict) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.fchmod(fd, file_mode())  # the user's umask, not mkstemp's 0600
-    with os.fdopen(fd, "w") as f:
-        json.dump(doc, f, indent=1)
-        f.write("\n")
-    os.replace(tmp, path)
+    atomic_write(path, (json.dumps(doc, indent=1) + "\n").encode())
 
 
 def _plain_config(config: BuildConfig) -> dict:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -32,7 +31,7 @@ import open3d as o3d
 import open3d.core as o3c
 
 from sensors.camera import Intrinsics
-from sensors.dataset import drain, file_mode
+from sensors.dataset import atomic_write, drain
 from sensors.frame import Frame
 from sg_pipeline.errors import ConfigError, PipelineError
 
@@ -548,18 +547,7 @@ def write_ply(mesh: LabelledMesh, path: str | os.PathLike) -> None:
                                                        ("label", "int"), ("confidence", "float")))
     header = (f"ply\nformat binary_little_endian 1.0\ncomment sg_pipeline labelled mesh\nelement vertex {n}\n{props}"
               f"element face {m}\nproperty list uchar int vertex_indices\nend_header\n")
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.fchmod(fd, file_mode())  # the user's umask, not mkstemp's 0600
-    try:
-        with os.fdopen(fd, "wb") as out:
-            out.write(header.encode("ascii"))
-            out.write(v.tobytes())
-            out.write(f.tobytes())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, b"".join((header.encode("ascii"), v.tobytes(), f.tobytes())))
 
 
 def read_ply(path: str | os.PathLike) -> LabelledMesh:

@@ -56,7 +56,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sensors.dataset import file_mode
+from sensors.dataset import atomic_write
 from sg_pipeline.errors import PipelineError
 from sg_pipeline.graph import SCHEMA, Layer, SceneGraph
 
@@ -377,16 +377,12 @@ def _building_attributes(sd: Any, building: str, d: dict, floors: list[dict]) ->
 
 def _save(dsg: Any, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    # The ".json" suffix of the temporary file is what makes spark_dsg write JSON.
-    fd, tmp = tempfile.mkstemp(prefix=".spark.", suffix=".json", dir=path.parent)
-    os.fchmod(fd, file_mode())  # the user's umask, not mkstemp's 0600
-    os.close(fd)
-    try:
-        dsg.save(tmp, include_mesh=False)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    # spark_dsg writes only to a path, and writes JSON for a ".json" one: it writes into a scratch
+    # folder, and the package's one atomic writer puts the bytes in place.
+    with tempfile.TemporaryDirectory(prefix=".spark.", dir=path.parent) as scratch:
+        tmp = Path(scratch) / "spark.json"
+        dsg.save(str(tmp), include_mesh=False)
+        atomic_write(path, tmp.read_bytes())
 
 
 def _parse_id(node_id: Any) -> tuple[str, int]:
