@@ -66,3 +66,43 @@ def test_the_top_level_is_the_design_cards():
 
 def test_the_top_level_check_catches_a_stray_folder():
     assert tracked_top_level(["src/simharness/run.py", "README.md"]) - TOP_LEVEL == {"src"}
+
+
+#: What the function length check reads: every package, the tests, benchmarks and scripts.
+LENGTH_CHECKED = ("scenes", "sensors", "prompts", "sg_pipeline", "simharness", "tests", "benchmarks", "scripts")
+#: Issue 11: no function (or method) over this many lines, from its ``def`` to its last line.
+MAX_FUNCTION_LINES = 80
+#: Functions still being split (issue 11, the "config" part) as (path, name): the lead empties it
+#: once they are, and nothing is added to it.
+LONG_FUNCTIONS_ALLOWED = {
+    ("simharness/cli/__init__.py", "build_parser"),
+    ("simharness/run.py", "run"),
+}
+
+
+def long_functions(source: str, filename: str = "<string>") -> list[tuple[str, str, int]]:
+    """(filename, name, lines) of every function of `source` over `MAX_FUNCTION_LINES` lines."""
+    out = []
+    for node in ast.walk(ast.parse(source, filename)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            lines = node.end_lineno - node.lineno + 1
+            if lines > MAX_FUNCTION_LINES:
+                out.append((filename, node.name, lines))
+    return out
+
+
+def test_no_function_is_over_80_lines():
+    found = []
+    for top in LENGTH_CHECKED:
+        for path in sorted((ROOT / top).rglob("*.py")):
+            found += long_functions(path.read_text(), path.relative_to(ROOT).as_posix())
+    assert [f for f in found if f[:2] not in LONG_FUNCTIONS_ALLOWED] == []
+
+
+def test_length_check_catches_an_81_line_function():
+    def source(name: str, lines: int) -> str:  # a def line and lines - 1 of body
+        return f"def {name}():\n" + "".join(f"    x{i} = {i}\n" for i in range(lines - 1))
+
+    assert long_functions(source("long", 81) + source("fits", 80)) == [("<string>", "long", 81)]
+    method = "class A:\n" + "".join("    " + line + "\n" for line in source("long", 81).splitlines())
+    assert long_functions(method) == [("<string>", "long", 81)]
