@@ -16,7 +16,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from PIL import Image
 
-from sensors.dataset import DatasetReader, atomic_write
+from scenes.io import atomic_write
+from sensors.dataset import DatasetReader
 
 #: JPEG settings of the layouts that store colour as JPEG (Replica, ScanNet): no chroma
 #: subsampling and quality 95 keep the loss to a few grey levels on rendered frames.

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
+from scenes.io import atomic_write
 from scenes.model import Scene
-from sensors.dataset import atomic_write
 from simharness.errors import unknown_name_error
 from simharness.interop.gt_hovsg import write_hovsg
 from simharness.interop.gt_hydra_rooms import hydra_rooms_yaml

@@ -29,8 +29,9 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from scenes.io import atomic_write
 from scenes.model import Scene
-from sensors.dataset import atomic_write, matrix_to_quaternion
+from sensors.dataset import matrix_to_quaternion
 from simharness.interop.room_boxes import rectangles
 
 #: Nominal spacing (m) of the top-down region points.
