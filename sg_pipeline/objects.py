@@ -18,10 +18,12 @@ Everything is deterministic: the same frames and masks always give the same node
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy import ndimage
 from scipy.spatial import cKDTree
@@ -33,6 +35,17 @@ from sg_pipeline.segmentation.base import Mask
 
 #: Views kept per node for attribute extraction (the largest, most confident masks).
 BEST_VIEWS = 3
+#: Threads of an `ObjectMap` by default: two keep a 2-core machine busy (more only contend).
+THREADS = 2
+#: Where a caller that runs several builds side by side (a suite's worker processes) caps the threads
+#: of each: a positive integer (`sensors.render.lighting.THREADS_ENV`, read by the bake as well).
+THREADS_ENV = "SIMHARNESS_THREADS"
+
+
+def default_threads() -> int:
+    """`THREADS`, or fewer where the environment's `THREADS_ENV` asks for fewer."""
+    cap = os.environ.get(THREADS_ENV, "")
+    return max(1, min(THREADS, int(cap))) if cap.isdigit() and int(cap) > 0 else THREADS
 
 
 @dataclass(frozen=True)
@@ -256,6 +269,7 @@ class _Node:
     score_sum: float = 0.0  # the detections' scores
     in_view: int = 1  # frames that had its place in view, from the one that first saw it
     _tree: cKDTree | None = field(default=None, repr=False)
+    _bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def descriptor(self) -> np.ndarray:
@@ -275,7 +289,11 @@ class _Node:
         return self._tree
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.points.min(axis=0), self.points.max(axis=0)
+        """(3,) lower and upper corners of the points (m), kept until the node changes: every frame
+        asks every node for them, and most nodes do not change in a frame."""
+        if self._bounds is None:
+            self._bounds = self.points.min(axis=0), self.points.max(axis=0)
+        return self._bounds
 
 
 def voxel_downsample(points: np.ndarray, colors: np.ndarray, voxel: float) -> tuple[np.ndarray, np.ndarray]:
@@ -342,12 +360,19 @@ class ObjectMap:
     config : ObjectsConfig
         Thresholds and sizes.
     descriptor : Descriptor
-        Visual descriptor of mask crops.
+        Visual descriptor of mask crops (called from several threads at once when `threads` > 1).
+    threads : int or None
+        Threads that turn a frame's masks into point clouds side by side; the nodes do not depend
+        on it. None: `default_threads`.
     """
 
-    def __init__(self, config: ObjectsConfig, descriptor: Descriptor) -> None:
+    def __init__(self, config: ObjectsConfig, descriptor: Descriptor, threads: int | None = None) -> None:
         self.config = config
         self.descriptor = descriptor
+        self.threads = default_threads() if threads is None else threads
+        if isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1:
+            raise ConfigError(f"objects threads = {threads!r}: must be an integer >= 1")
+        self._pool: ThreadPoolExecutor | None = None
         self._nodes: list[_Node] = []
         self._frames_seen = 0
 
@@ -371,7 +396,7 @@ class ObjectMap:
         c = self.config
         valid = (frame.depth > 0) & (frame.depth <= c.depth_max)
         shown = self._in_view(frame, valid)
-        dets = [self._detection(frame, m, valid) for m in masks]
+        dets = self._detections(frame, masks, valid)
         lo, hi = self._padded_bounds()
         # The masks of one frame are distinct instances: each node takes at most one of them,
         # the best-scoring pairs first.
@@ -428,6 +453,15 @@ class ObjectMap:
         radius = np.linalg.norm(b[:, 1] - b[:, 0], axis=1) / 2
         front = valid[vi, ui] & (frame.depth[vi, ui] >= z[:, 0] - radius - self.config.match_radius)
         return inside & front & (box_w * box_h >= self.config.view_min_pixels)
+
+    def _detections(self, frame: Frame, masks: list[Mask], valid: np.ndarray) -> list[_Detection | None]:
+        """`_detection` of every mask, in mask order, on `threads` threads: the masks of a frame are
+        independent, and their neighbour queries and image work release the GIL."""
+        if self.threads < 2 or len(masks) < 2:
+            return [self._detection(frame, m, valid) for m in masks]
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(self.threads, thread_name_prefix="objects")
+        return list(self._pool.map(lambda m: self._detection(frame, m, valid), masks))
 
     def _padded_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) lower and upper box corners of the nodes, padded by `match_radius` (m)."""
@@ -490,8 +524,10 @@ class ObjectMap:
         spacing = d[:, min(3, k - 1)]
         edge = (d <= np.maximum(c.cluster_radius, 2 * np.maximum(spacing[:, None], spacing[j]))) \
             & keep[:, None] & keep[j]
-        rows = np.repeat(np.arange(n), k)[edge.ravel()]
-        graph = coo_matrix((np.ones(len(rows), np.int8), (rows, j.ravel()[edge.ravel()])), shape=(n, n))
+        # Row-major kNN edges are already in CSR order: no COO conversion and index sort per mask.
+        indptr = np.concatenate([[0], np.cumsum(edge.sum(axis=1))])
+        indices = j[edge]
+        graph = csr_matrix((np.ones(len(indices), np.int8), indices, indptr), shape=(n, n))
         _, comp = connected_components(graph, directed=False)
         sizes = np.bincount(comp, weights=keep.astype(np.float64))
         return keep & (comp == int(np.argmax(sizes)))
@@ -535,7 +571,7 @@ class ObjectMap:
             # Surfaces: point count falls with the square of the voxel edge.
             voxel *= max(1.05, float(np.sqrt(len(p) / cap)))
             p, col = voxel_downsample(points, colors, voxel)
-        node.points, node.colors, node._tree = p, col, None
+        node.points, node.colors, node._tree, node._bounds = p, col, None, None
 
     # -- merging and the result ---------------------------------------------------------------
 
@@ -600,6 +636,9 @@ class ObjectMap:
         merged, pruned state). Merging comes first: the fragments of one over-segmented object
         pool their frames before they are counted."""
         c = self.config
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
         self.merge()
         self._nodes = [n for n in self._nodes if len(n.frames) >= c.min_observations
                        and len(n.frames) >= c.min_detection_rate * n.in_view

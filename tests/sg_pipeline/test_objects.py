@@ -246,7 +246,9 @@ def apartment(tmp_path_factory):
     render_dataset(scene, out, camera("femto-bolt", SIZE), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
     reader = DatasetReader(out)
     names = {c["id"]: c["name"] for c in json.loads((out / "categories.json").read_text())["categories"]}
-    frames = list(reader)
+    # The test's own truth, read on request: a frame read from a dataset carries none.
+    frames = [dataclasses.replace(f, semantic=t.semantic, instance=t.instance)
+              for f, t in ((f, reader.labels(f.index)) for f in reader)]
     masks = [gt_masks(f, names) for f in frames]
     return scene, frames, masks
 
@@ -329,3 +331,30 @@ def test_the_same_inputs_give_the_same_nodes(apartment, built):
     a, b = om.finalize(), again.finalize()
     assert [n.id for n in a] == [n.id for n in b] and [n.label for n in a] == [n.label for n in b]
     assert all(np.array_equal(x.points, y.points) and x.best_views == y.best_views for x, y in zip(a, b))
+
+
+def _fingerprint(nodes) -> list:
+    return [(n.id, n.label, n.observations, n.frames, n.best_views, n.points.tobytes(), n.colors.tobytes(),
+             n.descriptor.tobytes(), n.aabb.tobytes()) for n in nodes]
+
+
+def test_masks_turned_into_clouds_on_two_threads_give_the_same_nodes_as_on_one(apartment):
+    _, frames, masks = apartment
+    maps = {t: ObjectMap(ObjectsConfig(), BuiltinDescriptor(), threads=t) for t in (1, 2)}
+    for t, om in maps.items():
+        assert om.threads == t
+        returned = [om.update(f, m) for f, m in zip(frames[:60], masks[:60])]
+        maps[t] = (returned, om.finalize())
+    (r1, one), (r2, two) = maps[1], maps[2]
+    assert r1 == r2 and sum(len(m) for m in masks[:60]) > 100  # frames with several masks each
+    assert len(one) >= 10 and _fingerprint(one) == _fingerprint(two)
+
+
+def test_object_threads_follow_the_environment_cap_and_a_bad_count_is_named(monkeypatch):
+    monkeypatch.setenv("SIMHARNESS_THREADS", "1")
+    assert ObjectMap(ObjectsConfig(), MeanColour()).threads == 1
+    monkeypatch.delenv("SIMHARNESS_THREADS")
+    assert ObjectMap(ObjectsConfig(), MeanColour()).threads == 2
+    for bad in (0, 1.5, True):
+        with pytest.raises(ConfigError, match=f"objects threads = {bad!r}: must be an integer >= 1"):
+            ObjectMap(ObjectsConfig(), MeanColour(), threads=bad)
