@@ -1,4 +1,8 @@
-"""A small progress bar on stderr: redrawn in place on a terminal, a few plain lines otherwise."""
+"""Progress bars on stderr through rich: drawn in place on a terminal, nothing at all otherwise.
+
+A log (CI, a file, a pipe) gets no bar and no progress lines: what a command prints when it is
+done says what it did. Under ``--quiet`` the commands pass no progress callback at all.
+"""
 
 from __future__ import annotations
 
@@ -7,38 +11,60 @@ import threading
 import time
 from typing import TextIO
 
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, TaskProgressColumn, TextColumn, TimeElapsedColumn
+from rich.progress import Progress as RichProgress
+
+#: Seconds between redraws: LLM workers advance a stage hundreds of times a second.
+REDRAW_S = 0.1
+
 
 class Progress:
-    """Counts finished steps of one stage; thread-safe, as LLM workers advance it."""
+    """Counts finished steps of one stage; thread-safe, as LLM workers advance it.
+
+    Parameters
+    ----------
+    label : str
+        The stage's name, shown before its bar ("render", "polling").
+    total : int
+        Steps in the stage (at least 1 is counted).
+    stream : text stream, optional
+        Where the bar goes (default stderr); a stream that is not a terminal gets nothing.
+    """
 
     def __init__(self, label: str, total: int, stream: TextIO | None = None) -> None:
         self.label, self.total, self.done = label, max(total, 1), 0
-        self.stream = stream or sys.stderr
-        self.tty = getattr(self.stream, "isatty", lambda: False)()
+        stream = stream or sys.stderr
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
         self._lock = threading.Lock()
         self._last = 0.0
-        self._quarter = -1
+        self._bar: RichProgress | None = None
+        if self.tty:
+            # Our own terminal test decides, not rich's environment variables (FORCE_COLOR in CI);
+            # no auto-refresh thread and no redirected stdout, so an unfinished bar leaves nothing running.
+            console = Console(file=stream, force_terminal=True, stderr=stream is sys.stderr)
+            self._bar = RichProgress(TextColumn(f"{label:<8}"), BarColumn(), MofNCompleteColumn(),
+                                     TaskProgressColumn(), TimeElapsedColumn(), console=console,
+                                     auto_refresh=False, redirect_stdout=False, redirect_stderr=False)
+            self._task = self._bar.add_task(label, total=self.total)
+            self._bar.start()
 
     def __call__(self, n: int = 1) -> None:
         with self._lock:
             self.done = min(self.total, self.done + n)
+            if self._bar is None:
+                return
+            self._bar.update(self._task, completed=self.done)
             now = time.monotonic()
-            if self.tty:
-                if now - self._last > 0.1 or self.done == self.total:
-                    self._last = now
-                    filled = int(30 * self.done / self.total)
-                    end = "\n" if self.done == self.total else ""
-                    self.stream.write(f"\r{self.label:<8} [{'#' * filled}{'.' * (30 - filled)}] "
-                                      f"{self.done}/{self.total}{end}")
-                    self.stream.flush()
-            else:
-                quarter = 4 * self.done // self.total
-                if quarter > self._quarter:
-                    self._quarter = quarter
-                    self.stream.write(f"{self.label}: {self.done}/{self.total}\n")
-                    self.stream.flush()
+            if self.done == self.total:
+                self._bar.refresh()
+                self._bar.stop()  # the finished bar stays on its own line
+                self._bar = None
+            elif now - self._last > REDRAW_S:
+                self._last = now
+                self._bar.refresh()
 
 
 def stage(label: str, total: int) -> Progress:
-    """The callback factory that `eval_polling.run` takes."""
+    """The callback factory that the long-running commands take: ``stage(label, total)(n)``."""
     return Progress(label, total)
