@@ -165,8 +165,9 @@ def _place_walls(out: Structure, fl: FloorLayout, fid: str,
     return [(axis, coord, w, span) for (axis, coord), w, span in zip(line_of, out.walls[first:], spans)]
 
 
-def _place_doors(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str], lines, cuts, h: float, t: float,
-                 rng: np.random.Generator) -> list[trimesh.Trimesh]:
+def _place_doors(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str],
+                 lines: dict[tuple[str, float], list[tuple[float, float]]], cuts: dict[tuple[str, float], list[_Cut]],
+                 h: float, t: float, rng: np.random.Generator) -> list[trimesh.Trimesh]:
     """Append the floor's door records, approaches and leaf keep-outs to `out`; returns the door meshes.
 
     `room_ids` are this floor's. Only a door's leaf draws from `rng`, in door order.
