@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import os
 from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -32,6 +34,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from scenes.model import Scene
+from sensors.render.lighting import THREADS_ENV
 from sg_pipeline.graph import Layer, SceneGraph
 from simharness.errors import UsageError
 
@@ -396,14 +399,19 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
         if not dataset.has("instance"):
             raise UsageError(f"dataset {dataset_root} has no instance images to tell which objects were seen")
         check_dataset_scene(scene, dataset_root)
-    seen = seen_objects(dataset, config) if dataset is not None else None
-    match = match_objects(scene, graph, seen, config)
-    metrics = {"schema": "simharness.metrics/1", "config": asdict(config),
-               "objects": score_objects(scene, graph, seen, config, graph_path.parent, match),
-               "mesh": score_mesh(scene, graph, graph_path.parent, dataset, config),
-               "places": score_places(scene, graph),
-               "rooms": score_rooms(scene, graph, config, match),
-               "floors": score_floors(scene, graph, config)}
+    # The mesh (sampling millions of surface points, their trees) is scored beside the other layers:
+    # its numpy and KD-tree work releases the GIL, so a second core halves the wait.
+    with ThreadPoolExecutor(1) if score_threads() > 1 else nullcontext() as pool:
+        mesh_args = (scene, graph, graph_path.parent, dataset, config)
+        mesh = pool.submit(score_mesh, *mesh_args) if pool is not None else None
+        seen = seen_objects(dataset, config) if dataset is not None else None
+        match = match_objects(scene, graph, seen, config)
+        metrics = {"schema": "simharness.metrics/1", "config": asdict(config),
+                   "objects": score_objects(scene, graph, seen, config, graph_path.parent, match),
+                   "mesh": mesh.result() if mesh is not None else score_mesh(*mesh_args),
+                   "places": score_places(scene, graph),
+                   "rooms": score_rooms(scene, graph, config, match),
+                   "floors": score_floors(scene, graph, config)}
     if dataset is not None:
         from simharness.evaluation.trajectory_metrics import score_trajectory
 
@@ -414,15 +422,38 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
     return metrics
 
 
+def score_threads() -> int:
+    """Threads `score` runs on: 2, or 1 where `sensors.render.lighting.THREADS_ENV` caps a suite
+    item's threads at 1 (items side by side must not fight for the cores); the metrics do not
+    depend on it."""
+    cap = os.environ.get(THREADS_ENV, "")
+    return 1 if cap.isdigit() and int(cap) == 1 else 2
+
+
 #: Layers that are None in metrics.json when the graph lacks them, and what it lacks then.
 NOT_SCORED_REASON = {"mesh": "no mesh file", "places": "no place nodes", "rooms": "no room nodes",
                      "floors": "no floor nodes"}
 
 
 def _sample(mesh: trimesh.Trimesh, per_m2: float) -> np.ndarray:
+    """(n, 3) float64 points on `mesh`, area-weighted, n from the density (100 to 2 million).
+
+    The same points, bit for bit, as ``trimesh.sample.sample_surface(mesh, n, seed=0)`` (the same
+    draws in the same order, the same float operations), in half its time: the edges are taken
+    once per face and each sample is one multiply-add per edge instead of a (n, 2, 3) sum.
+    """
     n = int(np.clip(mesh.area * per_m2, 100, 2_000_000))
-    pts, _ = trimesh.sample.sample_surface(mesh, n, seed=0)
-    return np.asarray(pts)
+    v, f = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces)
+    cum = np.cumsum(mesh.area_faces)
+    random = np.random.default_rng(0).random
+    face = np.searchsorted(cum, random(n) * cum[-1])
+    origin = v[f[:, 0]]
+    e1, e2 = v[f[:, 1]] - origin, v[f[:, 2]] - origin
+    r = random((n, 2))
+    # A pair outside the triangle (summing over 1) is folded back into it.
+    r[(r[:, 0] + r[:, 1]) > 1.0] -= 1.0
+    r = np.abs(r)
+    return (e1[face] * r[:, :1] + e2[face] * r[:, 1:]) + origin[face]
 
 
 def _seen_surface(dataset, max_points: int = 400_000) -> np.ndarray:

@@ -1,0 +1,46 @@
+"""Scoring's faster paths give the metrics of the plain ones: the surface sampler matches trimesh's
+bit for bit, and the mesh scored on its own thread gives the metrics of a single-threaded score."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from scenes import generate
+from scenes.spec import preset
+from sensors.camera import camera
+from sg_pipeline.build import BuildConfig, build
+from simharness.evaluation import scoring
+from simharness.sim.render_dataset import RenderConfig, render_dataset
+from simharness.sim.robot import RobotConfig
+
+
+@pytest.mark.parametrize("mesh", [trimesh.creation.box((1.0, 2.0, 0.5)), trimesh.creation.icosphere(2, 0.3),
+                                  trimesh.creation.cylinder(0.2, 1.5, sections=17)], ids=["box", "sphere", "cylinder"])
+def test_surface_samples_are_trimesh_samples_bit_for_bit(mesh):
+    mesh.apply_translation([3.0, -1.0, 0.7])
+    got = scoring._sample(mesh, 4000.0)
+    n = int(np.clip(mesh.area * 4000.0, 100, 2_000_000))
+    want, _ = trimesh.sample.sample_surface(mesh, n, seed=0)
+    assert got.shape == (n, 3) and got.dtype == np.float64
+    assert np.array_equal(got, want)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("score-threads")
+    scene = generate(preset("tiny", seed=2))
+    render_dataset(scene, root / "ds", camera("femto-bolt", (64, 48)), RenderConfig(robot=RobotConfig(fps=0.5)))
+    build(root / "ds", root / "graph", BuildConfig(segmenter="gt"))
+    return scene, root
+
+
+def test_a_score_on_one_thread_and_on_two_are_the_same_metrics(tiny_run, monkeypatch):
+    scene, root = tiny_run
+    monkeypatch.delenv("SIMHARNESS_THREADS", raising=False)
+    assert scoring.score_threads() == 2
+    two = scoring.score(scene, root / "graph" / "graph.json", root / "ds")
+    monkeypatch.setenv("SIMHARNESS_THREADS", "1")
+    assert scoring.score_threads() == 1
+    one = scoring.score(scene, root / "graph" / "graph.json", root / "ds")
+    assert two["mesh"]["accuracy"] > 0.5 and two["mesh"]["completeness"] > 0.5 and two["objects"]["nodes"] > 0
+    assert one == two
