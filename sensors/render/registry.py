@@ -3,8 +3,9 @@
 Whether a backend works is found by rendering one triangle with it in a short subprocess:
 probing in-process would bind this process's PyOpenGL to the probed platform for good (EGL and
 OSMesa exclude each other within a process, see `sensors.render.pyrender_backend`), and a failed
-EGL probe would then also rule out OSMesa. Probes run once per process, all three at once, and
-their results are cached.
+EGL probe would then also rule out OSMesa. Each backend is probed at most once per process and
+its result cached; ``auto`` probes in its order and stops at the first that works (a probe is a
+Python with pyrender started: seconds of CPU, which three at once spent on every render).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import logging
 import os
 import subprocess
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +35,7 @@ RENDERER_NAMES: tuple[str, ...] = ("auto", *RENDERERS)
 
 _OPENGL = {"egl", "osmesa"}
 _PROBE_TIMEOUT_S = 120.0
-_probed: dict[str, str | None] | None = None
+_probed: dict[str, str | None] = {}
 
 
 def available(refresh: bool = False) -> dict[str, str | None]:
@@ -53,10 +54,8 @@ def available(refresh: bool = False) -> dict[str, str | None]:
         both being None does not mean both can be used in this one (`auto_backend` accounts
         for that).
     """
-    global _probed
-    if _probed is None or refresh:
-        _probed = _probe_all()
-    return dict(_probed)
+    _probed.update(_probe([name for name in RENDERERS if refresh or name not in _probed]))
+    return {name: _probed[name] for name in RENDERERS}
 
 
 def auto_backend() -> str:
@@ -68,7 +67,7 @@ def auto_backend() -> str:
     RendererUnavailable
         If none can, with each one's reason.
     """
-    return _candidates()[0]
+    return next(_candidates())
 
 
 def make_renderer(kind: str, meshes: Sequence[RenderMesh], intrinsics: Intrinsics, lights: Sequence[Light] = (),
@@ -108,33 +107,35 @@ def make_renderer(kind: str, meshes: Sequence[RenderMesh], intrinsics: Intrinsic
     return RENDERERS[kind](meshes, intrinsics, lights, **kw)
 
 
-def _candidates() -> list[str]:
-    """Backends that work here and in this process, in auto order; raises if there are none."""
+def _candidates() -> Iterator[str]:
+    """Backends that work here and in this process, in auto order, each probed only once the ones
+    before it were taken or failed; raises when none is left."""
     in_use = opengl_platform_in_use()
     reasons = {}
-    out = []
-    for name, reason in available().items():
+    for name in RENDERERS:
+        if name not in _probed:
+            _probed.update(_probe([name]))
+        reason = _probed[name]
         if reason is None and name in _OPENGL and in_use is not None and in_use != name:
             reason = f"OpenGL is already initialised for {in_use!r} in this process"
         if reason is None:
-            out.append(name)
+            yield name
         else:
+            logger.debug("auto renderer: skipping %r: %s", name, reason)
             reasons[name] = reason
-    for name, reason in reasons.items():
-        logger.debug("auto renderer: skipping %r: %s", name, reason)
-    if not out:
+    if len(reasons) == len(RENDERERS):
         raise RendererUnavailable("no render backend works here: "
                                   + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
-    return out
 
 
-def _probe_all() -> dict[str, str | None]:
+def _probe(names: list[str]) -> dict[str, str | None]:
+    """The probe verdict of each of `names` (None: works), probed side by side."""
     src = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([src, *filter(None, [env.get("PYTHONPATH")])])
     procs = {name: subprocess.Popen(
         [sys.executable, "-c", f"from sensors.render.registry import _probe_child; _probe_child({name!r})"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env) for name in RENDERERS}
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env) for name in names}
     out: dict[str, str | None] = {}
     for name, proc in procs.items():
         try:

@@ -363,6 +363,19 @@ def test_bad_arguments_name_the_value():
         r.render(np.eye(3))
 
 
+def test_auto_probes_only_the_first_backend_that_works():
+    # In a fresh process: a probe is a Python with pyrender started, so auto must not probe osmesa and
+    # tiny when egl works (all three at once cost seconds of CPU on every render).
+    code = textwrap.dedent("""
+        from sensors.camera import Intrinsics
+        from sensors.render import registry
+        with registry.make_renderer("auto", [], Intrinsics(16, 16, 8.0, 8.0, 7.5, 7.5)) as r:
+            print(r.name, sorted(registry._probed))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "egl ['egl']", out.stdout + out.stderr
+
+
 def test_available_reports_all_three_and_auto_picks_egl_here():
     reasons = available()
     print(reasons)
