@@ -38,13 +38,13 @@ def main() -> None:
         shares, agree = [], []
         with World(scene) as world:
             for i in range(len(ds)):
-                f = ds.frame(i)
+                f, instance = ds.frame(i), ds.labels(i).instance
                 v, u = np.mgrid[0:h, 0:w]
                 z = f.depth
                 p = np.stack([(u - f.K[0, 2]) * z / f.K[0, 0], (v - f.K[1, 2]) * z / f.K[1, 1], z], -1)
                 p = p @ f.T_world_camera[:3, :3].T + f.T_world_camera[:3, 3]
-                for inst in np.unique(f.instance):
-                    sel = (f.instance == inst) & (z > 0)
+                for inst in np.unique(instance):
+                    sel = (instance == inst) & (z > 0)
                     if inst == 0 or sel.sum() < 20:
                         continue
                     lo, hi = boxes[int(inst)]

@@ -8,10 +8,16 @@ The format (DESIGN.md; other tools rely on it exactly)::
     depth/000000.png      16-bit, millimetres (1 / depth_scale metres), 0 = invalid
     semantic/000000.png   16-bit category id (absent in real robot data)
     instance/000000.png   16-bit instance id (absent in real robot data)
+    categories.json       {"categories": [{"id", "name", "kind": "object" | "structure"}]}: semantic/'s label map
 
 Noisy variants beside them, never overwriting the clean ones: ``depth_noisy/``, ``rgb_noisy/``,
 ``poses_noisy.txt`` (drifted odometry) and ``detections/000000.json`` + ``detections/000000.png``
-(simulated detections, `sensors.detector`). ``scene.json`` (ground truth) is the caller's.
+(simulated detections, `sensors.detector`) with ``detections/classes.json`` (``{"classes": [{"id",
+"name"}]}``: the detector's class names, its own vocabulary). ``scene.json`` (ground truth) is the
+caller's.
+
+The label images and categories.json are ground truth: `DatasetReader.frame` never loads them;
+`DatasetReader.labels` and `read_categories` read them for those who may (oracles, scoring, exports).
 
 Every file is written atomically (a temporary file, then a rename), so an interrupted run leaves
 no half-written file, and its bytes depend only on its content, so a resumed or repeated run
@@ -27,8 +33,9 @@ import os
 import re
 import secrets
 from collections import deque
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +43,7 @@ import numpy as np
 from sensors.camera import Intrinsics
 from sensors.detector import MODES_16BIT, Detection, decode_png, detections_from_files, detections_to_files
 from sensors.errors import CameraError, DatasetError
-from sensors.frame import Frame
+from sensors.frame import Frame, LabelImages
 from sensors.png import CODECS, Deflate, FilteredImage, filter_up
 
 #: Keys intrinsics.json must have.
@@ -289,6 +296,15 @@ class DatasetWriter:
         self._put("detections", stem, "png", index_png)
         self._put("detections", stem, "json", json_bytes)
 
+    def write_detector_classes(self, classes: Mapping[int, str]) -> None:
+        """Write detections/classes.json: the name of every category id the detector may give."""
+        for cid, name in classes.items():
+            if isinstance(cid, bool) or not isinstance(cid, (int, np.integer)) or not isinstance(name, str) \
+                    or not name:
+                raise DatasetError(f"detector class {cid!r}: {name!r}: need an integer id and a non-empty name")
+        doc = {"classes": [{"id": int(cid), "name": classes[cid]} for cid in sorted(classes)]}
+        self._put("detections", "classes", "json", (json.dumps(doc, indent=1) + "\n").encode())
+
     def close(self, poses: np.ndarray, timestamps: np.ndarray, noisy_poses: np.ndarray | None = None) -> None:
         """Wait for every frame's files (`flush`), then write poses.txt (and poses_noisy.txt).
 
@@ -405,6 +421,76 @@ def read_tum(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array(stamps, dtype=np.float64), np.array(poses, dtype=np.float64).reshape(-1, 4, 4)
 
 
+@dataclass(frozen=True)
+class Categories:
+    """The label map of a dataset's semantic ids (categories.json): ground truth's vocabulary.
+
+    Attributes
+    ----------
+    names : dict of int to str
+        Category id -> name.
+    objects : frozenset of int
+        The ids of kind "object"; the rest is structure (walls, floors).
+    """
+
+    names: dict[int, str]
+    objects: frozenset[int]
+
+    @property
+    def object_names(self) -> list[str]:
+        """The names of the object categories, by id."""
+        return [self.names[i] for i in sorted(self.objects)]
+
+
+def read_categories(root: str | os.PathLike) -> Categories:
+    """The categories.json of the dataset folder `root`: ``{"categories": [{"id", "name", "kind"}, ...]}``
+    with kind "object" or "structure". Ground truth: for oracles, scoring and exports, never the
+    vocabulary of a pipeline."""
+    path = Path(root) / "categories.json"
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DatasetError(f"missing {path}: the label map of the semantic ids (simharness render writes it)") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DatasetError(f"{path} is not JSON: {e}") from None
+    items = doc.get("categories") if isinstance(doc, dict) else None
+    if not isinstance(items, list):
+        raise DatasetError(f'{path} has no "categories" list; expected {{"categories": [{{"id", "name", "kind"}}]}}')
+    names: dict[int, str] = {}
+    objects: set[int] = set()
+    for i, item in enumerate(items):
+        ok = (isinstance(item, dict) and isinstance(item.get("id"), int) and not isinstance(item["id"], bool)
+              and isinstance(item.get("name"), str) and item.get("kind") in ("object", "structure"))
+        if not ok:
+            raise DatasetError(f"{path} entry {i} = {item!r}: need an integer id, a name and kind "
+                               f"'object' or 'structure'")
+        names[item["id"]] = item["name"]
+        if item["kind"] == "object":
+            objects.add(item["id"])
+    return Categories(names, frozenset(objects))
+
+
+def _read_detector_classes(path: Path) -> dict[int, str]:
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DatasetError(f"missing {path}: the detector's class names (simharness render writes it beside the "
+                           f"detections; render the dataset again)") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DatasetError(f"{path} is not JSON: {e}") from None
+    items = doc.get("classes") if isinstance(doc, dict) else None
+    if not isinstance(items, list):
+        raise DatasetError(f'{path} has no "classes" list; expected {{"classes": [{{"id", "name"}}]}}')
+    out: dict[int, str] = {}
+    for i, item in enumerate(items):
+        ok = (isinstance(item, dict) and isinstance(item.get("id"), int) and not isinstance(item["id"], bool)
+              and isinstance(item.get("name"), str) and item["name"] and item["id"] not in out)
+        if not ok:
+            raise DatasetError(f"{path} entry {i} = {item!r}: need a new integer id and a non-empty name")
+        out[item["id"]] = item["name"]
+    return out
+
+
 class DatasetReader:
     """Reads a dataset folder, checking it as it goes; every problem is a `DatasetError` naming the file.
 
@@ -485,6 +571,7 @@ class DatasetReader:
         return len(self.poses)
 
     def __iter__(self) -> Iterator[Frame]:
+        """The frames in order (`frame`: without label images)."""
         return (self.frame(i) for i in range(len(self)))
 
     def has(self, name: str) -> bool:
@@ -493,7 +580,7 @@ class DatasetReader:
         return (self.root / name).exists()
 
     def frame(self, i: int, *, noisy: bool = False) -> Frame:
-        """Frame `i`; semantic and instance are None where the folder has none (real robot data).
+        """Frame `i`: what the sensors gave, so semantic and instance are None (`labels` reads the truth).
 
         With `noisy`, depth, rgb and pose come from depth_noisy/, rgb_noisy/ and poses_noisy.txt,
         each where the folder has it (else the clean one).
@@ -501,9 +588,26 @@ class DatasetReader:
         self._check_index(i)
         depth_dir = "depth_noisy" if noisy and self.has("depth_noisy") else "depth"
         T = (self.noisy_poses() if noisy and self.has("poses_noisy.txt") else self.poses)[i].copy()
-        return Frame(i, float(self.timestamps[i]), self.rgb(i, noisy=noisy),
-                     self.depth(i, folder=depth_dir), self.label(i, "semantic"), self.label(i, "instance"), T,
-                     self.intrinsics.K)
+        return Frame(i, float(self.timestamps[i]), self.rgb(i, noisy=noisy), self.depth(i, folder=depth_dir),
+                     None, None, T, self.intrinsics.K)
+
+    def labels(self, i: int) -> LabelImages:
+        """The ground-truth semantic and instance images of frame `i`; `DatasetError` where the folder
+        has none (real robot data)."""
+        self._check_index(i)
+        for kind in _LABEL_KINDS:
+            if not self.has(kind):
+                raise DatasetError(f"{self.root}: no {kind}/ images (real robot data has no ground truth)")
+        return LabelImages(i, self._image(f"semantic/{i:06d}.png", "semantic"),
+                           self._image(f"instance/{i:06d}.png", "instance"))
+
+    def categories(self) -> Categories:
+        """The label map of semantic/ (categories.json, ground truth: `read_categories`)."""
+        return read_categories(self.root)
+
+    def detector_classes(self) -> dict[int, str]:
+        """Category id -> class name of the detections (detections/classes.json): the detector's vocabulary."""
+        return _read_detector_classes(self.root / "detections" / "classes.json")
 
     # One image of a frame: a PNG decode is most of a frame's cost, and scoring or cropping needs one kind.
     def rgb(self, i: int, *, noisy: bool = False) -> np.ndarray:

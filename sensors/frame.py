@@ -1,4 +1,10 @@
-"""`Frame`: one pixel-aligned RGB-D observation with its labels and pose."""
+"""`Frame`: one pixel-aligned RGB-D observation with its pose; `LabelImages`: the truth of one frame.
+
+A frame is what a robot's sensors give. The label images are ground truth, which only the
+simulator knows: a renderer's frame carries them on its way to the dataset writer, but a frame
+read from a dataset never does (`sensors.dataset.DatasetReader.frame`); whoever needs the truth
+(the ground-truth segmenter, scoring, exports) reads it on request (`DatasetReader.labels`).
+"""
 
 from __future__ import annotations
 
@@ -21,9 +27,10 @@ class Frame:
     depth : (H, W) float32
         Metres along the camera z axis; 0 where invalid.
     semantic : (H, W) uint16 or None
-        Category id (0: none).
+        Category id (0: none) of a rendered frame, for the dataset writer; None in every frame a
+        `DatasetReader` gives (and in real robot data).
     instance : (H, W) uint16 or None
-        Object instance id (0: no object).
+        Object instance id (0: no object), as `semantic`: rendered frames only.
     T_world_camera : (4, 4) float64
         Camera pose, OpenCV axes (x right, y down, z forward).
     K : (3, 3) float64
@@ -38,3 +45,22 @@ class Frame:
     instance: np.ndarray | None
     T_world_camera: np.ndarray
     K: np.ndarray
+
+
+@dataclass(frozen=True)
+class LabelImages:
+    """The ground-truth label images of one frame of a dataset (semantic/ and instance/).
+
+    Attributes
+    ----------
+    index : int
+        The frame.
+    semantic : (H, W) uint16
+        Category id (categories.json), 0 = none.
+    instance : (H, W) uint16
+        Object instance id (scene.json objects[].instance_id), 0 = no object.
+    """
+
+    index: int
+    semantic: np.ndarray
+    instance: np.ndarray

@@ -1,11 +1,14 @@
 """The pipeline over a dataset folder or a live robot: all five layers of the scene graph.
 
 Per frame (`Pipeline.add`): segment, fuse depth and mask labels into the semantic TSDF, associate
-and fuse the masks' point clouds into object nodes. At the end (`Pipeline.finish`): the mesh
-(PLY), places from the free space, relations between objects, LLM attributes where an LLM is given,
-rooms from the free space split by structure, floors and the building, room labels by polling and
-floor descriptions through the LLM, and graph.json with the point clouds beside it. It reads
-frames, poses and intrinsics only: never scene.json.
+and fuse the masks' point clouds into object nodes. At the end, two phases (`Pipeline.finish` runs
+both): `Pipeline.segment` makes the mesh (PLY), places from the free space, relations between
+objects, rooms from the free space split by structure, floors and the building; `Pipeline.annotate`
+adds what the LLM says, where one is given (object attributes, room labels by polling, floor
+descriptions) and writes graph.json with the point clouds beside it. Between the phases a harness
+may look at the segmented rooms to build its LLM (the oracle mock answers as the true room a
+predicted one overlaps). It reads frames, poses and intrinsics only (and, where the segmenter is
+the ``gt`` oracle, the label images it asks for): never scene.json.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import trimesh
 from PIL import Image
 
 from sensors.dataset import DatasetReader, atomic_write, read_tum, tum_bytes
-from sg_pipeline.attributes import annotate
+from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.floors import FloorsConfig
@@ -40,8 +43,8 @@ from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.relations import is_operable, relations
 from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomsConfig, segment_rooms
-from sg_pipeline.segmentation.gt import read_categories
-from sg_pipeline.segmentation.registry import make_segmenter
+from sg_pipeline.segmentation.base import Segmenter
+from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
 
 
 @dataclass(frozen=True)
@@ -50,9 +53,12 @@ class BuildConfig:
 
     Attributes
     ----------
-    segmenter : str
-        ``gt`` (the dataset's instance masks), ``detector`` (its simulated detections) or
-        ``onnx:PATH`` (a YOLOv8-seg model).
+    segmenter : str or None
+        ``detector`` (the dataset's simulated detections), ``onnx:PATH`` (a YOLOv8-seg model) or
+        ``gt`` (an oracle: the dataset's ground-truth instance masks). None (the default) is no
+        choice, and a build refuses it: a build names its segmenter, so one that uses the oracle
+        says so (and no backend works on every dataset: real robot data has neither masks nor
+        detections).
     descriptor : str
         ``builtin`` (no weights) or ``onnx:PATH`` (an image encoder such as a CLIP vision tower).
     frame_stride : int
@@ -76,7 +82,7 @@ class BuildConfig:
         its default, ``auto``, corrects the odometry of a noisy build and trusts clean poses.
     """
 
-    segmenter: str = "gt"
+    segmenter: str | None = None
     descriptor: str = "builtin"
     frame_stride: int = 1
     mesh: MeshConfig = field(default_factory=MeshConfig)
@@ -101,9 +107,27 @@ class BuildResult:
     seconds: dict[str, float]
 
 
-#: An LLM for rooms and floors, or a factory that makes one from the graph whose rooms are segmented
-#: but not yet labelled (the harness's oracle mock must see the rooms to know their truth).
-RoomLLM = LLM | Callable[[SceneGraph], LLM]
+@dataclass
+class Segmented:
+    """The pipeline between its two phases: layers 1 to 5 segmented, nothing annotated yet.
+
+    Attributes
+    ----------
+    graph : SceneGraph
+        Places, objects, rooms, floors and the building; object descriptions empty, room labels
+        and descriptions None.
+    out : Path
+        The folder of graph.json; mesh.ply and objects/*.ply are written already.
+    nodes : list of ObjectNode
+        The object nodes the graph's objects come from (their best views are what an LLM sees).
+    meta : dict
+        The graph attributes graph.json gets (mesh, labels, config, frames, floor_heights, rooms).
+    """
+
+    graph: SceneGraph
+    out: Path
+    nodes: list[ObjectNode]
+    meta: dict
 
 
 class Pipeline:
@@ -113,16 +137,15 @@ class Pipeline:
     ----------
     intrinsics : sensors.camera.Intrinsics
     segmenter : Segmenter
-        Any backend of `sg_pipeline.segmentation`.
-    label_names : sequence of str
-        The object classes the segmenter may name (mesh labels are their index + 1; 0 is none).
+        Any backend of `sg_pipeline.segmentation`; its `class_names` are the vocabulary (mesh
+        labels are their sorted index + 1; 0 is none).
     config : BuildConfig
     """
 
-    def __init__(self, intrinsics, segmenter, label_names, config: BuildConfig = BuildConfig()) -> None:
+    def __init__(self, intrinsics, segmenter: Segmenter, config: BuildConfig) -> None:
         self.config = config
         self.segmenter = segmenter
-        self.names = sorted(set(label_names))
+        self.names = sorted(set(segmenter.class_names))
         self.index = {n: i + 1 for i, n in enumerate(self.names)}
         self.tsdf = SemanticTSDF(config.mesh, intrinsics, len(self.names) + 1)
         objects_config = config.objects or OBJECTS_PRESETS["gt" if config.segmenter == "gt" else "detector"]
@@ -147,14 +170,8 @@ class Pipeline:
         self.seconds["objects"] += t4 - t3
         self.frames += 1
 
-    def finish(self, out_dir: str | os.PathLike, llm: LLM | None = None,
-               crops: Callable[[ObjectNode], list[bytes]] | None = None, *, room_llm: RoomLLM | None = None,
-               progress: Callable[[str, int], Callable[[int], None]] | None = None, **meta) -> SceneGraph:
-        """Layers 1 to 5 and their annotation; writes graph.json, mesh.ply and objects/ to `out_dir`.
-
-        `llm` describes objects (with `crops` of their best views) and, unless `room_llm` is given,
-        labels rooms and describes floors; without any LLM, rooms keep ``label`` None.
-        """
+    def segment(self, out_dir: str | os.PathLike) -> Segmented:
+        """Phase one of the end: layers 1 to 5 without annotation; writes mesh.ply and objects/ to `out_dir`."""
         out = Path(out_dir)
         (out / "objects").mkdir(parents=True, exist_ok=True)
         with _timed(self.seconds, "objects"):
@@ -166,33 +183,51 @@ class Pipeline:
             places = build_places(free, None, self.config.places)
         with _timed(self.seconds, "rooms"):
             seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
-        attrs = {}
-        if llm is not None and crops is not None and nodes:
-            with _timed(self.seconds, "attributes"):
-                attrs = annotate(llm, nodes, crops)
         with _timed(self.seconds, "graph"):
-            graph = _graph(nodes, places, attrs, out)
+            graph = _graph(nodes, places, out)
             summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
-        rl = room_llm if room_llm is not None else llm
-        if rl is not None and not hasattr(rl, "chat"):
-            rl = rl(graph)
-        if rl is not None:
+        meta = dict(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
+                    frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
+                    rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
+                           "thresholds": [f.threshold for f in seg.floors]})
+        return Segmented(graph, out, nodes, meta)
+
+    def annotate(self, segmented: Segmented, llm: LLM | None = None,
+                 crops: Callable[[ObjectNode], list[bytes]] | None = None, *,
+                 progress: Callable[[str, int], Callable[[int], None]] | None = None, **meta) -> SceneGraph:
+        """Phase two: what `llm` says of the segmented graph, in place; writes graph.json and timing.json.
+
+        `llm` describes objects (where `crops` gives their best views), labels rooms and describes
+        floors; without an LLM, objects keep empty descriptions and rooms ``label`` None. `meta`
+        goes into graph.json's graph attributes.
+        """
+        graph, out = segmented.graph, segmented.out
+        if llm is not None and crops is not None and segmented.nodes:
+            with _timed(self.seconds, "attributes"):
+                attrs = annotate_objects(llm, segmented.nodes, crops)
+            for n in segmented.nodes:
+                if n.id in attrs:
+                    graph.g.nodes[n.id].update(_attribute_fields(n, attrs[n.id]))
+        if llm is not None:
             rooms = graph.nodes(Layer.ROOMS)
             a = self.config.annotation
             calls = len(rooms) * ((a.polling.rounds if a.method == "polling" or a.compare else 0)
                                   + (1 if a.method == "direct" or a.compare else 0))
             tick = progress("rooms", calls) if progress else None
             with _timed(self.seconds, "room_labels"):
-                annotate_hierarchy(graph, rl, a, progress=tick)
-        graph.g.graph.update(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
-                             frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
-                             rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
-                                    "thresholds": [f.threshold for f in seg.floors]}, **meta)
+                annotate_hierarchy(graph, llm, a, progress=tick)
+        graph.g.graph.update(**segmented.meta, **meta)
         graph.write(out / "graph.json")
         # Timings beside the graph, not in it: the same frames give the same graph.json bytes.
         _write_json(out / "timing.json", {"frames": self.frames,
                                           "seconds": {k: round(v, 4) for k, v in sorted(self.seconds.items())}})
         return graph
+
+    def finish(self, out_dir: str | os.PathLike, llm: LLM | None = None,
+               crops: Callable[[ObjectNode], list[bytes]] | None = None, *,
+               progress: Callable[[str, int], Callable[[int], None]] | None = None, **meta) -> SceneGraph:
+        """Both phases with one LLM (`segment`, then `annotate`): the graph written to `out_dir`."""
+        return self.annotate(self.segment(out_dir), llm, crops, progress=progress, **meta)
 
     def _object_voxels(self) -> np.ndarray:
         """(k, 3) lattice indices of the voxels whose label is an object class (not structure)."""
@@ -212,22 +247,48 @@ def _timed(seconds: dict[str, float], stage: str):
         seconds[stage] += time.perf_counter() - t0
 
 
-def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig = BuildConfig(),
-          llm: LLM | None = None, *, room_llm: RoomLLM | None = None,
-          progress: Callable[[str, int], Callable[[int], None]] | None = None, class_names=None) -> BuildResult:
-    """Build the scene graph of `dataset_root` into `out_dir` (graph.json, mesh.ply, objects/,
-    timing.json, and trajectory.txt: the TUM poses the layers were built on).
+@dataclass
+class SegmentedBuild:
+    """A dataset's build between its two phases (`segment_dataset`, then `annotate_dataset`).
+
+    Attributes
+    ----------
+    pipeline : Pipeline
+        Fed with every frame used.
+    segmented : Segmented
+        Its graph, segmented and not yet annotated.
+    reader : DatasetReader
+        The dataset (the LLM's object crops come from it).
+    frames : int
+        Frames used.
+    meta : dict
+        graph.json's ``dataset`` (relative to graph.json's folder) and ``poses``.
+    """
+
+    pipeline: Pipeline
+    segmented: Segmented
+    reader: DatasetReader
+    frames: int
+    meta: dict
+
+    @property
+    def graph(self) -> SceneGraph:
+        return self.segmented.graph
+
+
+def segment_dataset(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig, *,
+                    progress: Callable[[str, int], Callable[[int], None]] | None = None,
+                    class_names=None) -> SegmentedBuild:
+    """Phase one of `build`: every frame through the pipeline and layers 1 to 5 segmented, into
+    `out_dir` (mesh.ply, objects/, trajectory.txt: the TUM poses the layers were built on).
 
     Where `config.poses` corrects the poses, a pose pass over every frame comes first (a loop
     closure moves earlier poses, so no frame can be fused before all are seen)."""
     if config.frame_stride < 1:
         raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
+    segmenter_entry(config.segmenter)  # no segmenter named, or a typo: said before the dataset is read
     reader = DatasetReader(dataset_root)
-    segmenter = make_segmenter(config.segmenter, dataset_root, class_names=class_names)
-    label_map, object_ids = read_categories(dataset_root) if (Path(dataset_root) / "categories.json").exists() \
-        else ({}, set())
-    names = {label_map[i] for i in object_ids} | set(getattr(segmenter, "class_names", ()) or ())
-    pipe = Pipeline(reader.intrinsics, segmenter, names, config)
+    pipe = Pipeline(reader.intrinsics, make_segmenter(config.segmenter, reader, class_names=class_names), config)
     frames = list(range(0, len(reader), config.frame_stride))
     poses, pose_info = _poses(reader, frames, config, pipe.seconds, Path(out_dir) / "trajectory.txt")
     tick = progress("build", len(frames)) if progress else None
@@ -241,11 +302,28 @@ def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: B
             tick(1)
     # The dataset is named relative to graph.json's folder: the bytes do not depend on where a run
     # lives, and a run folder moved whole still points at its dataset.
-    graph = pipe.finish(out_dir, llm, _crops(reader, config.noisy), room_llm=room_llm, progress=progress,
-                        dataset=Path(os.path.relpath(dataset_root, out_dir)).as_posix(), poses=pose_info)
-    return BuildResult(Path(out_dir) / "graph.json", len(frames), len(graph.nodes(Layer.OBJECTS)),
+    meta = {"dataset": Path(os.path.relpath(dataset_root, out_dir)).as_posix(), "poses": pose_info}
+    return SegmentedBuild(pipe, pipe.segment(out_dir), reader, len(frames), meta)
+
+
+def annotate_dataset(state: SegmentedBuild, llm: LLM | None = None, *,
+                     progress: Callable[[str, int], Callable[[int], None]] | None = None) -> BuildResult:
+    """Phase two of `build`: `llm`'s object attributes, room labels and floor descriptions (none
+    without an LLM), and graph.json written."""
+    graph = state.pipeline.annotate(state.segmented, llm, _crops(state.reader, state.pipeline.config.noisy),
+                                    progress=progress, **state.meta)
+    return BuildResult(state.segmented.out / "graph.json", state.frames, len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
-                       dict(pipe.seconds))
+                       dict(state.pipeline.seconds))
+
+
+def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig, llm: LLM | None = None,
+          *, progress: Callable[[str, int], Callable[[int], None]] | None = None, class_names=None) -> BuildResult:
+    """Build the scene graph of `dataset_root` into `out_dir` with one LLM (or none): both phases,
+    `segment_dataset` then `annotate_dataset` (graph.json, mesh.ply, objects/, timing.json,
+    trajectory.txt)."""
+    state = segment_dataset(dataset_root, out_dir, config, progress=progress, class_names=class_names)
+    return annotate_dataset(state, llm, progress=progress)
 
 
 def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig, seconds: dict[str, float],
@@ -270,7 +348,7 @@ def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig, second
     return read_tum(path, path.name)[1], {"mode": config.poses.mode, "used": "corrected", **est.stats}
 
 
-def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGraph:
+def _graph(nodes: list[ObjectNode], places, out: Path) -> SceneGraph:
     g = SceneGraph()
     for i, (p, c, f) in enumerate(zip(places.positions, places.clearance, places.floor)):
         g.add_node(SceneGraph.node_id(Layer.PLACES, i), Layer.PLACES, "place", p, clearance=float(c), floor=int(f))
@@ -280,7 +358,6 @@ def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGrap
     for n in nodes:
         rel = f"objects/{n.id}.ply"
         trimesh.PointCloud(n.points, colors=n.colors).export(out / rel)
-        a = attrs.get(n.id)
         center = (n.aabb[0] + n.aabb[1]) / 2
         g.add_node(n.id, Layer.OBJECTS, "object", center, label=n.label,
                    class_distribution=dict(sorted(n.class_distribution.items())),
@@ -289,14 +366,21 @@ def _graph(nodes: list[ObjectNode], places, attrs: dict, out: Path) -> SceneGrap
                    centroid=np.asarray(n.centroid).tolist(), pointcloud=rel, frames=list(n.frames),
                    observations=n.observations, descriptor=np.asarray(n.descriptor).tolist(),
                    best_views=[{"frame": v.frame, "box": list(v.box), "score": v.score} for v in n.best_views],
-                   description=a.description if a else "",
-                   attributes=({"state": a.state, "predicates": list(a.predicates), "affordances": list(a.affordances),
-                                "attributes": list(a.attributes)} if a else {}),
-                   operable=a.operable if a else is_operable(n.label, np.asarray(n.obb.extents)),
-                   errors=list(a.errors) if a else [])
+                   **_attribute_fields(n, None))
     for r in relations(nodes):
         g.add_edge(r.a, r.b, r.kind)
     return g
+
+
+def _attribute_fields(n: ObjectNode, a: NodeAttributes | None) -> dict:
+    """An object node's description, attributes, operable and errors: the LLM's `a`, or none yet."""
+    if a is None:
+        return {"description": "", "attributes": {}, "operable": is_operable(n.label, np.asarray(n.obb.extents)),
+                "errors": []}
+    return {"description": a.description,
+            "attributes": {"state": a.state, "predicates": list(a.predicates), "affordances": list(a.affordances),
+                           "attributes": list(a.attributes)},
+            "operable": a.operable, "errors": list(a.errors)}
 
 
 def _crops(reader: DatasetReader, noisy: bool) -> Callable[[ObjectNode], list[bytes]]:

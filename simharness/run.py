@@ -250,7 +250,9 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
     from scenes.spec import preset
     from scenes.topdown import write_map
     from sensors.camera import camera
-    from sg_pipeline.build import build
+    from sg_pipeline.build import annotate_dataset, segment_dataset
+    from sg_pipeline.segmentation.registry import is_oracle
+    from simharness.llm.mocks import oracle_for_graph
     from sg_pipeline.llm.cache import CachedLLM
     from sg_pipeline.llm.counting import CountingLLM
     from simharness.llm.backends import make_llm
@@ -327,19 +329,20 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
         if not fresh("build", graph_dir / "graph.json"):
             t0 = time.perf_counter()
             clear(graph_dir)
-            llm = room_llm = counted = None
+            state = segment_dataset(data_dir, graph_dir, bc, progress=progress)
+            llm = counted = None
             if config.llm == "oracle":
-                room_llm = oracle_factory(scene)
+                llm = oracle_for_graph(scene, state.graph)
             elif backend is not None:
                 cached = CachedLLM(backend, out / "cache")
                 llm = counted = CountingLLM(cached)
-            result = build(data_dir, graph_dir, bc, llm, room_llm=room_llm, progress=progress)
+            result = annotate_dataset(state, llm, progress=progress)
             build_seconds = {k: round(v, 3) for k, v in result.seconds.items()}
             llm_info = {}
             if counted is not None:
                 llm_info = {"backend": counted.name, **counted.counts(), "cached": cached.stats.hits,
                             "sent": cached.stats.misses}
-            finish("build", t0, llm=llm_info)
+            finish("build", t0, llm=llm_info, segmenter=bc.segmenter + (" (oracle)" if is_oracle(bc.segmenter) else ""))
             say(f"build: {result.objects} objects, {result.places} places, {result.rooms} rooms, {result.floors} "
                 f"floors from {result.frames} frames ({seconds['build']:.1f} s)")
         t0 = time.perf_counter()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -37,9 +38,19 @@ class Mask:
 
 @runtime_checkable
 class Segmenter(Protocol):
-    """A segmentation backend."""
+    """A segmentation backend.
+
+    Attributes
+    ----------
+    name : str
+        The spec it was made from (``"detector"``, ``"onnx:yolov8n-seg.onnx"``).
+    class_names : sequence of str
+        Every label its masks may carry, from its own source (a model's metadata, a detector's
+        class file): the pipeline's vocabulary.
+    """
 
     name: str
+    class_names: Sequence[str]
 
     def segment(self, frame: Frame) -> list[Mask]:
         """Masks of the object instances in `frame` (structure such as walls is not an instance)."""

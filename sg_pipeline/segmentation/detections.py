@@ -6,13 +6,12 @@ this backend tests a pipeline against realistic errors without running a network
 
 from __future__ import annotations
 
-import os
+from collections.abc import Mapping
 
 from sensors.dataset import DatasetReader
 from sensors.frame import Frame
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.segmentation.base import Mask
-from sg_pipeline.segmentation.gt import read_categories
 
 
 class DetectionSegmenter:
@@ -22,24 +21,26 @@ class DetectionSegmenter:
     ----------
     reader : DatasetReader
         The dataset; it must hold detections/.
-    label_map : dict of int to str
-        Category id -> class name (categories.json).
+    label_map : mapping of int to str
+        The detector's category id -> class name (its detections/classes.json).
     """
 
     name = "detector"
 
-    def __init__(self, reader: DatasetReader, label_map: dict[int, str]) -> None:
+    def __init__(self, reader: DatasetReader, label_map: Mapping[int, str]) -> None:
         if not reader.has("detections"):
             raise ConfigError(f"{reader.root}: dataset has no detections/: render with --noise yolov8-like "
                               f"(or detector-*) to get detections/")
         self.reader = reader
         self.label_map = dict(label_map)
+        self.class_names = sorted(set(self.label_map.values()))
 
     @classmethod
-    def from_dataset(cls, reader_or_root: DatasetReader | str | os.PathLike) -> DetectionSegmenter:
-        """The segmenter of a dataset folder, labelled through its categories.json."""
-        reader = reader_or_root if isinstance(reader_or_root, DatasetReader) else DatasetReader(reader_or_root)
-        return cls(reader, read_categories(reader.root)[0])
+    def from_dataset(cls, reader: DatasetReader) -> DetectionSegmenter:
+        """The segmenter of a dataset, labelled by the detector's own class file (detections/classes.json)."""
+        if not reader.has("detections"):
+            return cls(reader, {})  # raises, naming the missing folder
+        return cls(reader, reader.detector_classes())
 
     def segment(self, frame: Frame) -> list[Mask]:
         """The detections of frame `frame.index`, in the stored order (highest score first).

@@ -1,63 +1,23 @@
-"""Ground-truth segmentation: one mask per rendered instance, labelled through the dataset's label map.
+"""The ground-truth segmenter, an oracle: one mask per rendered instance, labelled by its category.
 
-Only the per-pixel instance/ and semantic/ images and categories.json (the label map of the
-semantic ids, no scene ground truth) are read, so this is the upper bound a real segmenter is
-compared against.
+It reads the dataset's label images (semantic/, instance/) and their label map (categories.json),
+on request and only those: no scene ground truth. It is the upper bound a real segmenter is
+compared against, and it is chosen by name only (``--segmenter gt``, through the registry).
 """
 
 from __future__ import annotations
 
-import json
-import os
-from pathlib import Path
+from collections.abc import Callable
 
 import numpy as np
 from scipy import ndimage
 
-from sensors.dataset import DatasetReader
-from sensors.frame import Frame
+from sensors.dataset import Categories, DatasetReader
+from sensors.frame import Frame, LabelImages
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.segmentation.base import Mask
 
 NO_INSTANCES_HINT = "use --segmenter detector or onnx:PATH"
-
-
-def read_categories(root: str | os.PathLike) -> tuple[dict[int, str], set[int]]:
-    """The label map of a dataset folder's semantic ids.
-
-    Parameters
-    ----------
-    root : path
-        The dataset folder; its categories.json is ``{"categories": [{"id", "name", "kind"}, ...]}``
-        with kind "object" or "structure".
-
-    Returns
-    -------
-    (dict of int to str, set of int)
-        Category id -> name, and the ids of kind "object" (the rest is structure: walls, floors).
-    """
-    path = Path(root) / "categories.json"
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"missing {path}: the label map of the semantic ids (simharness render writes it)") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path} is not JSON: {e}") from None
-    items = doc.get("categories") if isinstance(doc, dict) else None
-    if not isinstance(items, list):
-        raise ConfigError(f'{path} has no "categories" list; expected {{"categories": [{{"id", "name", "kind"}}]}}')
-    names: dict[int, str] = {}
-    objects: set[int] = set()
-    for i, item in enumerate(items):
-        ok = (isinstance(item, dict) and isinstance(item.get("id"), int) and not isinstance(item["id"], bool)
-              and isinstance(item.get("name"), str) and item.get("kind") in ("object", "structure"))
-        if not ok:
-            raise ConfigError(f"{path} entry {i} = {item!r}: need an integer id, a name and kind "
-                              f"'object' or 'structure'")
-        names[item["id"]] = item["name"]
-        if item["kind"] == "object":
-            objects.add(item["id"])
-    return names, objects
 
 
 class GroundTruthSegmenter:
@@ -65,41 +25,35 @@ class GroundTruthSegmenter:
 
     Parameters
     ----------
-    label_map : dict of int to str
-        Semantic category id -> class name.
-    object_ids : set of int
-        Category ids that are objects; instances whose majority category is anything else
-        (structure, 0) are not returned.
+    categories : Categories
+        The label map of the semantic ids; instances whose majority category is not of kind
+        object (structure, 0) are not returned.
+    labels : callable
+        Frame index -> its `LabelImages` (`DatasetReader.labels`): the truth, read per frame on request.
     """
 
     name = "gt"
 
-    def __init__(self, label_map: dict[int, str], object_ids: set[int]) -> None:
-        self.label_map = dict(label_map)
-        self.object_ids = set(object_ids)
-        unnamed = sorted(self.object_ids - set(self.label_map))
+    def __init__(self, categories: Categories, labels: Callable[[int], LabelImages]) -> None:
+        unnamed = sorted(categories.objects - set(categories.names))
         if unnamed:
             raise ConfigError(f"object category id {unnamed[0]} has no name in the label map "
-                              f"(named ids: {sorted(self.label_map)})")
+                              f"(named ids: {sorted(categories.names)})")
+        self.categories = categories
+        self.labels = labels
+        self.class_names = categories.object_names
 
     @classmethod
-    def from_dataset(cls, reader_or_root: DatasetReader | str | os.PathLike) -> GroundTruthSegmenter:
-        """The segmenter of a dataset folder (its categories.json); `ConfigError` if it has no instance/ images."""
-        root = reader_or_root.root if isinstance(reader_or_root, DatasetReader) else Path(reader_or_root)
-        if not root.is_dir():
-            raise ConfigError(f"no dataset folder at {root}")
+    def from_dataset(cls, reader: DatasetReader) -> GroundTruthSegmenter:
+        """The segmenter of a dataset (its categories.json); `ConfigError` if it has no label images."""
         # Checked here as well as per frame so that a run fails before its first frame, not after loading.
-        if not (root / "instance").is_dir():
-            raise ConfigError(f"{root}: dataset has no instance/ images: {NO_INSTANCES_HINT}")
-        return cls(*read_categories(root))
+        for kind in ("instance", "semantic"):
+            if not reader.has(kind):
+                raise ConfigError(f"{reader.root}: dataset has no {kind}/ images: {NO_INSTANCES_HINT}")
+        return cls(reader.categories(), reader.labels)
 
     def segment(self, frame: Frame) -> list[Mask]:
-        """One mask per object instance id > 0 of `frame.instance`, by id.
-
-        Parameters
-        ----------
-        frame : Frame
-            Needs `instance` and `semantic` ((H, W) uint16).
+        """One mask per object instance id > 0 of frame `frame.index`'s instance image, by id.
 
         Returns
         -------
@@ -107,10 +61,11 @@ class GroundTruthSegmenter:
             (H, W) bool masks, each exactly the pixels of its instance id; label from the most
             frequent semantic id under it (ties: the smallest id); score 1.0.
         """
-        for kind in ("instance", "semantic"):
-            if getattr(frame, kind) is None:
-                raise ConfigError(f"frame {frame.index}: dataset has no {kind}/ images: {NO_INSTANCES_HINT}")
-        instance, semantic = np.asarray(frame.instance), np.asarray(frame.semantic)
+        truth = self.labels(frame.index)
+        instance, semantic = np.asarray(truth.instance), np.asarray(truth.semantic)
+        if instance.shape != frame.depth.shape or semantic.shape != frame.depth.shape:
+            raise ConfigError(f"frame {frame.index} is {frame.depth.shape[1]}x{frame.depth.shape[0]} but its label "
+                              f"images are {instance.shape[1]}x{instance.shape[0]}: labels of another dataset?")
         out = []
         # find_objects gives every id's bounding box in one pass, so the majority vote runs on small crops.
         for label, sl in enumerate(ndimage.find_objects(instance.astype(np.int32)), start=1):
@@ -119,9 +74,9 @@ class GroundTruthSegmenter:
             crop = instance[sl] == label
             values, counts = np.unique(semantic[sl][crop], return_counts=True)
             category = int(values[np.argmax(counts)])
-            if category not in self.object_ids:
+            if category not in self.categories.objects:
                 continue
             mask = np.zeros(instance.shape, bool)
             mask[sl] = crop
-            out.append(Mask(mask, self.label_map[category], 1.0))
+            out.append(Mask(mask, self.categories.names[category], 1.0))
         return out

@@ -606,7 +606,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "objects/*.ply.")
     b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
     b.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    b.add_argument("--segmenter", default="gt", metavar="NAME", help="gt, detector or onnx:PATH (default gt)")
+    b.add_argument("--segmenter", metavar="NAME",
+                   help="required (no default: a build names the oracle when it uses it): gt (oracle: the dataset's "
+                        "ground-truth instance masks), detector (its simulated detections) or onnx:PATH")
     b.add_argument("--classes", metavar="NAME,NAME,...", help="class names of an ONNX model without metadata")
     b.add_argument("--descriptor", default="builtin", metavar="NAME", help="builtin or onnx:PATH (default builtin)")
     b.add_argument("--frame-stride", type=int, default=1, help="use every k-th frame (default 1)")

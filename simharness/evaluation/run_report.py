@@ -145,6 +145,16 @@ def trajectory_section(traj: dict | None, poses: dict | None) -> list[str]:
     return lines + [""]
 
 
+def segmenter_line(graph: SceneGraph) -> str:
+    """Which segmenter built `graph`, and whether it is an oracle (the run then says so)."""
+    from sg_pipeline.segmentation.registry import is_oracle
+
+    spec = graph.g.graph.get("config", {}).get("segmenter", "?")
+    oracle = spec != "?" and is_oracle(spec)
+    return f"Segmenter `{spec}`" + (" (oracle: the ground-truth masks, the upper bound of a real segmenter)."
+                                    if oracle else ".")
+
+
 def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics: dict, config, seconds: dict,
                  build_seconds: dict, llm: dict, skipped: tuple[str, ...] = (), gate: str | None = None) -> Path:
     """Write report.md, rooms.png and confusion.png into `out`; returns the report's path.
@@ -159,7 +169,7 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
              f"{len(scene.floors)} floors, {len(scene.rooms)} rooms, {len(scene.objects)} objects; "
              f"{config.size[0]}x{config.size[1]} {config.camera} at {config.fps:g} frames/s, noise `{config.noise}`, "
              f"LLM `{config.llm or 'none'}`, rooms by `{config.rooms_rule}`, labels by `{config.room_method}`.", "",
-             "## Metrics", "", "| metric | value |", "|---|---:|"]
+             segmenter_line(graph), "", "## Metrics", "", "| metric | value |", "|---|---:|"]
     for key, name, fmt in HEADLINE:
         v = lookup(metrics, key)
         lines.append(f"| {name} | {'-' if v is None else fmt.format(v)} |")

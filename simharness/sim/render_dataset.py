@@ -144,6 +144,9 @@ def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfi
         # The writer's threads end with the block: on a failure the frames queued are dropped, the
         # ones being written finish (atomically), and the failure is raised, not one of theirs.
         with DatasetWriter(out, intrinsics, threads=writer_threads) as writer:
+            if noise.detector is not None:
+                # The detector's own vocabulary, for pipelines: categories.json is ground truth.
+                writer.write_detector_classes({c.id: c.name for c in scene.categories if c.kind == "object"})
             for tour in tours:
                 segments.append({"floor": tour.floor_index, "first": index, "count": len(tour.poses),
                                  "rooms": list(tour.rooms_visited)})
@@ -163,7 +166,7 @@ def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfi
         renderer.close()
     atomic_write(out / "scene.json", dumps(scene))
     atomic_write(out / "scene.glb", glb_bytes(scene))
-    # The label map of the semantic images: pipelines may read it (it is no ground truth of the scene).
+    # The label map of the semantic images: ground truth, for scoring and the gt oracle.
     labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
     atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
     meta = {"schema": "simharness.render/1", "renderer": renderer.name, "camera": intrinsics.name,

@@ -14,7 +14,7 @@ from PIL import Image
 
 from sensors.camera import Intrinsics
 from sensors.dataset import (DatasetReader, DatasetWriter, depth_to_units, matrix_to_quaternion,
-                             quaternion_to_matrix)
+                             quaternion_to_matrix, read_categories)
 from sensors.detector import Detection, detect, detector_preset, png_bytes
 from sensors.errors import DatasetError
 from sensors.frame import Frame
@@ -80,8 +80,12 @@ def test_round_trip(tmp_path):
         assert np.array_equal(g.rgb, f.rgb) and g.rgb.dtype == np.uint8
         assert g.depth.dtype == np.float32 and np.abs(g.depth - f.depth).max() <= 0.0005 + 1e-7
         assert (g.depth[0, :4] == 0).all()
-        assert np.array_equal(g.semantic, f.semantic) and g.semantic.dtype == np.uint16
-        assert np.array_equal(g.instance, f.instance) and g.instance.dtype == np.uint16
+        # A frame read back is sensor data only: the truth comes on request.
+        assert g.semantic is None and g.instance is None
+        truth = ds.labels(f.index)
+        assert truth.index == f.index
+        assert np.array_equal(truth.semantic, f.semantic) and truth.semantic.dtype == np.uint16
+        assert np.array_equal(truth.instance, f.instance) and truth.instance.dtype == np.uint16
         assert np.abs(g.T_world_camera - f.T_world_camera).max() < 1e-6
         assert np.array_equal(g.K, CAM.K)
     # One image at a time, as scoring and the LLM's crops read them.
@@ -111,13 +115,47 @@ def test_real_robot_data_without_labels(tmp_path):
     ds = DatasetReader(tmp_path / "robot")
     assert ds.frame(0).semantic is None and ds.frame(0).instance is None and not ds.has("semantic")
     assert ds.label(0, "instance") is None and ds.rgb(0, noisy=True).shape == (CAM.height, CAM.width, 3)
+    with pytest.raises(DatasetError, match=r"robot: no semantic/ images \(real robot data has no ground truth\)"):
+        ds.labels(0)
     with pytest.raises(DatasetError, match="missing poses_noisy.txt"):
         ds.noisy_poses()
     with pytest.raises(DatasetError, match="missing detections file detections/000000.json"):
         ds.detections(0)
-    for read in (ds.frame, ds.rgb, lambda i: ds.label(i, "instance")):
+    for read in (ds.frame, ds.rgb, lambda i: ds.label(i, "instance"), ds.labels):
         with pytest.raises(IndexError, match=r"frame 3: the dataset has 3 frames \(0..2\)"):
             read(3)
+
+
+def test_categories_and_detector_classes(tmp_path):
+    root = tmp_path / "ds"
+    write_dataset(root, make_frames(), noisy=True)
+    (root / "categories.json").write_text('{"categories": [{"id": 1, "name": "wall", "kind": "structure"}, '
+                                          '{"id": 12, "name": "chair", "kind": "object"}]}')
+    cats = DatasetReader(root).categories()
+    assert cats == read_categories(root)
+    assert cats.names == {1: "wall", 12: "chair"} and cats.objects == {12} and cats.object_names == ["chair"]
+    (root / "categories.json").write_text('{"categories": [{"id": 1, "name": "wall"}]}')
+    with pytest.raises(DatasetError, match=r"categories.json entry 0 .* kind 'object' or 'structure'"):
+        read_categories(root)
+    (root / "categories.json").unlink()
+    with pytest.raises(DatasetError, match=r"missing .*categories.json: the label map of the semantic ids"):
+        read_categories(root)
+    writer = DatasetWriter(root, CAM)
+    with pytest.raises(DatasetError, match=r"detector class 3: '': need an integer id and a non-empty name"):
+        writer.write_detector_classes({3: ""})
+    writer.write_detector_classes({12: "chair", 3: "table"})
+    assert (root / "detections" / "classes.json").read_text() == (
+        '{\n "classes": [\n  {\n   "id": 3,\n   "name": "table"\n  },\n  {\n   "id": 12,\n   "name": "chair"\n'
+        '  }\n ]\n}\n')
+    # The class file sits beside the frame files without counting as one.
+    ds = DatasetReader(root)
+    assert ds.detector_classes() == {3: "table", 12: "chair"}
+    (root / "detections" / "classes.json").write_text('{"classes": [{"id": 3, "name": "a"}, {"id": 3, "name": "b"}]}')
+    with pytest.raises(DatasetError, match=r"classes.json entry 1 = .*: need a new integer id and a non-empty name"):
+        ds.detector_classes()
+    (root / "detections" / "classes.json").unlink()
+    with pytest.raises(DatasetError, match=r"missing .*classes.json: the detector's class names"):
+        ds.detector_classes()
 
 
 def test_output_bytes_are_identical_and_resume_rewrites_them(tmp_path):
@@ -297,8 +335,10 @@ def test_wrong_image_modes(dataset):
         ds.frame(2)
     with pytest.raises(DatasetError, match="rgb/000001.png has mode RGBA; rgb must be 8-bit RGB"):
         ds.frame(1)
+    # A frame never opens its label images, so a broken one shows only when the truth is asked for.
+    assert ds.frame(0).semantic is None
     with pytest.raises(DatasetError, match="semantic/000000.png is 8-bit; semantic must be 16-bit category ids"):
-        ds.frame(0)
+        ds.labels(0)
 
 
 def test_wrong_image_size(dataset):

@@ -271,7 +271,7 @@ def test_apartment_mesh_accuracy_and_completeness(apartment, capsys):
     seen = []
     for i in range(len(reader)):
         f = reader.frame(i)
-        tsdf.integrate(f, f.semantic.astype(np.int32))
+        tsdf.integrate(f, reader.labels(i).semantic.astype(np.int32))
         # The seen true surface: every 4th pixel's depth point, world frame.
         v, u = np.mgrid[0:f.depth.shape[0]:4, 0:f.depth.shape[1]:4]
         d = f.depth[v, u]

@@ -91,7 +91,7 @@ def test_drift_with_a_revisit_is_corrected(drifted):
 
 
 def test_the_build_uses_writes_and_times_the_poses(drifted, tmp_path):
-    config = BuildConfig(noisy=True, frame_stride=3, poses=PosesConfig(mode="corrected", scale=1))
+    config = BuildConfig(segmenter="gt", noisy=True, frame_stride=3, poses=PosesConfig(mode="corrected", scale=1))
     result = build(drifted, tmp_path / "corrected", config)
     stamps, used = read_tum(tmp_path / "corrected" / "trajectory.txt", "trajectory.txt")
     np.testing.assert_array_equal(stamps, np.arange(0.0, FRAMES, 3))
@@ -103,7 +103,7 @@ def test_the_build_uses_writes_and_times_the_poses(drifted, tmp_path):
     assert not np.allclose(used, reader.noisy_poses()[::3])
     assert result.frames == FRAMES // 3
     # auto on a clean build trusts the given poses: the file holds them, and no pose pass ran.
-    build(drifted, tmp_path / "clean", BuildConfig(frame_stride=3))
+    build(drifted, tmp_path / "clean", BuildConfig(segmenter="gt", frame_stride=3))
     _, given = read_tum(tmp_path / "clean" / "trajectory.txt", "trajectory.txt")
     np.testing.assert_allclose(given, reader.poses[::3], atol=1e-6)
     assert "poses_odometry" not in json.loads((tmp_path / "clean" / "timing.json").read_text())["seconds"]
@@ -166,7 +166,7 @@ def test_auto_keeps_exact_poses_of_a_noisy_build_without_odometry(drifted, tmp_p
     root = tmp_path / "depth-noise-only"
     shutil.copytree(drifted, root)
     (root / "poses_noisy.txt").unlink()
-    build(root, tmp_path / "graph", BuildConfig(noisy=True, frame_stride=3))
+    build(root, tmp_path / "graph", BuildConfig(segmenter="gt", noisy=True, frame_stride=3))
     graph = json.loads((tmp_path / "graph" / "graph.json").read_text())["graph"]
     assert graph["poses"] == {"mode": "auto", "used": "given"}
     _, used = read_tum(tmp_path / "graph" / "trajectory.txt", "trajectory.txt")

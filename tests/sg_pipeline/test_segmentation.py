@@ -11,20 +11,22 @@ import pytest
 from onnx import TensorProto, helper, numpy_helper
 
 from sensors.camera import Intrinsics
-from sensors.dataset import DatasetReader, DatasetWriter
+from sensors.dataset import Categories, DatasetReader, DatasetWriter
 from sensors.detector import Detection
-from sensors.frame import Frame
+from sensors.errors import DatasetError
+from sensors.frame import Frame, LabelImages
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.segmentation.base import Segmenter
 from sg_pipeline.segmentation.detections import DetectionSegmenter
-from sg_pipeline.segmentation.gt import GroundTruthSegmenter
 from sg_pipeline.segmentation.onnx_yolo import Letterbox, OnnxYoloSegmenter, letterbox, nms
-from sg_pipeline.segmentation.registry import make_segmenter
+from sg_pipeline.segmentation.registry import SEGMENTERS, is_oracle, make_segmenter, segmenter_entry
 
 CAM = Intrinsics(32, 24, fx=30.0, fy=30.0, cx=15.5, cy=11.5, name="test")
 CATEGORIES = [{"id": 1, "name": "wall", "kind": "structure"}, {"id": 5, "name": "chair", "kind": "object"},
               {"id": 6, "name": "table", "kind": "object"}]
 LABELS = {1: "wall", 5: "chair", 6: "table"}
+#: The detector's class file of `write_dataset`: its own ids and names, not categories.json's.
+DETECTOR_CLASSES = {5: "chair", 6: "table"}
 
 
 def make_frame(index: int = 0, *, labels: bool = True, shape: tuple[int, int] = (24, 32)) -> Frame:
@@ -43,6 +45,8 @@ def make_frame(index: int = 0, *, labels: bool = True, shape: tuple[int, int] = 
 def write_dataset(root: Path, *, labels: bool = True, detections: list[list[Detection]] | None = None) -> Path:
     writer = DatasetWriter(root, CAM)
     frames = [make_frame(i, labels=labels) for i in range(2)]
+    if detections is not None:
+        writer.write_detector_classes(DETECTOR_CLASSES)
     for f in frames:
         writer.write(f)
         if detections is not None:
@@ -55,38 +59,60 @@ def write_dataset(root: Path, *, labels: bool = True, detections: list[list[Dete
 # --- ground truth -------------------------------------------------------------------------------------------
 
 
-def test_gt_masks_are_the_instances_labelled_by_majority_without_structure():
-    frame = make_frame()
-    seg = GroundTruthSegmenter(LABELS, {5, 6})
-    assert isinstance(seg, Segmenter)
+def gt_segmenter(root: Path) -> Segmenter:
+    """The oracle, as every caller gets it: through the registry, by its name."""
+    return make_segmenter("gt", root)
+
+
+def test_gt_masks_are_the_instances_labelled_by_majority_without_structure(tmp_path):
+    root = write_dataset(tmp_path / "ds")
+    reader = DatasetReader(root)
+    seg = make_segmenter("gt", reader)
+    assert isinstance(seg, Segmenter) and seg.class_names == ["chair", "table"]
+    frame = reader.frame(0)
+    assert frame.instance is None  # the truth is not in the frame: the oracle reads it itself
     masks = seg.segment(frame)
     assert [(m.label, m.score) for m in masks] == [("chair", 1.0), ("table", 1.0)]
     for m, iid in zip(masks, (3, 7)):
-        assert m.mask.dtype == bool and np.array_equal(m.mask, frame.instance == iid)
+        assert m.mask.dtype == bool and np.array_equal(m.mask, make_frame().instance == iid)
     assert masks[0].box == (6, 2, 14, 10)
 
 
+def test_gt_reads_the_labels_of_the_frame_it_is_given(tmp_path):
+    root = write_dataset(tmp_path / "ds")
+    asked = []
+
+    def labels(i: int) -> LabelImages:
+        asked.append(i)
+        f = make_frame()
+        return LabelImages(i, f.semantic, f.instance[:12])
+
+    seg = type(gt_segmenter(root))(Categories(LABELS, frozenset({5, 6})), labels)
+    with pytest.raises(ConfigError, match=r"frame 1 is 32x24 but its label images are 32x12"):
+        seg.segment(make_frame(1, labels=False))
+    assert asked == [1]
+
+
 def test_gt_needs_instance_images(tmp_path):
-    with pytest.raises(ConfigError, match=r"dataset has no instance/ images: use --segmenter detector or onnx:PATH"):
-        GroundTruthSegmenter(LABELS, {5, 6}).segment(make_frame(labels=False))
     root = write_dataset(tmp_path / "ds", labels=False)
-    with pytest.raises(ConfigError, match=r"dataset has no instance/ images"):
-        GroundTruthSegmenter.from_dataset(root)
+    with pytest.raises(ConfigError, match=r"dataset has no instance/ images: use --segmenter detector or onnx:PATH"):
+        gt_segmenter(root)
+    cls = type(gt_segmenter(write_dataset(tmp_path / "labelled")))
     with pytest.raises(ConfigError, match="object category id 8 has no name"):
-        GroundTruthSegmenter(LABELS, {5, 8})
+        cls(Categories(LABELS, frozenset({5, 8})), DatasetReader(root).labels)
 
 
 def test_gt_from_dataset_reads_categories(tmp_path):
     root = write_dataset(tmp_path / "ds")
     reader = DatasetReader(root)
-    masks = GroundTruthSegmenter.from_dataset(reader).segment(reader.frame(1))
+    masks = gt_segmenter(root).segment(reader.frame(1))
     assert [m.label for m in masks] == ["chair", "table"]
     (root / "categories.json").write_text('{"categories": [{"id": 1, "name": "wall"}]}')
-    with pytest.raises(ConfigError, match=r"categories.json entry 0 .* kind 'object' or 'structure'"):
-        GroundTruthSegmenter.from_dataset(root)
+    with pytest.raises(DatasetError, match=r"categories.json entry 0 .* kind 'object' or 'structure'"):
+        gt_segmenter(root)
     (root / "categories.json").unlink()
-    with pytest.raises(ConfigError, match=r"missing .*categories.json"):
-        GroundTruthSegmenter.from_dataset(root)
+    with pytest.raises(DatasetError, match=r"missing .*categories.json"):
+        gt_segmenter(root)
 
 
 # --- stored detections --------------------------------------------------------------------------------------
@@ -107,6 +133,9 @@ def test_detections_round_trip(tmp_path):
     root = write_dataset(tmp_path / "ds", detections=dets)
     reader = DatasetReader(root)
     seg = DetectionSegmenter.from_dataset(reader)
+    # Its vocabulary is the detector's class file, never the ground truth's categories.json.
+    (root / "categories.json").unlink()
+    assert seg.class_names == ["chair", "table"]
     out = seg.segment(reader.frame(0))
     assert [(m.label, m.score) for m in out] == [("chair", 0.9), ("table", 0.6)]
     assert np.array_equal(out[0].mask, dets[0][0].mask) and np.array_equal(out[1].mask, dets[0][1].mask)
@@ -115,10 +144,14 @@ def test_detections_round_trip(tmp_path):
         DetectionSegmenter(reader, {5: "chair"}).segment(reader.frame(1))
 
 
-def test_detections_need_the_detections_folder(tmp_path):
+def test_detections_need_the_detections_folder_and_its_class_file(tmp_path):
     root = write_dataset(tmp_path / "ds")
     with pytest.raises(ConfigError, match=r"render with --noise yolov8-like \(or detector-\*\) to get detections/"):
-        DetectionSegmenter.from_dataset(root)
+        DetectionSegmenter.from_dataset(DatasetReader(root))
+    root = write_dataset(tmp_path / "old", detections=[[], []])
+    (root / "detections" / "classes.json").unlink()
+    with pytest.raises(DatasetError, match=r"missing .*detections/classes.json: the detector's class names"):
+        DetectionSegmenter.from_dataset(DatasetReader(root))
 
 
 # --- ONNX YOLOv8-seg ----------------------------------------------------------------------------------------
@@ -273,18 +306,28 @@ def test_onnx_yolo_layout_errors_name_the_file_and_the_layout(tmp_path):
 def test_make_segmenter(tmp_path, yolo_path):
     dets = [[Detection(box_mask(2, 2, 10, 8), 5, 0.9, (2, 2, 10, 8))], []]
     root = write_dataset(tmp_path / "ds", detections=dets)
-    assert isinstance(make_segmenter("gt", root), GroundTruthSegmenter)
+    assert make_segmenter("gt", root).name == "gt"
     assert isinstance(make_segmenter("detector", root), DetectionSegmenter)
     onnx_seg = make_segmenter(f"onnx:{yolo_path}", None, class_names=["a", "b", "c"])
     assert isinstance(onnx_seg, OnnxYoloSegmenter) and onnx_seg.class_names == ["a", "b", "c"]
-    for spec, message in [("gtt", "unknown segmenter 'gtt'. Did you mean 'gt'?"),
+    for spec, message in [("gtt", "unknown segmenter 'gtt'. Did you mean 'gt'? Known: gt, detector, onnx:PATH"),
                           ("detecter", "Did you mean 'detector'?"),
                           ("onnx", "Did you mean 'onnx:PATH'?"),
+                          ("gt:x", "unknown segmenter 'gt:x'"),
                           ("onnx:", "segmenter 'onnx:' has no model path")]:
         with pytest.raises(ConfigError) as e:
             make_segmenter(spec, root)
         assert message in str(e.value)
-    with pytest.raises(ConfigError, match="class_names is only for onnx:PATH"):
+    with pytest.raises(ConfigError, match=r"categories.json; class_names is only for onnx:PATH"):
         make_segmenter("gt", root, class_names=["a"])
+    with pytest.raises(ConfigError, match=r"detections/classes.json; class_names is only for onnx:PATH"):
+        make_segmenter("detector", root, class_names=["a"])
     with pytest.raises(ConfigError, match="no dataset folder"):
         make_segmenter("gt", tmp_path / "nowhere")
+
+
+def test_the_registry_names_its_oracle():
+    assert [e.spec for e in SEGMENTERS.values()] == ["gt", "detector", "onnx:PATH"]
+    assert [name for name, e in SEGMENTERS.items() if e.oracle] == ["gt"]
+    assert is_oracle("gt") and not is_oracle("detector") and not is_oracle("onnx:model.onnx")
+    assert segmenter_entry("onnx:a:b.onnx") == (SEGMENTERS["onnx:"], "a:b.onnx")

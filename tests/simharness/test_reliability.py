@@ -203,7 +203,7 @@ def test_every_command_refuses_an_output_path_it_cannot_write(base, blocker, cap
         "generate": ["generate", "--seed", "1", "--preset", "tiny", "--out", str(blocker)],
         "render": ["render", "--scene", str(base / "scene"), "--size", "96x72", "--quiet", "--out", str(blocker)],
         "run": ["run", *ARGS, "--out", str(blocker)],
-        "build": ["build", str(data), "--quiet", "--out", str(blocker)],
+        "build": ["build", str(data), "--segmenter", "gt", "--quiet", "--out", str(blocker)],
         "score": ["score", "--gt", str(scene), "--pred", str(graph), "--out", inside],
         "export": ["export", str(graph), "--spark", inside],
         "check": ["check", str(base / "metrics.json"), "--baseline", str(base / "metrics.json"), "--out", inside],

@@ -93,7 +93,8 @@ def test_check_passes_on_the_baseline_and_fails_on_a_degraded_pipeline(small_run
     from simharness.llm.mocks import PriorConfig, PriorLLM
 
     # Degraded: no saddle counts as a door, so the floor becomes one room (same LLM as the run).
-    build(small_run / "dataset", tmp_path / "g", BuildConfig(rooms=RoomsConfig(max_door_clearance=0.0)),
+    build(small_run / "dataset", tmp_path / "g",
+          BuildConfig(segmenter="gt", rooms=RoomsConfig(max_door_clearance=0.0)),
           PriorLLM(PriorConfig()))
     metrics = score(read_scene(small_run / "scene"), tmp_path / "g" / "graph.json", small_run / "dataset")
     r = metrics["rooms"]
@@ -158,7 +159,8 @@ def test_the_same_dataset_gives_the_same_graph_bytes(small_run, tmp_path):
     # The run's own settings and LLM answers, in another folder: graph.json and mesh.ply come out
     # byte for byte (the dataset is named relative to the graph).
     shutil.copytree(small_run / "dataset", tmp_path / "dataset")
-    build(tmp_path / "dataset", tmp_path / "graph", BuildConfig(), CachedLLM(PriorLLM(PriorConfig()), tmp_path / "c"))
+    build(tmp_path / "dataset", tmp_path / "graph", BuildConfig(segmenter="gt"),
+          CachedLLM(PriorLLM(PriorConfig()), tmp_path / "c"))
     for name in ("graph.json", "mesh.ply"):
         assert (tmp_path / "graph" / name).read_bytes() == (small_run / "graph" / name).read_bytes(), name
     assert SceneGraph.read(tmp_path / "graph" / "graph.json").g.graph["dataset"] == "../dataset"
@@ -183,6 +185,9 @@ def test_run_with_the_oracle_labels_every_labeled_room_right(tmp_path):
                  "--quiet", "--out", str(out)]) == 0
     r = json.loads((out / "metrics.json").read_text())["rooms"]
     assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0, r
+    # The run says which oracles it used: the gt segmenter (no detector noise) as well as the LLM.
+    assert json.loads((out / "run.json").read_text())["stages"]["build"]["segmenter"] == "gt (oracle)"
+    assert "Segmenter `gt` (oracle: the ground-truth masks" in (out / "report.md").read_text()
     typical = [x for x in r["per_room"] if x["label"] is not None]
     assert len(typical) == r["labeled_rooms"] and all(x["label"] in TYPICAL_ROOM_TYPES for x in typical)
 
@@ -190,12 +195,11 @@ def test_run_with_the_oracle_labels_every_labeled_room_right(tmp_path):
 def test_frames_fed_one_by_one_give_the_same_graph(small_run, tmp_path):
     from sensors.dataset import DatasetReader
     from sg_pipeline.build import Pipeline
-    from sg_pipeline.segmentation.gt import GroundTruthSegmenter, read_categories
+    from sg_pipeline.segmentation.registry import make_segmenter
 
     ds = small_run / "dataset"
     reader = DatasetReader(ds)
-    labels, objects = read_categories(ds)
-    pipe = Pipeline(reader.intrinsics, GroundTruthSegmenter(labels, objects), [labels[i] for i in objects])
+    pipe = Pipeline(reader.intrinsics, make_segmenter("gt", reader), BuildConfig(segmenter="gt"))
     for i in range(len(reader)):
         pipe.add(reader.frame(i))
     live = pipe.finish(tmp_path)

@@ -6,8 +6,8 @@ port as a real LLM, so CI runs exactly the code path of a real backend.
 - `replay`: answers recorded from a real backend.
 """
 
-from simharness.llm.mocks.oracle import OracleLLM, RoomTruth
+from simharness.llm.mocks.oracle import OracleLLM, RoomTruth, oracle_for_graph
 from simharness.llm.mocks.prior import PriorConfig, PriorLLM
 from simharness.llm.mocks.replay import RecordingLLM, ReplayLLM
 
-__all__ = ["OracleLLM", "PriorConfig", "PriorLLM", "RecordingLLM", "ReplayLLM", "RoomTruth"]
+__all__ = ["OracleLLM", "PriorConfig", "PriorLLM", "RecordingLLM", "ReplayLLM", "RoomTruth", "oracle_for_graph"]

@@ -1,7 +1,9 @@
 """`oracle`: answers from ground truth, the upper bound of any LLM (and the plumbing test).
 
 It finds the room by the ``Room:`` line of the prompt and answers its true label, even when the
-label is not among the allowed ones (then the vote is invalid, as it should be).
+label is not among the allowed ones (then the vote is invalid, as it should be). For a build, the
+harness makes it between the pipeline's two phases (`oracle_for_graph`: the rooms must be segmented
+to know which true room each one is) and hands it in as an ordinary LLM.
 """
 
 from __future__ import annotations
@@ -10,7 +12,9 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from scenes.model import Scene
 from sg_pipeline.errors import LLMError
+from sg_pipeline.graph import SceneGraph
 from sg_pipeline.llm.port import ChatRequest, ChatResponse
 from simharness.llm.mocks.reading import read, respond
 
@@ -47,3 +51,18 @@ class OracleLLM:
         else:
             text = "A floor of the home."
         return respond(text, request, self.model)
+
+
+def oracle_for_graph(scene: Scene, graph: SceneGraph) -> OracleLLM:
+    """The oracle of a graph's segmented rooms: each predicted room answers as the true room of
+    `scene` it overlaps most (`simharness.evaluation.scoring.room_overlap`); a room overlapping
+    none has no truth, and its calls fail as an LLM's would."""
+    from simharness.evaluation.scoring import room_overlap
+
+    gt = {r.id: r for r in scene.rooms}
+    truth = {}
+    for pred_id, gt_id in room_overlap(scene, graph).best_gt().items():
+        if gt_id is not None:
+            r = gt[gt_id]
+            truth[pred_id] = RoomTruth(r.label, r.description or f"A {r.label.replace('_', ' ')}.")
+    return OracleLLM(truth)

@@ -108,11 +108,11 @@ def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
 def test_oracle_labels_every_labeled_room_right(clean, scene, seen):
     from sg_pipeline.hierarchy import annotate_hierarchy
     from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES
-    from simharness.run import oracle_factory
+    from simharness.llm.mocks import oracle_for_graph
 
     root = clean[0]
     g = SceneGraph.read(root / "graph" / "graph.json")
-    annotate_hierarchy(g, oracle_factory(scene)(g))
+    annotate_hierarchy(g, oracle_for_graph(scene, g))
     config = ScoreConfig()
     r = score_rooms(scene, g, config, match_objects(scene, g, seen, config))
     assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0
@@ -180,7 +180,8 @@ def test_build_and_score_commands_with_llm_attributes(tmp_path, capsys):
     small = generate(ApartmentSpec(seed=1, floors=1, rooms=3))
     render_dataset(small, tmp_path / "ds", camera("femto-bolt", (160, 120)),
                    RenderConfig(renderer="egl", robot=RobotConfig(fps=2.0)))
-    assert main(["build", str(tmp_path / "ds"), "--out", str(tmp_path / "g"), "--llm", "prior", "--quiet"]) == 0
+    assert main(["build", str(tmp_path / "ds"), "--out", str(tmp_path / "g"), "--segmenter", "gt", "--llm", "prior",
+                 "--quiet"]) == 0
     assert "ms/frame" in capsys.readouterr().out
     g = SceneGraph.read(tmp_path / "g" / "graph.json")
     described = [n for n in g.nodes(Layer.OBJECTS) if n["description"]]

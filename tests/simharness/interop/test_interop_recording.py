@@ -12,8 +12,8 @@ rerun = pytest.importorskip("rerun")
 
 def test_run_recording_holds_every_entity(tiny_run, tmp_path):
     rrd = tmp_path / "run.rrd"
-    assert main(["build", str(tiny_run / "dataset"), "--out", str(tmp_path / "graph"), "--quiet",
-                 "--rerun", str(rrd)]) == 0
+    assert main(["build", str(tiny_run / "dataset"), "--out", str(tmp_path / "graph"), "--segmenter", "gt",
+                 "--quiet", "--rerun", str(rrd)]) == 0
     entities = read_entities(rrd)
     want = {"world/camera": {"Transform3D:translation", "Transform3D:mat3x3", "Pinhole:image_from_camera"},
             "world/camera/rgb": {"Image:buffer"}, "world/camera/depth": {"DepthImage:buffer", "DepthImage:meter"},
@@ -40,11 +40,11 @@ def test_render_recording_has_the_ground_truth(tiny_run, tmp_path):
 
 
 def test_rerun_path_is_checked_before_the_work(tiny_run, tmp_path, capsys, monkeypatch):
-    assert main(["build", str(tiny_run / "dataset"), "--out", str(tmp_path / "g"), "--rerun",
+    assert main(["build", str(tiny_run / "dataset"), "--out", str(tmp_path / "g"), "--segmenter", "gt", "--rerun",
                  str(tmp_path / "x.mp4")]) == 2
     assert "must end in '.rrd'" in capsys.readouterr().err
     assert not (tmp_path / "g").exists()
     monkeypatch.setitem(sys.modules, "rerun", None)  # as if rerun-sdk were not installed
-    assert main(["build", str(tiny_run / "dataset"), "--out", str(tmp_path / "g"), "--rerun",
+    assert main(["build", str(tiny_run / "dataset"), "--out", str(tmp_path / "g"), "--segmenter", "gt", "--rerun",
                  str(tmp_path / "x.rrd")]) == 2
     assert "pip install rerun-sdk, or install this project with its [rerun] extra" in capsys.readouterr().err

@@ -51,12 +51,12 @@ def test_instance_pixels_fall_inside_their_objects_boxes(scene, dataset):
     boxes = {o.instance_id: o.aabb for o in scene.objects}
     shares = []
     for i in range(0, len(ds), 3):
-        f = ds.frame(i)
+        f, instance = ds.frame(i), ds.labels(i).instance
         world = _backproject(f)
-        for inst in np.unique(f.instance):
+        for inst in np.unique(instance):
             if inst == 0:
                 continue
-            sel = (f.instance == inst) & (f.depth > 0)
+            sel = (instance == inst) & (f.depth > 0)
             if sel.sum() < 20:
                 continue
             p = world[sel]
@@ -87,7 +87,7 @@ def test_every_room_is_seen(scene, dataset):
     polys = {r.id: (Polygon(r.polygon), next(f.elevation for f in scene.floors if f.id == r.floor)) for r in scene.rooms}
     for i in range(len(ds)):
         f = ds.frame(i)
-        sel = f.semantic == floor_id
+        sel = ds.labels(i).semantic == floor_id
         if not sel.any():
             continue
         p = _backproject(f)[sel]
@@ -136,7 +136,7 @@ def test_render_command(tmp_path, capsys):
     # The label map is the scene's categories (however many the catalog has today).
     assert labels[0] == {"id": 1, "name": "wall", "kind": "structure"} and labels == scene["categories"]
     f = ds.frame(0)
-    assert f.rgb.shape == (72, 96, 3) and f.depth.dtype == np.float32 and f.instance.dtype == np.uint16
+    assert f.rgb.shape == (72, 96, 3) and f.depth.dtype == np.float32 and ds.labels(0).instance.dtype == np.uint16
     assert main(["render", "--out", str(tmp_path / "x")]) == 2
     assert "exactly one of --seed" in capsys.readouterr().err
 
