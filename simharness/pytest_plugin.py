@@ -11,7 +11,9 @@ Installed with simharness (the ``pytest11`` entry point), so a pipeline's own te
         assert metrics["rooms"]["precision"] >= 0.9
         sim_scorer.check(metrics, "tests/baselines/small.json")  # fails naming what regressed
 
-Fixtures: `sim_config` (the marker's settings), `sim_scene` (the `scenes.model.Scene`),
+Fixtures: `sim_config` (the marker's settings: the `simharness.run.RunConfig` whose generate and
+render stages give the scene and dataset, so a dataset here is the one `simharness run` renders
+with the same settings), `sim_scene` (the `scenes.model.Scene`),
 `sim_dataset` (the dataset folder, a `pathlib.Path`), `sim_scorer` (`Scorer`). Scenes and datasets
 are made once per session and settings; ``--simharness-cache DIR`` keeps datasets across sessions
 (keyed by the settings and the simharness version). ``--simharness-update-baselines`` makes
@@ -25,47 +27,49 @@ import json
 import os
 import shutil
 import tempfile
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
 
 
-@dataclass(frozen=True)
-class SimConfig:
-    """What ``@pytest.mark.simharness(...)`` may set.
+#: Marker names of a run's render settings, beside the `RunConfig` fields and dotted paths themselves.
+SHORTHANDS = {"fps": "render.robot.fps", "noise": "render.noise", "renderer": "render.renderer"}
 
-    Attributes
-    ----------
-    seed : int
-        Apartment seed (also of the tours and the noise).
-    preset : str
-        Apartment preset: tiny, small, two-floor or large.
-    size : (int, int)
-        Image width and height in pixels.
-    camera : str
-        Camera preset.
-    fps : float
-        Frames per second along the robot's tours.
-    noise : str
-        Noise preset of the dataset.
-    renderer : str
-        auto, egl, osmesa or tiny.
-    """
 
-    seed: int = 1
-    preset: str = "tiny"
-    size: tuple[int, int] = (160, 120)
-    camera: str = "femto-bolt"
-    fps: float = 1.0
-    noise: str = "none"
-    renderer: str = "auto"
+def default_config():
+    """The run whose generate and render stages the fixtures give where a marker sets nothing."""
+    from simharness.run import RunConfig
 
-    def key(self) -> str:
-        from simharness import __version__
+    return RunConfig(preset="tiny", size=(160, 120))
 
-        text = json.dumps({**asdict(self), "size": list(self.size), "version": __version__}, sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+def config_of(settings: dict):
+    """`default_config` with a marker's settings: `RunConfig` fields, `SHORTHANDS` or dotted paths
+    (``**{"render.robot.speed": 0.3}``); `pytest.UsageError` naming an unknown one."""
+    from simharness.configs import replace_at
+    from simharness.run import RunConfig
+
+    known = sorted([f.name for f in fields(RunConfig)] + list(SHORTHANDS))
+    unknown = sorted(k for k in settings if k.split(".")[0] not in known)
+    if unknown:
+        raise pytest.UsageError(f"@pytest.mark.simharness: unknown settings {unknown}; known: {known} "
+                                f"(and dotted paths into them, e.g. render.robot.speed)")
+    config = default_config()
+    for name, value in settings.items():
+        config = replace_at(config, SHORTHANDS.get(name, name), value)
+    return config
+
+
+def dataset_key(config) -> str:
+    """What a dataset's bytes depend on, hashed: the run's generate and render inputs, and the version."""
+    from simharness import __version__
+    from simharness.run import stage_inputs
+
+    inputs = stage_inputs(config)
+    text = json.dumps({"generate": inputs["generate"], "render": inputs["render"], "version": __version__},
+                      sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def pytest_addoption(parser) -> None:
@@ -78,8 +82,9 @@ def pytest_addoption(parser) -> None:
 
 def pytest_configure(config) -> None:
     config.addinivalue_line("markers", "simharness(seed=1, preset='tiny', size=(160, 120), camera='femto-bolt', "
-                                       "fps=1.0, noise='none', renderer='auto'): the apartment and dataset that "
-                                       "the sim_* fixtures give this test")
+                                       "fps=1.0, noise='none', renderer='auto', ...): the apartment and dataset "
+                                       "that the sim_* fixtures give this test (any simharness.run.RunConfig "
+                                       "field, or a dotted path into one)")
 
 
 def _rendered_from(dataset: Path, scene) -> bool:
@@ -99,21 +104,18 @@ class _Store:
         self.root = root
         self.scenes: dict = {}
 
-    def scene(self, c: SimConfig):
+    def scene(self, c):
         from scenes import generate
-        from scenes.spec import preset
 
         k = (c.seed, c.preset)
         if k not in self.scenes:
-            self.scenes[k] = generate(preset(c.preset, seed=c.seed))
+            self.scenes[k] = generate(c.spec())
         return self.scenes[k]
 
-    def dataset(self, c: SimConfig) -> Path:
-        from sensors.camera import camera
-        from simharness.sim.render_dataset import RenderConfig, render_dataset
-        from simharness.sim.robot import RobotConfig
+    def dataset(self, c) -> Path:
+        from simharness.sim.render_dataset import render_dataset
 
-        out = self.root / f"seed{c.seed}-{c.preset}-{c.key()}"
+        out = self.root / f"seed{c.seed}-{c.preset}-{dataset_key(c)}"
         if (out / "render.json").exists():
             if _rendered_from(out, self.scene(c)):
                 return out
@@ -123,8 +125,7 @@ class _Store:
         # no half dataset, and workers (pytest-xdist) sharing the cache never see one.
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=self.root))
         try:
-            render_dataset(self.scene(c), tmp, camera(c.camera, tuple(c.size)),
-                           RenderConfig(renderer=c.renderer, noise=c.noise, seed=c.seed, robot=RobotConfig(fps=c.fps)))
+            render_dataset(self.scene(c), tmp, c.intrinsics(), c.render)
             try:
                 os.rename(tmp, out)
             except OSError:
@@ -145,20 +146,13 @@ def _simharness_store(request, tmp_path_factory) -> _Store:
 
 
 @pytest.fixture
-def sim_config(request) -> SimConfig:
-    """The settings of the test's ``simharness`` marker (defaults where it has none)."""
+def sim_config(request):
+    """The run (`simharness.run.RunConfig`) of the test's ``simharness`` marker, defaults where it has none."""
     marker = request.node.get_closest_marker("simharness")
     if marker and marker.args:
         raise pytest.UsageError(f"@pytest.mark.simharness takes keyword settings only (seed=..., preset=...), "
                                 f"not {marker.args!r}")
-    kwargs = dict(marker.kwargs) if marker else {}
-    names = {f.name for f in fields(SimConfig)}
-    unknown = sorted(set(kwargs) - names)
-    if unknown:
-        raise pytest.UsageError(f"@pytest.mark.simharness: unknown settings {unknown}; known: {sorted(names)}")
-    if "size" in kwargs:
-        kwargs["size"] = tuple(kwargs["size"])
-    return replace(SimConfig(), **kwargs)
+    return config_of(dict(marker.kwargs) if marker else {})
 
 
 @pytest.fixture

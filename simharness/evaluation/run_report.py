@@ -167,8 +167,9 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
     graph = SceneGraph.read(graph_path)
     lines = [f"# simharness run: seed {config.seed}, preset {config.preset}", "",
              f"{len(scene.floors)} floors, {len(scene.rooms)} rooms, {len(scene.objects)} objects; "
-             f"{config.size[0]}x{config.size[1]} {config.camera} at {config.fps:g} frames/s, noise `{config.noise}`, "
-             f"LLM `{config.llm or 'none'}`, rooms by `{config.rooms_rule}`, labels by `{config.room_method}`.", "",
+             f"{config.size[0]}x{config.size[1]} {config.camera} at {config.render.robot.fps:g} frames/s, noise "
+             f"`{config.render.noise}`, LLM `{config.llm or 'none'}`, rooms by `{config.build.rooms.rule}`, labels by "
+             f"`{config.build.annotation.method}`.", "",
              segmenter_line(graph), "", "## Metrics", "", "| metric | value |", "|---|---:|"]
     for key, name, fmt in HEADLINE:
         v = lookup(metrics, key)

@@ -254,27 +254,20 @@ def _build(folder: Path, config: SuiteConfig, executor: Executor, todo: list[int
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """The `benchmark` subcommand, on the subparsers of the `simharness` parser."""
-    from sensors.camera import PRESETS as CAMERAS
-    from sensors.noise import NOISE_PRESETS, NOISE_SPEC_FORM
-    from simharness import cli
-    from simharness.sim.robot import RobotConfig
+    from simharness.cli.commands_scene import RESIZE_HELP, add_render_options
+    from simharness.cli.common import QUIET, add_spec_options, out_parent, sensor_parent
+    from simharness.run import RunConfig
 
     p = subparsers.add_parser(
         "benchmark", help="a suite of apartments with datasets and ground truth, one folder per seed, and a manifest",
+        parents=[out_parent("the suite folder"), sensor_parent(RunConfig(), RESIZE_HELP), QUIET],
         description="Generate and render one item per seed (scene/ with scene.json and scene.glb, dataset/ as "
                     "`render` writes it, SHA256SUMS) into DIR/seed-NNNN/, with DIR/manifest.jsonl (one line per item: "
                     "spec, settings, tree hash, sizes, status and error) and DIR/timings.json. Items are built on a "
-                    "local process pool or as Ray tasks; the bytes are the same either way. Exit 1 when an item "
+                    "local process pool or as Ray tasks; the bytes are the same either way. Name a --renderer for a "
+                    "suite built on several machines, so that each renders with the same. Exit 1 when an item "
                     "failed after its retries (the others are still built).")
     p.add_argument("--seeds", required=True, metavar="RANGE", help="one item per seed: N, N-M or a comma list")
-    p.add_argument("--out", required=True, metavar="DIR", help="the suite folder")
-    p.add_argument("--camera", default="femto-bolt", choices=sorted(CAMERAS), help="camera preset (default femto-bolt)")
-    p.add_argument("--size", type=cli._size, metavar="WxH", help="resize the camera, e.g. 320x240 (field of view kept)")
-    p.add_argument("--renderer", default="auto", choices=["auto", "egl", "osmesa", "tiny"],
-                   help="render backend (default auto); name one for a suite built on several machines, so that "
-                        "each renders with the same")
-    p.add_argument("--noise", default="none", metavar="SPEC",
-                   help=f"noise preset ({', '.join(sorted(NOISE_PRESETS))}; default none) or spec: {NOISE_SPEC_FORM}")
     p.add_argument("--executor", default="local", metavar="{" + ",".join(EXECUTORS) + "}",
                    help="where items run: local (a process pool, the default) or ray (Ray tasks; needs "
                         "pip install 'simharness[ray]')")
@@ -285,26 +278,21 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--retries", type=int, default=1, help="tries more for an item that failed (default 1)")
     p.add_argument("--resume", action="store_true", help="finish a suite in DIR: skip items done and unaltered")
     p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    cli._add_dataclass_options(p.add_argument_group("robot"), RobotConfig, prefix="robot-")
-    cli._add_spec_options(p)
+    add_render_options(p)
+    add_spec_options(p)
     p.set_defaults(func=cmd_benchmark)
     return p
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    from sensors.camera import camera
-    from sensors.noise import noise_preset
-    from simharness import cli
+    from simharness.cli.commands_scene import render_inputs
+    from simharness.cli.common import parse_seeds, spec_from
     from simharness.cli.progress import stage
-    from simharness.sim.robot import RobotConfig
 
-    seeds = tuple(sorted(set(cli.parse_seeds(args.seeds))))
-    noise_preset(args.noise)  # a bad preset or spec is named before any work
+    seeds = tuple(sorted(set(parse_seeds(args.seeds))))
     executor = make_executor(args.executor, workers=args.workers, address=args.address)
-    robot = cli._dataclass_from(args, RobotConfig, prefix="robot-")
-    config = SuiteConfig(cli._spec_from(args, seeds[0]), seeds, camera(args.camera, args.size),
-                         RenderConfig(renderer=args.renderer, noise=args.noise, robot=robot))
+    intrinsics, render = render_inputs(args, 0)  # each item's seed replaces the 0 (`SuiteConfig.item`)
+    config = SuiteConfig(spec_from(args, seeds[0]), seeds, intrinsics, render)
     t0 = time.perf_counter()
     summary = run_benchmark(config, args.out, executor, resume=args.resume, force=args.force, retries=args.retries,
                             progress=None if args.quiet else stage)

@@ -23,11 +23,12 @@ import json
 import math
 import os
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from scenes.io import atomic_write
 from simharness.evaluation.check import CHECKED, SUMMARY_SCHEMA
+from simharness.configs import replace_at
 from simharness.errors import UsageError
 from simharness.run import STAGES, RunConfig, llm_gate, run
 from simharness.suites.executors import Executor
@@ -73,7 +74,8 @@ class Cell:
     conditions: tuple[tuple[str, Value], ...]
 
 
-def _default_base() -> RunConfig:
+def default_base() -> RunConfig:
+    """The base run of a sweep that names none (and the `sweep` command's defaults)."""
     return RunConfig(preset="small", size=(160, 120))
 
 
@@ -97,7 +99,7 @@ class SweepConfig:
     axes: tuple[Axis, ...]
     seeds: tuple[int, ...]
     grid: str = "product"
-    base: RunConfig = field(default_factory=_default_base)
+    base: RunConfig = field(default_factory=default_base)
 
     def __post_init__(self) -> None:
         if not self.axes:
@@ -128,7 +130,7 @@ class SweepConfig:
         """The base run with the cell's values and `seed`."""
         from sensors.noise import noise_preset
 
-        has_depth = noise_preset(self.base.noise).depth is not None
+        has_depth = noise_preset(self.base.render.noise).depth is not None
         fields: dict[str, object] = {"seed": seed}
         items: list[str] = []
         for name, value in cell.conditions:
@@ -139,12 +141,16 @@ class SweepConfig:
             # A whole model (detector=poor) before any field, so that a miss_rate axis crossed with a
             # detector axis changes the chosen detector rather than being replaced by it.
             items.sort(key=lambda item: "." in item.split("=", 1)[0])
-            joiner = "," if ":" in self.base.noise else ":"
-            fields["noise"] = self.base.noise + joiner + ",".join(items)
-        return replace(self.base, **fields)
+            joiner = "," if ":" in self.base.render.noise else ":"
+            fields["render.noise"] = self.base.render.noise + joiner + ",".join(items)
+        config = self.base
+        for path, value in fields.items():
+            config = replace_at(config, path, value)
+        return config
 
     def to_dict(self) -> dict:
         base = {k: v for k, v in asdict(self.base).items() if k != "seed"}
+        base["render"].pop("seed")  # the run's seed, unused as the base's
         return {"axes": [{"name": a.name, "values": list(a.values)} for a in self.axes], "seeds": list(self.seeds),
                 "grid": self.grid, "base": json.loads(json.dumps(base))}
 
@@ -300,7 +306,7 @@ def results_doc(config: SweepConfig, cells: list[Cell], items: list[CellRun], va
     runs = []
     for i, (item, value) in enumerate(zip(items, values)):
         entry = {"cell": item.cell, "conditions": conditions[item.cell], "seed": item.seed,
-                 "noise": item.config.noise}
+                 "noise": item.config.render.noise}
         if i in errors:
             entry.update(status="failed", error=errors[i])
         else:

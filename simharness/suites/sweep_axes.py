@@ -1,8 +1,9 @@
 """The conditions a sweep varies: one `AxisKind` per axis name, in the registry `AXES`.
 
-An axis turns one of its values into changes of a base `RunConfig`: run fields (image size, frame
-rate) or items of a noise spec (`sensors.noise.noise_preset`) applied on top of the base's noise
-preset, so every other setting of the base stays as it is. Values are numbers or names; each
+An axis turns one of its values into changes of a base `RunConfig`: fields of the composed config
+by their dotted paths (image size, frame rate, pose mode) or items of a noise spec
+(`sensors.noise.noise_preset`) applied on top of the base's noise preset, so every other setting
+of the base stays as it is. Values are numbers or names; each
 axis checks its own and says what it takes.
 """
 
@@ -28,7 +29,7 @@ class Change:
     Attributes
     ----------
     run : tuple of (str, object)
-        `RunConfig` fields to replace, (name, value): size, fps, poses.
+        `RunConfig` fields to replace, (dotted path, value): size, render.robot.fps, build.poses.mode.
     noise : tuple of str
         Noise spec items (``CHANNEL.FIELD=VALUE`` or ``CHANNEL=NAME``) added after the base's.
     """
@@ -117,9 +118,9 @@ _KINDS = (
              lambda v, _: Change(noise=(f"detector={v}",))),
     AxisKind("size", "the image size WIDTHxHEIGHT in pixels (e.g. 160x120)", _size, _size_change),
     AxisKind("fps", "frames per second along the tours, > 0", _number(0.0, math.inf, lo_open=True),
-             lambda v, _: Change(run=(("fps", v),))),
+             lambda v, _: Change(run=(("render.robot.fps", v),))),
     AxisKind("poses", f"how the build takes its poses: {', '.join(POSE_MODES)} (pose correction off, on, or on "
-             "for noisy runs)", _name_of(list(POSE_MODES)), lambda v, _: Change(run=(("poses", v),))),
+             "for noisy runs)", _name_of(list(POSE_MODES)), lambda v, _: Change(run=(("build.poses.mode", v),))),
 )
 
 #: Every axis a sweep can vary, by name.

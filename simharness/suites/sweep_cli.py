@@ -8,7 +8,7 @@ import time
 
 from simharness.errors import UsageError
 from simharness.suites.executors import EXECUTORS, make_executor
-from simharness.suites.sweep import GRIDS, Axis, SweepConfig, sweep
+from simharness.suites.sweep import GRIDS, Axis, SweepConfig, default_base, sweep
 from simharness.suites.sweep_axes import AXES, axis_kind, parse_value
 
 
@@ -25,39 +25,25 @@ def parse_vary(text: str) -> Axis:
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """The `sweep` subcommand, on the subparsers of the `simharness` parser."""
-    from scenes.spec import PRESETS
-    from sensors.camera import PRESETS as CAMERAS
-    from sg_pipeline.poses import POSE_MODES
-    from simharness import cli
+    from simharness.cli.common import QUIET, add_run_options, out_parent, sensor_parent
 
+    base = default_base()
     axes = "; ".join(f"{k.name}: {k.takes}" for k in AXES.values())
     p = subparsers.add_parser(
         "sweep", help="metrics against a grid of controlled conditions (noise, drift, detector, size, fps)",
+        parents=[out_parent("the sweep folder"), sensor_parent(base), QUIET],
         description="Run the loop (as `run` does) for every cell of a grid of conditions and every seed, into "
                     "DIR/cells/CELL/seed-N/, and write DIR/results.json (each run's conditions and key metrics), "
                     "DIR/summary.json (mean and std over seeds per cell; `simharness check` compares two), "
                     "DIR/report.md and DIR/sweep.png (metric against condition, a band over seeds). Exit 1 when "
-                    f"a run failed (the others are still written). Axes: {axes}.")
+                    f"a run failed (the others are still written). The base run takes every option of `run`; "
+                    f"--noise is the base noise the axes change. Axes: {axes}.")
     p.add_argument("--vary", action="append", required=True, metavar="AXIS=V1,V2,...",
                    help=f"an axis and its values; repeat for more axes ({', '.join(AXES)})")
     p.add_argument("--grid", default="product", choices=GRIDS,
                    help="product: every combination of the axes (default); each: one axis at a time, the others "
                         "as in the base run")
     p.add_argument("--seeds", required=True, metavar="RANGE", help="apartment seeds of every cell: N, N-M or a list")
-    p.add_argument("--out", required=True, metavar="DIR", help="the sweep folder")
-    p.add_argument("--preset", default="small", choices=sorted(PRESETS), help="apartment preset (default small)")
-    p.add_argument("--size", type=cli._size, default=(160, 120), metavar="WxH", help="image size (default 160x120)")
-    p.add_argument("--fps", type=float, default=1.0, help="frames per second (default 1)")
-    p.add_argument("--camera", default="femto-bolt", choices=sorted(CAMERAS), help="camera preset (default femto-bolt)")
-    p.add_argument("--renderer", default="auto", choices=["auto", "egl", "osmesa", "tiny"],
-                   help="render backend (default auto)")
-    p.add_argument("--noise", default="none", metavar="PRESET[:ITEMS]",
-                   help="the base noise the axes change: a preset or a noise spec (default none)")
-    p.add_argument("--poses", default="auto", choices=POSE_MODES,
-                   help="how the build takes its poses: given (trusted), corrected (RGB-D odometry, loop closures, "
-                        "a pose graph) or auto (corrected where the run is noisy; default)")
-    p.add_argument("--llm", default="prior", metavar="NAME",
-                   help="oracle, prior, replay:PATH, openai:MODEL, an endpoint URL, or none (default prior)")
     p.add_argument("--executor", default="local", metavar="{" + ",".join(EXECUTORS) + "}",
                    help="where runs go: local (a process pool, the default) or ray (Ray tasks)")
     p.add_argument("--workers", type=int, help="local: worker processes (default 1: in this process); ray without "
@@ -65,18 +51,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--address", metavar="ADDR", help="ray: the cluster to join; its nodes must see DIR")
     p.add_argument("--resume", action="store_true", help="go on with the sweep in DIR: finished runs are kept")
     p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
-    p.add_argument("--quiet", action="store_true", help="no line per finished run")
+    add_run_options(p, base, skip=("seed",))
     p.set_defaults(func=cmd_sweep)
     return p
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from simharness import cli
-    from simharness.run import RunConfig
+    from simharness.cli.common import parse_seeds, run_config_from
 
-    base = RunConfig(preset=args.preset, size=args.size, fps=args.fps, camera=args.camera, renderer=args.renderer,
-                     noise=args.noise, poses=args.poses, llm=None if args.llm == "none" else args.llm)
-    seeds = tuple(dict.fromkeys(cli.parse_seeds(args.seeds)))
+    base = run_config_from(args, default_base())
+    seeds = tuple(dict.fromkeys(parse_seeds(args.seeds)))
     config = SweepConfig(tuple(parse_vary(v) for v in args.vary), seeds, args.grid, base)
     executor = make_executor(args.executor, workers=args.workers, address=args.address)
     t0 = time.perf_counter()

@@ -61,7 +61,8 @@ def test_marker_gives_scene_and_dataset(pytester, sim_cache, tiny_rooms):
 
         {MARK}
         def test_it(sim_config, sim_scene, sim_dataset):
-            assert (sim_config.seed, sim_config.preset, sim_config.size, sim_config.fps) == (2, "tiny", (64, 48), 0.5)
+            assert (sim_config.seed, sim_config.preset, sim_config.size) == (2, "tiny", (64, 48))
+            assert sim_config.render.robot.fps == 0.5 and sim_config.render.seed == 2
             assert len(sim_scene.rooms) == {tiny_rooms}
             assert (sim_dataset / "poses.txt").is_file()
             for name in ("rgb", "depth"):
@@ -79,13 +80,13 @@ PIPELINE_TEST = f"""
 
     import pytest
 
-    from sg_pipeline.build import build
+    from sg_pipeline.build import BuildConfig, build
 
     BASELINE = Path(__file__).parent / "baseline.json"
 
     {MARK}
     def test_pipeline(sim_dataset, sim_scorer, tmp_path):
-        result = build(sim_dataset, tmp_path / "g")
+        result = build(sim_dataset, tmp_path / "g", BuildConfig(segmenter="gt"))
         metrics = sim_scorer(result.graph_path)
         assert metrics["rooms"] is not None
         assert (tmp_path / "g" / "metrics.json").is_file()
@@ -188,11 +189,15 @@ def test_unknown_marker_setting_is_an_error_naming_it(pytester, sim_cache):
 def test_sim_config_defaults_and_marker_forms(pytester, sim_cache):
     pytester.makepyfile("""
         import pytest
-        from simharness.pytest_plugin import SimConfig
+        from simharness.pytest_plugin import default_config
 
         def test_defaults(sim_config):
-            assert sim_config == SimConfig()
-            assert (sim_config.seed, sim_config.preset) == (1, "tiny")
+            assert sim_config == default_config()
+            assert (sim_config.seed, sim_config.preset, sim_config.render.robot.fps) == (1, "tiny", 1.0)
+
+        @pytest.mark.simharness(noise="drift", **{"render.robot.speed": 0.25})
+        def test_shorthand_and_path(sim_config):
+            assert (sim_config.render.noise, sim_config.render.robot.speed) == ("drift", 0.25)
 
         @pytest.mark.simharness(size=[64, 48])
         def test_list_size(sim_config):
@@ -203,7 +208,7 @@ def test_sim_config_defaults_and_marker_forms(pytester, sim_cache):
             def test_it(self, sim_config):
                 assert (sim_config.seed, sim_config.preset) == (4, "tiny")
     """)
-    run(pytester, sim_cache).assert_outcomes(passed=3)
+    run(pytester, sim_cache).assert_outcomes(passed=4)
 
 
 def test_cache_folder_is_reused_across_sessions(pytester, sim_cache):

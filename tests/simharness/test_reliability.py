@@ -5,7 +5,6 @@ documented outcome: exit 0 success, 1 a regression or failed quality gate, 2 bad
 message that names it (never a traceback), 3 an internal error.
 """
 
-import dataclasses
 import json
 import os
 import shutil
@@ -19,10 +18,11 @@ from scenes import generate
 from scenes.io import write_scene
 from scenes.spec import preset
 from sg_pipeline.llm.port import ChatRequest, Message
+from sg_pipeline.objects import OBJECTS_PRESETS
 from simharness.cli import main
-from simharness.llm.backends import LLMOptions
 from simharness.llm.mock_server import FaultConfig, MockLLMServer
 from simharness.llm.mocks import PriorLLM
+from simharness import configs
 from simharness.run import STAGES, RunConfig, _stage_keys
 
 ARGS = ["--seed", "3", "--preset", "tiny", "--size", "96x72", "--quiet"]
@@ -56,19 +56,18 @@ def error_of(capsys) -> str:
 
 # Defect 1 and the acceptance rule: every stage is keyed on every setting that changes its output.
 
-#: The first stage each RunConfig field (llm_options by its own fields) changes; a new field fails
-#: test_every_setting_reruns_exactly_the_stages_it_affects until it is placed here.
-FIRST_STAGE = {
-    "seed": "generate", "preset": "generate", "size": "render", "camera": "render", "fps": "render",
-    "renderer": "render", "noise": "render", "llm": "build", "segmenter": "build", "rooms_rule": "build",
-    "room_method": "build", "poses": "build", "max_llm_failures": "report", "queries": "score",
-    **{f"llm_options.{f.name}": "build" for f in dataclasses.fields(LLMOptions)},
-}
-#: A valid value other than the default, per field type or name.
-OTHER = {"seed": 4, "preset": "small", "size": (160, 120), "camera": "realsense-d435", "fps": 2.0,
-         "renderer": "tiny", "noise": "realistic", "llm": "oracle", "segmenter": "detector",
-         "rooms_rule": "plateau", "room_method": "direct", "poses": "corrected", "max_llm_failures": 0.5,
-         "queries": True,
+#: The first stage each setting of RunConfig changes, by its dotted path or the path of the config
+#: holding it; a new field fails test_every_setting_reruns_exactly_the_stages_it_affects until it is
+#: placed here.
+FIRST_STAGE = {"seed": "generate", "preset": "generate", "camera": "render", "size": "render", "render": "render",
+               "build": "build", "llm": "build", "llm_options": "build", "max_llm_failures": "report",
+               "queries": "score"}
+#: A valid value other than the default, by path, where the type's rule (`_other`) does not give one.
+OTHER = {"seed": 4, "preset": "small", "size": (160, 120), "camera": "realsense-d435", "render.renderer": "tiny",
+         "render.noise": "realistic", "render.robot.height": 2.0, "llm": "oracle", "build.segmenter": "detector", "build.descriptor": "onnx:x.onnx",
+         "build.objects": OBJECTS_PRESETS["gt"], "build.places.resolution": 0.1,
+         "build.annotation.polling.agreement": 3, "build.rooms.rule": "plateau", "build.annotation.method": "direct",
+         "build.poses.mode": "corrected", "build.annotation.typical": ("bathroom", "kitchen"), "max_llm_failures": 0.5,
          "llm_options.base_url": "http://127.0.0.1:8000/v1", "llm_options.model": "other-model",
          "llm_options.api_key_env": "OTHER_KEY"}
 
@@ -80,39 +79,32 @@ def _other(name: str, value):
         return not value
     if isinstance(value, (int, float)):
         return value * 2 + 1 if isinstance(value, int) else value / 2
+    if isinstance(value, tuple) and value and isinstance(value[0], str):
+        return (*value, "attic")
+    if isinstance(value, tuple):
+        return tuple(v / 2 for v in value)
     raise AssertionError(f"give test_reliability.OTHER a value for {name}")
 
 
-def _leaves(config) -> list[tuple[str, object]]:
-    out = []
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        if dataclasses.is_dataclass(value):
-            out += [(f"{f.name}.{g.name}", getattr(value, g.name)) for g in dataclasses.fields(value)]
-        else:
-            out.append((f.name, value))
-    return out
-
-
-def _changed(config: RunConfig, name: str, value) -> RunConfig:
-    if "." in name:
-        outer, inner = name.split(".")
-        return dataclasses.replace(config, **{outer: dataclasses.replace(getattr(config, outer), **{inner: value})})
-    return dataclasses.replace(config, **{name: value})
+def _first_stage(path: str) -> str:
+    while path not in FIRST_STAGE:
+        assert "." in path, f"place {path} in FIRST_STAGE"
+        path = path.rpartition(".")[0]
+    return FIRST_STAGE[path]
 
 
 def test_every_setting_reruns_exactly_the_stages_it_affects():
     base = RunConfig()
-    leaves = _leaves(base)
-    assert {n for n, _ in leaves} == set(FIRST_STAGE), "place each new RunConfig field in FIRST_STAGE"
     keys = _stage_keys(base)
-    for name, value in leaves:
-        changed = _changed(base, name, _other(name, value))
+    leaves = [(p, v) for p, v in configs.leaves(base) if p not in RunConfig.DERIVED]
+    assert len(leaves) > 90  # every field of the composed configs, nested ones walked
+    for path, value in leaves:
+        changed = configs.replace_at(base, path, _other(path, value))
         redone = [s for s, k in _stage_keys(changed).items() if k != keys[s]]
-        assert redone == list(STAGES[STAGES.index(FIRST_STAGE[name]):]), name
-    # A value that does not change what a stage is handed changes no key: "gt" is what no
+        assert redone == list(STAGES[STAGES.index(_first_stage(path)):]), path
+    # A value that does not change what a stage is handed changes no key: "gt" is what the auto
     # segmenter means without a detector preset.
-    assert _stage_keys(dataclasses.replace(base, segmenter="gt")) == keys
+    assert _stage_keys(configs.replace_at(base, "build.segmenter", "gt")) == keys
 
 
 def test_resume_with_another_llm_setting_rebuilds(copy, capsys):
@@ -372,7 +364,7 @@ def test_an_empty_room_type_in_the_program_is_refused(tmp_path, capsys):
 
 def test_a_bad_run_setting_is_refused_before_anything_is_written(tmp_path, capsys):
     assert main(["run", *ARGS, "--fps", "-1", "--out", str(tmp_path / "r")]) == 2
-    assert "fps = -1.0: must be a number of frames per second > 0" in error_of(capsys)
+    assert "robot fps = -1.0: must be > 0" in error_of(capsys)  # RobotConfig, the field's home, says so
     assert not (tmp_path / "r").exists()
 
 

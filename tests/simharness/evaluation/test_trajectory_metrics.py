@@ -139,11 +139,12 @@ def test_a_trajectory_of_another_dataset_is_refused(dataset, tmp_path):
 
 
 def test_a_bad_pose_mode_is_refused_by_name(tmp_path, capsys):
+    from sg_pipeline.errors import ConfigError
+    from sg_pipeline.poses import PosesConfig
     from simharness.cli import main
-    from simharness.run import RunConfig
 
-    with pytest.raises(UsageError, match=r"poses = 'corected': valid are auto, corrected, given"):
-        RunConfig(poses="corected")
+    with pytest.raises(ConfigError, match=r"poses mode = 'corected': valid are given, corrected, auto"):
+        PosesConfig(mode="corected")
     with pytest.raises(SystemExit) as e:
         main(["build", str(tmp_path), "--out", str(tmp_path / "g"), "--poses", "corected"])
     assert e.value.code == 2

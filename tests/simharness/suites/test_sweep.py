@@ -158,23 +158,25 @@ def test_every_axis_changes_its_setting_of_the_base_run():
     samples = {"depth_sigma": "0.01", "drift": "0.04", "miss_rate": "0.2", "confusion_rate": "0.1", "detector": "poor",
                "size": "80x60", "fps": "0.5", "poses": "corrected"}
     assert set(samples) == set(AXES)  # a new axis needs its sample here
-    base = RunConfig(preset="tiny", size=(64, 48), noise="femto-bolt")
+    from simharness.configs import replace_at
+
+    base = replace_at(RunConfig(preset="tiny", size=(64, 48)), "render.noise", "femto-bolt")
     runs = {}
     for name, value in samples.items():
         config = SweepConfig((parse_vary(f"{name}={value}"),), (5,), "each", base)
         (cell,) = config.cells()
         runs[name] = config.run_config(cell, 5)
         assert cell.id == f"{name}={value}" and runs[name].seed == 5
-    depth = noise_preset(runs["depth_sigma"].noise).depth
+    depth = noise_preset(runs["depth_sigma"].render.noise).depth
     # On the base's femto-bolt model: its edge effects stay, only the level changes.
     assert (depth.kind, depth.sigma_m, depth.sigma_per_m, depth.flying_pixels) == ("tof", 0.01, 0.005, 0.3)
-    drift = noise_preset(runs["drift"].noise).odometry
+    drift = noise_preset(runs["drift"].render.noise).odometry
     assert (drift.sigma_translation, drift.sigma_yaw, drift.sigma_yaw_per_m) == (0.04, 0.04, 0.01)
-    assert noise_preset(runs["miss_rate"].noise).detector.miss_rate == 0.2
-    assert noise_preset(runs["confusion_rate"].noise).detector.confusion_rate == 0.1
-    assert noise_preset(runs["detector"].noise).detector == noise_preset("detector-poor").detector
-    assert runs["size"].size == (80, 60) and runs["fps"].fps == 0.5 and runs["poses"].poses == "corrected"
-    assert runs["size"].noise == "femto-bolt" and noise_preset(runs["drift"].noise).depth == noise_preset("femto-bolt").depth
+    assert noise_preset(runs["miss_rate"].render.noise).detector.miss_rate == 0.2
+    assert noise_preset(runs["confusion_rate"].render.noise).detector.confusion_rate == 0.1
+    assert noise_preset(runs["detector"].render.noise).detector == noise_preset("detector-poor").detector
+    assert runs["size"].size == (80, 60) and runs["fps"].render.robot.fps == 0.5 and runs["poses"].build.poses.mode == "corrected"
+    assert runs["size"].render.noise == "femto-bolt" and noise_preset(runs["drift"].render.noise).depth == noise_preset("femto-bolt").depth
 
 
 def test_a_detector_axis_crossed_with_a_rate_keeps_the_rate():
@@ -183,6 +185,6 @@ def test_a_detector_axis_crossed_with_a_rate_keeps_the_rate():
 
     config = SweepConfig((Axis("miss_rate", (0.5,)), Axis("detector", ("good", "poor"))), (1,),
                          base=RunConfig(preset="tiny"))
-    detectors = [noise_preset(config.run_config(c, 1).noise).detector for c in config.cells()]
+    detectors = [noise_preset(config.run_config(c, 1).render.noise).detector for c in config.cells()]
     assert [d.miss_rate for d in detectors] == [0.5, 0.5]
     assert [d.confusion_rate for d in detectors] == [0.02, 0.2]

@@ -1,0 +1,233 @@
+"""The subcommands of the LLM studies and mocks: `eval-polling`, `eval-queries` and `mock-llm serve`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from scenes.spec import PRESETS
+from simharness.cli.common import QUIET, add_llm_options, llm_options_from, out_parent, parse_seeds
+from simharness.cli.options import Naming, add_config_options, choice, config_from, size
+from simharness.errors import UsageError
+
+def add_parsers(sub) -> None:
+    _add_eval_polling(sub)
+    _add_eval_queries(sub)
+    _add_mock_llm(sub)
+
+
+def _add_cache_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
+    p.add_argument("--no-cache", action="store_true", help="send every request, store nothing")
+    p.add_argument("--record", metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
+
+
+def _add_room_source(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-35")
+    p.add_argument("--stanford", metavar="DIR", help="a Stanford 3D Scene Graph folder (.npz or .scn files)")
+    p.add_argument("--trust-pickle", action="store_true",
+                   help="allow loading .npz files, which are pickles and can run code: only for files you trust")
+
+
+def _add_eval_polling(sub) -> None:
+    from simharness.evaluation.polling_study import EvalConfig
+
+    e = sub.add_parser("eval-polling", help="the paper's room-polling study on rooms with known labels",
+                       parents=[out_parent("output folder (default out/eval-polling-<backend>)", required=False),
+                                QUIET],
+                       description="Direct room classification and polling against known labels: Table I, the "
+                                   "accuracy-coverage curve, per-type and per-object accuracy, unlabeled rooms. "
+                                   "Resumable: answers are cached in OUT/cache.")
+    _add_room_source(e)
+    e.add_argument("--llm", required=True, metavar="NAME",
+                   help="oracle, prior, replay:PATH, openai:MODEL, or an OpenAI-compatible endpoint URL")
+    e.add_argument("--typical", metavar="TYPE,TYPE,...", help="fixed typical labels instead of selecting them")
+    _add_cache_options(e)
+    add_config_options(e, EvalConfig, EvalConfig(), Naming(prefixes={"study": ""}, skip=("study.typical",)),
+                       "study", "study.")
+    add_llm_options(e)
+    e.set_defaults(func=cmd_eval_polling)
+
+
+def _eval_rooms(args: argparse.Namespace):
+    from scenes.room_types import STANFORD_ROOM_TYPES
+    from simharness.evaluation import polling_study as eval_polling
+
+    if bool(args.seeds) == bool(args.stanford):
+        raise UsageError("give exactly one of --seeds RANGE (generated apartments) or --stanford DIR")
+    if args.stanford:
+        rooms = eval_polling.rooms_from_stanford(args.stanford, trust_pickle=args.trust_pickle)
+        return rooms, tuple(sorted(set(STANFORD_ROOM_TYPES) | {r.label for r in rooms}))
+    return eval_polling.rooms_from_seeds(parse_seeds(args.seeds)), STANFORD_ROOM_TYPES
+
+
+def _llm_counts(llm, counted, cached, t0: float) -> dict:
+    calls = counted.counts()["calls"]
+    info = {"backend": llm.name, "calls": calls, "cached": cached.stats.hits if cached else 0,
+            "sent": cached.stats.misses if cached else calls, "seconds": round(time.perf_counter() - t0, 3)}
+    stats = getattr(llm, "stats", None)
+    if stats is not None and hasattr(stats, "prompt_tokens"):
+        info.update(prompt_tokens=stats.prompt_tokens, completion_tokens=stats.completion_tokens)
+    return info
+
+
+def cmd_eval_polling(args: argparse.Namespace) -> int:
+    from sg_pipeline.llm.cache import CachedLLM
+    from sg_pipeline.llm.counting import CountingLLM
+    from simharness.cli.progress import stage
+    from simharness.evaluation import polling_study as eval_polling
+    from simharness.llm.backends import make_llm
+    from simharness.llm.mocks import RecordingLLM
+    from simharness.outdir import writable_dir
+
+    rooms, labels = _eval_rooms(args)
+    typical = tuple(t.strip() for t in args.typical.split(",")) if args.typical else None
+    config = config_from(args, eval_polling.EvalConfig(typical=typical), "study.")
+    llm = make_llm(args.llm, llm_options_from(args), truth=eval_polling.truth_table(rooms))
+    out = writable_dir(args.out or f"out/eval-polling-{args.llm.split(':')[0].replace('/', '_')}")
+    inner = RecordingLLM(llm, args.record) if args.record else llm
+    cached = CachedLLM(inner, args.cache or out / "cache") if not args.no_cache else None
+    t0 = time.perf_counter()
+    counted = CountingLLM(cached or inner)
+    result = eval_polling.run(counted, rooms, labels, config, progress=None if args.quiet else stage)
+    result.llm = _llm_counts(llm, counted, cached, t0)
+    paths = eval_polling.write_report(result, out)
+    for row in result.table():
+        print(f"{row['method']:<18} accuracy {row['accuracy']:.4f}  rooms annotated {row['rooms_annotated']:>4} / "
+              f"{row['rooms']}  coverage {row['coverage']:.1%}")
+    mf = result.multifunctional()
+    print(f"typical labels: {', '.join(result.typical)}; multi-functional rooms unlabeled: "
+          f"{mf['unlabeled']} / {mf['rooms']}; failed calls: {result.failures()['failed_calls']}")
+    print(f"LLM calls: {result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
+    for note in result.notes:
+        print(f"note: {note}")
+    for path in paths.values():
+        print(f"wrote {path}")
+    if hasattr(llm, "close"):
+        llm.close()
+    if result.gate():
+        print(f"simharness eval-polling: quality gate failed: {result.gate()}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _add_eval_queries(sub) -> None:
+    from simharness.evaluation.queries.study import VARIANTS, QueryStudyConfig
+
+    eq = sub.add_parser("eval-queries", help="the paper's semantic-search study: task queries over the scene graph",
+                        parents=[out_parent("output folder (default out/eval-queries-<backend>)", required=False),
+                                 QUIET],
+                        description="Query sets generated from ground truth (10 types: object, attribute, affordance, "
+                                    "relation, hierarchical, count, none, task, room, plan), searched SayPlan-style "
+                                    "over the ground-truth graph (and a built one) with and without object and room "
+                                    "descriptions, scored: success per type, R@k, MRR, hierarchy levels, correct "
+                                    "none, planning, LLM calls and tokens, stability. Writes results.json, "
+                                    "report.md and plots. Resumable: answers are cached in OUT/cache.")
+    eq.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-35")
+    eq.add_argument("--scene", metavar="SCENE", help="or one scene.json (or its folder)")
+    eq.add_argument("--graph", metavar="GRAPH", help="with --scene: a graph.json built from it, searched beside the "
+                                                     "ground-truth graph")
+    eq.add_argument("--preset", default="two-floor", type=choice(sorted(PRESETS)),
+                    metavar="{" + ",".join(sorted(PRESETS)) + "}", help="apartment preset (default two-floor)")
+    eq.add_argument("--build", action="store_true",
+                    help="with --seeds: also render and build each apartment (simharness run into OUT/built) and "
+                         "search the built graph beside the ground-truth one")
+    eq.add_argument("--size", type=size, default=(160, 120), metavar="WxH", help="image size of --build (default 160x120)")
+    eq.add_argument("--build-llm", default="prior", metavar="NAME",
+                    help="LLM of the --build pipeline (object attributes, room labels), or none (default prior)")
+    eq.add_argument("--llm", required=True, metavar="NAME",
+                    help="the search model: oracle, prior, replay:PATH, openai:MODEL, or an OpenAI-compatible "
+                         "endpoint URL")
+    eq.add_argument("--variants", metavar="NAME,NAME,...", help=f"description variants (default all: {', '.join(VARIANTS)})")
+    _add_cache_options(eq)
+    add_config_options(eq, QueryStudyConfig, QueryStudyConfig(), Naming(prefixes={"study": ""},
+                                                                        skip=("study.variants",)), "study", "study.")
+    add_llm_options(eq)
+    eq.set_defaults(func=cmd_eval_queries)
+
+
+def _query_cases(args: argparse.Namespace, study, config, out: Path) -> list:
+    if bool(args.seeds) == bool(args.scene):
+        raise UsageError("give exactly one of --seeds RANGE (generated apartments) or --scene SCENE (a scene.json)")
+    if args.graph and not args.scene:
+        raise UsageError("--graph goes with --scene: the scene the graph was built from")
+    if args.build and not args.seeds:
+        raise UsageError("--build goes with --seeds: it renders and builds each generated apartment")
+    if args.scene:
+        return [study.case_from_files(args.scene, args.graph, config)]
+    if args.build:
+        return study.built_cases(parse_seeds(args.seeds), out, config, preset=args.preset, size=args.size,
+                                 build_llm=None if args.build_llm == "none" else args.build_llm,
+                                 log=None if args.quiet else print)
+    return study.cases_from_seeds(parse_seeds(args.seeds), config, PRESETS[args.preset])
+
+
+def cmd_eval_queries(args: argparse.Namespace) -> int:
+    from simharness.cli.progress import stage
+    from simharness.evaluation.queries import study
+    from simharness.evaluation.queries.report import effect_lines, write_report
+
+    variants = tuple(v.strip() for v in args.variants.split(",")) if args.variants else tuple(study.VARIANTS)
+    config = config_from(args, study.QueryStudyConfig(variants=variants), "study.")
+    out = Path(args.out or f"out/eval-queries-{args.llm.split(':')[0].replace('/', '_')}")
+    t0 = time.perf_counter()
+    cases = _query_cases(args, study, config, out)
+    backend = study.SearchBackend(args.llm, llm_options_from(args),
+                                  None if args.no_cache else (args.cache or out / "cache"), args.record)
+    try:
+        result = study.run_study(cases, backend, config, progress=None if args.quiet else stage)
+    finally:
+        backend.close()
+    doc = result.to_dict()
+    paths = write_report(doc, out)
+    for g, per in doc["summary"].items():
+        print(f"{g} graph: " + ", ".join(f"{v} {s['success']:.3f}" for v, s in per.items()))
+    for line in effect_lines(doc["effects"]):
+        print(line[2:])
+    if doc["gap"]:
+        print(f"built vs ground-truth graph: gap {doc['gap']['gap']:+.3f}")
+    print(f"{doc['queries']} queries in {len(cases)} scenes, {time.perf_counter() - t0:.1f} s; LLM calls: "
+          f"{result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
+    for path in paths.values():
+        print(f"wrote {path}")
+    return 0
+
+
+def _add_mock_llm(sub) -> None:
+    from simharness.llm.mock_server import FaultConfig
+
+    m = sub.add_parser("mock-llm", help="LLM mocks as an OpenAI-compatible server on loopback")
+    msub = m.add_subparsers(dest="mock_command", required=True, metavar="COMMAND")
+    s = msub.add_parser("serve", help="serve a mock backend at http://HOST:PORT/v1 until Ctrl-C",
+                        description="An OpenAI-compatible chat-completions server on loopback, backed by a mock, "
+                                    "that can inject latency, 429s, 500s, timeouts and garbage.")
+    s.add_argument("--backend", default="prior", metavar="NAME", help="oracle, prior or replay:PATH (default prior)")
+    s.add_argument("--host", default="127.0.0.1", help="loopback address to listen on (default 127.0.0.1)")
+    s.add_argument("--port", type=int, default=8000, help="port (default 8000; 0 picks a free one)")
+    s.add_argument("--require-key-env", metavar="NAME",
+                   help="require 'Authorization: Bearer' with the value of this environment variable")
+    _add_room_source(s)
+    add_config_options(s, FaultConfig, FaultConfig(), Naming(prefixes={"faults": "fault-"}), "fault injection",
+                       "faults.")
+    add_llm_options(s)
+    s.set_defaults(func=cmd_mock_llm_serve)
+
+
+def cmd_mock_llm_serve(args: argparse.Namespace) -> int:
+    from simharness.llm.backends import make_llm
+    from simharness.llm.mock_server import FaultConfig, MockLLMServer
+
+    truth = None
+    if args.seeds or args.stanford:
+        from simharness.evaluation.polling_study import truth_table
+
+        rooms, _ = _eval_rooms(args)
+        truth = truth_table(rooms)
+    backend = make_llm(args.backend, llm_options_from(args), truth=truth)
+    faults = config_from(args, FaultConfig(), "faults.")
+    server = MockLLMServer(backend, faults, host=args.host, port=args.port, api_key_env=args.require_key_env)
+    print(f"serving {backend.name} at {server.url} (OpenAI-compatible; Ctrl-C stops)", flush=True)
+    server.serve_forever()
+    return 0
