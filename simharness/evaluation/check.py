@@ -22,6 +22,7 @@ from typing import Literal
 
 from scenes.io import atomic_write
 from simharness.errors import UsageError, did_you_mean
+from simharness.text_table import text_table
 
 #: The schema of the metrics files this module reads (what `simharness.evaluation.scoring.score` writes).
 METRICS_SCHEMA = "simharness.metrics/1"
@@ -216,14 +217,8 @@ class CheckResult:
         header = ("metric", "baseline", "current", "delta", "tolerance", "status")
         rows = [(c.key, _fmt(c.baseline), _fmt(c.current), _fmt(c.delta, signed=True), _fmt(c.tolerance),
                  c.status) for c in self.checks]
-        widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-
-        def line(r: tuple[str, ...]) -> str:
-            # Names read best left-aligned, numbers right-aligned so their decimal points line up.
-            cells = [r[0].ljust(widths[0]), *(v.rjust(w) for v, w in zip(r[1:5], widths[1:5])), r[5]]
-            return "  ".join(cells).rstrip()
-
-        return "\n".join([line(header), *(line(r) for r in rows)])
+        # Names read best left-aligned, numbers right-aligned so their decimal points line up.
+        return text_table(header, rows, right=(1, 2, 3, 4))
 
     def to_dict(self) -> dict:
         """A JSON-ready report: schema, ok, the regressed keys and every check's fields."""
