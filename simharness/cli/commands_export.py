@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from simharness.cli.common import out_parent
+from simharness.cli.options import choice
 
 
 def add_parsers(sub) -> None:
@@ -24,7 +25,8 @@ def add_parsers(sub) -> None:
                                     "pipeline's loader, with its axis conventions and camera config: "
                                     + "; ".join(f"{f.name}: {f.description}" for f in DATASET_FORMATS.values()))
     ed.add_argument("dataset", metavar="DATASET", help="a dataset folder written by simharness render")
-    ed.add_argument("--format", required=True, choices=list(DATASET_FORMATS), help="the layout to write")
+    ed.add_argument("--format", required=True, type=choice(DATASET_FORMATS),
+                    metavar="{" + ",".join(DATASET_FORMATS) + "}", help="the layout to write")
     ed.set_defaults(func=cmd_export_dataset)
 
     eg = sub.add_parser("export-gt", help="ground truth in the format of another tool's evaluator",
@@ -32,7 +34,8 @@ def add_parsers(sub) -> None:
                         description="Write a scene's ground truth for another evaluator: "
                                     + "; ".join(f"{f.name}: {f.description}" for f in GT_FORMATS.values()))
     eg.add_argument("scene", metavar="SCENE_OR_DATASET", help="scene.json, its folder, or a dataset folder")
-    eg.add_argument("--format", required=True, choices=list(GT_FORMATS), help="the evaluator's format")
+    eg.add_argument("--format", required=True, type=choice(GT_FORMATS), metavar="{" + ",".join(GT_FORMATS) + "}",
+                    help="the evaluator's format")
     eg.set_defaults(func=cmd_export_gt)
 
 

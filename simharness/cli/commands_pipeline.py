@@ -10,7 +10,7 @@ from pathlib import Path
 from simharness.cli.common import (QUIET, add_llm_options, add_rerun_option, add_run_options, build_config_from,
                                    llm_options_from, out_parent, record, rerun_path, run_config_from, run_naming,
                                    sensor_parent)
-from simharness.cli.options import Naming, add_config_options, config_from
+from simharness.cli.options import Naming, add_config_options, choice, config_from
 from simharness.errors import UsageError
 
 
@@ -85,7 +85,7 @@ def _add_score(sub) -> None:
     sc.add_argument("--gt", required=True, metavar="SCENE", help="scene.json (or its folder, with scene.glb)")
     sc.add_argument("--pred", required=True, metavar="FILE",
                     help="the prediction: graph.json, a Spark-DSG JSON (Hydra's) or an objects JSON")
-    sc.add_argument("--pred-format", choices=list(PRED_FORMATS),
+    sc.add_argument("--pred-format", type=choice(PRED_FORMATS), metavar="{" + ",".join(PRED_FORMATS) + "}",
                     help="format of --pred (default: told from its content): " + "; ".join(
                         f"{f.name}: {f.description}" for f in PRED_FORMATS.values()).replace("%", "%%"))
     sc.add_argument("--label-map", metavar="FILE.json",
