@@ -37,7 +37,7 @@ from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
 from sensors.noise import noise_preset
 from sg_pipeline.build import BuildConfig
-from simharness.errors import UsageError
+from simharness.errors import UsageError, unknown_name_error
 from simharness.llm.backends import LLMOptions
 from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.robot import RobotConfig
@@ -141,7 +141,8 @@ def _check_run(c: RunConfig) -> None:
     """`UsageError` naming the first setting of `c` that no stage could use."""
     from scenes.spec import PRESETS
     from sensors.camera import PRESETS as CAMERAS
-    from sensors.render.registry import RENDERERS
+    from sensors.render.registry import RENDERER_NAMES
+    from sg_pipeline.descriptors.registry import DESCRIPTOR_NAMES, DESCRIPTORS
     from sg_pipeline.segmentation.registry import segmenter_entry
 
     if isinstance(c.seed, bool) or not isinstance(c.seed, int) or c.seed < 0:
@@ -150,10 +151,14 @@ def _check_run(c: RunConfig) -> None:
                               ("llm_options", c.llm_options, LLMOptions)):
         if not isinstance(value, want):
             raise UsageError(f"{name} = {value!r}: must be a {want.__name__}")
-    for name, value, valid in (("preset", c.preset, PRESETS), ("camera", c.camera, CAMERAS),
-                               ("render.renderer", c.render.renderer, ("auto", *RENDERERS))):
+    for name, value, valid in (("preset", c.preset, PRESETS), ("camera", c.camera, CAMERAS)):
         if value not in valid:
             raise UsageError(f"{name} = {value!r}: valid are {', '.join(sorted(valid))}")
+    if c.render.renderer not in RENDERER_NAMES:
+        raise unknown_name_error("renderer", c.render.renderer, RENDERER_NAMES)
+    # Names only, checked before any work: a descriptor's model is loaded by the build.
+    if c.build.descriptor.split(":", 1)[0] not in DESCRIPTORS:
+        raise unknown_name_error("descriptor", c.build.descriptor, DESCRIPTOR_NAMES)
     size = tuple(c.size) if isinstance(c.size, (tuple, list)) else ()
     if len(size) != 2 or not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in size):
         raise UsageError(f"size = {c.size!r}: must be (width, height), two whole numbers of pixels > 0")

@@ -58,9 +58,9 @@ def _noise(text: str) -> str:
 
 
 def _renderers() -> tuple[str, ...]:
-    from sensors.render.registry import RENDERERS
+    from sensors.render.registry import RENDERER_NAMES
 
-    return ("auto", *RENDERERS)
+    return RENDERER_NAMES
 
 
 def sensor_parent(base: Any, size_help: str | None = None) -> argparse.ArgumentParser:

@@ -139,9 +139,17 @@ def test_a_bad_run_option_exits_2_naming_the_value(argv, message, tmp_path, caps
     assert not (tmp_path / "r").exists()
 
 
-def test_a_value_the_config_refuses_exits_2_naming_the_field(tmp_path, capsys):
-    assert main(["run", "--out", str(tmp_path / "r"), "--fps", "0"]) == 2
-    assert "robot fps = 0.0: must be > 0" in capsys.readouterr().err
+@pytest.mark.parametrize("argv, message", [
+    (["--fps", "0"], "robot fps = 0.0: must be > 0"),
+    (["--segmenter", "detecter"], "unknown segmenter 'detecter'. Did you mean 'detector'?"),
+    (["--descriptor", "biltin"], "unknown descriptor 'biltin'. Did you mean 'builtin'?"),
+    (["--annotation.typical", "kitchen,atic"], "'atic'"),
+])
+def test_a_value_the_config_refuses_exits_2_naming_it_before_any_work(argv, message, tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path / "r"), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
 
 
 def test_nested_options_reach_the_build(tmp_path):
