@@ -34,6 +34,27 @@ The chosen components seed a watershed over the falling thresholds: the cells ea
 to the room they touch (the nearest labelled cell where several rooms meet), so boundaries fall
 on the saddles, in doorways. Places and objects take the room of their cell; rooms whose cells
 touch along at least `min_contact` metres are adjacent.
+
+Open plan: a kitchen and a living room with no wall between them, or a hall opening wide onto
+them, are one space to the geometry (no saddle narrower than a door joins them, often no saddle
+at all: the clearance has one ridge across both), yet two rooms to the people who live there, and
+to the ground truth. No threshold of the filtration can split them; what stands in them can, as
+the paper's rooms are regions with a function and a person tells a kitchen corner from a sitting
+area. `split_by_function` (called with the detected objects once they are known,
+`sg_pipeline.hierarchy`) reads each room's objects through `FUNCTIONS`, a small table of the
+pipeline's own common sense: only objects that clearly say cooking, lounging or entering, the
+functions homes open onto each other (bedrooms and bathrooms are walled, and chairs and tables are
+found everywhere). A room with at least `min_function_objects` objects of each of two functions,
+lying apart along x or y, is cut by a straight line between them (homes are rectilinear, and so is
+the line where a kitchen's floor meets a living room's): at the corner of the outline within the
+gap between the two groups where there is one (the end of the wall the two rooms do not share),
+else midway across the gap. The cut runs only where the objects are; what of the room lies beyond
+them across it (a hall along the pair) is a room of its own if it keeps `min_split_area`, as must
+both parts. Geometric alternatives were measured and dropped: a watershed down the clearance
+from each function's most open cell lets the part born higher flood the other along the common
+ridge, and the Voronoi of the two groups of objects cuts a metre into the room whose objects stand
+against its far wall. An LLM could judge the parts instead, but rooms must exist before it labels
+them, and the split must work without one; their labels come from the LLM as every room's do.
 """
 
 from __future__ import annotations
@@ -112,6 +133,12 @@ class RoomsConfig:
         Objects of one function (`FUNCTIONS`) a room needs before that function may claim a part of it.
     min_split_area : float
         Square metres each part of a split room needs; a smaller part stays with the room.
+    split_corner_step : float
+        Metres by which a room's width must change between two lines of cells for the cut of a
+        split to fall there (a corner of the open plan's outline) rather than midway.
+    split_band_margin : float
+        Metres beyond the split room's objects, along the cut, that the cut runs; the room's cells
+        further away are passages (`split_by_function`).
     """
 
     band: tuple[float, float] = (0.1, 1.9)
@@ -131,6 +158,8 @@ class RoomsConfig:
     split_open_plan: bool = True
     min_function_objects: int = 2
     min_split_area: float = 4.0
+    split_corner_step: float = 0.5
+    split_band_margin: float = 1.5
 
     def __post_init__(self) -> None:
         lo, hi = self.band
@@ -150,7 +179,7 @@ class RoomsConfig:
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
             raise ConfigError(f"RoomsConfig.min_function_objects = {n!r}: must be an integer >= 1")
         for name in ("min_persistence", "max_door_clearance", "min_peak", "min_area", "min_contact", "sliver_width",
-                     "min_sliver_area", "min_split_area"):
+                     "min_sliver_area", "min_split_area", "split_corner_step", "split_band_margin"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"RoomsConfig.{name} = {v!r}: must be >= 0")
@@ -430,59 +459,70 @@ def split_by_function(seg: RoomSegmentation, xy: np.ndarray, floor: np.ndarray, 
 
 def _function_parts(fr: FloorRooms, mask: np.ndarray, room: Room, xy: np.ndarray, function: np.ndarray,
                     config: RoomsConfig) -> list[tuple[np.ndarray, tuple[int, int], float, float]] | None:
-    """The parts (cells, peak cell, birth, persistence) of one room split by the functions of its
-    (k, 2) world-metre objects `xy`, or None where it stays whole. Each function with at least
-    `min_function_objects` objects seeds a part; the split stands if every part is at least
-    `min_split_area` and holds more objects of its own function than of the others, else the
-    function with the fewest objects is dropped and the rest tried again."""
+    """The parts (cells, peak cell, birth, persistence) of one room split between the two functions
+    with the most of its (k, 2) world-metre objects `xy`, or None where it stays whole (fewer than
+    two functions with `min_function_objects` each, objects of the two not apart along x or y, or
+    a part under `min_split_area`)."""
     counts = Counter(function.tolist())
     strong = sorted((fn for fn, n in counts.items() if n >= config.min_function_objects), key=lambda fn: (-counts[fn], fn))
     if len(strong) < 2:
         return None
     # Objects stand on walls and in corners: each counts at the room cell nearest to its centre.
     _, (ix, iy) = ndimage.distance_transform_edt(~mask, return_indices=True)
-    c, inside = fr.cells_of(xy)
-    c = np.clip(c, 0, np.array(mask.shape) - 1)
+    c = np.clip(fr.cells_of(xy)[0], 0, np.array(mask.shape) - 1)
     cells = np.stack([ix[c[:, 0], c[:, 1]], iy[c[:, 0], c[:, 1]]], axis=1)
+    parts = _cut(mask, cells[function == strong[0]], cells[function == strong[1]], fr.resolution, config)
+    if parts is None:
+        return None
+    res2 = fr.resolution ** 2
+    if any((parts == k).sum() * res2 < config.min_split_area for k in range(int(parts.max()) + 1)):
+        return None
     D = fr.clearance
-    while len(strong) >= 2:
-        seeds = np.full(mask.shape, -1, np.int32)
-        for k, fn in enumerate(strong):
-            sel = cells[function == fn]
-            seeds[sel[:, 0], sel[:, 1]] = k
-        # Each function's part is born at the most open cell of the space nearest to its objects,
-        # and the parts grow down the clearance from there: the cut falls on the narrowing between
-        # them where there is one, midway where there is none.
-        _grow(seeds, mask)
-        peaks = [np.unravel_index(np.argmax(np.where(seeds == k, D, -1.0)), D.shape) for k in range(len(strong))]
-        parts = _watershed(D, mask, peaks, fr.levels)
-        own = [int(sum(parts[x, y] == k for x, y in cells[function == fn])) for k, fn in enumerate(strong)]
-        other = [int(sum(parts[x, y] == k for x, y in cells[np.isin(function, strong) & (function != fn)]))
-                 for k, fn in enumerate(strong)]
-        area = [float((parts == k).sum() * fr.resolution ** 2) for k in range(len(strong))]
-        ok = [a >= config.min_split_area and o >= config.min_function_objects and o > x
-              for a, o, x in zip(area, own, other)]
-        if all(ok):
-            return _parts(parts, peaks, D, room, fr)
-        strong.pop()
-    return None
+    peaks = [np.unravel_index(np.argmax(np.where(parts == k, D, -1.0)), D.shape) for k in range(int(parts.max()) + 1)]
+    return _parts(parts, peaks, D, room, fr)
 
 
-def _watershed(D: np.ndarray, mask: np.ndarray, peaks: list[tuple[int, int]], levels: np.ndarray) -> np.ndarray:
-    """(nx, ny) int32 part of every `mask` cell: grown from `peaks` down the thresholds `levels` of
-    the clearance `D`, then to the cells of `mask` no peak reached (the nearest part)."""
-    parts = np.full(D.shape, -1, np.int32)
-    for lv in list(levels) + [0.0]:
-        allowed = mask & (D >= lv)
-        for k, p in enumerate(peaks):
-            if allowed[p] and parts[p] < 0:
-                parts[p] = k
-        _grow(parts, allowed)
+def _cut(mask: np.ndarray, a: np.ndarray, b: np.ndarray, res: float, config: RoomsConfig) -> np.ndarray | None:
+    """(nx, ny) int32 part of every `mask` cell, 0 for the side of the (k, 2) object cells `a`, 1 for
+    `b`'s, 2 and on for passages; None where no straight line parts `a` from `b`.
+
+    Rooms are rectilinear, and so is the boundary of an open plan: a straight cut across the axis
+    along which the two groups lie apart (the wider gap of the two axes), at the step in the
+    room's width within the gap where it has one (the corner where the kitchen's wall ends, at
+    least `split_corner_step`), else midway across the gap. The cut runs where the objects are,
+    `split_band_margin` beyond them along it; what of the room lies further (a hall or corridor
+    opening wide onto the pair) is a passage of its own where a connected piece of it keeps
+    `min_split_area`, else it joins the part it touches."""
+    best = None
+    for axis in (0, 1):
+        lo_a, hi_a, lo_b, hi_b = a[:, axis].min(), a[:, axis].max(), b[:, axis].min(), b[:, axis].max()
+        gap = (int(hi_a), int(lo_b), 0) if hi_a < lo_b else (int(hi_b), int(lo_a), 1) if hi_b < lo_a else None
+        if gap is not None and (best is None or gap[1] - gap[0] > best[1] - best[0]):
+            best = (*gap, axis)
+    if best is None:
+        return None
+    lo, hi, first, axis = best
+    width = mask.sum(axis=1 - axis).astype(np.int64)
+    steps = np.abs(np.diff(width))[lo:hi]  # steps[i]: from line lo + i to lo + i + 1
+    cut = lo + 1 + int(np.argmax(steps)) if len(steps) and steps.max() * res >= config.split_corner_step \
+        else (lo + hi + 1) // 2
+    coord = np.indices(mask.shape)
+    both = np.concatenate([a, b])[:, 1 - axis]
+    margin = int(round(config.split_band_margin / res))
+    band = mask & (coord[1 - axis] >= both.min() - margin) & (coord[1 - axis] <= both.max() + margin)
+    parts = np.full(mask.shape, -1, np.int32)
+    parts[band & (coord[axis] < cut)] = first
+    parts[band & (coord[axis] >= cut)] = 1 - first
+    rest, n = ndimage.label(mask & ~band)
+    sizes = np.bincount(rest.ravel()) * res * res
+    for i in np.flatnonzero(sizes[1:] >= config.min_split_area) + 1:
+        parts[rest == i] = parts.max() + 1
     _grow(parts, mask)
     left = mask & (parts < 0)
     if left.any():
-        _, (ix, iy) = ndimage.distance_transform_edt(parts < 0, return_indices=True)
-        parts[left] = parts[ix[left], iy[left]]
+        # Cells of the room cut off from every part (a fleck beyond furniture): the nearest part.
+        _, (jx, jy) = ndimage.distance_transform_edt(parts < 0, return_indices=True)
+        parts[left] = parts[jx[left], jy[left]]
     return parts
 
 
@@ -501,7 +541,7 @@ def _parts(parts: np.ndarray, peaks: list[tuple[int, int]], D: np.ndarray, room:
     main = int(parts[tuple(own[0])])
     out = []
     for k, p in enumerate(peaks):
-        pers = room.persistence if k == main else float(D[p] - saddle[k])
+        pers = room.persistence if k == main else max(0.0, float(D[p] - saddle[k]))
         out.append((parts == k, (int(p[0]), int(p[1])), float(D[p]), pers))
     return out
 

@@ -11,6 +11,7 @@ a band that reaches the lintel.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ import shapely
 
 from sg_pipeline.errors import ConfigError, PipelineError
 from sg_pipeline.mesh_layer import FREE, OCCUPIED, UNKNOWN, VoxelGrid
-from sg_pipeline.rooms import RoomsConfig, segment_rooms, structure_map
+from sg_pipeline.rooms import RoomsConfig, segment_rooms, split_by_function, structure_map
 
 VS = 0.05
 NO_OBJECTS = np.zeros((0, 3), np.int64)
@@ -310,6 +311,9 @@ def test_nothing_observed_gives_no_rooms():
     ({"level_step": math.nan}, r"RoomsConfig.level_step = nan"),
     ({"sliver_width": -0.2}, r"RoomsConfig.sliver_width = -0.2: must be >= 0"),
     ({"min_sliver_area": math.nan}, r"RoomsConfig.min_sliver_area = nan: must be >= 0"),
+    ({"min_split_area": -1.0}, r"RoomsConfig.min_split_area = -1.0: must be >= 0"),
+    ({"min_function_objects": 0}, r"RoomsConfig.min_function_objects = 0: must be an integer >= 1"),
+    ({"min_function_objects": 2.5}, r"RoomsConfig.min_function_objects = 2.5: must be an integer >= 1"),
 ])
 def test_config_validation(kwargs, message):
     with pytest.raises(ConfigError, match=message):
@@ -379,3 +383,101 @@ def test_a_doubled_wall_with_a_thin_gap_is_one_wall():
     raw = segment_rooms(grid(states), NO_OBJECTS, [0.0], RoomsConfig(sliver_width=0.0))
     assert len(raw.rooms) == 2 and raw.floors[0].labels[sliver] >= 0
     assert sum(r.area for r in raw.rooms) - sum(r.area for r in seg.rooms) == pytest.approx(0.1 * 3.1, abs=0.02)
+
+
+#: Open plan: rooms A and B as one 8.1 x 4 m space, no wall between them; a kitchen's objects at
+#: its west end, a sitting area's at its east end (world (x, y) metres of their centres).
+KITCHEN = [("refrigerator", (0.9, 4.2)), ("oven", (2.0, 4.3)), ("counter", (0.8, 2.0))]
+LOUNGE = [("couch", (7.5, 2.6)), ("coffee table", (6.6, 2.6)), ("tv stand", (8.4, 1.0))]
+
+
+def open_plan(objects, config: RoomsConfig = RoomsConfig()):
+    states = np.full((216, 144, 52), UNKNOWN, np.int8)
+    storey(states, 0.0, 2.5, A[0], B[1], A[2], A[3])
+    seg = segment_rooms(grid(states), NO_OBJECTS, [0.0], config)
+    xy = np.array([p for _, p in objects], np.float64).reshape(-1, 2)
+    return seg, split_by_function(seg, xy, np.zeros(len(objects), np.int64), [n for n, _ in objects])
+
+
+def test_an_open_plan_room_is_split_by_what_stands_in_it():
+    whole, seg = open_plan(KITCHEN + LOUNGE + [("chair", (4.6, 1.0)), ("picture", (4.6, 4.6))])
+    # One space to the filtration: no saddle at all between the two ends.
+    assert len(whole.rooms) == 1 and whole.rooms[0].area == pytest.approx(8.1 * 4.0)
+    assert [(r.index, r.floor) for r in seg.rooms] == [(0, 0), (1, 0)] and seg.adjacency == [(0, 1)]
+    kitchen, lounge = seg.room_at(np.array([KITCHEN[0][1], LOUNGE[0][1]]), 0).tolist()
+    assert {kitchen, lounge} == {0, 1}
+    fr = seg.floors[0]
+    # A straight cut across the space, midway between the two groups (the oven at x = 2.0, the coffee
+    # table at 6.6) where the outline has no corner to take it.
+    assert (fr.labels[c(0.6):c(4.3), c(0.6):c(4.6)] == kitchen).all()
+    assert (fr.labels[c(4.3):c(8.7), c(0.6):c(4.6)] == lounge).all()
+    assert sum(r.area for r in seg.rooms) == pytest.approx(whole.rooms[0].area)
+    for r in seg.rooms:
+        assert (fr.labels == r.index).sum() * VS * VS == pytest.approx(r.area)
+        assert shapely.Polygon(r.polygon).area == pytest.approx(r.area, rel=0.05)
+        assert r.clearance == pytest.approx(2.0) and r.persistence >= 0
+    assert math.isinf(seg.rooms[0].persistence)  # the part holding the space's own peak keeps its persistence
+    # A second call on the split rooms finds each of one function only: nothing more to split.
+    again = split_by_function(seg, np.array([p for _, p in KITCHEN + LOUNGE]), np.zeros(6, np.int64),
+                              [n for n, _ in KITCHEN + LOUNGE])
+    assert len(again.rooms) == 2
+
+
+def test_the_split_needs_two_functions_each_shown_twice_and_parts_of_min_split_area():
+    # One couch in a kitchen is a kitchen with a couch: with a second lounge object it is two rooms.
+    assert len(open_plan(KITCHEN + LOUNGE[:1])[1].rooms) == 1
+    assert len(open_plan(KITCHEN + LOUNGE[:2])[1].rooms) == 2
+    assert len(open_plan(KITCHEN + LOUNGE[:1], RoomsConfig(min_function_objects=1))[1].rooms) == 2
+    # Objects that say nothing of a function (chairs, tables, TVs) never split.
+    assert len(open_plan([("chair", (1.0, 1.0)), ("chair", (1.0, 2.0)), ("tv", (8.0, 2.0)), ("tv", (8.0, 3.0))])[1]
+               .rooms) == 1
+    # The kitchen's part (14.8 m^2, west of x = 4.3) is too small for a 15 m^2 minimum; the switch turns the
+    # split off.
+    assert sorted(round(r.area, 1) for r in open_plan(KITCHEN + LOUNGE)[1].rooms) == [14.8, 17.6]
+    assert len(open_plan(KITCHEN + LOUNGE, RoomsConfig(min_split_area=15.0))[1].rooms) == 1
+    assert len(open_plan(KITCHEN + LOUNGE, RoomsConfig(min_split_area=14.5))[1].rooms) == 2
+    assert len(open_plan(KITCHEN + LOUNGE, RoomsConfig(split_open_plan=False))[1].rooms) == 1
+    # The two groups must lie apart along x or y: a couch among the kitchen's objects leaves no
+    # straight line between a kitchen and a sitting area.
+    mixed = KITCHEN + [("couch", (1.5, 3.0)), ("coffee table", (7.5, 2.6)), ("tv stand", (8.4, 1.0))]
+    assert len(open_plan(mixed)[1].rooms) == 1
+    assert len(open_plan(mixed[:3] + mixed[4:])[1].rooms) == 2
+
+
+def test_the_cut_falls_on_a_corner_of_the_outline_and_a_hall_beyond_the_objects_is_a_room():
+    # L-shaped: the sitting area's half is 1 m shallower (a wall block at y >= 3.6 east of x = 4.6).
+    states = np.full((216, 144, 52), UNKNOWN, np.int8)
+    storey(states, 0.0, 2.5, A[0], B[1], A[2], A[3])
+    states[c(4.6):c(8.8), c(3.6):c(4.7), :c(2.5) + 1] = OCCUPIED
+    objs = KITCHEN + [("couch", (8.0, 2.0)), ("coffee table", (8.3, 1.2))]
+    xy, floor, names = np.array([p for _, p in objs]), np.zeros(len(objs), np.int64), [n for n, _ in objs]
+    seg = segment_rooms(grid(states), NO_OBJECTS, [0.0])
+    assert len(seg.rooms) == 1
+    fr = split_by_function(seg, xy, floor, names).floors[0]
+    # At the corner, x = 4.6, not midway between the oven (x = 2.0) and the couch (x = 8.0).
+    assert (fr.labels[c(4.55), c(0.6):c(3.6)] == 0).all() and (fr.labels[c(4.65), c(0.6):c(3.6)] == 1).all()
+    fr = split_by_function(replace(seg, config=RoomsConfig(split_corner_step=1.5)), xy, floor, names).floors[0]
+    assert (fr.labels[c(4.95), c(0.6):c(3.6)] == 0).all() and (fr.labels[c(5.05), c(0.6):c(3.6)] == 1).all()
+    # A hall along the south side of the open plan, open onto it all along: the cells more than
+    # 1.5 m south of every object (the counter at y = 3.6: y < 2.1) are a room of their own, 8.1 x 1.5 m.
+    states = np.full((216, 144, 52), UNKNOWN, np.int8)
+    storey(states, 0.0, 2.5, A[0], B[1], 0.6, 6.2)
+    objs = [(n, (x, y + 1.6)) for n, (x, y) in KITCHEN + LOUNGE[:2]]
+    whole = segment_rooms(grid(states), NO_OBJECTS, [0.0])
+    xy, floor, names = np.array([p for _, p in objs]), np.zeros(len(objs), np.int64), [n for n, _ in objs]
+    seg = split_by_function(whole, xy, floor, names)
+    assert len(seg.rooms) == 3 and seg.adjacency == [(0, 1), (0, 2), (1, 2)]
+    hall = seg.room_at(np.array([[4.6, 1.0]]), 0)[0]
+    assert seg.rooms[hall].area == pytest.approx(8.1 * 1.5, rel=0.01)
+    assert not set(seg.room_at(xy, 0).tolist()) & {hall}
+    # Smaller than `min_split_area`, it joins the parts it touches.
+    assert len(split_by_function(replace(whole, config=RoomsConfig(min_split_area=12.5)), xy, floor, names).rooms) == 2
+
+
+def test_split_rooms_keep_walled_rooms_whole():
+    # Two walled rooms, each with objects of one function: nothing to split, the rooms come back as they were.
+    seg = segment_rooms(grid(two_rooms()), NO_OBJECTS, [0.0])
+    objs = KITCHEN + LOUNGE
+    out = split_by_function(seg, np.array([p for _, p in objs]), np.zeros(len(objs), np.int64), [n for n, _ in objs])
+    assert [(r.index, r.area) for r in out.rooms] == [(r.index, r.area) for r in seg.rooms]
+    assert out.adjacency == seg.adjacency and (out.floors[0].labels == seg.floors[0].labels).all()
