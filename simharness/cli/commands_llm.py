@@ -33,6 +33,7 @@ def _add_room_source(p: argparse.ArgumentParser) -> None:
 
 def _add_eval_polling(sub) -> None:
     from simharness.evaluation.polling_study import EvalConfig
+    from simharness.llm.backends import LLM_NAMES
 
     e = sub.add_parser("eval-polling", help="the paper's room-polling study on rooms with known labels",
                        parents=[out_parent("output folder (default out/eval-polling-<backend>)", required=False),
@@ -42,7 +43,7 @@ def _add_eval_polling(sub) -> None:
                                    "Resumable: answers are cached in OUT/cache.")
     _add_room_source(e)
     e.add_argument("--llm", required=True, metavar="NAME",
-                   help="oracle, prior, replay:PATH, openai:MODEL, or an OpenAI-compatible endpoint URL")
+                   help=f"the LLM backend: {', '.join(LLM_NAMES)} (an OpenAI-compatible endpoint)")
     e.add_argument("--typical", metavar="TYPE,TYPE,...", help="fixed typical labels instead of selecting them")
     _add_cache_options(e)
     add_config_options(e, EvalConfig, EvalConfig(), Naming(prefixes={"study": ""}, skip=("study.typical",)),

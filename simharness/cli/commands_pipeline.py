@@ -23,6 +23,7 @@ def add_parsers(sub) -> None:
 
 def _add_build(sub) -> None:
     from sg_pipeline.build import BuildConfig
+    from simharness.llm.backends import LLM_NAMES
 
     b = sub.add_parser("build", help="build the scene graph (all five layers) of a dataset folder",
                        parents=[out_parent("output folder"), QUIET],
@@ -35,8 +36,9 @@ def _add_build(sub) -> None:
     b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
     b.add_argument("--classes", metavar="NAME,NAME,...", help="class names of an ONNX model without metadata")
     b.add_argument("--llm", metavar="NAME",
-                   help="LLM for object attributes, room labels and floor descriptions: prior, replay:PATH, "
-                        "openai:MODEL, URL")
+                   help="LLM for object attributes, room labels and floor descriptions: "
+                        + ", ".join(n for n in LLM_NAMES if n != "oracle") + " (the oracle needs the ground truth "
+                        "of a run)")
     add_rerun_option(b, "mesh, objects, rooms and graph edges")
     add_config_options(b, BuildConfig, None, run_naming(), "pipeline", "build.")
     add_llm_options(b)

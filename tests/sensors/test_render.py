@@ -20,11 +20,11 @@ from sensors.errors import RendererUnavailable, SensorsError
 from sensors.render.base import Light, Renderer, RenderMesh, RenderOutput
 from sensors.render.lighting import bake, cut_along_grid
 from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer
-from sensors.render.registry import auto_backend, available, make_renderer
+from sensors.render.registry import RENDERERS, auto_backend, available, make_renderer
 from sensors.render.tiny import TinyRenderer
 from simharness.sim.scene_render import render_meshes, room_lights
 
-BACKENDS = ["egl", "osmesa", "tiny"]
+BACKENDS = list(RENDERERS)
 
 # A camera with an off-centre principal point and unequal focal lengths, so that a swapped axis
 # or a half-pixel offset shows.
@@ -379,7 +379,7 @@ def test_auto_probes_only_the_first_backend_that_works():
 def test_available_reports_all_three_and_auto_picks_egl_here():
     reasons = available()
     print(reasons)
-    assert set(reasons) == {"egl", "osmesa", "tiny"}
+    assert set(reasons) == set(RENDERERS)
     assert all(r is None or (isinstance(r, str) and r) for r in reasons.values())
     assert reasons["egl"] is None and reasons["tiny"] is None
     assert auto_backend() == "egl"

@@ -23,12 +23,12 @@ from sensors.camera import Intrinsics
 from sensors.errors import SensorsError
 from sensors.render.base import Light, RenderMesh, Texture
 from sensors.render.lighting import LightingModel, bake, color_temperature
-from sensors.render.registry import available
+from sensors.render.registry import RENDERERS, available
 from sensors.render.textures import NEUTRAL, PERIOD, PATTERNS, TILE_PX, atlas_uv, build_atlas, texels
 from simharness.sim.scene_render import render_meshes, room_lights, texture
 from test_render import QVGA, pose, render_in_subprocess
 
-BACKENDS = ["egl", "osmesa", "tiny"]
+BACKENDS = list(RENDERERS)
 OAK = Texture("oak_parquet", "planks", (182, 136, 88), 0.9, 0.35)
 TILES = Texture("white_tiles", "tiles", (228, 228, 222), 0.3, 0.3)
 CARPET = Texture("beige_carpet", "noise", (196, 178, 150), 0.2, 0.2)
