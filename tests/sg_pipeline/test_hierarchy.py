@@ -17,7 +17,7 @@ from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import HierarchySummary, add_hierarchy, annotate_hierarchy, object_floor, room_objects
 from sg_pipeline.mesh_layer import FREE, OCCUPIED, UNKNOWN, VoxelGrid
 from sg_pipeline.room_classification import RoomAnnotationConfig
-from sg_pipeline.rooms import RoomSegmentation, segment_rooms
+from sg_pipeline.rooms import RoomSegmentation, RoomsConfig, segment_rooms
 from simharness.llm.mocks.oracle import OracleLLM, RoomTruth
 
 VS = 0.05
@@ -297,3 +297,32 @@ def test_a_wall_mounted_object_does_not_make_a_floor(seg1):
     summary = add_hierarchy(g, seg1, np.array([0.0]))
     assert [r["floor"] for r in g.nodes(Layer.ROOMS)] == [0, 0]
     assert summary.floors == 1
+
+
+def test_an_open_plan_room_is_two_rooms_by_its_objects():
+    # One 12.2 x 4 m space without partitions: a kitchen at its west end, a sitting area at its east end.
+    states = np.full((288, 144, 52), UNKNOWN, np.int8)
+    storey(states, 0.0, 2.5, ())
+    g = SceneGraph()
+    place(g, 0, (2.0, 2.5))
+    place(g, 1, (10.0, 2.5))
+    obj(g, 1, "refrigerator", (0.7, 3.7, 0.0), (1.3, 4.3, 1.8))
+    obj(g, 2, "oven", (2.7, 4.0, 0.0), (3.3, 4.5, 0.9))
+    obj(g, 3, "couch", (10.0, 0.7, 0.0), (12.0, 1.6, 0.8))
+    obj(g, 4, "coffee table", (10.5, 2.0, 0.0), (11.5, 2.6, 0.45))
+    obj(g, 5, "chair", (6.0, 2.0, 0.0), (6.4, 2.4, 0.9))  # says nothing; west of the cut midway (x = 6.65)
+    # Without the split (or to the filtration alone) it is one room.
+    seg = segment_rooms(VoxelGrid(np.zeros(3), VS, states), NO_OBJECTS, [0.0], RoomsConfig(split_open_plan=False))
+    g1 = SceneGraph()
+    g1.g = g.g.copy()
+    assert len(seg.rooms) == 1 and add_hierarchy(g1, seg, np.array([0.0])).rooms == 1
+    g2 = SceneGraph()
+    g2.g = g.g.copy()
+    seg = segment_rooms(VoxelGrid(np.zeros(3), VS, states), NO_OBJECTS, [0.0])
+    assert len(seg.rooms) == 1
+    assert add_hierarchy(g2, seg, np.array([0.0])) == HierarchySummary(rooms=2, floors=1, dropped_rooms=0)
+    assert edges_of(g2, {Layer.OBJECTS}) == {("O1", "R0", "parent"), ("O2", "R0", "parent"), ("O5", "R0", "parent"),
+                                            ("O3", "R1", "parent"), ("O4", "R1", "parent")}
+    assert ("R0", "R1", "adjacent") in edges_of(g2, {Layer.ROOMS})
+    assert {p["id"]: p["room"] for p in g2.nodes(Layer.PLACES)} == {"P0": "R0", "P1": "R1"}
+    assert sum(r["area"] for r in g2.nodes(Layer.ROOMS)) == pytest.approx(12.2 * 4.0)
