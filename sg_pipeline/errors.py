@@ -9,7 +9,8 @@ from collections.abc import Iterable
 from sensors.errors import did_you_mean
 from sensors.errors import unknown_name_error as _unknown_name_error
 
-__all__ = ["did_you_mean", "unknown_name_error"]
+__all__ = ["ConfigError", "LLMError", "LLMHTTPError", "LLMResponseError", "LLMTimeout", "PipelineError",
+           "ReplayMissError", "did_you_mean", "unknown_name_error"]
 
 
 class PipelineError(Exception):
