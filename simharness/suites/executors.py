@@ -148,9 +148,13 @@ class RayExecutor:
         ray = _import_ray()
         started = not ray.is_initialized()
         if started:
+            # Ray starts its workers at niceness 15 (its daemons and the driver first): beside any other
+            # work on the machine an item then gets a sliver of the core the local pool's workers get at
+            # 0, and two workers do not run twice the items of one. A cluster joined keeps its own setting.
+            local = {} if self.address else {"num_cpus": self.workers, "_system_config": {"worker_niceness": 0}}
             # The workers' output is not echoed: an item's error comes back in its Outcome.
-            ray.init(address=self.address, num_cpus=None if self.address else self.workers,
-                     include_dashboard=False, log_to_driver=False, configure_logging=False)
+            ray.init(address=self.address, include_dashboard=False, log_to_driver=False, configure_logging=False,
+                     **local)
         try:
             # Retries are the caller's (they are counted and reported), so Ray makes none of its own.
             task = ray.remote(_call).options(num_cpus=cpus, max_retries=0)

@@ -26,3 +26,16 @@ def test_an_item_runs_with_its_cpus_as_thread_cap(monkeypatch):
 def test_the_bake_reads_the_thread_cap(monkeypatch, value, expected):
     monkeypatch.setenv(lighting.THREADS_ENV, value)
     assert lighting.bake_threads() == (lighting.BAKE_THREADS if expected is None else expected)
+
+
+def test_ray_items_run_at_the_niceness_of_local_pool_items():
+    # Ray's default worker niceness, 15, let anything else on the machine starve its items (issue 16's
+    # scaling: 2 Ray workers ran fewer than twice the items of 1 where the local pool ran 1.7 times).
+    ray = pytest.importorskip("ray")
+    from simharness.suites.executors import RayExecutor
+
+    # os.nice(0) is the item: it returns the worker's niceness (and imports in every worker, as a test's
+    # own function would not).
+    outcomes = list(RayExecutor(workers=1).map(os.nice, [0, 0], cpus=1.0))
+    assert not ray.is_initialized()
+    assert [(o.error, o.value) for o in outcomes] == [(None, os.nice(0))] * 2
