@@ -70,6 +70,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 def _generate_stats(args: argparse.Namespace) -> int:
     from scenes.io import atomic_write
     from scenes.stats import format_realism, format_stats, gather, realism, realism_json
+    from simharness.cli.progress import stage
 
     seeds = parse_seeds(args.seeds or "1-100")
     if args.jobs < 1:
@@ -80,8 +81,11 @@ def _generate_stats(args: argparse.Namespace) -> int:
     specs = [spec_from(args, seed) for seed in seeds]
     t0 = time.perf_counter()
 
+    tick = stage("generate", len(specs))
+
     def progress(k: int, n: int) -> None:
-        if k == n or k % 10 == 0:
+        tick(k - tick.done)
+        if k == n:
             print(f"generated {k}/{n} apartments ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
 
     stats = gather(specs, jobs=args.jobs, progress=progress)
