@@ -72,12 +72,7 @@ def test_the_top_level_check_catches_a_stray_folder():
 LENGTH_CHECKED = ("scenes", "sensors", "prompts", "sg_pipeline", "simharness", "tests", "benchmarks", "scripts")
 #: Issue 11: no function (or method) over this many lines, from its ``def`` to its last line.
 MAX_FUNCTION_LINES = 80
-#: Functions still being split (issue 11, the "config" part) as (path, name): the lead empties it
-#: once they are, and nothing is added to it.
-LONG_FUNCTIONS_ALLOWED = {
-    ("simharness/cli/__init__.py", "build_parser"),
-    ("simharness/run.py", "run"),
-}
+
 
 
 def long_functions(source: str, filename: str = "<string>") -> list[tuple[str, str, int]]:
@@ -96,7 +91,7 @@ def test_no_function_is_over_80_lines():
     for top in LENGTH_CHECKED:
         for path in sorted((ROOT / top).rglob("*.py")):
             found += long_functions(path.read_text(), path.relative_to(ROOT).as_posix())
-    assert [f for f in found if f[:2] not in LONG_FUNCTIONS_ALLOWED] == []
+    assert found == []
 
 
 def test_length_check_catches_an_81_line_function():
