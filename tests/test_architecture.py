@@ -74,7 +74,6 @@ LENGTH_CHECKED = ("scenes", "sensors", "prompts", "sg_pipeline", "simharness", "
 MAX_FUNCTION_LINES = 80
 
 
-
 def long_functions(source: str, filename: str = "<string>") -> list[tuple[str, str, int]]:
     """(filename, name, lines) of every function of `source` over `MAX_FUNCTION_LINES` lines."""
     out = []
