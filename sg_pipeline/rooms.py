@@ -116,6 +116,9 @@ class RoomsConfig:
         Metres between consecutive thresholds of the filtration.
     min_persistence : float
         ``persistence`` rule: metres of threshold a component must live before merging to be a room.
+        Drift and depth noise move a wall by a voxel or two, a saddle or a peak with it: a strip of
+        a landing beside the stairwell lived 0.10 m under realistic noise (seed 1), while a corridor
+        behind its door lives 0.3 m and more.
     max_door_clearance : float
         ``persistence`` rule: half the width of the widest door, in metres. Components that merge at
         a wider saddle are one room (doors of 0.7 to 1.0 m give saddles of 0.35 to 0.5 m).
@@ -149,7 +152,7 @@ class RoomsConfig:
     min_sliver_area: float = 0.02
     rule: str = "persistence"
     level_step: float = 0.05
-    min_persistence: float = 0.1
+    min_persistence: float = 0.15
     max_door_clearance: float = 0.55
     min_peak: float = 0.3
     plateau_range: tuple[float, float] = (0.1, 1.0)
@@ -205,7 +208,9 @@ class Room:
     clearance : float
         Metres from the peak to structure: where the room is born in the filtration.
     persistence : float
-        Metres of threshold it lived before merging into an older component (inf: never merged).
+        Metres of threshold it lived before merging into an older component (inf: never merged);
+        for a part cut off a room by `split_by_function`, from its peak down to the most open cell
+        of the cut (the part holding the room's own peak keeps the room's).
     area : float
         Square metres of its cells.
     centroid : (2,) float64
@@ -415,8 +420,9 @@ def _room(index: int, floor: int, elevation: float, fr: FloorRooms, mask: np.nda
 
 def split_by_function(seg: RoomSegmentation, xy: np.ndarray, floor: np.ndarray, labels: Sequence[str],
                       reach: float = 1.0) -> RoomSegmentation:
-    """`seg` with each room whose objects show open-plan functions apart split into one room per
-    function (see the module docstring); rooms renumbered in order, each split room's parts in its place.
+    """`seg` with each room whose objects show two open-plan functions apart split between them, and
+    a passage beyond them its own room (see the module docstring); rooms renumbered in order, each
+    split room's parts in its place.
 
     Parameters
     ----------

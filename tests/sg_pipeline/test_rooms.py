@@ -355,9 +355,13 @@ def test_stray_voxels_of_depth_noise_are_not_structure():
     noisy = segment_rooms(grid(states), NO_OBJECTS, [0.0])
     assert len(clean.rooms) == len(noisy.rooms) == 2
     assert [r.area for r in noisy.rooms] == pytest.approx([r.area for r in clean.rooms], abs=0.05)
-    # Taken for structure, the specks carve room A into pieces.
-    raw = segment_rooms(grid(states), NO_OBJECTS, [0.0], RoomsConfig(min_structure_voxels=1, min_structure_area=0.0))
+    # Taken for structure, the specks carve room A into pockets that live 0.1 m (kept at that persistence),
+    # and take its open middle: its peak falls from 2 m to under 1 m.
+    raw = segment_rooms(grid(states), NO_OBJECTS, [0.0],
+                        RoomsConfig(min_structure_voxels=1, min_structure_area=0.0, min_persistence=0.1))
     assert len(raw.rooms) > 2
+    raw = segment_rooms(grid(states), NO_OBJECTS, [0.0], RoomsConfig(min_structure_voxels=1, min_structure_area=0.0))
+    assert min(r.clearance for r in raw.rooms) < 1.0
     st, _ = structure_map(grid(states), NO_OBJECTS, 0.0, RoomsConfig(min_structure_voxels=1, min_structure_area=0.0))
     assert st[c(1.5), c(1.5)] and not structure_map(grid(states), NO_OBJECTS, 0.0)[0][c(1.5), c(1.5)]
 
