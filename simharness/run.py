@@ -235,6 +235,7 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
     be made, or `out` cannot be used: not writable, another process writing into it, or holding
     an earlier run without `resume` (or anything else) without `force`.
     """
+    from simharness.evaluation.scoring import Truth
     from simharness.llm.backends import make_llm
     from simharness.outdir import locked
 
@@ -244,9 +245,11 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
     with locked(out) as folder:
         stages = _open_run(folder, config, keys, resume=resume, force=force, say=log or (lambda s: None))
         scene = _generate(stages)
+        # Scoring's surface trees need the scene alone: made on the second core while render and build run.
+        truth = Truth(scene, background=True)
         _render(stages, scene, progress)
         build_seconds, llm_info = _build(stages, scene, backend, progress)
-        metrics = _score(stages, scene, llm_info)
+        metrics = _score(stages, scene, llm_info, truth)
         gate = _report(stages, scene, metrics, build_seconds, llm_info)
     return RunResult(folder, metrics, stages.seconds, tuple(stages.skipped), build_seconds, llm_info, gate)
 
@@ -380,14 +383,14 @@ def _build(stages: _Stages, scene: Scene, backend, progress) -> tuple[dict[str, 
     return {k: round(v, 3) for k, v in result.seconds.items()}, llm_info
 
 
-def _score(stages: _Stages, scene: Scene, llm_info: dict) -> dict:
+def _score(stages: _Stages, scene: Scene, llm_info: dict, truth) -> dict:
     from simharness.evaluation.scoring import score
 
     out, config = stages.out, stages.config
     t0 = time.perf_counter()
     if stages.fresh("score", out / "metrics.json"):
         return json.loads((out / "metrics.json").read_text())
-    metrics = score(scene, out / "graph" / "graph.json", out / "dataset")
+    metrics = score(scene, out / "graph" / "graph.json", out / "dataset", truth=truth)
     # The one count of the run's LLM calls and failures: report.md and the gate read it from here.
     metrics["llm"] = {k: v for k, v in llm_info.items() if k not in ("cached", "sent")} or None
     if config.queries:

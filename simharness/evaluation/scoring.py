@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 from scenes.model import Scene
 from sensors.render.lighting import THREADS_ENV
 from sg_pipeline.graph import Layer, SceneGraph
-from simharness.errors import UsageError
+from simharness.errors import HarnessError, UsageError
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ def match_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config
 
 
 def score_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig,
-                  graph_dir: Path, match: ObjectMatch | None = None) -> dict:
+                  graph_dir: Path, match: ObjectMatch | None = None, truth: Truth | None = None) -> dict:
     m = match or match_objects(scene, graph, seen, config)
     gt, nodes, dist, same, pairs = m.gt, m.nodes, m.dist, m.same, m.pairs
     ok = (dist <= config.match_radius) & same
@@ -122,14 +122,14 @@ def score_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config
     near = dist <= config.match_radius
     placed = [i for i in range(len(nodes)) if near[i].any()]
     label_ok = sum(bool(same[i, int(np.argmin(np.where(near[i], dist[i], np.inf)))]) for i in placed)
-    cloud = _cloud_accuracy(scene, gt, nodes, pairs, graph_dir, config)
+    cloud = _cloud_accuracy(truth or Truth(scene, config), gt, nodes, pairs, graph_dir)
     return {"nodes": len(nodes), "ground_truth": len(gt), "matched": tp, "precision": precision, "recall": recall,
             "f1": f1, "splits": splits, "split_rate": splits / len(gt) if gt else 0.0,
             "label_accuracy": label_ok / len(placed) if placed else 0.0,
             "pointcloud_mean_error": cloud}
 
 
-def _cloud_accuracy(scene, gt, nodes, pairs, graph_dir: Path, config: ScoreConfig) -> float | None:
+def _cloud_accuracy(truth: Truth, gt, nodes, pairs, graph_dir: Path) -> float | None:
     errors = []
     for r, c in pairs:
         rel = nodes[r].get("pointcloud")
@@ -138,24 +138,75 @@ def _cloud_accuracy(scene, gt, nodes, pairs, graph_dir: Path, config: ScoreConfi
         pts = _read_points(graph_dir / rel)
         if len(pts) == 0:
             continue
-        surface = _sample(scene.world_mesh(gt[c].id), config.samples_per_m2 * 4)
-        errors.append(float(_tree(surface).query(pts, workers=-1)[0].mean()))
+        errors.append(float(truth.object(gt[c].id).query(pts, workers=-1)[0].mean()))
     return float(np.mean(errors)) if errors else None
 
 
-def score_mesh(scene: Scene, graph: SceneGraph, graph_dir: Path, dataset, config: ScoreConfig) -> dict | None:
+class Truth:
+    """The part of scoring that needs the scene alone: KD-trees of points sampled on its true surfaces
+    (each object's at 4 x `ScoreConfig.samples_per_m2` for its point-cloud error, all of them at
+    `samples_per_m2` for the mesh's accuracy).
+
+    ``background=True`` makes every tree at once on a thread of its own (numpy and the KD-tree builds
+    release the GIL): `simharness run` starts it after generating the scene, so the trees are made
+    on the second core while render and build run; otherwise each is made when first asked for.
+    Scores are the same either way.
+    """
+
+    def __init__(self, scene: Scene, config: ScoreConfig = ScoreConfig(), *, background: bool = False) -> None:
+        self.scene, self.config = scene, config
+        self._objects: dict[str, cKDTree] = {}
+        self._surface: cKDTree | None = None
+        self._made = None
+        if background:
+            pool = ThreadPoolExecutor(1, thread_name_prefix="score-truth")
+            self._made = pool.submit(self._make_all)
+            pool.shutdown(wait=False)  # the thread ends when the trees are made
+
+    def _make_all(self) -> None:
+        for o in self.scene.objects:
+            self._objects[o.id] = self._object_tree(o.id)
+        self._surface = self._surface_tree()
+
+    def _wait(self) -> None:
+        if self._made is not None:
+            self._made.result()
+
+    def object(self, object_id: str) -> cKDTree:
+        """The tree of the samples on one object's surface (m, world frame)."""
+        self._wait()
+        if object_id not in self._objects:
+            self._objects[object_id] = self._object_tree(object_id)
+        return self._objects[object_id]
+
+    def surface(self) -> cKDTree:
+        """The tree of the samples on every true surface, objects and structure (m, world frame)."""
+        self._wait()
+        if self._surface is None:
+            self._surface = self._surface_tree()
+        return self._surface
+
+    def _object_tree(self, object_id: str) -> cKDTree:
+        return _tree(_sample(self.scene.world_mesh(object_id), self.config.samples_per_m2 * 4))
+
+    def _surface_tree(self) -> cKDTree:
+        meshes = [self.scene.world_mesh(o.id) for o in self.scene.objects] + list(self.scene.structure_meshes.values())
+        return _tree(_sample(trimesh.util.concatenate(meshes), self.config.samples_per_m2))
+
+
+def score_mesh(scene: Scene, graph: SceneGraph, graph_dir: Path, dataset, config: ScoreConfig,
+               truth: Truth | None = None) -> dict | None:
     rel = graph.g.graph.get("mesh")
     if not rel:
         return None
     mesh = _load(graph_dir / rel, "graph.mesh", force="mesh")
-    truth = [scene.world_mesh(o.id) for o in scene.objects] + list(scene.structure_meshes.values())
-    true_pts = _sample(trimesh.util.concatenate(truth), config.samples_per_m2)
+    truth = truth or Truth(scene, config)
     pred_pts = _sample(mesh, config.samples_per_m2) if len(mesh.faces) else np.asarray(mesh.vertices)
-    acc = _within(true_pts, np.asarray(mesh.vertices), config.surface_tolerance)
+    acc = _within(truth.surface(), np.asarray(mesh.vertices), config.surface_tolerance)
     out = {"vertices": int(len(mesh.vertices)), "accuracy": acc, "completeness": None}
     if dataset is not None:
         seen = _seen_surface(dataset)
-        out["completeness"] = _within(pred_pts, seen, config.surface_tolerance)
+        out["completeness"] = _within(_tree(pred_pts), seen, config.surface_tolerance)
     return out
 
 
@@ -385,9 +436,15 @@ def check_dataset_scene(scene: Scene, dataset_root: str | os.PathLike) -> None:
 
 
 def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.PathLike | None = None,
-          config: ScoreConfig = ScoreConfig()) -> dict:
-    """metrics.json: every layer the graph has (rooms and floors are None for a graph without them)."""
+          config: ScoreConfig = ScoreConfig(), *, truth: Truth | None = None) -> dict:
+    """metrics.json: every layer the graph has (rooms and floors are None for a graph without them).
+
+    `truth`: the scene's surface trees made beforehand (`Truth`, of this scene and config).
+    """
     graph_path = Path(graph_path)
+    if truth is not None and (truth.scene is not scene or truth.config != config):
+        raise HarnessError("score: truth was made for another scene or ScoreConfig than it is asked to score with")
+    truth = truth or Truth(scene, config)
     if scene.objects and not scene.object_meshes:
         raise UsageError("scoring needs the ground-truth meshes: give --gt a scene.json with its scene.glb beside it")
     graph = SceneGraph.read(graph_path)
@@ -402,12 +459,12 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
     # The mesh (sampling millions of surface points, their trees) is scored beside the other layers:
     # its numpy and KD-tree work releases the GIL, so a second core halves the wait.
     with ThreadPoolExecutor(1) if score_threads() > 1 else nullcontext() as pool:
-        mesh_args = (scene, graph, graph_path.parent, dataset, config)
+        mesh_args = (scene, graph, graph_path.parent, dataset, config, truth)
         mesh = pool.submit(score_mesh, *mesh_args) if pool is not None else None
         seen = seen_objects(dataset, config) if dataset is not None else None
         match = match_objects(scene, graph, seen, config)
         metrics = {"schema": "simharness.metrics/1", "config": asdict(config),
-                   "objects": score_objects(scene, graph, seen, config, graph_path.parent, match),
+                   "objects": score_objects(scene, graph, seen, config, graph_path.parent, match, truth),
                    "mesh": mesh.result() if mesh is not None else score_mesh(*mesh_args),
                    "places": score_places(scene, graph),
                    "rooms": score_rooms(scene, graph, config, match),
@@ -480,11 +537,11 @@ def _tree(points: np.ndarray) -> cKDTree:
     return cKDTree(points, balanced_tree=False, compact_nodes=False)
 
 
-def _within(surface: np.ndarray, points: np.ndarray, tolerance: float) -> float:
-    """Fraction of `points` within `tolerance` of the nearest of `surface`'s points."""
+def _within(surface: cKDTree, points: np.ndarray, tolerance: float) -> float:
+    """Fraction of `points` within `tolerance` of the nearest of the points of the `surface` tree."""
     # The bound only prunes the search (farther neighbours come back as inf), so the answer is the
     # unbounded one; the tiny margin keeps a distance of exactly `tolerance` inside.
-    d = _tree(surface).query(points, distance_upper_bound=tolerance * (1 + 1e-9), workers=-1)[0]
+    d = surface.query(points, distance_upper_bound=tolerance * (1 + 1e-9), workers=-1)[0]
     return float(np.mean(d <= tolerance))
 
 

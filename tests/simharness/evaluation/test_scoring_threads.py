@@ -44,3 +44,14 @@ def test_a_score_on_one_thread_and_on_two_are_the_same_metrics(tiny_run, monkeyp
     one = scoring.score(scene, root / "graph" / "graph.json", root / "ds")
     assert two["mesh"]["accuracy"] > 0.5 and two["mesh"]["completeness"] > 0.5 and two["objects"]["nodes"] > 0
     assert one == two
+
+
+def test_truth_made_beforehand_on_its_thread_gives_the_same_metrics(tiny_run):
+    scene, root = tiny_run
+    plain = scoring.score(scene, root / "graph" / "graph.json", root / "ds")
+    truth = scoring.Truth(scene, background=True)
+    assert scoring.score(scene, root / "graph" / "graph.json", root / "ds", truth=truth) == plain
+    assert set(truth._objects) == {o.id for o in scene.objects} and truth._surface is not None
+    other = generate(preset("tiny", seed=3))
+    with pytest.raises(scoring.HarnessError, match="truth was made for another scene or ScoreConfig"):
+        scoring.score(scene, root / "graph" / "graph.json", root / "ds", truth=scoring.Truth(other))
