@@ -1,7 +1,8 @@
 """Layers 3 to 5 in the scene graph: rooms with their places and objects, floors, the building,
 and their annotation through the LLM port.
 
-`add_hierarchy` puts the room segmentation into a `SceneGraph` that holds places and objects:
+`add_hierarchy` puts the room segmentation into a `SceneGraph` that holds places and objects,
+first splitting open-plan rooms by the functions of their objects (`sg_pipeline.rooms.split_by_function`):
 each place gets the ``room`` of its cell (places are layer 1 and rooms layer 3, which no edge may
 join), each object a ``parent`` edge to the room of its centre on its floor, rooms ``adjacent``
 edges, floors ``parent`` edges to their rooms and the building to its floors. `annotate_hierarchy`
