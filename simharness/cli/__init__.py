@@ -15,11 +15,19 @@ from simharness.errors import ERRORS
 __all__ = ["build_parser", "field_help", "main", "parse_seeds"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a short usage on errors: the generated options make a usage of a hundred lines,
+    and a bad value is named in two (``--help`` lists every option)."""
+
+    def error(self, message: str):
+        self.exit(2, f"usage: {self.prog} [options] (--help lists them)\n{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from simharness.cli import commands_export, commands_llm, commands_pipeline, commands_scene
     from simharness.suites import benchmark, sweep_cli
 
-    parser = argparse.ArgumentParser(prog="simharness", description="A simulation-in-the-loop test harness for "
+    parser = _Parser(prog="simharness", description="A simulation-in-the-loop test harness for "
                                      "hierarchical 3D scene graph pipelines: generate apartments, render RGB-D "
                                      "datasets, build and score scene graphs, run the whole loop and check it "
                                      "against a baseline, evaluate LLM room polling.")

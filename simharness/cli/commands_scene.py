@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -116,13 +117,16 @@ def add_render_options(p: argparse.ArgumentParser) -> None:
 
 
 def render_inputs(args: argparse.Namespace, seed: int):
-    """(intrinsics, `RenderConfig` seeded with `seed`) from the sensor and render options."""
+    """(intrinsics, `RenderConfig` seeded with `seed`) from the sensor and render options, checked."""
     from sensors.camera import camera
+    from sensors.noise import noise_preset
     from simharness.sim.render_dataset import RenderConfig
 
     top = given(args)
     intrinsics = camera(top.get("camera", "femto-bolt"), top.get("size"))
-    return intrinsics, config_from(args, RenderConfig(seed=seed), "render.")
+    config = config_from(args, RenderConfig(seed=seed), "render.")
+    noise_preset(config.noise)  # a bad preset or spec item is named here, not after the scene is made
+    return intrinsics, config
 
 
 def _add_render(sub) -> None:
@@ -155,8 +159,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     if (args.seed is None) == (args.scene is None):
         raise UsageError("give exactly one of --seed N (generate an apartment) or --scene DIR (a scene folder)")
     rrd = rerun_path(args)
+    intrinsics, config = render_inputs(args, 0)  # checked before the scene is generated or read
     scene = read_scene(args.scene) if args.scene else generate(spec_from(args, args.seed))
-    intrinsics, config = render_inputs(args, scene.seed)
+    config = dataclasses.replace(config, seed=scene.seed)
     threads = {} if args.writer_threads is None else {"writer_threads": args.writer_threads}
     summary = render_dataset(scene, args.out, intrinsics, config, progress=None if args.quiet else stage,
                              force=args.force, **threads)

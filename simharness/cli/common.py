@@ -46,17 +46,6 @@ def _quiet_parent() -> argparse.ArgumentParser:
 QUIET = _quiet_parent()
 
 
-def _noise(text: str) -> str:
-    from sensors.errors import SensorsError
-    from sensors.noise import noise_preset
-
-    try:
-        noise_preset(text)
-    except SensorsError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
-    return text
-
-
 def _renderers() -> tuple[str, ...]:
     from sensors.render.registry import RENDERER_NAMES
 
@@ -80,7 +69,8 @@ def sensor_parent(base: Any, size_help: str | None = None) -> argparse.ArgumentP
     g.add_argument("--renderer", dest="cfg:render.renderer", type=choice(_renderers()), default=argparse.SUPPRESS,
                    metavar="{" + ",".join(_renderers()) + "}",
                    help=f"render backend; auto: the first that works, in that order (default {base.render.renderer})")
-    g.add_argument("--noise", dest="cfg:render.noise", type=_noise, default=argparse.SUPPRESS, metavar="SPEC",
+    # A noise spec is checked where its config is made (RunConfig; `render_inputs`), before any work.
+    g.add_argument("--noise", dest="cfg:render.noise", default=argparse.SUPPRESS, metavar="SPEC",
                    help=f"noise preset ({', '.join(sorted(NOISE_PRESETS))}) or spec: {NOISE_SPEC_FORM} "
                         f"(default {base.render.noise})")
     return p

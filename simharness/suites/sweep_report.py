@@ -107,8 +107,8 @@ def report_markdown(results: dict, summary: dict) -> str:
     lines = ["# Sweep", "",
              f"{len(summary['cells'])} cells ({results['grid']} grid) x {len(results['seeds'])} seeds "
              f"({', '.join(map(str, results['seeds']))}) on the {base['preset']} preset at "
-             f"{base['size'][0]}x{base['size'][1]}, {base['fps']:g} frames/s, base noise {base['noise']}, "
-             f"poses {base['poses']}, LLM {base['llm']}.", ""]
+             f"{base['size'][0]}x{base['size'][1]}, {base['render']['robot']['fps']:g} frames/s, base noise "
+             f"{base['render']['noise']}, poses {base['build']['poses']['mode']}, LLM {base['llm']}.", ""]
     lines += [f"- **{a['name']}**: {', '.join(label(v) for v in a['values'])}" for a in results["axes"]]
     lines += ["", "![metrics against each condition: mean over seeds, band mean ± std, dots the seeds](sweep.png)",
               ""]

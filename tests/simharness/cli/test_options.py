@@ -127,7 +127,6 @@ def test_objects_options_start_from_the_preset_of_the_runs_segmenter():
 @pytest.mark.parametrize("argv, message", [
     (["--objects.min-detection-rate", "abc"], "argument --objects.min-detection-rate: 'abc' is not a number"),
     (["--rooms-rule", "plato"], "argument --rooms-rule: invalid choice: 'plato'. Did you mean 'plateau'?"),
-    (["--noise", "realistc"], "argument --noise: unknown noise preset 'realistc'. Did you mean 'realistic'?"),
     (["--renderer", "elg"], "argument --renderer: invalid choice: 'elg'. Did you mean 'egl'?"),
 ])
 def test_a_bad_run_option_exits_2_naming_the_value(argv, message, tmp_path, capsys):
@@ -136,6 +135,7 @@ def test_a_bad_run_option_exits_2_naming_the_value(argv, message, tmp_path, caps
     assert e.value.code == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+    assert len(err.splitlines()) == 2  # a short usage, not the hundred lines of every option
     assert not (tmp_path / "r").exists()
 
 
@@ -143,6 +143,7 @@ def test_a_bad_run_option_exits_2_naming_the_value(argv, message, tmp_path, caps
     (["--fps", "0"], "robot fps = 0.0: must be > 0"),
     (["--segmenter", "detecter"], "unknown segmenter 'detecter'. Did you mean 'detector'?"),
     (["--descriptor", "biltin"], "unknown descriptor 'biltin'. Did you mean 'builtin'?"),
+    (["--noise", "realistc"], "unknown noise preset 'realistc'. Did you mean 'realistic'?"),
     (["--annotation.typical", "kitchen,atic"], "'atic'"),
 ])
 def test_a_value_the_config_refuses_exits_2_naming_it_before_any_work(argv, message, tmp_path, capsys):
