@@ -9,7 +9,7 @@ from pathlib import Path
 
 from simharness.cli.common import (QUIET, add_llm_options, add_rerun_option, add_run_options, build_config_from,
                                    llm_options_from, out_parent, record, rerun_path, run_config_from, run_naming,
-                                   sensor_parent)
+                                   segmenter_help, sensor_parent)
 from simharness.cli.options import Naming, add_config_options, choice, config_from
 from simharness.errors import UsageError
 
@@ -40,7 +40,8 @@ def _add_build(sub) -> None:
                         + ", ".join(n for n in LLM_NAMES if n != "oracle") + " (the oracle needs the ground truth "
                         "of a run)")
     add_rerun_option(b, "mesh, objects, rooms and graph edges")
-    add_config_options(b, BuildConfig, None, run_naming(), "pipeline", "build.")
+    add_config_options(b, BuildConfig, None, run_naming(helps={"build.segmenter": "required: " + segmenter_help()}),
+                       "pipeline", "build.")
     add_llm_options(b)
     b.set_defaults(func=cmd_build)
 

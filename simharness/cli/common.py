@@ -84,7 +84,7 @@ def _llm_name(text: str) -> str | None:
     return None if text == "none" else text
 
 
-def run_naming(skip: tuple[str, ...] = ()) -> Naming:
+def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) -> Naming:
     """How a run's config (`simharness.run.RunConfig`) is named on the command line: its fields flat, the
     render's and the build's flat (the robot's as ``--robot-*``, the LLM options' as ``--llm-*``), the
     build's parts dotted (``--objects.min-detection-rate``), and the older names of a few fields kept."""
@@ -101,14 +101,17 @@ def run_naming(skip: tuple[str, ...] = ()) -> Naming:
         skip=(*SENSOR_PATHS, "render.seed", *skip),
         types={"preset": choice(sorted(PRESETS)), "llm": _llm_name, "build.rooms.rule": choice(RULES),
                "build.annotation.method": choice(METHODS), "build.poses.mode": choice(POSE_MODES)},
-        metavars={"llm": "NAME", "build.segmenter": "NAME", "build.descriptor": "NAME", "max_llm_failures": "SHARE"})
+        metavars={"llm": "NAME", "build.segmenter": "NAME", "build.descriptor": "NAME", "max_llm_failures": "SHARE"},
+        helps=helps or {})
 
 
 def add_run_options(p: argparse.ArgumentParser, base: Any, skip: tuple[str, ...] = ()) -> None:
     """Every option of a run's config but the sensor parent's, defaults from `base`."""
     from simharness.run import RunConfig
 
-    add_config_options(p, RunConfig, base, run_naming(("build.noisy", *skip)))
+    segmenter = ("auto (the default): the detector where the noise simulates detections, else the gt oracle; "
+                 "or one of: " + segmenter_help())
+    add_config_options(p, RunConfig, base, run_naming(("build.noisy", *skip), {"build.segmenter": segmenter}))
 
 
 def objects_preset(segmenter: str):

@@ -122,6 +122,9 @@ class Naming:
         Dotted path -> the option type, where the annotation's is not the right one (choices, sizes).
     metavars : mapping of str to str
         Dotted path -> the metavar shown in --help.
+    helps : mapping of str to str
+        Dotted path -> the whole help (its default included), where the command gives the field a
+        meaning of its own.
     """
 
     prefixes: Mapping[str, str] = dataclasses.field(default_factory=lambda: {"": ""})
@@ -129,6 +132,7 @@ class Naming:
     skip: tuple[str, ...] = ()
     types: Mapping[str, Callable[[str], Any]] = dataclasses.field(default_factory=dict)
     metavars: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    helps: Mapping[str, str] = dataclasses.field(default_factory=dict)
 
     def prefix(self, parent: str) -> str:
         if parent in self.prefixes:
@@ -182,7 +186,8 @@ def _add_option(group, path: str, hint: Any, default: Any, text: str, naming: Na
                             f"simharness.cli.options.TYPES or the command's Naming.types")
         kw["type"] = kind
         kw["metavar"] = naming.metavars.get(path) or _metavar(kind, plain)
-    kw["help"] = (text + " " if text else "") + _default_text(default)
+    given_help = naming.helps.get(path)
+    kw["help"] = given_help.replace("%", "%%") if given_help else (text + " " if text else "") + _default_text(default)
     group.add_argument(naming.flag(path), **kw)
 
 
