@@ -245,8 +245,10 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
     with locked(out) as folder:
         stages = _open_run(folder, config, keys, resume=resume, force=force, say=log or (lambda s: None))
         scene = _generate(stages)
-        # Scoring's surface trees need the scene alone: made on the second core while render and build run.
-        truth = Truth(scene, background=True)
+        # Scoring's surface trees need the scene alone: made on the second core while render and build run
+        # (unless a resumed run's score is done: then, should an earlier stage rerun, score makes them).
+        scored = resume and stages.done.get("score", {}).get("key") == keys["score"]
+        truth = Truth(scene, background=not scored)
         _render(stages, scene, progress)
         build_seconds, llm_info = _build(stages, scene, backend, progress)
         metrics = _score(stages, scene, llm_info, truth)
