@@ -91,18 +91,18 @@ def test_objects_from_the_yolov8_like_detector(scene, dataset, root):
 def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
     r, f = clean[1]["rooms"], clean[1]["floors"]
     assert r["precision"] >= 0.9 and r["recall"] >= 0.9, r
-    # Rooms open onto each other without a wall (open plan) are one space to a geometric segmenter: the pipeline
-    # finds every walled room.
-    assert r["ground_truth"] == 12 and r["predicted"] == _walled_rooms(scene) == 10  # a hall and a kitchen-living pair
-    # 0.726 (0.833 with one open-plan pair): the objects of the second room of each merged pair count wrong.
-    assert r["object_parent_accuracy"] >= 0.7
+    # Ten walled spaces hold the twelve rooms (a hall and a kitchen-living pair open onto each other without a
+    # wall): one space to the clearance filtration, split by what stands in it (issue 13) into all twelve.
+    assert _walled_rooms(scene) == 10
+    assert r["ground_truth"] == r["predicted"] == 12
+    # 0.976 (0.726 when the open-plan spaces stayed whole: the objects of the second room of a pair counted wrong).
+    assert r["object_parent_accuracy"] >= 0.95
     assert f["predicted"] == f["ground_truth"] == 2 and f["accuracy"] == 1.0 and f["room_floor_accuracy"] == 1.0
     assert f["elevation_error"] < 0.05
     # Without an LLM no room is labelled: coverage 0, accuracy undefined.
     assert r["label_coverage"] == 0.0 and r["label_accuracy"] is None
-    # Every walled room is some predicted room's best match (one room of an open-plan pair is not).
-    best = {x["gt"] for x in r["per_room"]}
-    assert best <= {room.id for room in scene.rooms} and len(best) == _walled_rooms(scene)
+    # Every true room is some predicted room's best match, the open-plan ones too.
+    assert {x["gt"] for x in r["per_room"]} == {room.id for room in scene.rooms}
 
 
 def test_oracle_labels_every_labeled_room_right(clean, scene, seen):
