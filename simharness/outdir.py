@@ -13,7 +13,7 @@ import errno
 import fcntl
 import os
 import shutil
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -155,3 +155,23 @@ def prepare(folder: Path, *, records: str, same: bool | None, force: bool, what:
                          f"output of this command; choose an empty or new folder, or give --force to clear it")
     raise UsageError(f"{what} {folder}: holds an earlier output with other settings ({records}); "
                      f"{resume_hint + ', ' if resume_hint else ''}choose another folder, or give --force to clear it")
+
+
+def publish_folder(partial: Path, final: Path, *, keep: Callable[[Path], bool] | None = None) -> bool:
+    """Move a finished folder into place in one rename, so that no reader sees half of it.
+
+    simharness's one publisher of whole folders (files go through `scenes.io.atomic_write`). A
+    `final` that holds something is replaced, unless ``keep(final)`` says it is another writer's
+    finished result: then that is kept, `partial` is removed, and the return is False.
+    """
+    try:
+        os.rename(partial, final)  # `final` absent or empty
+        return True
+    except OSError:
+        pass
+    if keep is not None and keep(final):
+        shutil.rmtree(partial, ignore_errors=True)
+        return False
+    shutil.rmtree(final, ignore_errors=True)  # a failed, stale or altered earlier attempt
+    os.rename(partial, final)
+    return True

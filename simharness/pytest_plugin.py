@@ -113,6 +113,7 @@ class _Store:
         return self.scenes[k]
 
     def dataset(self, c) -> Path:
+        from simharness.outdir import publish_folder
         from simharness.sim.render_dataset import render_dataset
 
         out = self.root / f"seed{c.seed}-{c.preset}-{dataset_key(c)}"
@@ -126,12 +127,8 @@ class _Store:
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=self.root))
         try:
             render_dataset(self.scene(c), tmp, c.intrinsics(), c.render)
-            try:
-                os.rename(tmp, out)
-            except OSError:
-                if not (out / "render.json").exists():  # a stale partial folder, not another worker's result
-                    shutil.rmtree(out, ignore_errors=True)
-                    os.rename(tmp, out)
+            # Another worker's finished dataset is kept; a stale partial folder is replaced.
+            publish_folder(tmp, out, keep=lambda folder: (folder / "render.json").exists())
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         return out

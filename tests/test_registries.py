@@ -454,8 +454,8 @@ def test_a_typo_of_a_backend_name_gets_did_you_mean_and_exit_2(argv, message, ti
 #: re-export sensors'), and the LLM answer parser, whose fuzzy match is of labels in free text, no name lookup.
 DIFFLIB_USERS = {"scenes/errors.py", "sensors/errors.py", "prompts/templates_io.py", "sg_pipeline/llm/parsing.py"}
 #: The modules that may rename into place: each package's one atomic file writer (sg_pipeline writes
-#: through sensors', simharness through scenes'), and two publishers of whole folders.
-RENAMERS = {"scenes/io.py", "sensors/dataset.py", "simharness/suites/benchmark.py", "simharness/pytest_plugin.py"}
+#: through sensors', simharness through scenes'), and simharness's one publisher of whole folders.
+RENAMERS = {"scenes/io.py", "sensors/dataset.py", "simharness/outdir.py"}
 
 
 def helper_uses(source: str) -> set[str]:

@@ -29,7 +29,7 @@ from scenes.io import atomic_write
 from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
 from simharness.errors import UsageError
-from simharness.outdir import locked, prepare
+from simharness.outdir import locked, prepare, publish_folder
 from simharness.sim.render_dataset import RenderConfig
 from simharness.suites.executors import EXECUTORS, Executor, make_executor
 from simharness.suites.manifest import (ItemRecord, TreeDigest, read_manifest, read_timings, seal, verify,
@@ -137,9 +137,7 @@ def build_item(item: SuiteItem) -> ItemResult:
         # render loop would only contend with the other workers. The bytes are the same either way.
         render_dataset(scene, partial / "dataset", item.intrinsics, item.render, writer_threads=0)
         digest = seal(partial)
-        if final.exists():
-            shutil.rmtree(final)  # a failed or altered earlier attempt
-        os.replace(partial, final)
+        publish_folder(partial, final)
     except BaseException:
         shutil.rmtree(partial, ignore_errors=True)
         raise
