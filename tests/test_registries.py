@@ -203,25 +203,11 @@ def check_detector_preset(name: str, tiny: dict) -> None:
 
 def yolo_model(path: Path) -> Path:
     """A YOLOv8-seg-layout model with constant outputs: one chair box whose mask is the whole box."""
-    import onnx
-    from onnx import TensorProto, helper, numpy_helper
+    from onnx_models import constant_model
 
     det = np.array([[320, 320, 400, 400, 0.9, 1.0]], np.float32).T[None]  # cx, cy, w, h, chair, one coefficient
     protos = np.full((1, 1, 160, 160), 10.0, np.float32)
-    nodes = [helper.make_node("ReduceMean", ["images"], ["mean"], keepdims=0),
-             helper.make_node("Mul", ["mean", "zero"], ["nothing"])]
-    outputs = []
-    for k, value in enumerate((det, protos)):
-        nodes += [helper.make_node("Constant", [], [f"c{k}"], value=numpy_helper.from_array(value)),
-                  helper.make_node("Add", [f"c{k}", "nothing"], [f"output{k}"])]
-        outputs.append(helper.make_tensor_value_info(f"output{k}", TensorProto.FLOAT, list(value.shape)))
-    graph = helper.make_graph(nodes, "yolo", [helper.make_tensor_value_info("images", TensorProto.FLOAT,
-                                                                            [1, 3, 640, 640])],
-                              outputs, [numpy_helper.from_array(np.array(0, np.float32), "zero")])
-    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], ir_version=8)
-    helper.set_model_props(model, {"names": "{0: 'chair'}"})
-    onnx.save(model, str(path))
-    return path
+    return constant_model(path, [det, protos], metadata={"names": "{0: 'chair'}"})
 
 
 def encoder_model(path: Path) -> Path:

@@ -15,9 +15,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-import onnx
 import pytest
-from onnx import TensorProto, helper, numpy_helper
+from onnx_models import constant_model
 
 from sg_pipeline.build import BuildConfig, build
 from sg_pipeline.graph import Layer, SceneGraph
@@ -88,20 +87,8 @@ def constant_yolo(path: Path) -> Path:
     a (1, 3, 64, 64) input, one candidate box over the middle, a mask prototype of ones."""
     det = np.array([[32, 32, 24, 24, 0.0, 0.9, 0.1, 1.0]], np.float32).T[None]  # (1, 4 + 3 + 1, 1)
     protos = np.full((1, 1, 16, 16), 10.0, np.float32)
-    nodes = [helper.make_node("ReduceMean", ["images"], ["mean"], keepdims=0),
-             helper.make_node("Mul", ["mean", "zero"], ["nothing"])]
-    outputs = []
-    for k, value in enumerate((det, protos)):
-        nodes += [helper.make_node("Constant", [], [f"c{k}"], value=numpy_helper.from_array(value)),
-                  helper.make_node("Add", [f"c{k}", "nothing"], [f"output{k}"])]
-        outputs.append(helper.make_tensor_value_info(f"output{k}", TensorProto.FLOAT, list(value.shape)))
-    graph = helper.make_graph(nodes, "constant", [helper.make_tensor_value_info("images", TensorProto.FLOAT,
-                                                                                [1, 3, 64, 64])],
-                              outputs, [numpy_helper.from_array(np.array(0, np.float32), "zero")])
-    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], ir_version=8)
-    helper.set_model_props(model, {"names": "{0: 'person', 1: 'chair', 2: 'table'}"})
-    onnx.save(model, str(path))
-    return path
+    return constant_model(path, [det, protos], input_shape=(1, 3, 64, 64),
+                          metadata={"names": "{0: 'person', 1: 'chair', 2: 'table'}"})
 
 
 #: Every other frame: the layers still see the whole flat, in half the time.
