@@ -144,6 +144,11 @@ def depth_to_units(depth: np.ndarray, depth_scale: float = 1000.0) -> np.ndarray
     return units.astype(np.uint16)
 
 
+def depth_from_units(units: np.ndarray, depth_scale: float = 1000.0) -> np.ndarray:
+    """(H, W) depth PNG values -> (H, W) float32 metres: what every reader of the format gets back."""
+    return (units / depth_scale).astype(np.float32)
+
+
 def frame_name(index: int) -> str:
     """'000007' for frame 7: the stem of every per-frame file."""
     if not isinstance(index, (int, np.integer)) or not 0 <= index <= 999_999:
@@ -394,6 +399,11 @@ def read_tum(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
         raise DatasetError(f"missing {name} in {path.parent}") from None
     except (OSError, UnicodeDecodeError) as e:
         raise DatasetError(f"{name} is unreadable ({e})") from None
+    return parse_tum(text, name)
+
+
+def parse_tum(text: str, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """`read_tum` of the text of a TUM file called `name` (in its errors)."""
     stamps, poses = [], []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
@@ -637,7 +647,7 @@ class DatasetReader:
             want = "millimetres" if self.depth_scale == 1000 else f"units of 1/{self.depth_scale:g} m"
             raise DatasetError(f"{rel}: every valid depth is below {limit:g} (at most {int(units.max())}), which "
                                f"looks like metres; expected {want} (depth_scale {self.depth_scale:g})")
-        return (units / self.depth_scale).astype(np.float32)
+        return depth_from_units(units, self.depth_scale)
 
     def noisy_poses(self) -> np.ndarray:
         """(N, 4, 4) float64 drifted `T_world_camera` from poses_noisy.txt (read once, then a copy)."""
