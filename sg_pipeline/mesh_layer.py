@@ -402,10 +402,13 @@ class SemanticTSDF:
         """The occupancy grid of the frames integrated so far (`VoxelGrid`)."""
         self.wait()
         occ = self._occ
-        hits, misses = occ.hits.astype(np.float32), occ.misses.astype(np.float32)
-        states = np.full(occ.hits.shape, UNKNOWN, np.int8)
-        states[misses > 0] = FREE
-        states[(hits > 0) & (hits >= self.config.occupied_min_ratio * (hits + misses))] = OCCUPIED
+        # FREE is 1 and UNKNOWN 0, so the crossed voxels' mask is the state array itself; the ratio
+        # test runs on the few hit voxels only (fresh whole-grid temporaries cost more than the
+        # arithmetic). Counts compare in float32, as they always have: the same states bit for bit.
+        states = (occ.misses > 0).view(np.int8)
+        hit = np.flatnonzero(occ.hits)
+        hits, misses = occ.hits.reshape(-1)[hit].astype(np.float32), occ.misses.reshape(-1)[hit].astype(np.float32)
+        states.reshape(-1)[hit[hits >= self.config.occupied_min_ratio * (hits + misses)]] = OCCUPIED
         poses = np.array(self._poses).reshape(-1, 4, 4)
         return VoxelGrid(occ.lo * self.config.voxel_size, self.config.voxel_size, states, poses)
 

@@ -492,25 +492,54 @@ NOT_SCORED_REASON = {"mesh": "no mesh file", "places": "no place nodes", "rooms"
                      "floors": "no floor nodes"}
 
 
+#: Samples (and faces) handled at once by `_sample`: its temporaries stay a few megabytes, reused
+#: chunk after chunk, instead of (n, 3) arrays of fresh memory (whose first touch costs more here
+#: than the arithmetic on it).
+_SAMPLE_CHUNK = 1 << 16
+
+
 def _sample(mesh: trimesh.Trimesh, per_m2: float) -> np.ndarray:
     """(n, 3) float64 points on `mesh`, area-weighted, n from the density (100 to 2 million).
 
     The same points, bit for bit, as ``trimesh.sample.sample_surface(mesh, n, seed=0)`` (the same
-    draws in the same order, the same float operations), in half its time: the edges are taken
-    once per face and each sample is one multiply-add per edge instead of a (n, 2, 3) sum.
+    draws, each point from the same float operations), ordered by face instead of by draw: scoring
+    only measures distances to them, so their order is free, and face order makes the face lookups
+    and gathers sequential (random ones over a mesh of half a million faces were most of the time).
     """
-    n = int(np.clip(mesh.area * per_m2, 100, 2_000_000))
     v, f = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces)
-    cum = np.cumsum(mesh.area_faces)
+    areas = _face_areas(v, f)
+    n = int(np.clip(areas.sum() * per_m2, 100, 2_000_000))
+    cum = np.cumsum(areas)
     random = np.random.default_rng(0).random
-    face = np.searchsorted(cum, random(n) * cum[-1])
-    origin = v[f[:, 0]]
-    e1, e2 = v[f[:, 1]] - origin, v[f[:, 2]] - origin
+    draw = random(n)
+    draw *= cum[-1]
     r = random((n, 2))
-    # A pair outside the triangle (summing over 1) is folded back into it.
-    r[(r[:, 0] + r[:, 1]) > 1.0] -= 1.0
-    r = np.abs(r)
-    return (e1[face] * r[:, :1] + e2[face] * r[:, 1:]) + origin[face]
+    order = np.argsort(draw)
+    origin = np.take(v, f[:, 0], axis=0)
+    e1, e2 = np.take(v, f[:, 1], axis=0) - origin, np.take(v, f[:, 2], axis=0) - origin
+    out = np.empty((n, 3))
+    for start in range(0, n, _SAMPLE_CHUNK):
+        pick = order[start:start + _SAMPLE_CHUNK]
+        face = np.searchsorted(cum, np.take(draw, pick))
+        rc = np.take(r, pick, axis=0)
+        # A pair outside the triangle (summing over 1) is folded back into it.
+        rc[(rc[:, 0] + rc[:, 1]) > 1.0] -= 1.0
+        np.abs(rc, out=rc)
+        chunk = out[start:start + len(pick)]
+        np.take(e1, face, axis=0, out=chunk)
+        chunk *= rc[:, :1]
+        edge = np.take(e2, face, axis=0)
+        edge *= rc[:, 1:]
+        chunk += edge
+        chunk += np.take(origin, face, axis=0)
+    return out
+
+
+def _face_areas(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """trimesh's ``mesh.area_faces`` (its own function, row by row the same operations), a chunk of
+    faces at a time instead of through (faces, 3, 3) temporaries."""
+    return np.concatenate([trimesh.triangles.area(np.take(v, f[i:i + _SAMPLE_CHUNK], axis=0))
+                           for i in range(0, len(f), _SAMPLE_CHUNK)] or [np.zeros(0)])
 
 
 def _seen_surface(dataset, max_points: int = 400_000) -> np.ndarray:
@@ -532,9 +561,10 @@ def _seen_surface(dataset, max_points: int = 400_000) -> np.ndarray:
 
 
 def _tree(points: np.ndarray) -> cKDTree:
-    # Unbalanced, uncompacted trees build about three times faster on millions of surface samples;
-    # queries are exact either way, so the metrics do not move.
-    return cKDTree(points, balanced_tree=False, compact_nodes=False)
+    # Unbalanced, uncompacted trees with leaves of 64 points build about three times faster on
+    # millions of surface samples (and query no slower); queries are exact either way, so the
+    # metrics do not move. The points are `_sample`'s own array, never changed: no copy.
+    return cKDTree(points, leafsize=64, balanced_tree=False, compact_nodes=False, copy_data=False)
 
 
 def _within(surface: cKDTree, points: np.ndarray, tolerance: float) -> float:

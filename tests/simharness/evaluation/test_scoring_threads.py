@@ -1,5 +1,5 @@
-"""Scoring's faster paths give the metrics of the plain ones: the surface sampler matches trimesh's
-bit for bit, and the mesh scored on its own thread gives the metrics of a single-threaded score."""
+"""Scoring's faster paths give the metrics of the plain ones: the surface sampler draws trimesh's
+points bit for bit (in face order), and the mesh scored on its own thread gives the metrics of a single-threaded score."""
 
 import numpy as np
 import pytest
@@ -15,14 +15,18 @@ from simharness.sim.robot import RobotConfig
 
 
 @pytest.mark.parametrize("mesh", [trimesh.creation.box((1.0, 2.0, 0.5)), trimesh.creation.icosphere(2, 0.3),
-                                  trimesh.creation.cylinder(0.2, 1.5, sections=17)], ids=["box", "sphere", "cylinder"])
+                                  trimesh.creation.cylinder(0.2, 1.5, sections=17),
+                                  trimesh.creation.icosphere(6, 1.5)], ids=["box", "sphere", "cylinder", "many-chunks"])
 def test_surface_samples_are_trimesh_samples_bit_for_bit(mesh):
     mesh.apply_translation([3.0, -1.0, 0.7])
     got = scoring._sample(mesh, 4000.0)
     n = int(np.clip(mesh.area * 4000.0, 100, 2_000_000))
     want, _ = trimesh.sample.sample_surface(mesh, n, seed=0)
     assert got.shape == (n, 3) and got.dtype == np.float64
-    assert np.array_equal(got, want)
+    # The same points in another order (by face), which scoring's distances do not see.
+    def rows(p):
+        return p[np.lexsort(p.T[::-1])]
+    assert np.array_equal(rows(got), rows(want))
 
 
 @pytest.fixture(scope="module")
