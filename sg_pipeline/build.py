@@ -28,6 +28,7 @@ import trimesh
 from PIL import Image
 
 from sensors.dataset import DatasetReader, atomic_write, read_tum, tum_bytes
+from sensors.stream import DatasetStream
 from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
@@ -276,33 +277,40 @@ class SegmentedBuild:
         return self.segmented.graph
 
 
-def segment_dataset(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig, *,
+def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | os.PathLike, config: BuildConfig, *,
                     progress: Callable[[str, int], Callable[[int], None]] | None = None,
                     class_names=None) -> SegmentedBuild:
     """Phase one of `build`: every frame through the pipeline and layers 1 to 5 segmented, into
     `out_dir` (mesh.ply, objects/, trajectory.txt: the TUM poses the layers were built on).
 
+    `dataset` is a dataset folder, or a `sensors.stream.DatasetStream` of one being rendered: its
+    frames are fused as they come (the same bytes as from the finished folder), which needs poses
+    known before the frames, so a stream cannot be built with corrected poses (`ConfigError`).
     Where `config.poses` corrects the poses, a pose pass over every frame comes first (a loop
     closure moves earlier poses, so no frame can be fused before all are seen)."""
     if config.frame_stride < 1:
         raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
     segmenter_entry(config.segmenter)  # no segmenter named, or a typo: said before the dataset is read
-    reader = DatasetReader(dataset_root)
+    reader = dataset if isinstance(dataset, DatasetStream) else DatasetReader(dataset)
     pipe = Pipeline(reader.intrinsics, make_segmenter(config.segmenter, reader, class_names=class_names), config)
     frames = list(range(0, len(reader), config.frame_stride))
     poses, pose_info = _poses(reader, frames, config, pipe.seconds, Path(out_dir) / "trajectory.txt")
     tick = progress("build", len(frames)) if progress else None
     for i, T in zip(frames, poses):
-        t0 = time.perf_counter()
+        t0, waited = time.perf_counter(), getattr(reader, "waited", 0.0)
         frame = reader.frame(i, noisy=config.noisy)
         frame.T_world_camera = T.copy()
-        pipe.seconds["read"] += time.perf_counter() - t0
+        # Time spent waiting for a stream's renderer is no reading.
+        wait = getattr(reader, "waited", 0.0) - waited
+        pipe.seconds["read"] += time.perf_counter() - t0 - wait
+        if wait:
+            pipe.seconds["wait"] += wait
         pipe.add(frame)
         if tick:
             tick(1)
     # The dataset is named relative to graph.json's folder: the bytes do not depend on where a run
     # lives, and a run folder moved whole still points at its dataset.
-    meta = {"dataset": Path(os.path.relpath(dataset_root, out_dir)).as_posix(), "poses": pose_info}
+    meta = {"dataset": Path(os.path.relpath(reader.root, out_dir)).as_posix(), "poses": pose_info}
     return SegmentedBuild(pipe, pipe.segment(out_dir), reader, len(frames), meta)
 
 
@@ -339,6 +347,9 @@ def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig, second
     if not config.poses.corrects(odometry):
         atomic_write(path, tum_bytes(stamps, given[frames]))
         return given[frames], {"mode": config.poses.mode, "used": "given"}
+    if isinstance(reader, DatasetStream):
+        raise ConfigError(f"poses {config.poses.mode!r} correct the odometry from every frame first: build the "
+                          f"finished dataset {reader.root}, not its stream, or give poses 'given'")
     est = correct_poses(reader, frames, config.poses, noisy=config.noisy)
     for stage, s in est.seconds.items():
         seconds[f"poses_{stage}"] += s

@@ -27,6 +27,7 @@ import json
 import os
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar
@@ -36,6 +37,7 @@ from scenes.model import Scene
 from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
 from sensors.noise import noise_preset
+from sensors.stream import DatasetStream, StreamError
 from sg_pipeline.build import BuildConfig
 from simharness.errors import UsageError, unknown_name_error
 from simharness.llm.backends import LLMOptions
@@ -188,6 +190,8 @@ class RunResult:
         LLM calls of the build: backend, calls, failed, failed_share, cached, sent.
     gate : str or None
         Why the run failed its quality gate (too many failed LLM calls); None when it passed.
+    total_seconds : float
+        The stages' seconds with each moment counted once (a build alongside the render overlaps it).
     """
 
     out: Path
@@ -197,6 +201,7 @@ class RunResult:
     build_seconds: dict[str, float] = field(default_factory=dict)
     llm: dict = field(default_factory=dict)
     gate: str | None = None
+    total_seconds: float = 0.0
 
 
 def stage_inputs(config: RunConfig) -> dict[str, dict]:
@@ -244,16 +249,20 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
     backend = make_llm(config.llm, config.llm_options) if config.llm not in _NO_OPTIONS else None
     with locked(out) as folder:
         stages = _open_run(folder, config, keys, resume=resume, force=force, say=log or (lambda s: None))
+        if not stages.done_before("render", *(folder / "dataset" / f for f in _RENDERED)):
+            from sensors.render.registry import probe_ahead
+
+            probe_ahead(config.render.renderer)  # the auto renderer's probe runs while the scene generates
         scene = _generate(stages)
         # Scoring's surface trees need the scene alone: made on the second core while render and build run
         # (unless a resumed run's score is done: then, should an earlier stage rerun, score makes them).
         scored = resume and stages.done.get("score", {}).get("key") == keys["score"]
         truth = Truth(scene, background=not scored)
-        _render(stages, scene, progress)
-        build_seconds, llm_info = _build(stages, scene, backend, progress)
+        build_seconds, llm_info = _render_and_build(stages, scene, backend, progress)
         metrics = _score(stages, scene, llm_info, truth)
         gate = _report(stages, scene, metrics, build_seconds, llm_info)
-    return RunResult(folder, metrics, stages.seconds, tuple(stages.skipped), build_seconds, llm_info, gate)
+    return RunResult(folder, metrics, stages.seconds, tuple(stages.skipped), build_seconds, llm_info, gate,
+                     stages.total())
 
 
 @dataclass
@@ -269,15 +278,25 @@ class _Stages:
     seconds: dict[str, float] = field(default_factory=dict)
     skipped: list[str] = field(default_factory=list)
 
-    def fresh(self, stage: str, *paths: Path) -> bool:
-        """Whether `stage` is done before with the same key and its `paths` are there (then it is skipped)."""
+    def done_before(self, stage: str, *paths: Path) -> bool:
+        """Whether `stage` is done before with the same key and its `paths` are there."""
         record = self.done.get(stage, {})
-        ok = self.resume and record.get("key") == self.keys[stage] and all(p.exists() for p in paths)
+        return self.resume and record.get("key") == self.keys[stage] and all(p.exists() for p in paths)
+
+    def fresh(self, stage: str, *paths: Path) -> bool:
+        """`done_before`, and then the stage is skipped: its earlier time is taken and it says so."""
+        ok = self.done_before(stage, *paths)
         if ok:
             self.skipped.append(stage)
-            self.seconds[stage] = float(record["seconds"])
+            self.seconds[stage] = float(self.done[stage]["seconds"])
             self.say(f"{stage}: done before with the same settings, skipped")
         return ok
+
+    def total(self) -> float:
+        """Seconds of all stages so far, each moment counted once: a build alongside the render
+        overlaps it by the seconds its record's ``overlap`` says."""
+        return sum(self.seconds.values()) - sum(float(self.done.get(stage, {}).get("overlap", 0.0))
+                                                for stage in self.seconds)
 
     def finish(self, stage: str, t0: float, **extra) -> None:
         """Record `stage` as done (begun at `t0`) in run.json."""
@@ -331,17 +350,55 @@ def _generate(stages: _Stages) -> Scene:
     return scene
 
 
-def _render(stages: _Stages, scene: Scene, progress) -> None:
+#: The files a finished render and build leave (a resumed run skips a stage only where they are there).
+_RENDERED = ("render.json", "poses.txt")
+_BUILT = "graph.json"
+
+
+def _render_and_build(stages: _Stages, scene: Scene, backend, progress) -> tuple[dict[str, float], dict]:
+    """Render, then build; or both at once, the build fusing each frame as it is rendered.
+
+    Both at once where the build's poses are known before the frames (it corrects none) and both
+    stages are to run: the build reads the dataset through a `sensors.stream.DatasetStream`, which
+    gives the very arrays the finished folder would, so the graph's bytes are the same as a build
+    after the render. The build's progress is not drawn then (the render's bar counts the frames).
+    """
+    config = stages.config
+    pipeline = config.pipeline()
+    odometry = pipeline.noisy and noise_preset(config.render.noise).odometry is not None
+    data_dir = stages.out / "dataset"
+    if pipeline.poses.corrects(odometry) or stages.done_before("render", *(data_dir / f for f in _RENDERED)):
+        _render(stages, scene, progress)
+        return _build(stages, scene, backend, progress)
+    stream = DatasetStream()
+    # One worker thread: the render's draw calls and PNG writers hold the GIL little, so the build's
+    # numpy and Open3D work takes the time the render leaves.
+    with ThreadPoolExecutor(1, thread_name_prefix="build") as pool:
+        segmenting = pool.submit(_segment, stages, stream)
+        try:
+            _render(stages, scene, progress, stream=stream)
+        except BaseException:
+            failure = segmenting.exception()  # the stream was failed: the build ends at its next frame
+            if failure is not None and not isinstance(failure, StreamError):
+                raise failure from None  # the build failed first, and so stopped the render
+            raise
+        state, t0 = segmenting.result()
+    # The render began after the build's thread did (which waited for it), and ended before the build.
+    overlap = min(stages.seconds["render"], time.perf_counter() - t0)
+    return _annotate(stages, scene, backend, state, t0, progress, overlap=overlap)
+
+
+def _render(stages: _Stages, scene: Scene, progress, stream=None) -> None:
     from simharness.outdir import clear
     from simharness.sim.render_dataset import render_dataset
 
     data_dir = stages.out / "dataset"
-    if stages.fresh("render", data_dir / "render.json", data_dir / "poses.txt"):
+    if stages.fresh("render", *(data_dir / f for f in _RENDERED)):
         return
     t0 = time.perf_counter()
     clear(data_dir)  # frames of an earlier, longer or noisier render must not survive
     intr = stages.config.intrinsics()
-    summary = render_dataset(scene, data_dir, intr, stages.config.render, progress=progress)
+    summary = render_dataset(scene, data_dir, intr, stages.config.render, progress=progress, stream=stream)
     stages.finish("render", t0)
     stages.say(f"render: {summary.frames} frames with {summary.renderer} at {intr.width}x{intr.height} "
                f"({stages.seconds['render']:.1f} s)")
@@ -349,23 +406,43 @@ def _render(stages: _Stages, scene: Scene, progress) -> None:
 
 def _build(stages: _Stages, scene: Scene, backend, progress) -> tuple[dict[str, float], dict]:
     """(seconds per build step, the build's LLM counts): those recorded when the stage is skipped."""
-    from sg_pipeline.build import annotate_dataset, segment_dataset
+    graph_dir = stages.out / "graph"
+    if stages.fresh("build", graph_dir / _BUILT):
+        timing = graph_dir / "timing.json"
+        recorded = json.loads(timing.read_text()).get("seconds", {}) if timing.exists() else {}
+        return recorded, dict(stages.done["build"].get("llm") or {})
+    state, t0 = _segment(stages, stages.out / "dataset", progress)
+    return _annotate(stages, scene, backend, state, t0, progress)
+
+
+def _segment(stages: _Stages, dataset, progress=None):
+    """(the build's first phase on `dataset`, a folder or a stream: layers 1-5, the time it began)."""
+    from sg_pipeline.build import segment_dataset
+    from simharness.outdir import clear
+
+    t0 = time.perf_counter()
+    graph_dir = stages.out / "graph"
+    clear(graph_dir)
+    try:
+        return segment_dataset(dataset, graph_dir, stages.config.pipeline(), progress=progress), t0
+    except BaseException as e:
+        if hasattr(dataset, "fail"):
+            dataset.fail(e)  # a stream's renderer stops at its next frame
+        raise
+
+
+def _annotate(stages: _Stages, scene: Scene, backend, state, t0: float, progress, overlap: float | None = None
+              ) -> tuple[dict[str, float], dict]:
+    """The build's second phase (what the LLM says) and its record: (seconds per build step, LLM counts).
+
+    `overlap`: the seconds the build ran alongside the render (None: after it)."""
+    from sg_pipeline.build import annotate_dataset
     from sg_pipeline.llm.cache import CachedLLM
     from sg_pipeline.llm.counting import CountingLLM
     from sg_pipeline.segmentation.registry import is_oracle
     from simharness.llm.mocks import oracle_for_graph
-    from simharness.outdir import clear
 
     out, config = stages.out, stages.config
-    graph_dir = out / "graph"
-    if stages.fresh("build", graph_dir / "graph.json"):
-        timing = graph_dir / "timing.json"
-        recorded = json.loads(timing.read_text()).get("seconds", {}) if timing.exists() else {}
-        return recorded, dict(stages.done["build"].get("llm") or {})
-    t0 = time.perf_counter()
-    clear(graph_dir)
-    pipeline = config.pipeline()
-    state = segment_dataset(out / "dataset", graph_dir, pipeline, progress=progress)
     llm = counted = None
     if config.llm == "oracle":
         # Built from the segmented rooms between the two phases: which true room each one is.
@@ -378,10 +455,13 @@ def _build(stages: _Stages, scene: Scene, backend, progress) -> tuple[dict[str, 
     if counted is not None:
         llm_info = {"backend": counted.name, **counted.counts(), "cached": cached.stats.hits,
                     "sent": cached.stats.misses}
+    pipeline = config.pipeline()
     segmenter = pipeline.segmenter + (" (oracle)" if is_oracle(pipeline.segmenter) else "")
-    stages.finish("build", t0, llm=llm_info, segmenter=segmenter)
+    extra = {} if overlap is None else {"alongside": "render", "overlap": round(overlap, 3)}
+    stages.finish("build", t0, llm=llm_info, segmenter=segmenter, **extra)
+    after = "" if overlap is None else f", {stages.seconds['build'] - overlap:.1f} s after the render it ran alongside"
     stages.say(f"build: {result.objects} objects, {result.places} places, {result.rooms} rooms, {result.floors} "
-               f"floors from {result.frames} frames ({stages.seconds['build']:.1f} s)")
+               f"floors from {result.frames} frames ({stages.seconds['build']:.1f} s{after})")
     return {k: round(v, 3) for k, v in result.seconds.items()}, llm_info
 
 
@@ -417,7 +497,7 @@ def _report(stages: _Stages, scene: Scene, metrics: dict, build_seconds: dict[st
     for stale in ("rooms.png", "confusion.png"):
         (out / stale).unlink(missing_ok=True)
     write_report(out, scene, out / "graph" / "graph.json", metrics, stages.config, dict(stages.seconds),
-                 build_seconds, llm_info, tuple(stages.skipped), gate=gate)
+                 build_seconds, llm_info, tuple(stages.skipped), gate=gate, total=stages.total())
     stages.finish("report", t0)
     return gate
 

@@ -5,7 +5,8 @@ probing in-process would bind this process's PyOpenGL to the probed platform for
 OSMesa exclude each other within a process, see `sensors.render.pyrender_backend`), and a failed
 EGL probe would then also rule out OSMesa. Each backend is probed at most once per process and
 its result cached; ``auto`` probes in its order and stops at the first that works (a probe is a
-Python with pyrender started: seconds of CPU, which three at once spent on every render).
+Python with pyrender started: seconds of CPU, which three at once spent on every render), and
+`probe_ahead` starts its first probe while the caller does other work.
 """
 
 from __future__ import annotations
@@ -128,14 +129,31 @@ def _candidates() -> Iterator[str]:
                                   + "; ".join(f"{k}: {v}" for k, v in reasons.items()))
 
 
-def _probe(names: list[str]) -> dict[str, str | None]:
-    """The probe verdict of each of `names` (None: works), probed side by side."""
+def probe_ahead(kind: str = "auto") -> None:
+    """Start the probe that `make_renderer(kind)` will need, without waiting for it: a caller with
+    other work before its render (generating the scene) gets the verdict for free. Only ``auto``
+    probes (its first backend not yet probed); a backend named is started without one."""
+    name = next((n for n in RENDERERS if n not in _probed), None) if kind == "auto" else None
+    if name in _OPENGL and name not in _running:
+        _running[name] = _start(name)
+
+
+#: Probes started ahead (`probe_ahead`) and not yet read, by backend name.
+_running: dict[str, subprocess.Popen] = {}
+
+
+def _start(name: str) -> subprocess.Popen:
     src = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([src, *filter(None, [env.get("PYTHONPATH")])])
-    procs = {name: subprocess.Popen(
+    return subprocess.Popen(
         [sys.executable, "-c", f"from sensors.render.registry import _probe_child; _probe_child({name!r})"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env) for name in names}
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _probe(names: list[str]) -> dict[str, str | None]:
+    """The probe verdict of each of `names` (None: works), probed side by side."""
+    procs = {name: _running.pop(name, None) or _start(name) for name in names}
     out: dict[str, str | None] = {}
     for name, proc in procs.items():
         try:

@@ -13,6 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from sensors.dataset import DatasetReader
+from sensors.stream import DatasetStream
 from sg_pipeline.errors import ConfigError, unknown_name_error
 from sg_pipeline.segmentation.base import Segmenter
 from sg_pipeline.segmentation.detections import DetectionSegmenter
@@ -99,7 +100,7 @@ def make_segmenter(spec: str | None, dataset: DatasetReader | str | os.PathLike 
     spec : str
         "gt" (the dataset's instance images: an oracle), "detector" (its simulated detections/) or
         "onnx:PATH" (a YOLOv8-seg-layout model file).
-    dataset : DatasetReader, path or None
+    dataset : DatasetReader, DatasetStream, path or None
         The dataset; "gt" and "detector" read it (None only with "onnx:PATH").
     class_names : sequence of str, optional
         Class names of an ONNX model (default: its metadata); not allowed with "gt" or "detector",
@@ -119,8 +120,8 @@ def make_segmenter(spec: str | None, dataset: DatasetReader | str | os.PathLike 
                               f"class_names is only for onnx:PATH")
         if dataset is None:
             raise ConfigError(f"segmenter {spec!r} reads the dataset folder; got no dataset")
-        if not isinstance(dataset, DatasetReader):
+        if not isinstance(dataset, (DatasetReader, DatasetStream)):
             if not os.path.isdir(dataset):
                 raise ConfigError(f"no dataset folder at {dataset}")
             dataset = DatasetReader(dataset)
-    return entry.make(arg, dataset if isinstance(dataset, DatasetReader) else None, class_names)
+    return entry.make(arg, dataset if isinstance(dataset, (DatasetReader, DatasetStream)) else None, class_names)

@@ -193,7 +193,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if counts:
         print(f"LLM: {counts['calls']} calls, {counts['failed']} failed after retries")
     print("time per stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
-          + f"; total {sum(result.seconds.values()):.1f} s")
+          + f"; total {result.total_seconds:.1f} s")
     print(f"wrote {result.out / 'report.md'} and {result.out / 'metrics.json'}")
     if rrd is not None:
         from scenes import read_scene

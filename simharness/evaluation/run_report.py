@@ -156,11 +156,13 @@ def segmenter_line(graph: SceneGraph) -> str:
 
 
 def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics: dict, config, seconds: dict,
-                 build_seconds: dict, llm: dict, skipped: tuple[str, ...] = (), gate: str | None = None) -> Path:
+                 build_seconds: dict, llm: dict, skipped: tuple[str, ...] = (), gate: str | None = None,
+                 total: float | None = None) -> Path:
     """Write report.md, rooms.png and confusion.png into `out`; returns the report's path.
 
     LLM calls and failures come from ``metrics["llm"]`` (the run's one count); `gate` says why the
-    run failed its quality gate, if it did."""
+    run failed its quality gate, if it did. `total` is the stages' time with each moment counted
+    once (stages that ran side by side overlap); by default the sum of `seconds`."""
     from simharness.evaluation.scoring import room_overlap
 
     out = Path(out)
@@ -203,7 +205,11 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
     lines += ["## Time per stage", "", "| stage | seconds |", "|---|---:|"]
     for stage, s in seconds.items():
         lines.append(f"| {stage}{' (from an earlier run)' if stage in skipped else ''} | {s:.1f} |")
-    lines.append(f"| **total** | **{sum(seconds.values()):.1f}** |")
+    total = sum(seconds.values()) if total is None else total
+    lines.append(f"| **total** | **{total:.1f}** |")
+    if sum(seconds.values()) - total > 0.05:
+        lines += ["", f"The build read the frames while they rendered: the total counts the "
+                      f"{sum(seconds.values()) - total:.1f} s the two overlapped once."]
     if build_seconds:
         lines += ["", "Inside build:", "", "| step | seconds |", "|---|---:|"]
         lines += [f"| {k} | {v:.2f} |" for k, v in build_seconds.items()]

@@ -31,6 +31,7 @@ from sensors.detector import detect
 from sensors.frame import Frame
 from sensors.noise import noise_preset
 from sensors.render.registry import make_renderer
+from sensors.stream import DatasetStream
 from simharness.errors import UsageError
 from simharness.outdir import clear, locked, prepare
 from simharness.sim.robot import RobotConfig
@@ -103,43 +104,89 @@ MAX_WRITER_THREADS = 64
 
 def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics, config: RenderConfig = RenderConfig(),
                    *, progress: Callable[[str, int], Callable[[int], None]] | None = None,
-                   force: bool = False, writer_threads: int = WRITER_THREADS) -> RenderSummary:
+                   force: bool = False, writer_threads: int = WRITER_THREADS,
+                   stream: DatasetStream | None = None) -> RenderSummary:
     """Render `scene` into the dataset folder `out` and return what was written.
 
     `writer_threads` compress and write the images while the next frame renders (0: in the render
-    loop); the dataset's bytes do not depend on it, so it is no setting of the dataset.
+    loop); the dataset's bytes do not depend on it, so it is no setting of the dataset. A `stream`
+    is opened once the tours are planned, handed every frame as it is written and closed when the
+    folder is complete, so a pipeline can read the dataset while it renders; on a failure it is
+    failed, so its reader stops waiting.
 
     Raises `UsageError` when `out` holds something other than a dataset of these settings and
     `force` is not set, another process is writing into it, or `writer_threads` is not an integer
     in [0, MAX_WRITER_THREADS].
     """
-    if isinstance(writer_threads, bool) or not isinstance(writer_threads, int) \
-            or not 0 <= writer_threads <= MAX_WRITER_THREADS:
-        raise UsageError(f"writer threads = {writer_threads!r}: must be an integer from 0 (write in the render "
-                         f"loop) to {MAX_WRITER_THREADS}")
-    noise = noise_preset(config.noise)
-    settings = render_settings(scene, intrinsics, config)
-    with locked(out) as folder:
-        recorded = _recorded_settings(folder)
-        prepare(folder, records="render.json", same=None if recorded is None else recorded == settings, force=force)
-        clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives
-        atomic_write(folder / PARTIAL_NAME, (json.dumps(settings, indent=1) + "\n").encode())
-        summary = _render(scene, folder, intrinsics, config, noise, settings, progress, writer_threads)
-        (folder / PARTIAL_NAME).unlink()
+    try:
+        if isinstance(writer_threads, bool) or not isinstance(writer_threads, int) \
+                or not 0 <= writer_threads <= MAX_WRITER_THREADS:
+            raise UsageError(f"writer threads = {writer_threads!r}: must be an integer from 0 (write in the render "
+                             f"loop) to {MAX_WRITER_THREADS}")
+        noise = noise_preset(config.noise)
+        settings = render_settings(scene, intrinsics, config)
+        with locked(out) as folder:
+            recorded = _recorded_settings(folder)
+            prepare(folder, records="render.json", same=None if recorded is None else recorded == settings,
+                    force=force)
+            clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives
+            atomic_write(folder / PARTIAL_NAME, (json.dumps(settings, indent=1) + "\n").encode())
+            summary = _render(scene, folder, intrinsics, config, noise, settings, progress, writer_threads, stream)
+            (folder / PARTIAL_NAME).unlink()
+    except BaseException as e:
+        if stream is not None:
+            stream.fail(e)
+        raise
+    if stream is not None:
+        stream.close()
     return summary
 
 
+@dataclass
+class _Schedule:
+    """Every frame of a render before the first is drawn: its pose, timestamp and floor segment."""
+
+    poses: np.ndarray
+    stamps: np.ndarray
+    segments: list[dict]
+    noisy_poses: np.ndarray | None
+
+
+def _schedule(tours, robot: RobotConfig, noise, seed: int) -> _Schedule:
+    """The tours' frames numbered on across floors, each tour starting a frame period after the last."""
+    poses, stamps, segments = [], [], []
+    t0 = 0.0
+    for tour in tours:
+        segments.append({"floor": tour.floor_index, "first": len(poses), "count": len(tour.poses),
+                         "rooms": list(tour.rooms_visited)})
+        poses.extend(tour.poses)
+        stamps.extend(t0 + float(t) for t in tour.timestamps)
+        t0 = stamps[-1] + 1.0 / robot.fps if stamps else t0
+    poses_arr = np.array(poses).reshape(-1, 4, 4)
+    # Drift is one stream over the whole trajectory, independent of the frames' own noise.
+    noisy = noise.odometry.apply(poses_arr, _rng(seed, 4, 0)) if noise.odometry is not None else None
+    return _Schedule(poses_arr, np.array(stamps, np.float64), segments, noisy)
+
+
+def _stream_parts(noise) -> tuple[str, ...]:
+    """The folders beyond rgb/ and depth/ a dataset rendered with `noise` has."""
+    return ("semantic", "instance", *(("depth_noisy",) if noise.depth is not None else ()),
+            *(("rgb_noisy",) if noise.rgb is not None else ()), *(("detections",) if noise.detector is not None else ()))
+
+
 def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig, noise, settings: dict,
-            progress, writer_threads: int) -> RenderSummary:
+            progress, writer_threads: int, stream: DatasetStream | None) -> RenderSummary:
     with World(scene) as world:
         tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
+    plan = _schedule(tours, config.robot, noise, config.seed)
+    # The label map of the semantic images: ground truth, for scoring and the gt oracle (first, so
+    # that a stream's reader has it with the first frame).
+    labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
+    atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
     renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene))
     structure_ids = [c.id for c in scene.categories if c.kind == "structure"]
     object_ids = [c.id for c in scene.categories if c.kind == "object"]
-    poses, stamps, segments = [], [], []
-    index, t0 = 0, 0.0
-    total = sum(len(t.poses) for t in tours)
-    tick = progress("render", total) if progress else None
+    tick = progress("render", len(plan.poses)) if progress else None
     try:
         # The writer's threads end with the block: on a failure the frames queued are dropped, the
         # ones being written finish (atomically), and the failure is raised, not one of theirs.
@@ -147,53 +194,47 @@ def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfi
             if noise.detector is not None:
                 # The detector's own vocabulary, for pipelines: categories.json is ground truth.
                 writer.write_detector_classes({c.id: c.name for c in scene.categories if c.kind == "object"})
-            for tour in tours:
-                segments.append({"floor": tour.floor_index, "first": index, "count": len(tour.poses),
-                                 "rooms": list(tour.rooms_visited)})
-                for k, T in enumerate(tour.poses):
-                    frame = _frame(renderer, writer, intrinsics, config, noise, object_ids, structure_ids, index,
-                                   t0 + float(tour.timestamps[k]), T)
-                    poses.append(T)
-                    stamps.append(frame.timestamp)
-                    index += 1
-                    if tick:
-                        tick(1)
-                t0 = stamps[-1] + 1.0 / config.robot.fps if stamps else t0
-            poses_arr = np.array(poses)
-            noisy = noise.odometry.apply(poses_arr, _rng(config.seed, 4, 0)) if noise.odometry is not None else None
-            writer.close(poses_arr, np.array(stamps), noisy_poses=noisy)
+            if stream is not None:
+                stream.open(out, intrinsics, plan.stamps, plan.poses, noisy_poses=plan.noisy_poses,
+                            parts=_stream_parts(noise), depth_scale=writer.depth_scale)
+            for index, (T, stamp) in enumerate(zip(plan.poses, plan.stamps)):
+                _frame(renderer, writer, stream, intrinsics, config, noise, object_ids, structure_ids, index,
+                       float(stamp), T)
+                if tick:
+                    tick(1)
+            writer.close(plan.poses, plan.stamps, noisy_poses=plan.noisy_poses)
     finally:
         renderer.close()
     atomic_write(out / "scene.json", dumps(scene))
     atomic_write(out / "scene.glb", glb_bytes(scene))
-    # The label map of the semantic images: ground truth, for scoring and the gt oracle.
-    labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
-    atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
     meta = {"schema": "simharness.render/1", "renderer": renderer.name, "camera": intrinsics.name,
             "size": [intrinsics.width, intrinsics.height], "noise": config.noise, "seed": config.seed,
-            "robot": asdict(config.robot), "frames": index, "segments": segments,
+            "robot": asdict(config.robot), "frames": len(plan.poses), "segments": plan.segments,
             "scene_sha256": settings["scene_sha256"], "settings": settings}
     atomic_write(out / "render.json", (json.dumps(meta, indent=1) + "\n").encode())
-    return RenderSummary(out, renderer.name, index, segments)
+    return RenderSummary(out, renderer.name, len(plan.poses), plan.segments)
 
 
-def _frame(renderer, writer: DatasetWriter, intrinsics: Intrinsics, config: RenderConfig, noise, object_ids: list,
-           structure_ids: list, index: int, timestamp: float, T: np.ndarray) -> Frame:
-    """Render frame `index` at pose `T` and hand its images (clean, noisy, detections) to `writer`."""
+def _frame(renderer, writer: DatasetWriter, stream: DatasetStream | None, intrinsics: Intrinsics,
+           config: RenderConfig, noise, object_ids: list, structure_ids: list, index: int, timestamp: float,
+           T: np.ndarray) -> None:
+    """Render frame `index` at pose `T` and hand its images (clean, noisy, detections) to `writer` and `stream`."""
     out_img = renderer.render(T)
     frame = Frame(index, timestamp, out_img.rgb, out_img.depth, out_img.semantic, out_img.instance, T, intrinsics.K)
     writer.write(frame)
     # Noise streams are per frame and per model, so a frame's noise never depends on others.
-    if noise.depth is not None or noise.rgb is not None:
-        depth = noise.depth.apply(out_img.depth, intrinsics, _rng(config.seed, 1, index)) \
-            if noise.depth is not None else None
-        rgb = noise.rgb.apply(out_img.rgb, _rng(config.seed, 2, index)) if noise.rgb is not None else None
+    depth = noise.depth.apply(out_img.depth, intrinsics, _rng(config.seed, 1, index)) \
+        if noise.depth is not None else None
+    rgb = noise.rgb.apply(out_img.rgb, _rng(config.seed, 2, index)) if noise.rgb is not None else None
+    if depth is not None or rgb is not None:
         writer.write_noisy(index, depth=depth, rgb=rgb)
+    dets = None
     if noise.detector is not None:
         dets = detect(out_img.semantic, out_img.instance, noise.detector, _rng(config.seed, 3, index),
                       categories=object_ids, ignore=structure_ids)
         writer.write_detections(index, dets)
-    return frame
+    if stream is not None:
+        stream.put(frame, rgb_noisy=rgb, depth_noisy=depth, detections=dets)
 
 
 def _rng(seed: int, stream: int, index: int) -> np.random.Generator:
