@@ -5,8 +5,10 @@ demo), built with the given LLM backend, scored and reported, in a fresh folder 
 command a user types (`python -m simharness.cli run ... --quiet`, in a fresh process: imports and
 the renderer's probe count). Prints one row per seed with the seconds of every stage and inside
 build (from the run's run.json and graph/timing.json), the wall and CPU seconds of the whole
-command (CPU: every thread and child process), and the room metrics. On a busy machine
-`--repeat R` runs every seed R times and shows its fastest run (the metrics are the same each time).
+command (CPU: every thread and child process), and the room metrics. Where the build ran alongside
+the render, `overlap` is the seconds the two shared (counted in both) and build step `wait` the
+seconds the build waited for frames. On a busy machine `--repeat R` runs every seed R times and
+shows its fastest run (the metrics are the same each time).
 
 `--before DIR` also runs every seed with the code of another source tree (a git worktree of an
 earlier commit), alternating with this one run by run, so that both see the same machine load; a
@@ -32,8 +34,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parents[1]
-STAGES = ("generate", "render", "build", "score", "report")
-INNER = ("read", "segmentation", "tsdf", "objects", "mesh", "places", "rooms", "attributes", "room_labels")
+STAGES = ("generate", "render", "build", "overlap", "score", "report")
+INNER = ("wait", "read", "segmentation", "tsdf", "objects", "mesh", "places", "rooms", "attributes", "room_labels")
 
 
 @dataclass
@@ -70,7 +72,8 @@ def _timed_run(tree: Path, seed: int, args: argparse.Namespace) -> Timed:
         state = json.loads((out / "run.json").read_text())["stages"]
         timing = json.loads((out / "graph" / "timing.json").read_text())["seconds"]
         metrics_bytes = (out / "metrics.json").read_bytes()
-        return Timed(wall, cpu, {s: float(state[s]["seconds"]) for s in state}, timing, json.loads(metrics_bytes),
+        stages = {s: float(state[s]["seconds"]) for s in state} | {"overlap": float(state["build"].get("overlap", 0))}
+        return Timed(wall, cpu, stages, timing, json.loads(metrics_bytes),
                      metrics_bytes, (out / "graph" / "graph.json").read_bytes())
 
 
