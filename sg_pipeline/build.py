@@ -19,6 +19,7 @@ import os
 import time
 from collections import defaultdict
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -177,16 +178,19 @@ class Pipeline:
         (out / "objects").mkdir(parents=True, exist_ok=True)
         with _timed(self.seconds, "objects"):
             nodes = self.objects.finalize()
-        with _timed(self.seconds, "mesh"):
-            write_ply(self.tsdf.mesh(), out / "mesh.ply")
-        with _timed(self.seconds, "places"):
-            free = self.tsdf.free_space()
-            places = build_places(free, None, self.config.places)
-        with _timed(self.seconds, "rooms"):
-            seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
-        with _timed(self.seconds, "graph"):
-            graph = _graph(nodes, places, out)
-            summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
+        # The mesh is an output only: it is extracted and written on a second thread while the
+        # places and rooms are made (both read the finished TSDF; Open3D and numpy leave the GIL).
+        with ThreadPoolExecutor(1, thread_name_prefix="mesh") as pool:
+            meshing = pool.submit(self._write_mesh, out / "mesh.ply")
+            with _timed(self.seconds, "places"):
+                free = self.tsdf.free_space()
+                places = build_places(free, None, self.config.places)
+            with _timed(self.seconds, "rooms"):
+                seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
+            with _timed(self.seconds, "graph"):
+                graph = _graph(nodes, places, out)
+                summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
+            meshing.result()
         meta = dict(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
                     frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
                     rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
@@ -229,6 +233,11 @@ class Pipeline:
                progress: Callable[[str, int], Callable[[int], None]] | None = None, **meta) -> SceneGraph:
         """Both phases with one LLM (`segment`, then `annotate`): the graph written to `out_dir`."""
         return self.annotate(self.segment(out_dir), llm, crops, progress=progress, **meta)
+
+    def _write_mesh(self, path: Path) -> None:
+        t0 = time.perf_counter()
+        write_ply(self.tsdf.mesh(), path)
+        self.seconds["mesh"] += time.perf_counter() - t0
 
     def _object_voxels(self) -> np.ndarray:
         """(k, 3) lattice indices of the voxels whose label is an object class (not structure)."""
