@@ -327,7 +327,8 @@ def annotate_dataset(state: SegmentedBuild, llm: LLM | None = None, *,
                      progress: Callable[[str, int], Callable[[int], None]] | None = None) -> BuildResult:
     """Phase two of `build`: `llm`'s object attributes, room labels and floor descriptions (none
     without an LLM), and graph.json written."""
-    graph = state.pipeline.annotate(state.segmented, llm, _crops(state.reader, state.pipeline.config.noisy),
+    crops = _crops(state.reader, state.pipeline.config.noisy, state.segmented.nodes)
+    graph = state.pipeline.annotate(state.segmented, llm, crops,
                                     progress=progress, **state.meta)
     return BuildResult(state.segmented.out / "graph.json", state.frames, len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
@@ -403,19 +404,42 @@ def _attribute_fields(n: ObjectNode, a: NodeAttributes | None) -> dict:
             "operable": a.operable, "errors": list(a.errors)}
 
 
-def _crops(reader: DatasetReader, noisy: bool) -> Callable[[ObjectNode], list[bytes]]:
-    # The LLM sees the colour the pipeline saw: noisy where the build reads noisy frames.
+#: Threads that cut the LLM's object crops (PNG decoding and encoding leave the GIL).
+CROP_THREADS = 2
+
+
+def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode]) -> Callable[[ObjectNode], list[bytes]]:
+    """`crops(node)`: PNG crops of `node`'s best views, all cut on the first call.
+
+    A frame holds the best views of several objects (378 views lie in 147 frames of the 2-floor
+    demo), so each frame is decoded once, on a few threads; the bytes are those of one crop at a time.
+    """
+    views: dict[int, list[tuple[str, int, tuple[int, int, int, int]]]] = defaultdict(list)
+    for n in nodes:
+        for k, v in enumerate(n.best_views):
+            views[v.frame].append((n.id, k, tuple(v.box)))
+    done: dict[str, dict[int, bytes]] = {}
+
+    def cut(frame: int) -> list[tuple[str, int, bytes]]:
+        # The LLM sees the colour the pipeline saw: noisy where the build reads noisy frames.
+        rgb = reader.rgb(frame, noisy=noisy)
+        return [(node_id, k, _png(rgb[y0:y1, x0:x1])) for node_id, k, (x0, y0, x1, y1) in views[frame]]
+
     def crops(node: ObjectNode) -> list[bytes]:
-        out = []
-        for v in node.best_views:
-            x0, y0, x1, y1 = v.box
-            rgb = reader.rgb(v.frame, noisy=noisy)[y0:y1, x0:x1]
-            buf = io.BytesIO()
-            Image.fromarray(rgb).save(buf, format="PNG")
-            out.append(buf.getvalue())
-        return out
+        if not done:
+            with ThreadPoolExecutor(CROP_THREADS, thread_name_prefix="crops") as pool:
+                for items in pool.map(cut, sorted(views)):
+                    for node_id, k, data in items:
+                        done.setdefault(node_id, {})[k] = data
+        return [done[node.id][k] for k in range(len(node.best_views))]
 
     return crops
+
+
+def _png(rgb: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    Image.fromarray(rgb).save(buf, format="PNG")
+    return buf.getvalue()
 
 
 def _write_json(path: Path, doc: dict) -> None:
