@@ -192,10 +192,16 @@ class _Occupancy:
             hits[sl], misses[sl] = self.hits, self.misses
         self.lo, self.hits, self.misses = new_lo, hits, misses
 
-    def count(self, grid: np.ndarray, flat: np.ndarray) -> None:
-        """Add one to `grid` at flat indices `flat` (duplicates count once: one frame, one vote)."""
+    def count(self, grid: np.ndarray, flat: np.ndarray, frames: int) -> None:
+        """Add one to `grid` at flat indices `flat` (duplicates count once: one frame, one vote).
+
+        A count is at most the `frames` fused (this one included), so below the uint16 limit it
+        cannot overflow and needs no clamp."""
         view = grid.reshape(-1)
-        view[flat] = np.minimum(view[flat], np.iinfo(np.uint16).max - 1) + 1
+        if frames < np.iinfo(np.uint16).max:
+            view[flat] += 1
+        else:
+            view[flat] = np.minimum(view[flat], np.iinfo(np.uint16).max - 1) + 1
 
 
 class SemanticTSDF:
@@ -283,7 +289,9 @@ class SemanticTSDF:
         surface = valid & (depth <= cfg.depth_max)
         # Everything the fusing thread reads is copied here, so the caller may reuse the frame's arrays.
         d_img = o3d.t.geometry.Image(o3c.Tensor(np.where(surface, depth, np.float32(0))))
-        c_img = o3d.t.geometry.Image(o3c.Tensor(frame.rgb.astype(np.float32) / 255.0))
+        rgb = frame.rgb.astype(np.float32)
+        rgb /= 255.0  # in place: the same float32 division, one temporary less per frame
+        c_img = o3d.t.geometry.Image(o3c.Tensor(rgb))
         extrinsic = o3c.Tensor(np.linalg.inv(T), o3c.float64)
         R, t = T[:3, :3], T[:3, 3]
         s = cfg.label_pixel_stride
@@ -384,19 +392,23 @@ class SemanticTSDF:
         # Sample k of a ray lies at t = depth_min / vs + k voxels: one float32 value per k, looked up.
         k = np.arange(int(n.sum()), dtype=np.int32) - np.repeat((np.cumsum(n) - n).astype(np.int32), n)
         t = (cfg.depth_min / vs + np.arange(int(n.max(initial=0)), dtype=np.int32)).astype(np.float32)[k]
-        # Grid-local voxel coordinates, axis by axis in float32: the hot loop of `integrate`.
+        # Grid-local voxel coordinates, axis by axis in float32 (in place: one buffer for all axes):
+        # the hot loop of `integrate`.
         local = (origin / vs - occ.lo).astype(np.float32)
         dirs = rays.astype(np.float32)  # t is in voxels, so unscaled directions give voxel offsets
         nx, ny, nz = occ.hits.shape
         index = np.int32 if nx * ny * nz < 2 ** 31 else np.int64  # halves the memory traffic of the loop
-        flat = np.zeros(len(t), index)
+        flat, coord = np.zeros(len(t), index), np.empty(len(t), np.float32)
         for axis, size in enumerate((nx, ny, nz)):
             flat *= size
-            flat += (local[axis] + np.repeat(dirs[:, axis], n) * t).astype(index)
-        occ.count(occ.misses, flat)
+            np.multiply(np.repeat(dirs[:, axis], n), t, out=coord)
+            coord += local[axis]
+            flat += coord.astype(index)
+        frames = len(self._poses)
+        occ.count(occ.misses, flat, frames)
         if len(vox):
             lv = vox - occ.lo
-            occ.count(occ.hits, (lv[:, 0] * ny + lv[:, 1]) * nz + lv[:, 2])
+            occ.count(occ.hits, (lv[:, 0] * ny + lv[:, 1]) * nz + lv[:, 2], frames)
 
     def free_space(self) -> VoxelGrid:
         """The occupancy grid of the frames integrated so far (`VoxelGrid`)."""

@@ -299,3 +299,16 @@ def test_apartment_mesh_accuracy_and_completeness(apartment, capsys):
     assert acc >= 0.90
     assert comp >= 0.90
     assert label_ok >= 0.85
+
+
+def test_occupancy_counts_once_per_frame_and_clamps_only_where_it_could_overflow():
+    from sg_pipeline.mesh_layer import _Occupancy
+
+    occ = _Occupancy(np.zeros(3, np.int64), np.zeros((2, 2, 2), np.uint16), np.zeros((2, 2, 2), np.uint16))
+    # A voxel sampled twice in one frame counts once.
+    occ.count(occ.misses, np.array([0, 0, 3]), frames=1)
+    assert occ.misses.reshape(-1).tolist() == [1, 0, 0, 1, 0, 0, 0, 0]
+    # Past 65534 frames a count may reach the uint16 limit: it stays there instead of wrapping to 0.
+    occ.misses.reshape(-1)[0] = np.iinfo(np.uint16).max
+    occ.count(occ.misses, np.array([0, 0, 3]), frames=70_000)
+    assert occ.misses.reshape(-1)[[0, 3]].tolist() == [np.iinfo(np.uint16).max, 2]
