@@ -367,15 +367,28 @@ def _occluders(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _lamp(light: Light, V: np.ndarray, corner_vertex: np.ndarray, corner_normal: np.ndarray,
           occluders: tuple[np.ndarray, np.ndarray], model: LightingModel) -> np.ndarray:
-    """(3 m,) float64: the irradiance one lamp adds to every corner, shadows included."""
+    """(3 m,) float64: the irradiance one lamp adds to every corner, shadows included.
+
+    What depends on the position only (distance, window, falloff) is computed once per vertex,
+    and only the corners within the lamp's reach get the rest: the same operations on the same
+    numbers as corner by corner over every corner, so the same bits, for a fraction of the work.
+    """
     L = np.asarray(light.position, np.float64)
-    to_light = L - V[corner_vertex]
+    to_light = L - V
     dist = np.linalg.norm(to_light, axis=1)
-    cos = np.einsum("ij,ij->i", corner_normal, to_light) / np.maximum(dist, 1e-9)
     window = np.clip(1.0 - (dist / (light.reach or model.reach)) ** 4, 0.0, 1.0) ** 2
-    e = model.gain * light.intensity * np.clip(cos, 0.0, None) * window / (1.0 + (dist / model.falloff) ** 2)
+    # Beyond the reach the window is exactly 0, and so is the corner's irradiance.
+    near = np.flatnonzero((window > 0.0)[corner_vertex])
+    vertex = corner_vertex[near]
+    d = dist[vertex]
+    cos = np.einsum("ij,ij->i", corner_normal[near], to_light[vertex]) / np.maximum(d, 1e-9)
+    e = np.zeros(len(corner_vertex))
+    e[near] = model.gain * light.intensity * np.clip(cos, 0.0, None) * window[vertex] / (
+        1.0 + (d / model.falloff) ** 2)
     lit = e > 1e-4
-    receivers = np.unique(corner_vertex[lit])
+    receiving = np.zeros(len(V), bool)
+    receiving[corner_vertex[lit]] = True
+    receivers = np.flatnonzero(receiving)
     shadowed = np.zeros(len(V), bool)
     # Most points lie in other rooms and a wall or floor hides them; only the points the big
     # triangles leave lit are tested against the many small ones.
@@ -413,10 +426,11 @@ def _shadowed(L: np.ndarray, P: np.ndarray, occluders: np.ndarray, tile: float =
     edges, n, h_lamp = edges.astype(np.float32), n.astype(np.float32), h_lamp.astype(np.float32)
     D = (P - L).astype(np.float32)
     cells = np.floor(P[:, :2] / tile).astype(np.int64)
-    _, tile_of = np.unique(cells, axis=0, return_inverse=True)
-    tile_of = tile_of.ravel()
-    for t in range(tile_of.max() + 1):
-        idx = np.nonzero(tile_of == t)[0]
+    cells -= cells.min(axis=0)
+    # The points of each tile, in their order: one stable sort of a scalar key per tile (x, y).
+    order = np.argsort(cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1], kind="stable")
+    ends = np.flatnonzero(np.diff(cells[order], axis=0).any(axis=1)) + 1
+    for idx in np.split(order, ends):
         d = D[idx]
         box_lo, box_hi = np.minimum(d.min(axis=0), 0.0), np.maximum(d.max(axis=0), 0.0)
         near = np.all((tri_lo <= box_hi) & (tri_hi >= box_lo), axis=1)
