@@ -244,8 +244,38 @@ class ObjectNode:
     best_views: tuple[View, ...]
 
 
+def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(3,) lower and upper corners of (n, 3) points, of their dtype. Over an axis-major copy: numpy
+    reduces the columns of an (n, 3) array three values at a time, some thirty times slower."""
+    by_axis = np.ascontiguousarray(points.T)
+    return by_axis.min(axis=1), by_axis.max(axis=1)
+
+
+class _Cloud:
+    """The neighbour queries of a point cloud (`points`), built when first asked for and kept until
+    the points change (the subclass clears `_tree` and `_bounds` then)."""
+
+    points: np.ndarray
+    _tree: cKDTree | None
+    _bounds: tuple[np.ndarray, np.ndarray] | None
+
+    @property
+    def tree(self) -> cKDTree:
+        """KD-tree of the points."""
+        if self._tree is None:
+            self._tree = cKDTree(self.points)
+        return self._tree
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(3,) lower and upper corners of the points (m): every frame asks every node for them, and
+        most nodes do not change in a frame."""
+        if self._bounds is None:
+            self._bounds = _bounds(self.points)
+        return self._bounds
+
+
 @dataclass
-class _Detection:
+class _Detection(_Cloud):
     """One processed mask: its cloud (world frame), descriptor and view."""
 
     points: np.ndarray  # (m, 3) float32
@@ -253,10 +283,12 @@ class _Detection:
     descriptor: np.ndarray  # (dim,) float64, unit length
     label: str
     view: View
+    _tree: cKDTree | None = field(default=None, repr=False)
+    _bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
 
 @dataclass
-class _Node:
+class _Node(_Cloud):
     """A node under construction."""
 
     points: np.ndarray
@@ -281,20 +313,6 @@ class _Node:
         # Ties go to the alphabetically first label, so the result never depends on dict order.
         return min(self.evidence, key=lambda k: (-self.evidence[k], k))
 
-    @property
-    def tree(self) -> cKDTree:
-        """KD-tree of the points, rebuilt only after the node changed."""
-        if self._tree is None:
-            self._tree = cKDTree(self.points)
-        return self._tree
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """(3,) lower and upper corners of the points (m), kept until the node changes: every frame
-        asks every node for them, and most nodes do not change in a frame."""
-        if self._bounds is None:
-            self._bounds = self.points.min(axis=0), self.points.max(axis=0)
-        return self._bounds
-
 
 def voxel_downsample(points: np.ndarray, colors: np.ndarray, voxel: float) -> tuple[np.ndarray, np.ndarray]:
     """Average the points (and colours) that fall into each cell of a world-aligned voxel grid.
@@ -315,12 +333,12 @@ def voxel_downsample(points: np.ndarray, colors: np.ndarray, voxel: float) -> tu
     """
     if len(points) == 0:
         return points.astype(np.float32).reshape(0, 3), colors.astype(np.uint8).reshape(0, 3)
-    cells = np.floor(points / voxel).astype(np.int64)
-    cells -= cells.min(axis=0)
+    # Axis-major cells: reductions and shifts over contiguous rows, not strided columns.
+    cells = np.floor(points.T / voxel).astype(np.int64, order="C")
+    cells -= cells.min(axis=1, keepdims=True)
     # 21 bits per axis: 2^21 cells of 2.5 cm span 52 km, far beyond any home.
-    key = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
-    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    k = len(counts)
+    inverse, k = _cell_groups((cells[0] << 42) | (cells[1] << 21) | cells[2])
+    counts = np.bincount(inverse, minlength=k)
     out_p = np.empty((k, 3), np.float64)
     out_c = np.empty((k, 3), np.float64)
     for axis in range(3):
@@ -329,6 +347,35 @@ def voxel_downsample(points: np.ndarray, colors: np.ndarray, voxel: float) -> tu
     out_p /= counts[:, None]
     out_c /= counts[:, None]
     return out_p.astype(np.float32), np.clip(np.rint(out_c), 0, 255).astype(np.uint8)
+
+
+def _box(m: np.ndarray) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1) pixel bounds of a boolean image's pixels (x1 and y1 exclusive); None if it has none."""
+    rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
+    if len(rows) == 0:
+        return None
+    return int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1
+
+
+def _cell_groups(key: np.ndarray) -> tuple[np.ndarray, int]:
+    """(n,) index of each key among the sorted distinct keys, and their number: `np.unique`'s
+    inverse without the sorted copy, flags and counts it also makes (a third of a downsampling)."""
+    order = np.argsort(key)
+    ordered = key[order]
+    step = np.empty(len(key), np.intp)
+    step[0] = 0
+    np.not_equal(ordered[1:], ordered[:-1], out=step[1:])
+    group = np.cumsum(step)
+    inverse = np.empty(len(key), np.intp)
+    inverse[order] = group
+    return inverse, int(group[-1]) + 1
+
+
+def _pick(image: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """`image[ys, xs]` of an (h, w) or (h, w, c) image, as one `np.take` of flat pixel indices: numpy's
+    indexing by two index arrays costs several times more."""
+    h, w = image.shape[:2]
+    return np.take(image.reshape(h * w, *image.shape[2:]), ys * w + xs, axis=0)
 
 
 def backproject(frame: Frame, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
@@ -345,7 +392,7 @@ def backproject(frame: Frame, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
     -------
     (n, 3) float64 world-frame points (m).
     """
-    z = frame.depth[ys, xs].astype(np.float64)
+    z = _pick(frame.depth, ys, xs).astype(np.float64)
     K = frame.K
     cam = np.stack([(xs - K[0, 2]) * z / K[0, 0], (ys - K[1, 2]) * z / K[1, 1], z], axis=1)
     T = frame.T_world_camera
@@ -396,12 +443,10 @@ class ObjectMap:
         c = self.config
         valid = (frame.depth > 0) & (frame.depth <= c.depth_max)
         shown = self._in_view(frame, valid)
-        dets = self._detections(frame, masks, valid)
-        lo, hi = self._padded_bounds()
+        found = self._detections(frame, masks, valid)
         # The masks of one frame are distinct instances: each node takes at most one of them,
         # the best-scoring pairs first.
-        scored = sorted((-score, k, i) for k, det in enumerate(dets) if det is not None
-                        for i, score in self._candidates(det, lo, hi))
+        scored = sorted((-score, k, i) for k, (_, candidates) in enumerate(found) for i, score in candidates)
         owner: dict[int, int] = {}
         taken: set[int] = set()
         for _, k, i in scored:
@@ -411,7 +456,7 @@ class ObjectMap:
         for i in np.flatnonzero(shown).tolist() + sorted(taken - set(np.flatnonzero(shown).tolist())):
             self._nodes[i].in_view += 1
         out = []
-        for k, det in enumerate(dets):
+        for k, (det, _) in enumerate(found):
             if det is None:
                 out.append(-1)
                 continue
@@ -454,14 +499,23 @@ class ObjectMap:
         front = valid[vi, ui] & (frame.depth[vi, ui] >= z[:, 0] - radius - self.config.match_radius)
         return inside & front & (box_w * box_h >= self.config.view_min_pixels)
 
-    def _detections(self, frame: Frame, masks: list[Mask], valid: np.ndarray) -> list[_Detection | None]:
-        """`_detection` of every mask, in mask order, on `threads` threads: the masks of a frame are
-        independent, and their neighbour queries and image work release the GIL."""
+    def _detections(self, frame: Frame, masks: list[Mask],
+                    valid: np.ndarray) -> list[tuple[_Detection | None, list[tuple[int, float]]]]:
+        """Per mask, in mask order, its `_detection` and that detection's `_candidates`, on `threads`
+        threads: the masks of a frame are independent (no node changes before all are done), and
+        their neighbour queries and image work release the GIL. Two threads may build one node's
+        tree at once; they build the same tree."""
+        lo, hi = self._padded_bounds()
+
+        def one(mask: Mask) -> tuple[_Detection | None, list[tuple[int, float]]]:
+            det = self._detection(frame, mask, valid)
+            return det, [] if det is None else self._candidates(det, lo, hi)
+
         if self.threads < 2 or len(masks) < 2:
-            return [self._detection(frame, m, valid) for m in masks]
+            return [one(m) for m in masks]
         if self._pool is None:
             self._pool = ThreadPoolExecutor(self.threads, thread_name_prefix="objects")
-        return list(self._pool.map(lambda m: self._detection(frame, m, valid), masks))
+        return list(self._pool.map(one, masks))
 
     def _padded_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) lower and upper box corners of the nodes, padded by `match_radius` (m)."""
@@ -473,24 +527,14 @@ class ObjectMap:
 
     def _detection(self, frame: Frame, mask: Mask, valid: np.ndarray) -> _Detection | None:
         c = self.config
-        m = mask.mask
-        if c.mask_erosion_px > 0:
-            # Detector masks spill over their object's silhouette onto what lies behind it.
-            eroded = ndimage.binary_erosion(m, iterations=c.mask_erosion_px)
-            m = eroded if eroded.sum() >= c.min_mask_pixels else m
-        ys, xs = np.nonzero(m)
-        area = len(ys)
-        if area < c.min_mask_pixels:
+        pixels = self._pixels(mask.mask, valid)
+        if pixels is None:
             return None
-        box = (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
-        ok = valid[ys, xs]
-        ys, xs = ys[ok], xs[ok]
-        if len(ys) < c.min_points:
-            return None
+        box, area, ys, xs = pixels
         if len(ys) > c.max_mask_points:
             take = np.linspace(0, len(ys) - 1, c.max_mask_points).astype(np.int64)
             ys, xs = ys[take], xs[take]
-        points, colors = voxel_downsample(backproject(frame, ys, xs), frame.rgb[ys, xs], c.voxel_size)
+        points, colors = voxel_downsample(backproject(frame, ys, xs), _pick(frame.rgb, ys, xs), c.voxel_size)
         keep = self._denoise(points)
         crop = frame.rgb[box[1]:box[3], box[0]:box[2]]
         desc = np.asarray(self.descriptor.describe(crop), dtype=np.float64)
@@ -499,6 +543,34 @@ class ObjectMap:
             return None
         return _Detection(points[keep], colors[keep], desc / norm, mask.label,
                           View(frame.index, box, area, float(mask.score)))
+
+    def _pixels(self, m: np.ndarray, valid: np.ndarray) -> tuple[tuple[int, int, int, int], int, np.ndarray, np.ndarray] | None:
+        """The mask's box and pixel count (after erosion), and the rows and columns of its pixels
+        with valid depth in row-major order; None where too few pixels or valid depths are left.
+
+        All of it is computed inside the mask's box: a mask is a whole image around a small object,
+        and an image-wide `np.nonzero` or erosion costs more than the rest of a detection. Eroding
+        the box gives the image's erosion, as everything outside the box is background anyway."""
+        c = self.config
+        box = _box(m)
+        if box is None:
+            return None
+        x0, y0, x1, y1 = box
+        sub = m[y0:y1, x0:x1]
+        if c.mask_erosion_px > 0:
+            # Detector masks spill over their object's silhouette onto what lies behind it.
+            eroded = ndimage.binary_erosion(sub, iterations=c.mask_erosion_px)
+            if np.count_nonzero(eroded) >= c.min_mask_pixels:
+                ex0, ey0, ex1, ey1 = _box(eroded)  # type: ignore[misc]  # not empty: it has pixels
+                sub, box = eroded[ey0:ey1, ex0:ex1], (x0 + ex0, y0 + ey0, x0 + ex1, y0 + ey1)
+        area = int(np.count_nonzero(sub))
+        if area < c.min_mask_pixels:
+            return None
+        x0, y0, x1, y1 = box
+        ys, xs = np.nonzero(sub & valid[y0:y1, x0:x1])
+        if len(ys) < c.min_points:
+            return None
+        return box, area, ys + y0, xs + x0
 
     def _denoise(self, points: np.ndarray) -> np.ndarray:
         """(n,) bool: points that survive the outlier filter and lie in the largest cluster.
@@ -521,13 +593,16 @@ class ObjectMap:
         keep = ratio <= ratio.mean() + c.outlier_std * ratio.std()
         # One neighbour query serves both steps: the kNN edges short enough form the graph
         # whose largest component is kept.
-        spacing = d[:, min(3, k - 1)]
-        edge = (d <= np.maximum(c.cluster_radius, 2 * np.maximum(spacing[:, None], spacing[j]))) \
-            & keep[:, None] & keep[j]
+        # max(radius, 2 max(s_i, s_j)) = max(max(radius, 2 s_i), 2 s_j) exactly (doubling and max do not
+        # round), with two of the three operations on the n points instead of their n x k edges.
+        twice = 2 * d[:, min(3, k - 1)]
+        edge = (d <= np.maximum(np.maximum(c.cluster_radius, twice)[:, None], twice[j])) & keep[:, None] & keep[j]
         # Row-major kNN edges are already in CSR order: no COO conversion and index sort per mask.
-        indptr = np.concatenate([[0], np.cumsum(edge.sum(axis=1))])
-        indices = j[edge]
-        graph = csr_matrix((np.ones(len(indices), np.int8), indices, indptr), shape=(n, n))
+        # int32 indices and float64 weights, as connected_components wants them: no conversions.
+        indptr = np.zeros(n + 1, np.int32)
+        np.cumsum(np.count_nonzero(edge, axis=1), out=indptr[1:])
+        indices = j[edge].astype(np.int32)
+        graph = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(n, n))
         _, comp = connected_components(graph, directed=False)
         sizes = np.bincount(comp, weights=keep.astype(np.float64))
         return keep & (comp == int(np.argmax(sizes)))
@@ -535,19 +610,19 @@ class ObjectMap:
     def _candidates(self, det: _Detection, lo: np.ndarray, hi: np.ndarray) -> list[tuple[int, float]]:
         """(node index, association score) of the nodes `det` may join."""
         c = self.config
-        dlo, dhi = det.points.min(axis=0), det.points.max(axis=0)
+        dlo, dhi = det.bounds()
         # Only nodes whose (padded) boxes touch the detection's box can overlap it.
         near = np.flatnonzero(np.all((lo <= dhi) & (hi >= dlo), axis=1))
         out = []
         for i in near:
             node = self._nodes[i]
-            overlap = _overlap(det.points, node.tree, c.match_radius)
+            overlap = _overlap(det.points, node, c.match_radius, c.overlap_threshold)
             if overlap < c.overlap_threshold:
                 continue
             same = det.label == node.label
             # A detection of another class joins only if it covers much of the node too: a
             # toothbrush lying on a sink overlaps the sink, but is a small part of it.
-            if not same and _overlap(node.points, cKDTree(det.points), c.match_radius) < c.overlap_threshold:
+            if not same and _overlap(node.points, det, c.match_radius, c.overlap_threshold) < c.overlap_threshold:
                 continue
             score = overlap + c.descriptor_weight * float(node.descriptor @ det.descriptor) + c.semantic_bonus * same
             if score >= c.match_threshold:
@@ -625,7 +700,8 @@ class ObjectMap:
                 continue
             if _label_similarity(a.evidence, b.evidence) < c.merge_label_similarity:
                 continue
-            overlap = max(_overlap(a.points, b.tree, c.match_radius), _overlap(b.points, a.tree, c.match_radius))
+            overlap = max(_overlap(a.points, b, c.match_radius, c.merge_overlap),
+                          _overlap(b.points, a, c.match_radius, c.merge_overlap))
             if overlap >= c.merge_overlap:
                 out.append((-overlap, int(i), int(j)))
         return sorted(out)
@@ -651,10 +727,23 @@ def _vote(view: View) -> float:
     return view.score * float(np.sqrt(view.area))
 
 
-def _overlap(points: np.ndarray, tree: cKDTree, radius: float) -> float:
-    """Fraction of `points` with a point of `tree` within `radius`."""
-    dist, _ = tree.query(points, k=1, distance_upper_bound=radius)
-    return float(np.isfinite(dist).mean())
+def _overlap(points: np.ndarray, cloud: _Cloud, radius: float, needed: float = 0.0) -> float:
+    """Fraction of `points` with a point of `cloud` within `radius`, where it is at least `needed`;
+    below that, some value below `needed` (callers compare it with `needed` only, then).
+
+    Only the points in the cloud's box grown by `radius` can have a neighbour in it, so only they
+    are queried, and where too few of them are in it, the tree is not even built."""
+    lo, hi = cloud.bounds()
+    # A hair more than `radius`, in float64: no point left out has a neighbour within `radius`,
+    # whatever the rounding of the box.
+    pad = radius * (1 + 1e-6)
+    inside = np.flatnonzero(np.all((points >= lo.astype(np.float64) - pad) & (points <= hi.astype(np.float64) + pad),
+                                   axis=1))
+    most = len(inside) / len(points)  # the overlap is at most this (as a float too: division is monotone)
+    if most < needed:
+        return most
+    dist, _ = cloud.tree.query(points[inside], k=1, distance_upper_bound=radius)
+    return np.count_nonzero(np.isfinite(dist)) / len(points)
 
 
 def _label_similarity(a: dict[str, float], b: dict[str, float]) -> float:
@@ -699,7 +788,7 @@ def _finish(node_id: str, n: _Node) -> ObjectNode:
     return ObjectNode(
         id=node_id, label=n.label, class_distribution=dist, points=pts, colors=n.colors.astype(np.uint8),
         centroid=pts.astype(np.float64).mean(axis=0),
-        aabb=np.stack([pts.min(axis=0), pts.max(axis=0)]).astype(np.float64), obb=oriented_box(pts),
+        aabb=np.stack(_bounds(pts)).astype(np.float64), obb=oriented_box(pts),
         descriptor=n.descriptor.astype(np.float32), frames=tuple(sorted(n.frames)), observations=n.observations,
         best_views=tuple(n.views))
 

@@ -21,6 +21,33 @@ CELLS = 4
 ORIENTATIONS = 8
 
 
+def _hsv_flat() -> tuple[np.ndarray, ...]:
+    """Per channel, each byte's bin times the channel's stride in the flattened joint histogram:
+    three lookups per pixel instead of a multiply, divide, clamp and `np.ravel_multi_index`."""
+    strides = [int(np.prod(HSV_BINS[c + 1:])) for c in range(len(HSV_BINS))]
+    return tuple(np.minimum(np.arange(256) * n // 256, n - 1).astype(np.intp) * s for n, s in zip(HSV_BINS, strides))
+
+
+def _grey() -> np.ndarray:
+    """Grey of every R + G + B (0..765): float32 `np.mean` of (R, G, B) as float32, which sums
+    exactly and so depends on the sum alone; a lookup is the same bits without the slow mean over
+    a 3-long axis."""
+    total = np.arange(766)
+    rgb = np.stack([np.minimum(total, 255), np.clip(total - 255, 0, 255), np.clip(total - 510, 0, 255)], axis=1)
+    return rgb.astype(np.float32).mean(axis=1)
+
+
+def _cell_index() -> np.ndarray:
+    """(SIZE, SIZE): the first gradient-histogram bin of each pixel's cell."""
+    cell = np.arange(SIZE) * CELLS // SIZE
+    return (cell[:, None] * CELLS + cell[None, :]) * ORIENTATIONS
+
+
+_HSV_FLAT = _hsv_flat()
+_GREY = _grey()
+_CELL_INDEX = _cell_index()
+
+
 def check_crop(crop: np.ndarray) -> np.ndarray:
     """`crop` as an array if it is an (h, w, 3) uint8 image with h, w >= 1; else `PipelineError`."""
     crop = np.asarray(crop)
@@ -42,21 +69,20 @@ class BuiltinDescriptor:
     def describe(self, crop: np.ndarray) -> np.ndarray:
         """(dim,) float32 unit vector of an (h, w, 3) uint8 RGB crop."""
         image = Image.fromarray(check_crop(crop)).resize((SIZE, SIZE), Image.BILINEAR)
-        parts = [self._colour(np.asarray(image.convert("HSV"))), self._gradients(np.asarray(image, np.float32))]
+        parts = [self._colour(np.asarray(image.convert("HSV"))), self._gradients(np.asarray(image))]
         v = np.concatenate([np.sqrt(p / p.sum()) if p.sum() > 0 else p for p in parts])
         return (v / np.linalg.norm(v)).astype(np.float32)
 
     @staticmethod
     def _colour(hsv: np.ndarray) -> np.ndarray:
         """(prod(HSV_BINS),) pixel counts of a (SIZE, SIZE, 3) uint8 HSV image (each channel 0..255)."""
-        idx = [np.minimum(hsv[..., c].astype(np.int64) * n // 256, n - 1) for c, n in enumerate(HSV_BINS)]
-        flat = np.ravel_multi_index(idx, HSV_BINS)
+        flat = _HSV_FLAT[0][hsv[..., 0]] + _HSV_FLAT[1][hsv[..., 1]] + _HSV_FLAT[2][hsv[..., 2]]
         return np.bincount(flat.ravel(), minlength=int(np.prod(HSV_BINS))).astype(np.float64)
 
     @staticmethod
     def _gradients(rgb: np.ndarray) -> np.ndarray:
-        """(CELLS * CELLS * ORIENTATIONS,) gradient magnitude per cell and orientation of a (SIZE, SIZE, 3) image."""
-        grey = rgb.mean(axis=2)
+        """(CELLS * CELLS * ORIENTATIONS,) gradient magnitude per cell and orientation of a (SIZE, SIZE, 3) uint8 image."""
+        grey = _GREY[rgb[..., 0].astype(np.intp) + rgb[..., 1] + rgb[..., 2]]
         gx, gy = ndimage.sobel(grey, axis=1), ndimage.sobel(grey, axis=0)
         magnitude = np.hypot(gx, gy)
         # Each pixel's vote is split linearly between its two nearest orientation bins, so a small
@@ -64,9 +90,8 @@ class BuiltinDescriptor:
         pos = (np.arctan2(gy, gx) % np.pi) / np.pi * ORIENTATIONS - 0.5
         lo = np.floor(pos).astype(np.int64)
         frac = pos - lo
-        cell = (np.arange(SIZE) * CELLS // SIZE)
-        cell_index = (cell[:, None] * CELLS + cell[None, :]) * ORIENTATIONS
-        hist = np.zeros(CELLS * CELLS * ORIENTATIONS)
-        np.add.at(hist, (cell_index + lo % ORIENTATIONS).ravel(), (magnitude * (1 - frac)).ravel())
-        np.add.at(hist, (cell_index + (lo + 1) % ORIENTATIONS).ravel(), (magnitude * frac).ravel())
-        return hist
+        # One bincount of both shares (the lower bins' votes first) adds in the order two
+        # np.add.at calls did, so the sums are the same bits, at a fraction of the cost.
+        bins = np.concatenate([(_CELL_INDEX + lo % ORIENTATIONS).ravel(), (_CELL_INDEX + (lo + 1) % ORIENTATIONS).ravel()])
+        votes = np.concatenate([(magnitude * (1 - frac)).ravel(), (magnitude * frac).ravel()])
+        return np.bincount(bins, weights=votes, minlength=CELLS * CELLS * ORIENTATIONS)

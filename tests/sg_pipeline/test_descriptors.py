@@ -9,9 +9,10 @@ import onnx
 import pytest
 from onnx import TensorProto, helper, numpy_helper
 from PIL import Image
+from scipy import ndimage
 
 from sg_pipeline.descriptors.base import Descriptor
-from sg_pipeline.descriptors.builtin import BuiltinDescriptor
+from sg_pipeline.descriptors.builtin import CELLS, HSV_BINS, ORIENTATIONS, SIZE, BuiltinDescriptor
 from sg_pipeline.descriptors.onnx_encoder import OnnxImageEncoder
 from sg_pipeline.errors import ConfigError, PipelineError
 
@@ -61,6 +62,28 @@ def test_builtin_descriptor_matches_views_of_one_object_over_other_objects():
                 # Red rows vs red columns differ only in texture: the gradient half must tell them apart.
                 assert same > float(view1[k] @ view2[other]) + 0.05, (k, other)
                 assert same > float(view1[k] @ view1[other]) + 0.05, (k, other)
+
+
+def test_builtin_histograms_are_the_bits_of_their_plain_formulas():
+    # The lookups and the one bincount must add up exactly what the per-pixel arithmetic and the
+    # np.add.at calls they replaced did: descriptors feed association, and graphs must not change.
+    rng = np.random.default_rng(4)
+    every = np.stack(np.meshgrid(*[np.arange(256, dtype=np.uint8)] * 3, indexing="ij"), -1).reshape(4096, 4096, 3)
+    idx = [np.minimum(every[..., c].astype(np.int64) * n // 256, n - 1) for c, n in enumerate(HSV_BINS)]
+    want = np.bincount(np.ravel_multi_index(idx, HSV_BINS).ravel(), minlength=int(np.prod(HSV_BINS)))
+    assert np.array_equal(BuiltinDescriptor._colour(every), want.astype(np.float64))
+    for image in [rng.integers(0, 256, (SIZE, SIZE, 3)).astype(np.uint8) for _ in range(20)] + [every[:SIZE, :SIZE]]:
+        grey = image.astype(np.float32).mean(axis=2)
+        gx, gy = ndimage.sobel(grey, axis=1), ndimage.sobel(grey, axis=0)
+        magnitude = np.hypot(gx, gy)
+        pos = (np.arctan2(gy, gx) % np.pi) / np.pi * ORIENTATIONS - 0.5
+        lo = np.floor(pos).astype(np.int64)
+        cell = np.arange(SIZE) * CELLS // SIZE
+        cell_index = (cell[:, None] * CELLS + cell[None, :]) * ORIENTATIONS
+        hist = np.zeros(CELLS * CELLS * ORIENTATIONS)
+        np.add.at(hist, (cell_index + lo % ORIENTATIONS).ravel(), (magnitude * (1 - (pos - lo))).ravel())
+        np.add.at(hist, (cell_index + (lo + 1) % ORIENTATIONS).ravel(), (magnitude * (pos - lo)).ravel())
+        assert BuiltinDescriptor._gradients(image).tobytes() == hist.tobytes()
 
 
 def encoder_model(path: Path, *, input_shape=(1, 3, 16, 16), conv: bool = False, scalar: bool = False,

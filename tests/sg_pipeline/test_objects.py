@@ -10,6 +10,7 @@ from collections import Counter
 import numpy as np
 import pytest
 import trimesh
+from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from scenes import PRESETS, generate
@@ -19,7 +20,7 @@ from sensors.detector import DetectorConfig, detect
 from sensors.frame import Frame
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
-from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
+from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectsConfig, _Node, _overlap, oriented_box, voxel_downsample
 from sg_pipeline.segmentation.base import Mask
 from simharness.sim.render_dataset import RenderConfig, render_dataset
 from simharness.sim.robot import RobotConfig
@@ -221,6 +222,62 @@ def test_voxel_downsampling_averages_each_cell_and_oriented_boxes_follow_the_poi
     assert abs(box.yaw - a) < 1e-6
     np.testing.assert_allclose(box.extents, [2.0, 0.5, 1.0], atol=1e-6)
     np.testing.assert_allclose(box.center, [3.0, 1.0, 0.5], atol=1e-6)
+
+
+def _downsample_by_unique(points: np.ndarray, colors: np.ndarray, voxel: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cell averages as `np.unique` and per-column bincounts give them: what `voxel_downsample`
+    must match bit for bit."""
+    cells = np.floor(points / voxel).astype(np.int64)
+    cells -= cells.min(axis=0)
+    _, inverse, counts = np.unique((cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2],
+                                   return_inverse=True, return_counts=True)
+    sums = [np.stack([np.bincount(inverse, weights=a[:, i], minlength=len(counts)) for i in range(3)], 1)
+            for a in (points, colors)]
+    return ((sums[0] / counts[:, None]).astype(np.float32),
+            np.clip(np.rint(sums[1] / counts[:, None]), 0, 255).astype(np.uint8))
+
+
+def test_voxel_downsampling_gives_the_bits_of_a_unique_and_bincount_reference():
+    rng = np.random.default_rng(5)
+    for n, dtype in ((1, np.float64), (7, np.float32), (3000, np.float64), (3000, np.float32)):
+        points = (rng.normal(size=(n, 3)) * [0.3, 0.2, 0.1] + [-4.0, 7.5, 1.2]).astype(dtype)
+        colors = rng.integers(0, 256, (n, 3)).astype(np.uint8)
+        for voxel in (0.025, 0.1):
+            got, want = voxel_downsample(points, colors, voxel), _downsample_by_unique(points, colors, voxel)
+            assert all(g.dtype == w.dtype and g.tobytes() == w.tobytes() for g, w in zip(got, want))
+
+
+def test_overlap_queries_only_points_near_the_cloud_and_gives_the_plain_fraction():
+    rng = np.random.default_rng(6)
+    cloud = _Node(rng.uniform(0, 1, (400, 3)).astype(np.float32), np.zeros((400, 3), np.uint8), np.ones(4), {},
+                  set(), 0, [])
+    for shift in (0.0, 0.5, 0.9, 1.02, 2.0):
+        points = (rng.uniform(0, 1, (300, 3)) + [shift, 0, 0]).astype(np.float32)
+        dist, _ = cKDTree(cloud.points).query(points, k=1, distance_upper_bound=0.05)
+        plain = float(np.isfinite(dist).mean())
+        assert _overlap(points, cloud, 0.05) == plain
+        # Asked for at least a share, the answer is exact where it reaches it and below it where not.
+        for needed in (0.2, 0.5):
+            got = _overlap(points, cloud, 0.05, needed)
+            assert got == plain if plain >= needed else got < needed
+
+
+def test_mask_pixels_and_erosion_inside_the_box_are_those_of_the_whole_image():
+    rng = np.random.default_rng(7)
+    valid = rng.uniform(size=(H, W)) > 0.1
+    om = ObjectMap(ObjectsConfig(mask_erosion_px=2, min_mask_pixels=5, min_points=5), MeanColour())
+    # At the image's corners and edges, inside it, and a sliver the erosion would wipe out.
+    for y0, x0, y1, x1 in ((0, 0, 30, 40), (50, 100, H, W), (10, 20, 90, 140), (60, 0, 70, 4)):
+        m = np.zeros((H, W), bool)
+        m[y0:y1, x0:x1] = rng.uniform(size=(y1 - y0, x1 - x0)) > 0.2
+        eroded = ndimage.binary_erosion(m, iterations=2)
+        kept = eroded if eroded.sum() >= 5 else m
+        ys, xs = np.nonzero(kept)
+        ok = valid[ys, xs]
+        box, area, py, px = om._pixels(m, valid)
+        assert box == (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1) and area == len(ys)
+        assert np.array_equal(py, ys[ok]) and np.array_equal(px, xs[ok])
+    assert om._pixels(np.zeros((H, W), bool), valid) is None
 
 
 def test_bad_config_values_are_named():
