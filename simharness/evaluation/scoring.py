@@ -493,8 +493,8 @@ NOT_SCORED_REASON = {"mesh": "no mesh file", "places": "no place nodes", "rooms"
 
 
 #: Samples (and faces) handled at once by `_sample`: its temporaries stay a few megabytes, reused
-#: chunk after chunk, instead of (n, 3) arrays of fresh memory (whose first touch costs more here
-#: than the arithmetic on it).
+#: chunk after chunk, instead of (n, 3) arrays of fresh memory (on the 2-core VMs measured, the
+#: first touch of fresh memory cost more than the arithmetic on it).
 _SAMPLE_CHUNK = 1 << 16
 
 
@@ -563,7 +563,7 @@ def _seen_surface(dataset, max_points: int = 400_000) -> np.ndarray:
 def _tree(points: np.ndarray) -> cKDTree:
     # Unbalanced, uncompacted trees with leaves of 64 points build about three times faster on
     # millions of surface samples (and query no slower); queries are exact either way, so the
-    # metrics do not move. The points are `_sample`'s own array, never changed: no copy.
+    # metrics do not move. No caller changes the points afterwards, so the tree keeps them uncopied.
     return cKDTree(points, leafsize=64, balanced_tree=False, compact_nodes=False, copy_data=False)
 
 
