@@ -153,6 +153,19 @@ def test_a_textured_floor_shows_its_pattern(kind, tex, render_with):
     assert np.array_equal(flat.depth, textured.depth) and np.array_equal(flat.semantic, textured.semantic)
 
 
+@pytest.mark.parametrize("textured_first", [True, False])
+def test_coincident_faces_take_the_label_of_the_first_in_face_order(textured_first, render_with):
+    # Two floors on the same vertices tie at exactly the same depth everywhere. The pass draws the
+    # untextured faces before the textured ones; the labels must still be the first mesh's, as a
+    # pass over the faces in their order gives, whichever of the two carries the texture.
+    first, second = floor_box(OAK, semantic=5), floor_box(None, semantic=6)
+    if not textured_first:
+        first, second = dataclasses.replace(first, texture=None), dataclasses.replace(second, texture=OAK)
+    (out,) = render_with("egl", [first, second], QVGA, [Light((0.0, 0.0, 2.4))], [DOWN])
+    floor = out.depth > 0
+    assert floor[QVGA.height // 2:].all() and np.all(out.semantic[floor] == 5)
+
+
 def test_tiny_draws_the_mean_colour_of_a_texture(render_with):
     (flat,) = render_with("tiny", [floor_box(None)], QVGA, [], [DOWN])
     (textured,) = render_with("tiny", [floor_box(OAK)], QVGA, [], [DOWN])
