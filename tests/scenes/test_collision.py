@@ -1,17 +1,18 @@
 """The verification checks, each shown to fail on a deliberately broken scene."""
 
+import copy
 import dataclasses
 
 import numpy as np
 import pytest
 
-from scenes import ApartmentSpec, generate
 from scenes.collision import collisions, containment, doorway_blockers
 
 
 @pytest.fixture()
-def scene():
-    return generate(ApartmentSpec(seed=3, floors=2, rooms=12))
+def scene(two_floor):
+    """The session's 2-floor, 12-room apartment (seed 3), a copy of its own for each test to break."""
+    return copy.deepcopy(two_floor)
 
 
 def _move(scene, obj, T):

@@ -1,9 +1,11 @@
+import dataclasses
 import hashlib
 import subprocess
 import sys
 from collections import Counter
 
 import numpy as np
+import trimesh
 
 from scenes import ApartmentSpec, generate
 from scenes.collision import collisions, containment, doorway_blockers
@@ -29,6 +31,36 @@ def test_same_seed_same_bytes_across_processes():
     s = generate(ApartmentSpec(seed=5, floors=2, rooms=10))
     here = f"{hashlib.sha256(dumps(s)).hexdigest()} {hashlib.sha256(glb_bytes(s)).hexdigest()}\n"
     assert outs == {here}
+
+
+def _exact(x) -> bytes:
+    """`x`'s value, exactly, as bytes: records field by field, arrays by dtype, shape and data, meshes
+    by their vertex and face arrays, numbers and strings by repr (exact for floats: it round-trips).
+    Not pickle: its bytes also say which equal values are one object, which a pool's copy changes."""
+    if isinstance(x, np.ndarray):
+        return f"{x.dtype}{x.shape}".encode() + x.tobytes()
+    if isinstance(x, trimesh.Trimesh):
+        return _exact(x.vertices) + _exact(x.faces)
+    if dataclasses.is_dataclass(x):
+        return type(x).__name__.encode() + _exact([getattr(x, f.name) for f in dataclasses.fields(x)])
+    if isinstance(x, dict):
+        return b"{" + b",".join(_exact(k) + b":" + _exact(v) for k, v in x.items()) + b"}"
+    if isinstance(x, (list, tuple)):
+        return b"[" + b",".join(map(_exact, x)) + b"]"
+    if isinstance(x, (set, frozenset)):  # in no fixed order: string hashes differ between processes
+        return b"{" + b",".join(sorted(map(_exact, x))) + b"}"
+    return repr(x).encode()
+
+
+def _scene_bytes(scene) -> bytes:
+    """Everything a scene holds, exactly, with its scene.json and scene.glb bytes."""
+    return _exact(scene) + dumps(scene) + glb_bytes(scene)
+
+
+def test_the_session_cache_holds_what_generate_makes_serially(scenes_1_50):
+    # The cache (tests/conftest.py) made seed 1 verified, on a pool of processes; made here unverified,
+    # in this process, it is the same scene: so verified scenes serve requests for unverified ones.
+    assert _scene_bytes(scenes_1_50[0]) == _scene_bytes(generate(ApartmentSpec(seed=1), check=False))
 
 
 def test_distributions_over_seeds_1_to_50(scenes_1_50):

@@ -16,7 +16,7 @@ import shapely
 from scipy import ndimage
 from shapely.geometry import LineString, Point, Polygon, box
 
-from scenes import ApartmentSpec, generate
+from scenes import ApartmentSpec
 from scenes.errors import ScenesError
 from scenes.floorplan import Rect
 from scenes.placement import (RoomSite, arrange, decorate, furnish, interior_polygon, sample_contents,
@@ -251,8 +251,9 @@ def test_a_room_holds_one_of_each_big_piece():
 
 
 @pytest.fixture(scope="module")
-def apartments():
-    return [generate(ApartmentSpec(seed=s), check=False) for s in range(1, 101)]
+def apartments(generated):
+    """Seeds 1-100 of the default spec, unverified; the session's verified seeds 1-50 among them."""
+    return generated.seeds(range(1, 101), check=False)
 
 
 def test_groups_face_each_other_and_beds_touch_walls_over_seeds_1_to_100(apartments):

@@ -211,9 +211,16 @@ def test_indicative_objects_point_to_their_rooms(scenes_1_50):
 
 
 @pytest.fixture(scope="module")
-def calibration():
-    """Seeds 1-80 of the default spec, unverified (statistics only), as --stats generates them."""
-    return gather([ApartmentSpec(seed=s) for s in range(1, 81)])
+def calibration(generated):
+    """Seeds 1-80 of the default spec, unverified (statistics only), counted as --stats counts them.
+
+    `gather` generates each spec and merges its scene's counts in order; the same merge over the
+    session's scenes of those specs gives the same statistics without generating them again.
+    """
+    stats = SceneStats()
+    for scene in generated.seeds(range(1, 81), check=False):
+        stats.merge(collect([scene]))
+    return stats
 
 
 def test_generated_homes_are_calibrated_to_the_reference(calibration):

@@ -248,16 +248,14 @@ def sample_triangles(vertices: np.ndarray, faces: np.ndarray, per_m2: float, rng
 
 
 @pytest.fixture(scope="module")
-def apartment(tmp_path_factory):
-    from scenes import ApartmentSpec, generate
-    from sensors.camera import camera
-    from simharness.sim.render_dataset import RenderConfig, render_dataset
+def apartment(generated, rendered):
+    from scenes import ApartmentSpec
+    from simharness.sim.render_dataset import RenderConfig
     from simharness.sim.robot import RobotConfig
 
-    scene = generate(ApartmentSpec(seed=1, floors=1, rooms=3))
-    out = tmp_path_factory.mktemp("apartment")
-    render_dataset(scene, out, camera("femto-bolt", (160, 120)), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
-    return scene, out
+    # The session's dataset (tests/conftest.py): test_places renders the same one.
+    spec = ApartmentSpec(seed=1, floors=1, rooms=3)
+    return generated.one(spec), rendered.get(spec, (160, 120), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
 
 
 def test_apartment_mesh_accuracy_and_completeness(apartment, capsys):

@@ -24,8 +24,9 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
+import simharness.cli
 from scenes.spec import ApartmentSpec
-from simharness.cli import main
+from simharness.cli import build_parser, main
 
 EXAMPLES = 200
 SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
@@ -119,6 +120,18 @@ def assert_clean(rc: int, out: str, err: str, ok: tuple[int, ...] = (0,)) -> Non
     assert rc in ok + (2,), (rc, err[-3000:])
     if rc == 2:
         assert "error:" in err and err.strip(), err[-3000:]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_parser():
+    """One parser for every command of this module: `main` builds the whole CLI (every command's
+    generated options) on each call, which took more of an example's time than the command it runs.
+    Parsing leaves a parser as it was (each call gets a fresh namespace), so sharing it changes
+    nothing a command sees."""
+    parser = build_parser()
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(simharness.cli, "build_parser", lambda: parser)
+        yield
 
 
 class Inputs(dict):

@@ -23,8 +23,9 @@ from simharness.evaluation.scoring import ScoreConfig, match_objects, score, sco
 
 
 @pytest.fixture(scope="module")
-def scene():
-    return generate(ApartmentSpec(seed=3, floors=2, rooms=12))
+def scene(two_floor):
+    """Seed 3's 2-floor, 12-room apartment (the session's: tests/conftest.py)."""
+    return two_floor
 
 
 @pytest.fixture(scope="module")

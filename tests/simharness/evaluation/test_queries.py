@@ -9,7 +9,6 @@ from collections import defaultdict
 
 import pytest
 
-from scenes import generate
 from scenes.io import dumps
 from scenes.spec import preset
 from sg_pipeline.errors import LLMError
@@ -24,9 +23,10 @@ SEEDS = (1, 2, 3)
 
 
 @pytest.fixture(scope="module")
-def docs():
+def docs(generated):
     """scene.json documents of three two-floor apartments, as written to disk."""
-    return {s: json.loads(dumps(generate(preset("two-floor", seed=s), check=False))) for s in SEEDS}
+    scenes = generated.get([preset("two-floor", seed=s) for s in SEEDS], check=False)
+    return {s: json.loads(dumps(scene)) for s, scene in zip(SEEDS, scenes)}
 
 
 def walkable(doc: dict) -> dict[str, set[str]]:

@@ -8,7 +8,6 @@ import shapely
 import trimesh
 from shapely.geometry import Polygon
 
-from scenes import ApartmentSpec, generate
 from sensors.camera import camera
 from simharness.errors import HarnessError, UsageError
 from simharness.sim.robot import RobotConfig, T_world_camera, base_from_camera, camera_poses
@@ -21,10 +20,10 @@ STRIDE = 3
 
 
 @pytest.fixture(scope="module")
-def toured(two_floor):
+def toured(two_floor, generated):
     """(scene, world, tours) for seed 3's two-floor apartment and the default specs of seeds 1-5."""
     out = []
-    for scene in [two_floor] + [generate(ApartmentSpec(seed=s)) for s in range(1, 6)]:
+    for scene in [two_floor] + generated.seeds(range(1, 6)):
         world = World(scene)
         out.append((scene, world, plan_tours(scene, world, ROBOT, rng_or_seed=scene.seed)))
     yield out
