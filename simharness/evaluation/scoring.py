@@ -224,8 +224,10 @@ def score_places(scene: Scene, graph: SceneGraph) -> dict | None:
     floors = sorted({p.get("floor", 0) for p in places})
     connected = all(nx.is_connected(sub.subgraph([p["id"] for p in places if p.get("floor", 0) == f]))
                     for f in floors)
+    # Clearance is optional in graph.json (null or absent): the least of the places that give one.
+    known = [p["clearance"] for p in places if p.get("clearance") is not None]
     return {"places": len(places), "in_free_space": 1.0 - inside / len(places),
-            "min_clearance": float(min(p.get("clearance", 0.0) for p in places)), "connected_per_floor": connected}
+            "min_clearance": float(min(known)) if known else None, "connected_per_floor": connected}
 
 
 def match_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict[str, str]:

@@ -59,3 +59,20 @@ def test_truth_made_beforehand_on_its_thread_gives_the_same_metrics(tiny_run):
     other = generate(preset("tiny", seed=3))
     with pytest.raises(scoring.HarnessError, match="truth was made for another scene or ScoreConfig"):
         scoring.score(scene, root / "graph" / "graph.json", root / "ds", truth=scoring.Truth(other))
+
+
+def test_places_without_a_clearance_are_scored_on_those_with_one():
+    # graph.json's clearance is optional (null or absent); a null once made score crash with a TypeError.
+    from sg_pipeline.graph import Layer, SceneGraph
+
+    scene = generate(preset("tiny", seed=2))
+    g = SceneGraph()
+    for i, c in enumerate((0.6, None, 0.4)):
+        g.add_node(SceneGraph.node_id(Layer.PLACES, i), Layer.PLACES, "place", (1.0 + i, 1.0, 0.0), clearance=c,
+                   floor=0)
+    g.add_node(SceneGraph.node_id(Layer.PLACES, 3), Layer.PLACES, "place", (1.0, 2.0, 0.0), floor=0)
+    out = scoring.score_places(scene, g)
+    assert out["places"] == 4 and out["min_clearance"] == 0.4
+    for i in (0, 2):
+        g.g.nodes[SceneGraph.node_id(Layer.PLACES, i)]["clearance"] = None
+    assert scoring.score_places(scene, g)["min_clearance"] is None
