@@ -305,12 +305,13 @@ def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | o
     frames = list(range(0, len(reader), config.frame_stride))
     poses, pose_info = _poses(reader, frames, config, pipe.seconds, Path(out_dir) / "trajectory.txt")
     tick = progress("build", len(frames)) if progress else None
+    streamed = isinstance(reader, DatasetStream)
     for i, T in zip(frames, poses):
-        t0, waited = time.perf_counter(), getattr(reader, "waited", 0.0)
+        t0, waited = time.perf_counter(), reader.waited if streamed else 0.0
         frame = reader.frame(i, noisy=config.noisy)
         frame.T_world_camera = T.copy()
         # Time spent waiting for a stream's renderer is no reading.
-        wait = getattr(reader, "waited", 0.0) - waited
+        wait = reader.waited - waited if streamed else 0.0
         pipe.seconds["read"] += time.perf_counter() - t0 - wait
         if wait:
             pipe.seconds["wait"] += wait

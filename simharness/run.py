@@ -426,8 +426,8 @@ def _segment(stages: _Stages, dataset, progress=None):
     try:
         return segment_dataset(dataset, graph_dir, stages.config.pipeline(), progress=progress), t0
     except BaseException as e:
-        if hasattr(dataset, "fail"):
-            dataset.fail(e)  # a stream's renderer stops at its next frame
+        if isinstance(dataset, DatasetStream):
+            dataset.fail(e)  # its renderer stops at its next frame
         raise
 
 
