@@ -6,7 +6,8 @@ import pytest
 from shapely.geometry import LinearRing, LineString, Polygon, box
 
 from scenes import ApartmentSpec
-from scenes.floorplan import _OFF_NEIGHBOUR, door_interval, layout, outline
+from scenes.floorplan import door_interval, layout, outline
+from scenes.floorplan.doors import _OFF_NEIGHBOUR
 from scenes.program import sample_program
 from scenes.room_types import room_type
 
@@ -242,7 +243,7 @@ def test_upper_floors_shrink_to_their_rooms_instead_of_holding_big_halls():
 
 def test_a_corridor_cut_at_both_ends_keeps_its_middle():
     # Large seed 29 once cut its corridor past the other cut (an inverted strip, no polygon).
-    from scenes.floorplan import _CUT_KEEP
+    from scenes.floorplan.corridor import _CUT_KEEP
     from scenes.spec import preset
     widths = []
     for seed in range(1, 41):

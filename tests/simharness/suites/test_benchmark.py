@@ -149,7 +149,7 @@ def test_a_failing_item_is_reported_and_the_others_finish(tmp_path, capsys):
     records = read_manifest(out)
     assert [(s, r.status) for s, r in sorted(records.items())] == [(1, "failed"), (3, "done")]
     assert records[1].error.startswith("SpecError: spec field 'footprint'")
-    assert "(at scenes.floorplan:" in records[1].error  # a module, not an install path: manifests compare
+    assert "(at scenes.floorplan.bands:" in records[1].error  # a module, not an install path: manifests compare
     assert records[1].digest is None and (out / "seed-0003" / "dataset" / "render.json").is_file()
     assert not (out / "seed-0001").exists()
     assert json.loads((out / "timings.json").read_text())["items"]["seed-0001"]["attempts"] == 2  # --retries 1
