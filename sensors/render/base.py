@@ -1,7 +1,8 @@
 """The renderer contract: meshes and lights in, pixel-aligned rgb, depth and label images out.
 
 `sensors` renders meshes handed to it and knows nothing of scenes; the harness turns a scene
-into `RenderMesh` records (one per object, structure merged per floor and category).
+into `RenderMesh` records (one per object, structure merged per floor and category). The pattern
+a mesh may carry, `Texture`, lives with the patterns it names in `sensors.render.textures`.
 """
 
 from __future__ import annotations
@@ -12,49 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Texture:
-    """A procedural surface pattern, drawn by the backends that draw textures (EGL, OSMesa).
-
-    The texels are made by `sensors.render.textures` from these fields alone, so a texture needs
-    no image file and the same record gives the same texels in every process. The pattern
-    modulates the mesh's vertex colours around their mean (it averages to 1), so a backend that
-    draws no texture (TinyRenderer) shows the surface's mean colour.
-
-    Attributes
-    ----------
-    name : str
-        Seeds the pattern's randomness (a material name, e.g. ``"oak_parquet"``).
-    pattern : str
-        A name of `sensors.render.textures.PATTERNS`: ``"planks"``, ``"tiles"``, ``"noise"`` or
-        ``"plain"`` (no pattern).
-    rgb : (int, int, int)
-        The surface's mean sRGB colour, 0-255 (the vertex colour it was made for); fixed colours
-        of the pattern, such as grout, are drawn relative to it.
-    scale : float
-        One repeat of the pattern, metres (a plank's length, a tile's side, a blotch of noise).
-    contrast : float
-        Strength of the pattern around the mean, in [0, 1].
-    """
-
-    name: str
-    pattern: str
-    rgb: tuple[int, int, int]
-    scale: float = 0.5
-    contrast: float = 0.0
-
-    def __post_init__(self) -> None:
-        from sensors.errors import SensorsError, unknown_name_error
-        from sensors.render.textures import PATTERNS
-
-        if self.pattern not in PATTERNS:
-            raise SensorsError(f"texture {self.name!r}: {unknown_name_error('pattern', self.pattern, PATTERNS)}")
-        if not (0.01 <= self.scale <= 100.0 and 0.0 <= self.contrast <= 1.0):
-            raise SensorsError(f"texture {self.name!r}: scale {self.scale!r} m and contrast {self.contrast!r}: "
-                               "need scale in [0.01, 100] and contrast in [0, 1]")
-        if len(self.rgb) != 3 or not all(0 <= c <= 255 for c in self.rgb):
-            raise SensorsError(f"texture {self.name!r}: rgb {self.rgb!r}, expected three values in 0-255")
+from sensors.errors import SensorsError
+from sensors.render.textures import Texture
 
 
 @dataclass(frozen=True)
@@ -148,8 +108,6 @@ class Renderer(Protocol):
 
 def check_meshes(meshes: Sequence[RenderMesh]) -> None:
     """Validate meshes before any backend uploads them (clear errors, not GL crashes)."""
-    from sensors.errors import SensorsError
-
     for m in meshes:
         if m.vertices.ndim != 2 or m.vertices.shape[1] != 3:
             raise SensorsError(f"mesh {m.name!r}: vertices shape {m.vertices.shape}, expected (n, 3)")
@@ -161,4 +119,4 @@ def check_meshes(meshes: Sequence[RenderMesh]) -> None:
                                "(semantic must be >= 1)")
         if m.texture is not None and not isinstance(m.texture, Texture):
             raise SensorsError(f"mesh {m.name!r}: texture is a {type(m.texture).__name__}, expected "
-                               "sensors.render.base.Texture or None")
+                               "sensors.render.textures.Texture or None")

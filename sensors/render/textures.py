@@ -28,7 +28,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from sensors.render.base import Texture
+from sensors.errors import SensorsError, unknown_name_error
 
 #: Metres of surface one tile covers along each axis (a multiple of the lighting cell).
 PERIOD = 2.0
@@ -45,6 +45,46 @@ COLOR_FACTOR = 255.0 / NEUTRAL
 _GAP = 0.62
 #: Grout colours (sRGB): light grout between dark tiles, grey grout between light ones.
 _LIGHT_GROUT, _GREY_GROUT = (206, 204, 198), (150, 150, 146)
+
+
+@dataclass(frozen=True)
+class Texture:
+    """A procedural surface pattern, drawn by the backends that draw textures (EGL, OSMesa).
+
+    The texels are made by `texels` from these fields alone, so a texture needs no image file and
+    the same record gives the same texels in every process. The pattern modulates the mesh's
+    vertex colours around their mean (it averages to 1), so a backend that draws no texture
+    (TinyRenderer) shows the surface's mean colour.
+
+    Attributes
+    ----------
+    name : str
+        Seeds the pattern's randomness (a material name, e.g. ``"oak_parquet"``).
+    pattern : str
+        A name of `PATTERNS`: ``"planks"``, ``"tiles"``, ``"noise"`` or ``"plain"`` (no pattern).
+    rgb : (int, int, int)
+        The surface's mean sRGB colour, 0-255 (the vertex colour it was made for); fixed colours
+        of the pattern, such as grout, are drawn relative to it.
+    scale : float
+        One repeat of the pattern, metres (a plank's length, a tile's side, a blotch of noise).
+    contrast : float
+        Strength of the pattern around the mean, in [0, 1].
+    """
+
+    name: str
+    pattern: str
+    rgb: tuple[int, int, int]
+    scale: float = 0.5
+    contrast: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.pattern not in PATTERNS:
+            raise SensorsError(f"texture {self.name!r}: {unknown_name_error('pattern', self.pattern, PATTERNS)}")
+        if not (0.01 <= self.scale <= 100.0 and 0.0 <= self.contrast <= 1.0):
+            raise SensorsError(f"texture {self.name!r}: scale {self.scale!r} m and contrast {self.contrast!r}: "
+                               "need scale in [0.01, 100] and contrast in [0, 1]")
+        if len(self.rgb) != 3 or not all(0 <= c <= 255 for c in self.rgb):
+            raise SensorsError(f"texture {self.name!r}: rgb {self.rgb!r}, expected three values in 0-255")
 
 
 #: A pattern: (texture, rng, u, v, texel) -> (n, n, 3) float64 relative albedo. `u`, `v` are the
