@@ -100,3 +100,45 @@ def test_length_check_catches_an_81_line_function():
     assert long_functions(source("long", 81) + source("fits", 80)) == [("<string>", "long", 81)]
     method = "class A:\n" + "".join("    " + line + "\n" for line in source("long", 81).splitlines())
     assert long_functions(method) == [("<string>", "long", 81)]
+
+
+#: What the module and class size check reads, for now; the other packages join it as they are split.
+SIZE_CHECKED = ("scenes", "sensors")
+#: No module over this many lines, and no class over this many, from its ``class`` line to its last.
+MAX_MODULE_LINES = 600
+MAX_CLASS_LINES = 300
+#: Modules still over the limit, waiting for their split; each must still be over it (a stale entry fails).
+SPLIT_PENDING = {"sensors/dataset.py"}
+
+
+def oversized(source: str, filename: str = "<string>") -> list[tuple[str, str, int]]:
+    """(filename, ``"module"`` or ``"class NAME"``, lines) of `source` if it is over `MAX_MODULE_LINES`
+    lines, and of each of its classes over `MAX_CLASS_LINES`."""
+    out = []
+    lines = len(source.splitlines())
+    if lines > MAX_MODULE_LINES:
+        out.append((filename, "module", lines))
+    for node in ast.walk(ast.parse(source, filename)):
+        if isinstance(node, ast.ClassDef) and node.end_lineno - node.lineno + 1 > MAX_CLASS_LINES:
+            out.append((filename, f"class {node.name}", node.end_lineno - node.lineno + 1))
+    return out
+
+
+def test_no_module_is_over_600_lines_and_no_class_over_300():
+    found = []
+    for top in SIZE_CHECKED:
+        for path in sorted((ROOT / top).rglob("*.py")):
+            found += oversized(path.read_text(), path.relative_to(ROOT).as_posix())
+    assert [f for f in found if f[1] != "module" or f[0] not in SPLIT_PENDING] == []
+    assert {f[0] for f in found if f[1] == "module"} == SPLIT_PENDING
+
+
+def test_size_check_catches_a_601_line_module_and_a_301_line_class():
+    def klass(name: str, lines: int) -> str:  # a class line and lines - 1 of body
+        return f"class {name}:\n" + "".join(f"    x{i} = {i}\n" for i in range(lines - 1))
+
+    assert oversized(klass("Long", 301) + klass("Fits", 300)) == [("<string>", "module", 601),
+                                                                   ("<string>", "class Long", 301)]
+    assert oversized(klass("Fits", 300) + "y = 1\n" * 300) == []  # 600 lines, a class of 300
+    nested = "def f():\n" + "".join("    " + line + "\n" for line in klass("Inner", 301).splitlines())
+    assert oversized(nested) == [("<string>", "class Inner", 301)]
