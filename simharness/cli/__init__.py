@@ -17,7 +17,13 @@ __all__ = ["build_parser", "field_help", "main", "parse_seeds"]
 
 class _Parser(argparse.ArgumentParser):
     """argparse with a short usage on errors: the generated options make a usage of a hundred lines,
-    and a bad value is named in two (``--help`` lists every option)."""
+    and a bad value is named in two (``--help`` lists every option). No abbreviations (the subcommands'
+    parsers are of this class too): with hundreds of generated options, ``--floors`` must mean the
+    apartment's floors, never "ambiguous: --floors.gap or --floors.quantile"."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(2, f"usage: {self.prog} [options] (--help lists them)\n{self.prog}: error: {message}\n")
