@@ -2,17 +2,24 @@
 
 A run's config is made of its stages' configs (`simharness.run.RunConfig`), so one setting has one
 home, and the sweep axes, the CLI and the pytest plugin change it by its path instead of mapping
-flat names onto constructors by hand.
+flat names onto constructors by hand. Config files (``--config FILE``, JSON or TOML) are nested
+tables of the same paths, merged onto a base config by `merge`, every value checked against its
+field's type.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
+import math
+import tomllib
+import types
 import typing
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
+from pathlib import Path
 from typing import Any
 
-from simharness.errors import UsageError, did_you_mean
+from simharness.errors import ERRORS, ConfigError, UsageError, did_you_mean
 
 #: Fills a nested config that is None (a preset chosen later) before a field of it is changed:
 #: (the config holding the None field, the field's name) -> the config to change.
@@ -75,3 +82,106 @@ def leaves(config: Any, prefix: str = "") -> Iterator[tuple[str, Any]]:
             yield from leaves(value, f"{prefix}{f.name}.")
         else:
             yield f"{prefix}{f.name}", value
+
+
+def read_config_file(path: str | Path) -> dict:
+    """The table of settings in a config file: TOML where its name ends in ``.toml``, else JSON."""
+    p = Path(path)
+    toml = p.suffix.lower() == ".toml"
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"--config {path}: cannot be read ({getattr(e, 'strerror', None) or e})") from None
+    try:
+        doc = tomllib.loads(text) if toml else json.loads(text)
+    except ValueError as e:  # tomllib.TOMLDecodeError and json.JSONDecodeError both are
+        raise ConfigError(f"--config {path}: is not {'TOML' if toml else 'JSON'} ({e})") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(f"--config {path}: holds a {type(doc).__name__}, not a table of settings")
+    return doc
+
+
+def merge(base: Any, doc: Mapping, where: str, at: str = "", fill: Fill | None = None) -> Any:
+    """`base` with the settings of `doc`, a nested table of its fields as a config file holds them.
+
+    Each value is checked against its field's type (a whole number for an int, a list of two for a
+    pair, null only where the field may be None); each level is replaced once with all its changes,
+    so that fields checked together (a spec's rooms and program) are checked as the file gives them.
+    `fill` makes a None sub-config a table is given for (`replace_at`); else its class's defaults.
+    Raises `ConfigError` naming `where` (the file) and the key's dotted path.
+    """
+    if not isinstance(doc, Mapping):
+        raise ConfigError(f"{where}: {at.rstrip('.') or 'the file'} must be a table of settings, not {doc!r}")
+    cls = type(base)
+    hints = field_types(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    changes: dict[str, Any] = {}
+    for key, value in doc.items():
+        path = at + key
+        if key not in names:
+            raise ConfigError(f"{where}: unknown key {path!r}.{did_you_mean(key, names)} Keys of "
+                              f"{at.rstrip('.') or 'the top level'}: {', '.join(names)}")
+        sub = config_class(hints[key])
+        if sub is None:
+            changes[key] = _value(hints[key], value, path, where)
+        elif value is None and _optional(hints[key]):
+            changes[key] = None
+        else:
+            inner = getattr(base, key)
+            if inner is None:
+                inner = fill(base, key) if fill is not None else _made(sub, path, where)
+            changes[key] = merge(inner, value, where, path + ".", fill)
+    try:
+        return dataclasses.replace(base, **changes)
+    except (*ERRORS, ValueError, TypeError) as e:
+        raise ConfigError(f"{where}: {at.rstrip('.') or 'settings'}: {e}") from None
+
+
+def _made(cls: type, path: str, where: str) -> Any:
+    try:
+        return cls()
+    except TypeError:
+        raise ConfigError(f"{where}: {path} is unset in the base config; give it whole") from None
+
+
+def _optional(hint: Any) -> bool:
+    return typing.get_origin(hint) in (typing.Union, types.UnionType) and type(None) in typing.get_args(hint)
+
+
+def _value(hint: Any, value: Any, path: str, where: str) -> Any:
+    """`value` of a config file checked against a plain field type; ints for floats, lists for tuples."""
+    def bad(want: str) -> ConfigError:
+        return ConfigError(f"{where}: {path} = {json.dumps(value)}: must be {want}")
+
+    if value is None:
+        if _optional(hint):
+            return None
+        raise bad("set (null is not valid here)")
+    if _optional(hint):
+        hint = next(a for a in typing.get_args(hint) if a is not type(None))
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise bad("a list")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_value(args[0], v, f"{path}[{i}]", where) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise bad(f"a list of {len(args)}")
+        return tuple(_value(a, v, f"{path}[{i}]", where) for i, (a, v) in enumerate(zip(args, value)))
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise bad("true or false")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise bad("a whole number")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            raise bad("a number")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise bad("a string")
+        return value
+    raise ConfigError(f"{where}: {path}: a field of type {hint!r} cannot be set from a config file")

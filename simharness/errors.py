@@ -14,7 +14,7 @@ from sensors.errors import SensorsError
 from sensors.errors import unknown_name_error as _unknown_name_error
 from sg_pipeline.errors import PipelineError, did_you_mean
 
-__all__ = ["ERRORS", "HarnessError", "UsageError", "did_you_mean", "unknown_name_error"]
+__all__ = ["ERRORS", "ConfigError", "HarnessError", "UsageError", "did_you_mean", "unknown_name_error"]
 
 
 class HarnessError(Exception):
@@ -23,6 +23,11 @@ class HarnessError(Exception):
 
 class UsageError(HarnessError, ValueError):
     """A command-line value that cannot be used; the message names it and what is valid."""
+
+
+class ConfigError(UsageError):
+    """A config file (``--config FILE``) that cannot be used: the message names the file, the key path and
+    what is valid there."""
 
 
 def unknown_name_error(kind: str, name: object, known: Iterable[str], error: type[Exception] = UsageError,
