@@ -38,24 +38,37 @@ SHORTHANDS = {"fps": "render.robot.fps", "noise": "render.noise", "renderer": "r
 
 
 def default_config():
-    """The run whose generate and render stages the fixtures give where a marker sets nothing."""
+    """The run whose generate and render stages the fixtures give where a marker sets nothing: the tiny
+    preset at 160x120 (small, so that a test suite stays fast), a run's defaults otherwise."""
+    from scenes.spec import PRESETS
     from simharness.run import RunConfig
+    from simharness.scene_source import SceneSource
 
-    return RunConfig(preset="tiny", size=(160, 120))
+    return RunConfig(scene=SceneSource(PRESETS["tiny"]), size=(160, 120))
 
 
 def config_of(settings: dict):
-    """`default_config` with a marker's settings: `RunConfig` fields, `SHORTHANDS` or dotted paths
-    (``**{"render.robot.speed": 0.3}``); `pytest.UsageError` naming an unknown one."""
+    """`default_config` with a marker's settings: `RunConfig` fields, `SHORTHANDS`, ``preset`` (the
+    apartment spec to start from, as `simharness run --preset`) or dotted paths
+    (``**{"render.robot.speed": 0.3, "scene.spec.rooms": 4}``); `pytest.UsageError` naming an unknown one."""
+    from dataclasses import replace
+
+    from scenes.spec import PRESETS
     from simharness.configs import replace_at
     from simharness.run import RunConfig
 
-    known = sorted([f.name for f in fields(RunConfig)] + list(SHORTHANDS))
+    known = sorted([f.name for f in fields(RunConfig)] + list(SHORTHANDS) + ["preset"])
     unknown = sorted(k for k in settings if k.split(".")[0] not in known)
     if unknown:
         raise pytest.UsageError(f"@pytest.mark.simharness: unknown settings {unknown}; known: {known} "
                                 f"(and dotted paths into them, e.g. render.robot.speed)")
     config = default_config()
+    settings = dict(settings)
+    if "preset" in settings:
+        name = settings.pop("preset")
+        if name not in PRESETS:
+            raise pytest.UsageError(f"@pytest.mark.simharness: preset {name!r} is unknown; known: {sorted(PRESETS)}")
+        config = replace(config, scene=replace(config.scene, spec=PRESETS[name]))
     for name, value in settings.items():
         config = replace_at(config, SHORTHANDS.get(name, name), value)
     return config
@@ -105,18 +118,19 @@ class _Store:
         self.scenes: dict = {}
 
     def scene(self, c):
-        from scenes import generate
+        from scenes import generate, read_scene
 
-        k = (c.seed, c.preset)
+        k = (c.seed, c.scene)
         if k not in self.scenes:
-            self.scenes[k] = generate(c.spec())
+            self.scenes[k] = read_scene(c.scene.folder) if c.scene.folder else generate(c.spec())
         return self.scenes[k]
 
     def dataset(self, c) -> Path:
         from simharness.outdir import publish_folder
         from simharness.sim.render_dataset import render_dataset
 
-        out = self.root / f"seed{c.seed}-{c.preset}-{dataset_key(c)}"
+        label = c.scene.preset() or ("scene" if c.scene.folder else "spec")
+        out = self.root / f"seed{c.seed}-{label}-{dataset_key(c)}"
         if (out / "render.json").exists():
             if _rendered_from(out, self.scene(c)):
                 return out

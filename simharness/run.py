@@ -2,7 +2,7 @@
 
 Layout of the output folder::
 
-    scene/        scene.json, scene.glb, map.png (ground truth)
+    scene/        scene.json, scene.glb, map.png (ground truth: generated, or copied from a scene folder)
     dataset/      the RGB-D dataset (DESIGN.md format)
     graph/        graph.json, mesh.ply, objects/ (the pipeline's scene graph), timing.json
     cache/        LLM answers (a rerun asks nothing twice)
@@ -39,12 +39,14 @@ from sensors.camera import Intrinsics
 from sensors.noise import noise_preset
 from sensors.stream import DatasetStream, StreamError
 from sg_pipeline.build import BuildConfig
-from simharness.errors import UsageError, unknown_name_error
+from simharness.errors import ConfigError, UsageError, did_you_mean, unknown_name_error
 from simharness.llm.backends import LLMOptions
+from simharness.scene_source import SceneSource
 from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.robot import RobotConfig
 
 STAGES = ("generate", "render", "build", "score", "report")
+RUN_SCHEMA = "simharness.run/1"
 #: LLM names that need no `LLMOptions`: none, and the oracle, which the harness builds from the truth.
 _NO_OPTIONS = (None, "oracle")
 #: The build segmenter of a run that names none: the detector where the noise simulates detections,
@@ -69,8 +71,8 @@ class RunConfig:
     ----------
     seed : int
         Seed of the apartment, the tours, the noise and the LLM mocks.
-    preset : str
-        Apartment spec preset: tiny, small, two-floor or large.
+    scene : SceneSource
+        The apartment: a spec to generate (its seed is always the run's), or a scene folder.
     camera : str
         Camera preset (intrinsics scaled to `size`).
     size : (int, int)
@@ -97,7 +99,7 @@ class RunConfig:
     """
 
     seed: int = 1
-    preset: str = "two-floor"
+    scene: SceneSource = field(default_factory=SceneSource)
     camera: str = "femto-bolt"
     size: tuple[int, int] = (320, 240)
     render: RenderConfig = field(default_factory=_run_render)
@@ -107,23 +109,49 @@ class RunConfig:
     max_llm_failures: float = 0.1
     queries: bool = False
 
-    #: Paths set from other fields, never on their own: the render's seed is the run's, and the
-    #: build reads the noisy variants exactly when the noise writes them.
-    DERIVED: ClassVar[tuple[str, ...]] = ("render.seed", "build.noisy")
+    #: Paths set from other fields, never on their own: the spec's and the render's seed are the run's,
+    #: and the build reads the noisy variants exactly when the noise writes them.
+    DERIVED: ClassVar[tuple[str, ...]] = ("scene.spec.seed", "render.seed", "build.noisy")
 
     def __post_init__(self) -> None:
         _check_run(self)
         object.__setattr__(self, "size", tuple(self.size))
         noise = noise_preset(self.render.noise)  # a bad preset or spec item fails here, named, before any work
         noisy = any(x is not None for x in (noise.depth, noise.rgb, noise.odometry))
+        object.__setattr__(self, "scene", self.scene.seeded(self.seed))
         object.__setattr__(self, "render", replace(self.render, seed=self.seed))
         object.__setattr__(self, "build", replace(self.build, noisy=noisy))
 
     def spec(self) -> ApartmentSpec:
-        """The generate stage's apartment spec."""
-        from scenes.spec import preset
+        """The generate stage's apartment spec (unused where `scene` names a folder)."""
+        return self.scene.spec
 
-        return preset(self.preset, seed=self.seed)
+    @classmethod
+    def from_dict(cls, doc: dict, where: str, base: RunConfig | None = None) -> RunConfig:
+        """`base` (the defaults where None) with the settings of a config file: run.json (its ``config``) or
+        a table of `RunConfig`'s fields. ``preset`` names the spec to start from (an older run.json
+        records its apartment so), before the file's ``scene.spec`` fields."""
+        from scenes.spec import PRESETS
+        from simharness.configs import merge
+
+        doc = dict(doc.get("config", {}) if doc.get("schema") == RUN_SCHEMA else doc)
+        config = base or cls()
+        if "preset" in doc:
+            name = doc.pop("preset")
+            if name not in PRESETS:
+                raise ConfigError(f"{where}: preset = {name!r}: unknown.{did_you_mean(str(name), PRESETS)} "
+                                  f"Known: {', '.join(PRESETS)}")
+            config = replace(config, scene=replace(config.scene, spec=PRESETS[name]))
+        # Objects settings start from the preset of the segmenter the rest of the file gives (as the CLI's).
+        objects = None
+        if isinstance(doc.get("build"), dict) and isinstance(doc["build"].get("objects"), dict):
+            doc["build"] = dict(doc["build"])
+            objects = doc["build"].pop("objects")
+        config = merge(config, doc, where)
+        if objects is None:
+            return config
+        segmenter = config.pipeline().segmenter
+        return merge(config, {"build": {"objects": objects}}, where, fill=lambda parent, name: objects_preset(segmenter))
 
     def intrinsics(self) -> Intrinsics:
         """The render stage's camera."""
@@ -139,9 +167,15 @@ class RunConfig:
         return replace(self.build, segmenter="detector" if detector else "gt")
 
 
+def objects_preset(segmenter: str):
+    """The objects config a build with `segmenter` uses when it names none (`sg_pipeline.build.Pipeline`)."""
+    from sg_pipeline.objects import OBJECTS_PRESETS
+
+    return OBJECTS_PRESETS["gt" if segmenter == "gt" else "detector"]
+
+
 def _check_run(c: RunConfig) -> None:
     """`UsageError` naming the first setting of `c` that no stage could use."""
-    from scenes.spec import PRESETS
     from sensors.camera import PRESETS as CAMERAS
     from sensors.render.registry import RENDERER_NAMES
     from sg_pipeline.descriptors.registry import DESCRIPTOR_NAMES, DESCRIPTORS
@@ -149,13 +183,12 @@ def _check_run(c: RunConfig) -> None:
 
     if isinstance(c.seed, bool) or not isinstance(c.seed, int) or c.seed < 0:
         raise UsageError(f"seed = {c.seed!r}: must be an integer >= 0")
-    for name, value, want in (("render", c.render, RenderConfig), ("build", c.build, BuildConfig),
-                              ("llm_options", c.llm_options, LLMOptions)):
+    for name, value, want in (("scene", c.scene, SceneSource), ("render", c.render, RenderConfig),
+                              ("build", c.build, BuildConfig), ("llm_options", c.llm_options, LLMOptions)):
         if not isinstance(value, want):
             raise UsageError(f"{name} = {value!r}: must be a {want.__name__}")
-    for name, value, valid in (("preset", c.preset, PRESETS), ("camera", c.camera, CAMERAS)):
-        if value not in valid:
-            raise UsageError(f"{name} = {value!r}: valid are {', '.join(sorted(valid))}")
+    if c.camera not in CAMERAS:
+        raise UsageError(f"camera = {c.camera!r}: valid are {', '.join(sorted(CAMERAS))}")
     if c.render.renderer not in RENDERER_NAMES:
         raise unknown_name_error("renderer", c.render.renderer, RENDERER_NAMES)
     # Names only, checked before any work: a descriptor's model is loaded by the build.
@@ -213,7 +246,7 @@ def stage_inputs(config: RunConfig) -> dict[str, dict]:
 
     llm = {"name": config.llm,
            "options": None if config.llm in _NO_OPTIONS else asdict(config.llm_options)}
-    inputs = {"generate": {"spec": asdict(config.spec())},
+    inputs = {"generate": config.scene.stage_input(),
               "render": {"intrinsics": asdict(config.intrinsics()), "render": asdict(config.render)},
               "build": {"build": asdict(config.pipeline()), "llm": llm},
               "score": {"score": asdict(ScoreConfig()), **({"queries": True} if config.queries else {})},
@@ -245,6 +278,9 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
     from simharness.outdir import locked
 
     keys = _stage_keys(config)
+    if config.scene.folder is not None and Path(config.scene.folder).resolve().is_relative_to(Path(out).resolve()):
+        raise UsageError(f"--scene {config.scene.folder}: is inside --out {out}, which the run rewrites; copy the "
+                         f"scene elsewhere first")
     # Made before anything is written, so a bad backend name or a missing key fails at once.
     backend = make_llm(config.llm, config.llm_options) if config.llm not in _NO_OPTIONS else None
     with locked(out) as folder:
@@ -338,12 +374,21 @@ def _generate(stages: _Stages) -> Scene:
         return read_scene(scene_dir)
     t0 = time.perf_counter()
     clear(scene_dir)
-    scene = generate(stages.config.spec())
-    write_scene(scene, scene_dir)
-    write_map(scene, scene_dir / "map.png")
-    # Go on with the scene as written (float32 meshes in scene.glb): render and score see the same
-    # truth as `simharness score --gt scene.json` and a resumed run, so their metrics are the same.
-    scene = read_scene(scene_dir)
+    source = stages.config.scene
+    if source.folder is not None:
+        # The files copied as they are: their bytes are what the stage's key hashed.
+        scene_dir.mkdir(parents=True, exist_ok=True)
+        for path in source.files():
+            atomic_write(scene_dir / path.name, path.read_bytes())
+        scene = read_scene(scene_dir)
+        write_map(scene, scene_dir / "map.png")
+    else:
+        scene = generate(source.spec)
+        write_scene(scene, scene_dir)
+        write_map(scene, scene_dir / "map.png")
+        # Go on with the scene as written (float32 meshes in scene.glb): render and score see the same
+        # truth as `simharness score --gt scene.json` and a resumed run, so their metrics are the same.
+        scene = read_scene(scene_dir)
     stages.finish("generate", t0)
     stages.say(f"generate: {len(scene.floors)} floors, {len(scene.rooms)} rooms, {len(scene.objects)} objects "
                f"({stages.seconds['generate']:.1f} s)")
@@ -520,12 +565,12 @@ def _read_state(path: Path) -> dict:
         doc = json.loads(path.read_text())
     except json.JSONDecodeError as e:
         raise UsageError(f"{path} is not JSON ({e}): remove it or run without --resume") from None
-    if doc.get("schema") != "simharness.run/1":
-        raise UsageError(f"{path}: schema {doc.get('schema')!r} is not 'simharness.run/1'; remove it or run "
+    if doc.get("schema") != RUN_SCHEMA:
+        raise UsageError(f"{path}: schema {doc.get('schema')!r} is not {RUN_SCHEMA!r}; remove it or run "
                          f"without --resume")
     return doc
 
 
 def _write_state(path: Path, config: RunConfig, done: dict) -> None:
-    doc = {"schema": "simharness.run/1", "config": asdict(config), "stages": done}
+    doc = {"schema": RUN_SCHEMA, "config": asdict(config), "stages": done}
     atomic_write(path, (json.dumps(doc, indent=1) + "\n").encode())

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
 
 from scenes.spec import PRESETS
-from simharness.cli.common import QUIET, add_llm_options, llm_options_from, out_parent, parse_seeds
+from simharness.cli.common import QUIET, add_config_file_option, add_llm_options, llm_options_from, out_parent, parse_seeds
 from simharness.cli.options import Naming, add_config_options, choice, config_from, size
-from simharness.errors import UsageError
+from simharness.errors import ConfigError, UsageError
+
 
 def add_parsers(sub) -> None:
     _add_eval_polling(sub)
@@ -22,6 +24,34 @@ def _add_cache_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
     p.add_argument("--no-cache", action="store_true", help="send every request, store nothing")
     p.add_argument("--record", metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
+
+
+def _add_study_config(p: argparse.ArgumentParser) -> None:
+    add_config_file_option(p, "the results.json of this study (its study settings), or a table of study, llm and "
+                              "llm_options")
+
+
+def _study_inputs(args: argparse.Namespace, base, schema: str):
+    """(study config, LLM name, `LLMOptions`): `base` and the LLM defaults, then ``--config FILE`` (the
+    results.json the study wrote, or a table of ``study``, ``llm`` and ``llm_options``), then the options given."""
+    from simharness.configs import merge, read_config_file
+    from simharness.llm.backends import LLMOptions
+
+    doc = read_config_file(args.config) if args.config else {}
+    where = args.config
+    if doc.get("schema") == schema:
+        doc = {"study": doc.get("config") or {}}
+    unknown = sorted(set(doc) - {"study", "llm", "llm_options"})
+    if unknown:
+        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; keys: study, llm, llm_options")
+    study = config_from(args, merge(base, doc.get("study", {}), where, "study."), "study.")
+    options = llm_options_from(args, merge(LLMOptions(), doc.get("llm_options", {}), where, "llm_options."))
+    llm = args.llm or doc.get("llm")
+    if llm is not None and not isinstance(llm, str):
+        raise ConfigError(f"{where}: llm = {llm!r}: must be a backend name")
+    if not llm:
+        raise UsageError("--llm NAME is required (or a --config FILE that names it)")
+    return study, llm, options
 
 
 def _add_room_source(p: argparse.ArgumentParser) -> None:
@@ -42,10 +72,11 @@ def _add_eval_polling(sub) -> None:
                                    "accuracy-coverage curve, per-type and per-object accuracy, unlabeled rooms. "
                                    "Resumable: answers are cached in OUT/cache.")
     _add_room_source(e)
-    e.add_argument("--llm", required=True, metavar="NAME",
-                   help=f"the LLM backend: {', '.join(LLM_NAMES)} (an OpenAI-compatible endpoint)")
+    e.add_argument("--llm", metavar="NAME",
+                   help=f"the LLM backend: {', '.join(LLM_NAMES)} (an OpenAI-compatible endpoint); required")
     e.add_argument("--typical", metavar="TYPE,TYPE,...", help="fixed typical labels instead of selecting them")
     _add_cache_options(e)
+    _add_study_config(e)
     add_config_options(e, EvalConfig, EvalConfig(), Naming(prefixes={"study": ""}, skip=("study.typical",)),
                        "study", "study.")
     add_llm_options(e)
@@ -83,11 +114,12 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     from simharness.llm.mocks import RecordingLLM
     from simharness.outdir import writable_dir
 
+    config, backend, options = _study_inputs(args, eval_polling.EvalConfig(), eval_polling.SCHEMA)
+    if args.typical:  # the command line's over the file's
+        config = dataclasses.replace(config, typical=tuple(t.strip() for t in args.typical.split(",")))
     rooms, labels = _eval_rooms(args)
-    typical = tuple(t.strip() for t in args.typical.split(",")) if args.typical else None
-    config = config_from(args, eval_polling.EvalConfig(typical=typical), "study.")
-    llm = make_llm(args.llm, llm_options_from(args), truth=eval_polling.truth_table(rooms))
-    out = writable_dir(args.out or f"out/eval-polling-{args.llm.split(':')[0].replace('/', '_')}")
+    llm = make_llm(backend, options, truth=eval_polling.truth_table(rooms))
+    out = writable_dir(args.out or f"out/eval-polling-{backend.split(':')[0].replace('/', '_')}")
     inner = RecordingLLM(llm, args.record) if args.record else llm
     cached = CachedLLM(inner, args.cache or out / "cache") if not args.no_cache else None
     t0 = time.perf_counter()
@@ -116,6 +148,9 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
 
 def _add_eval_queries(sub) -> None:
     from simharness.evaluation.queries.study import VARIANTS, QueryStudyConfig
+    from simharness.run import RunConfig
+
+    run = RunConfig()
 
     eq = sub.add_parser("eval-queries", help="the paper's semantic-search study: task queries over the scene graph",
                         parents=[out_parent("output folder (default out/eval-queries-<backend>)", required=False),
@@ -135,14 +170,17 @@ def _add_eval_queries(sub) -> None:
     eq.add_argument("--build", action="store_true",
                     help="with --seeds: also render and build each apartment (simharness run into OUT/built) and "
                          "search the built graph beside the ground-truth one")
-    eq.add_argument("--size", type=size, default=(160, 120), metavar="WxH", help="image size of --build (default 160x120)")
-    eq.add_argument("--build-llm", default="prior", metavar="NAME",
-                    help="LLM of the --build pipeline (object attributes, room labels), or none (default prior)")
-    eq.add_argument("--llm", required=True, metavar="NAME",
+    eq.add_argument("--size", type=size, default=run.size, metavar="WxH",
+                    help=f"image size of --build (default {run.size[0]}x{run.size[1]}, a run's)")
+    eq.add_argument("--build-llm", default=run.llm, metavar="NAME",
+                    help=f"LLM of the --build pipeline (object attributes, room labels), or none (default {run.llm}, "
+                         f"a run's)")
+    eq.add_argument("--llm", metavar="NAME",
                     help="the search model: oracle, prior, replay:PATH, openai:MODEL, or an OpenAI-compatible "
-                         "endpoint URL")
+                         "endpoint URL; required")
     eq.add_argument("--variants", metavar="NAME,NAME,...", help=f"description variants (default all: {', '.join(VARIANTS)})")
     _add_cache_options(eq)
+    _add_study_config(eq)
     add_config_options(eq, QueryStudyConfig, QueryStudyConfig(), Naming(prefixes={"study": ""},
                                                                         skip=("study.variants",)), "study", "study.")
     add_llm_options(eq)
@@ -170,13 +208,13 @@ def cmd_eval_queries(args: argparse.Namespace) -> int:
     from simharness.evaluation.queries import study
     from simharness.evaluation.queries.report import effect_lines, write_report
 
-    variants = tuple(v.strip() for v in args.variants.split(",")) if args.variants else tuple(study.VARIANTS)
-    config = config_from(args, study.QueryStudyConfig(variants=variants), "study.")
-    out = Path(args.out or f"out/eval-queries-{args.llm.split(':')[0].replace('/', '_')}")
+    config, llm, options = _study_inputs(args, study.QueryStudyConfig(), study.SCHEMA)
+    if args.variants:  # the command line's over the file's
+        config = dataclasses.replace(config, variants=tuple(v.strip() for v in args.variants.split(",")))
+    out = Path(args.out or f"out/eval-queries-{llm.split(':')[0].replace('/', '_')}")
     t0 = time.perf_counter()
     cases = _query_cases(args, study, config, out)
-    backend = study.SearchBackend(args.llm, llm_options_from(args),
-                                  None if args.no_cache else (args.cache or out / "cache"), args.record)
+    backend = study.SearchBackend(llm, options, None if args.no_cache else (args.cache or out / "cache"), args.record)
     try:
         result = study.run_study(cases, backend, config, progress=None if args.quiet else stage)
     finally:

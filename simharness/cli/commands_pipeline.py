@@ -7,9 +7,9 @@ import json
 import sys
 from pathlib import Path
 
-from simharness.cli.common import (QUIET, add_llm_options, add_rerun_option, add_run_options, build_config_from,
-                                   llm_options_from, out_parent, record, rerun_path, run_config_from, run_naming,
-                                   segmenter_help, sensor_parent)
+from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_llm_options, add_rerun_option,
+                                   add_run_options, base_config, build_config_from, llm_name, llm_options_from, out_parent, record,
+                                   rerun_path, run_config_from, run_naming, segmenter_help, sensor_parent)
 from simharness.cli.options import Naming, add_config_options, choice, config_from
 from simharness.errors import UsageError
 
@@ -24,23 +24,27 @@ def add_parsers(sub) -> None:
 def _add_build(sub) -> None:
     from sg_pipeline.build import BuildConfig
     from simharness.llm.backends import LLM_NAMES
+    from simharness.run import RunConfig
 
     b = sub.add_parser("build", help="build the scene graph (all five layers) of a dataset folder",
                        parents=[out_parent("output folder"), QUIET],
                        description="Run the pipeline over a dataset folder: semantic TSDF mesh, places, objects, "
                                    "rooms, floors and the building (with object attributes, room labels by polling "
-                                   "and floor descriptions when --llm is given); writes graph.json, mesh.ply and "
+                                   "and floor descriptions through the LLM, unless --llm none); writes graph.json, "
+                                   "mesh.ply and "
                                    "objects/*.ply. Every field of the pipeline's config is an option: the mesh, "
                                    "places, objects, rooms, floors, annotation and poses configs as dotted "
                                    "options (--objects.min-detection-rate 0.2).")
     b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
     b.add_argument("--classes", metavar="NAME,NAME,...", help="class names of an ONNX model without metadata")
-    b.add_argument("--llm", metavar="NAME",
+    b.add_argument("--llm", metavar="NAME", type=llm_name, default=argparse.SUPPRESS,
                    help="LLM for object attributes, room labels and floor descriptions: "
                         + ", ".join(n for n in LLM_NAMES if n != "oracle") + " (the oracle needs the ground truth "
-                        "of a run)")
+                        f"of a run), or none (default {RunConfig().llm}, as a run's)")
+    add_config_file_option(b, "a run.json (the pipeline the run built with, its LLM and LLM options) or a "
+                              "graph.json (the pipeline config it records)")
     add_rerun_option(b, "mesh, objects, rooms and graph edges")
-    add_config_options(b, BuildConfig, None, run_naming(helps={"build.segmenter": "required: " + segmenter_help()}),
+    add_config_options(b, BuildConfig, None, run_naming(helps={"build.segmenter": "required (unless --config names it): " + segmenter_help()}),
                        "pipeline", "build.")
     add_llm_options(b)
     b.set_defaults(func=cmd_build)
@@ -52,15 +56,15 @@ def cmd_build(args: argparse.Namespace) -> int:
     from simharness.llm.backends import make_llm
     from simharness.outdir import writable_dir
 
-    config = build_config_from(args)
+    config, backend, llm_options = _build_inputs(args)
     llm = None
-    if args.llm:
-        if args.llm == "oracle":
+    if backend:
+        if backend == "oracle":
             raise UsageError("the oracle mock needs the ground truth, which build never reads: use it with "
                              "`simharness run --llm oracle`, or --llm prior (or a real backend) here")
         from sg_pipeline.llm.cache import CachedLLM
 
-        llm = CachedLLM(make_llm(args.llm, llm_options_from(args)), Path(args.out) / "cache")
+        llm = CachedLLM(make_llm(backend, llm_options), Path(args.out) / "cache")
     classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
     rrd = rerun_path(args)
     writable_dir(args.out)
@@ -72,6 +76,26 @@ def cmd_build(args: argparse.Namespace) -> int:
     print(f"wrote {result.graph_path}")
     record(rrd, dataset=args.dataset, graph=result.graph_path)
     return 0
+
+
+def _build_inputs(args: argparse.Namespace):
+    """(`BuildConfig`, LLM name, `LLMOptions`): a run's defaults, then --config FILE, then the options given.
+    A run.json gives the pipeline its build used (its ``auto`` segmenter resolved by its noise)."""
+    from sg_pipeline.build import BuildConfig
+    from simharness.configs import merge, read_config_file
+    from simharness.run import RunConfig
+
+    doc = read_config_file(args.config) if args.config else None
+    base = None
+    if doc is not None and doc.get("schema") == "sg_pipeline.graph/1":
+        recorded = (doc.get("graph") or {}).get("config") or {}
+        base = merge(BuildConfig(segmenter=str(recorded.get("segmenter"))), recorded, args.config)
+        run = RunConfig()
+    else:
+        run = base_config(args, doc)
+        base = run.pipeline() if doc is not None else None
+    llm = getattr(args, "llm", run.llm)
+    return build_config_from(args, base), llm, llm_options_from(args, run.llm_options)
 
 
 def _add_score(sub) -> None:
@@ -173,6 +197,7 @@ def _add_run(sub) -> None:
                     help="go on with the earlier run in OUT: skip the stages it finished with these settings, redo "
                          "the others")
     rn.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
+    add_config_file_option(rn, RUN_READS)
     add_rerun_option(rn, "mesh, objects, rooms and graph edges")
     add_run_options(rn, base)
     rn.set_defaults(func=cmd_run)
@@ -182,7 +207,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from simharness.cli.progress import stage
     from simharness.run import RunConfig, run
 
-    config = run_config_from(args, RunConfig())
+    config = run_config_from(args, base_config(args))
     rrd = rerun_path(args)
     result = run(config, args.out, resume=args.resume, force=args.force, progress=None if args.quiet else stage,
                  log=print)

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import time
 from pathlib import Path
 
-from simharness.cli.common import (QUIET, add_rerun_option, add_spec_options, out_parent, parse_seeds, record,
-                                   rerun_path, sensor_parent, spec_from)
-from simharness.cli.options import Naming, add_config_options, config_from, given
+from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_rerun_option, add_scene_options,
+                                   base_config, out_parent, parse_seeds, record, rerun_path, run_config_from,
+                                   sensor_parent)
+from simharness.cli.options import Naming, add_config_options, given, whole
 from simharness.errors import UsageError
 
 
@@ -20,12 +20,20 @@ def add_parsers(sub) -> None:
     _add_render(sub)
 
 
+def _add_seed(p: argparse.ArgumentParser, what: str) -> None:
+    """``--seed``: the run config's seed (one default for every command)."""
+    from simharness.run import RunConfig
+
+    p.add_argument("--seed", dest="cfg:seed", type=whole, default=argparse.SUPPRESS, metavar="N",
+                   help=f"{what} (default {RunConfig().seed})")
+
+
 def _add_generate(sub) -> None:
     g = sub.add_parser("generate", help="generate a furnished apartment: scene.json, scene.glb and map.png",
                        parents=[out_parent("output folder (default out/seed-N)", required=False)],
                        description="Generate a furnished apartment with exact ground truth, or (with --stats) "
                                    "print statistics over many seeds and how they compare with real homes.")
-    g.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    _add_seed(g, "seed of every random choice")
     g.add_argument("--no-map", action="store_true", help="skip the top-down PNG map")
     g.add_argument("--stats", action="store_true",
                    help="instead: generate --seeds (unverified) and print their statistics and the realism table "
@@ -33,7 +41,8 @@ def _add_generate(sub) -> None:
     g.add_argument("--seeds", metavar="RANGE", help="seeds for --stats: N, N-M or a comma list (default 1-100)")
     g.add_argument("--stats-json", metavar="FILE", help="with --stats: also write the realism table as JSON")
     g.add_argument("--jobs", type=int, default=1, help="with --stats: worker processes (default 1)")
-    add_spec_options(g)
+    add_config_file_option(g, "a run.json or a scene.json (their seed and apartment spec)")
+    add_scene_options(g, folder=False)
     g.set_defaults(func=cmd_generate)
 
 
@@ -46,8 +55,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if args.seeds or args.stats_json:
         flag = "--seeds" if args.seeds else "--stats-json"
         raise UsageError(f"{flag} goes with --stats; to write one apartment give --seed N")
-    spec = spec_from(args, args.seed)
-    out = Path(args.out or f"out/seed-{args.seed}")
+    spec = run_config_from(args, base_config(args)).spec()
+    out = Path(args.out or f"out/seed-{spec.seed}")
     t0 = time.perf_counter()
     scene = generate(spec)
     elapsed = time.perf_counter() - t0
@@ -79,7 +88,8 @@ def _generate_stats(args: argparse.Namespace) -> int:
     out = Path(args.stats_json).absolute() if args.stats_json else None
     if out is not None and not out.parent.is_dir():
         raise UsageError(f"--stats-json {args.stats_json}: folder {out.parent} does not exist")
-    specs = [spec_from(args, seed) for seed in seeds]
+    spec = run_config_from(args, base_config(args)).spec()
+    specs = [spec.with_seed(seed) for seed in seeds]
     t0 = time.perf_counter()
 
     tick = stage("generate", len(specs))
@@ -101,32 +111,18 @@ def _generate_stats(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The render options of `render` and `benchmark`: the robot's as ``--robot-*`` (the sensor parent
-#: declares the renderer and the noise; each dataset takes its seed from its scene).
-RENDER_NAMING = Naming(prefixes={"render": "", "render.robot": "robot-"},
+#: The render options of `render` and `benchmark`: the robot's as ``--robot-*`` and its frame rate ``--fps``,
+#: as `run` names them (the sensor parent declares the renderer and the noise; the seed is the run's).
+RENDER_NAMING = Naming(prefixes={"render": "", "render.robot": "robot-"}, flags={"render.robot.fps": "--fps"},
                        skip=("render.seed", "render.renderer", "render.noise"))
-#: --size's help where a command's default is the camera's own size.
-RESIZE_HELP = "resize the camera, e.g. 320x240 (field of view kept; default the preset's own size)"
 
 
 def add_render_options(p: argparse.ArgumentParser) -> None:
-    """The robot options of a `RenderConfig` (``--robot-*``), as a group."""
+    """The robot options of a run's `RenderConfig` (``--robot-*``, ``--fps``), as a group."""
+    from simharness.run import RunConfig
     from simharness.sim.render_dataset import RenderConfig
 
-    add_config_options(p, RenderConfig, RenderConfig(), RENDER_NAMING, "robot", "render.")
-
-
-def render_inputs(args: argparse.Namespace, seed: int):
-    """(intrinsics, `RenderConfig` seeded with `seed`) from the sensor and render options, checked."""
-    from sensors.camera import camera
-    from sensors.noise import noise_preset
-    from simharness.sim.render_dataset import RenderConfig
-
-    top = given(args)
-    intrinsics = camera(top.get("camera", "femto-bolt"), top.get("size"))
-    config = config_from(args, RenderConfig(seed=seed), "render.")
-    noise_preset(config.noise)  # a bad preset or spec item is named here, not after the scene is made
-    return intrinsics, config
+    add_config_options(p, RenderConfig, RunConfig().render, RENDER_NAMING, "robot", "render.")
 
 
 def _add_render(sub) -> None:
@@ -134,20 +130,22 @@ def _add_render(sub) -> None:
 
     r = sub.add_parser("render", help="render RGB-D along the robot's tours into a dataset folder",
                        parents=[out_parent("the dataset folder to write", metavar="DATASET"),
-                                sensor_parent(RunConfig(), RESIZE_HELP), QUIET],
+                                sensor_parent(RunConfig()), QUIET],
                        description="Render an apartment (generated from --seed, or read from --scene) along one "
                                    "collision-free tour per floor into a dataset folder: rgb, depth, semantic, "
-                                   "instance, poses.txt, intrinsics.json, and noisy variants when --noise asks.")
-    r.add_argument("--seed", type=int, help="generate the apartment of this seed")
-    r.add_argument("--scene", metavar="DIR", help="or read a scene folder (scene.json + scene.glb)")
+                                   "instance, poses.txt, intrinsics.json, and noisy variants when --noise asks. "
+                                   "The defaults are a run's: this is the dataset `run` renders with the same "
+                                   "options.")
+    _add_seed(r, "seed of the apartment (unless --scene gives one), the tours and the noise")
     r.add_argument("--writer-threads", type=int, metavar="N",
                    help="threads that compress and write the PNGs while the next frame renders (default 2; 0 writes "
                         "in the render loop); the files are the same bytes whatever N")
     add_rerun_option(r, "scene mesh, objects and rooms")
     r.add_argument("--force", action="store_true",
                    help="clear DATASET first when it holds a dataset of other settings (or anything else)")
+    add_config_file_option(r, RUN_READS)
     add_render_options(r)
-    add_spec_options(r)
+    add_scene_options(r, RunConfig().scene)
     r.set_defaults(func=cmd_render)
 
 
@@ -156,17 +154,17 @@ def cmd_render(args: argparse.Namespace) -> int:
     from simharness.cli.progress import stage
     from simharness.sim.render_dataset import render_dataset
 
-    if (args.seed is None) == (args.scene is None):
-        raise UsageError("give exactly one of --seed N (generate an apartment) or --scene DIR (a scene folder)")
+    if not args.config and not {"seed", "scene.folder"} & set(given(args)):
+        raise UsageError("give --seed N (generate an apartment), --scene DIR (a scene folder) or --config FILE")
     rrd = rerun_path(args)
-    intrinsics, config = render_inputs(args, 0)  # checked before the scene is generated or read
-    scene = read_scene(args.scene) if args.scene else generate(spec_from(args, args.seed))
-    config = dataclasses.replace(config, seed=scene.seed)
+    config = run_config_from(args, base_config(args))  # checked before the scene is generated or read
+    scene = read_scene(config.scene.folder) if config.scene.folder else generate(config.spec())
+    intrinsics = config.intrinsics()
     threads = {} if args.writer_threads is None else {"writer_threads": args.writer_threads}
-    summary = render_dataset(scene, args.out, intrinsics, config, progress=None if args.quiet else stage,
+    summary = render_dataset(scene, args.out, intrinsics, config.render, progress=None if args.quiet else stage,
                              force=args.force, **threads)
     print(f"rendered {summary.frames} frames of seed {scene.seed} with {summary.renderer} at "
-          f"{intrinsics.width}x{intrinsics.height} ({intrinsics.name}), noise {config.noise}")
+          f"{intrinsics.width}x{intrinsics.height} ({intrinsics.name}), noise {config.render.noise}")
     for seg in summary.segments:
         print(f"  floor {seg['floor']}: frames {seg['first']}-{seg['first'] + seg['count'] - 1}, "
               f"rooms {', '.join(seg['rooms'])}")

@@ -22,6 +22,9 @@ from sg_pipeline.room_classification import PollingConfig, RoomLabel, RoomQuery,
 from simharness.errors import UsageError
 from simharness.llm.mocks.oracle import RoomTruth
 
+#: The schema of results.json.
+SCHEMA = "simharness.evaluation.polling_study/1"
+
 
 @dataclass(frozen=True)
 class EvalRoom:
@@ -180,7 +183,7 @@ class EvalResult:
 
     def to_dict(self) -> dict:
         return {
-            "schema": "simharness.evaluation.polling_study/1",
+            "schema": SCHEMA,
             "config": asdict(self.config), "labels": list(self.labels), "typical": list(self.typical),
             "direct_accuracy_by_type": self.direct_by_type,
             "table": self.table(), "curve": self.curve(), "per_type": self.per_type(),

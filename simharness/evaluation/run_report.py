@@ -167,7 +167,7 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
 
     out = Path(out)
     graph = SceneGraph.read(graph_path)
-    lines = [f"# simharness run: seed {config.seed}, preset {config.preset}", "",
+    lines = [f"# simharness run: seed {config.seed}, {config.scene.describe()}", "",
              f"{len(scene.floors)} floors, {len(scene.rooms)} rooms, {len(scene.objects)} objects; "
              f"{config.size[0]}x{config.size[1]} {config.camera} at {config.render.robot.fps:g} frames/s, noise "
              f"`{config.render.noise}`, LLM `{config.llm or 'none'}`, rooms by `{config.build.rooms.rule}`, labels by "

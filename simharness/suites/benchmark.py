@@ -3,7 +3,8 @@
 Each item ``seed-NNNN/`` holds ``scene/`` (scene.json, scene.glb: what `generate` writes, the ground
 truth), ``dataset/`` (what `render` writes) and ``SHA256SUMS``. An item is built by one worker, in
 a hidden folder beside its place that is renamed into it when whole, so a folder under its own name
-is always complete. The suite folder holds ``suite.json`` (the settings every item shares),
+is always complete. The suite folder holds ``suite.json`` (the settings every item shares, and the
+seeds of the items it holds: ``benchmark --config suite.json`` builds the same suite again),
 ``manifest.jsonl`` (`simharness.suites.manifest`) and ``timings.json``.
 
 A suite resumes (``--resume``): an item that the manifest records as done, and whose files still
@@ -28,7 +29,7 @@ from typing import Any
 from scenes.io import atomic_write
 from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
-from simharness.errors import UsageError
+from simharness.errors import ConfigError, UsageError
 from simharness.outdir import locked, prepare, publish_folder
 from simharness.sim.render_dataset import RenderConfig
 from simharness.suites.executors import EXECUTORS, Executor, make_executor
@@ -76,7 +77,7 @@ class SuiteConfig:
                 "robot": _json(self.render.robot)}
 
     def suite_json(self) -> dict[str, Any]:
-        """``suite.json``: what a resumed suite must share with the one in the folder (seeds may differ)."""
+        """``suite.json`` but its ``seeds``: what a resumed suite must share with the one in the folder."""
         spec = _json(self.spec)
         spec.pop("seed")
         return {"schema": SCHEMA, "spec": spec, "settings": self.settings()}
@@ -173,17 +174,19 @@ def _open_suite(folder: Path, config: SuiteConfig, *, resume: bool, force: bool)
         recorded = json.loads((folder / SUITE_NAME).read_text())
     except (OSError, ValueError):
         recorded = None
-    state = prepare(folder, records=SUITE_NAME, same=None if recorded is None else recorded == doc, force=force,
-                    resume_hint="its suite.json says which")
+    same = None if not isinstance(recorded, dict) else {k: v for k, v in recorded.items() if k != "seeds"} == doc
+    state = prepare(folder, records=SUITE_NAME, same=same, force=force, resume_hint="its suite.json says which")
     if state == "same" and not resume:
         raise UsageError(f"--out {folder}: holds a suite of these settings; give --resume to finish it (done items "
                          f"are kept), or --force to build it again from scratch")
-    if state == "fresh":
-        atomic_write(folder / SUITE_NAME, (json.dumps(doc, indent=1) + "\n").encode())
-        return {}
+    records = {} if state == "fresh" else read_manifest(folder)
+    # The seeds of every item the folder holds: an earlier run's and this one's.
+    earlier = recorded.get("seeds") if state != "fresh" else None
+    seeds = sorted({*config.seeds, *records, *(earlier if isinstance(earlier, list) else [])})
+    atomic_write(folder / SUITE_NAME, (json.dumps({**doc, "seeds": seeds}, indent=1) + "\n").encode())
     for stale in folder.glob(".seed-*.partial-*"):
         shutil.rmtree(stale, ignore_errors=True)  # left by a killed worker: never renamed into place
-    return read_manifest(folder)
+    return records
 
 
 def _is_done(folder: Path, record: ItemRecord | None, spec: ApartmentSpec) -> bool:
@@ -252,20 +255,22 @@ def _build(folder: Path, config: SuiteConfig, executor: Executor, todo: list[int
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """The `benchmark` subcommand, on the subparsers of the `simharness` parser."""
-    from simharness.cli.commands_scene import RESIZE_HELP, add_render_options
-    from simharness.cli.common import QUIET, add_spec_options, out_parent, sensor_parent
+    from simharness.cli.commands_scene import add_render_options
+    from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_scene_options, out_parent,
+                                       sensor_parent)
     from simharness.run import RunConfig
 
     p = subparsers.add_parser(
         "benchmark", help="a suite of apartments with datasets and ground truth, one folder per seed, and a manifest",
-        parents=[out_parent("the suite folder"), sensor_parent(RunConfig(), RESIZE_HELP), QUIET],
+        parents=[out_parent("the suite folder"), sensor_parent(RunConfig()), QUIET],
         description="Generate and render one item per seed (scene/ with scene.json and scene.glb, dataset/ as "
                     "`render` writes it, SHA256SUMS) into DIR/seed-NNNN/, with DIR/manifest.jsonl (one line per item: "
-                    "spec, settings, tree hash, sizes, status and error) and DIR/timings.json. Items are built on a "
-                    "local process pool or as Ray tasks; the bytes are the same either way. Name a --renderer for a "
-                    "suite built on several machines, so that each renders with the same. Exit 1 when an item "
-                    "failed after its retries (the others are still built).")
-    p.add_argument("--seeds", required=True, metavar="RANGE", help="one item per seed: N, N-M or a comma list")
+                    "spec, settings, tree hash, sizes, status and error), DIR/suite.json (the settings and seeds) and "
+                    "DIR/timings.json. Items are built on a local process pool or as Ray tasks; the bytes are the "
+                    "same either way. Name a --renderer for a suite built on several machines, so that each renders "
+                    "with the same. Exit 1 when an item failed after its retries (the others are still built).")
+    p.add_argument("--seeds", metavar="RANGE", help="one item per seed: N, N-M or a comma list (required unless "
+                                                    "--config gives them)")
     p.add_argument("--executor", default="local", metavar="{" + ",".join(EXECUTORS) + "}",
                    help="where items run: local (a process pool, the default) or ray (Ray tasks; needs "
                         "pip install 'simharness[ray]')")
@@ -276,21 +281,53 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--retries", type=int, default=1, help="tries more for an item that failed (default 1)")
     p.add_argument("--resume", action="store_true", help="finish a suite in DIR: skip items done and unaltered")
     p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
+    add_config_file_option(p, "a suite.json (its spec, settings and seeds), or " + RUN_READS)
     add_render_options(p)
-    add_spec_options(p)
+    add_scene_options(p, RunConfig().scene, folder=False)
     p.set_defaults(func=cmd_benchmark)
     return p
 
 
+def suite_config_from(args: argparse.Namespace) -> SuiteConfig:
+    """The suite of the command line: a run's defaults, then ``--config FILE`` (a suite.json, or what
+    `simharness.cli.common.base_config` reads), then the options given."""
+    from simharness.cli.common import base_config, parse_seeds, run_config_from
+    from simharness.cli.options import given
+    from simharness.configs import merge, read_config_file
+    from simharness.run import RunConfig
+
+    doc = read_config_file(args.config) if args.config else None
+    seeds, intrinsics = None, None
+    if doc is not None and doc.get("schema") == SCHEMA:
+        settings = doc.get("settings") if isinstance(doc.get("settings"), dict) else {}
+        cam = settings.get("camera") if isinstance(settings.get("camera"), dict) else {}
+        size = [cam.get("width"), cam.get("height")]
+        base = RunConfig.from_dict({"scene": {"spec": doc.get("spec", {})}, "camera": cam.get("name"), "size": size,
+                                    "render": {k: settings.get(k) for k in ("renderer", "noise", "robot")}},
+                                   args.config)
+        intrinsics = merge(base.intrinsics(), cam, args.config, "settings.camera.")
+        seeds = doc.get("seeds")
+        if seeds is not None and (not isinstance(seeds, list) or not all(type(s) is int and s >= 0 for s in seeds)):
+            raise ConfigError(f"{args.config}: seeds = {json.dumps(seeds)}: must be a list of whole numbers >= 0")
+    else:
+        base = base_config(args, doc)
+    config = run_config_from(args, base)
+    if args.seeds:
+        seeds = parse_seeds(args.seeds)
+    if not seeds:
+        raise UsageError("--seeds RANGE is required (or a --config suite.json that records them)")
+    if intrinsics is None or {"camera", "size"} & set(given(args)):
+        intrinsics = config.intrinsics()
+    # Each item's seed replaces the spec's and the render's (`SuiteConfig.item`).
+    return SuiteConfig(config.spec(), tuple(sorted(set(seeds))), intrinsics, config.render)
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    from simharness.cli.commands_scene import render_inputs
-    from simharness.cli.common import parse_seeds, spec_from
     from simharness.cli.progress import stage
 
-    seeds = tuple(sorted(set(parse_seeds(args.seeds))))
+    config = suite_config_from(args)
+    seeds = config.seeds
     executor = make_executor(args.executor, workers=args.workers, address=args.address)
-    intrinsics, render = render_inputs(args, 0)  # each item's seed replaces the 0 (`SuiteConfig.item`)
-    config = SuiteConfig(spec_from(args, seeds[0]), seeds, intrinsics, render)
     t0 = time.perf_counter()
     summary = run_benchmark(config, args.out, executor, resume=args.resume, force=args.force, retries=args.retries,
                             progress=None if args.quiet else stage)

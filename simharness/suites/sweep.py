@@ -32,7 +32,7 @@ from simharness.configs import replace_at
 from simharness.errors import UsageError
 from simharness.run import STAGES, RunConfig, llm_gate, run
 from simharness.suites.executors import Executor
-from simharness.suites.sweep_axes import AXES, Value, axis_kind, label
+from simharness.suites.sweep_axes import AXES, Value, axis_kind, label, parse_value
 
 #: How the axes combine: every combination, or one axis at a time with the others at the base.
 GRIDS = ("product", "each")
@@ -74,11 +74,6 @@ class Cell:
     conditions: tuple[tuple[str, Value], ...]
 
 
-def default_base() -> RunConfig:
-    """The base run of a sweep that names none (and the `sweep` command's defaults)."""
-    return RunConfig(preset="small", size=(160, 120))
-
-
 @dataclass(frozen=True)
 class SweepConfig:
     """A sweep: a grid of conditions around a base run, each cell over the same seeds.
@@ -99,7 +94,7 @@ class SweepConfig:
     axes: tuple[Axis, ...]
     seeds: tuple[int, ...]
     grid: str = "product"
-    base: RunConfig = field(default_factory=default_base)
+    base: RunConfig = field(default_factory=RunConfig)
 
     def __post_init__(self) -> None:
         if not self.axes:
@@ -148,9 +143,37 @@ class SweepConfig:
             config = replace_at(config, path, value)
         return config
 
+    @classmethod
+    def from_dict(cls, doc: dict, where: str) -> SweepConfig:
+        """The sweep that `to_dict` recorded (sweep.json, or the head of results.json and summary.json)."""
+        from simharness.errors import ConfigError
+
+        known = {"schema", "axes", "seeds", "grid", "base", "runs", "cells"}
+        unknown = sorted(set(doc) - known)
+        if unknown:
+            raise ConfigError(f"{where}: unknown key {unknown[0]!r} of a sweep; keys: {', '.join(sorted(known))}")
+        axes = doc.get("axes")
+        if not isinstance(axes, list) or not all(isinstance(a, dict) and set(a) == {"name", "values"}
+                                                 and isinstance(a["values"], list) for a in axes):
+            raise ConfigError(f"{where}: axes = {json.dumps(axes)}: must be a list of {{\"name\", \"values\"}} tables")
+        seeds = doc.get("seeds")
+        if not isinstance(seeds, list) or not all(type(s) is int for s in seeds):
+            raise ConfigError(f"{where}: seeds = {json.dumps(seeds)}: must be a list of whole numbers")
+        try:
+            parsed = tuple(Axis(str(a["name"]), tuple(parse_value(str(a["name"]), str(v)) for v in a["values"]))
+                           for a in axes)
+        except UsageError as e:
+            raise ConfigError(f"{where}: axes: {e}") from None
+        base = RunConfig.from_dict(doc.get("base") or {}, where)
+        try:
+            return cls(parsed, tuple(seeds), doc.get("grid", "product"), base)
+        except UsageError as e:
+            raise ConfigError(f"{where}: {e}") from None
+
     def to_dict(self) -> dict:
         base = {k: v for k, v in asdict(self.base).items() if k != "seed"}
         base["render"].pop("seed")  # the run's seed, unused as the base's
+        base["scene"]["spec"].pop("seed")
         return {"axes": [{"name": a.name, "values": list(a.values)} for a in self.axes], "seeds": list(self.seeds),
                 "grid": self.grid, "base": json.loads(json.dumps(base))}
 

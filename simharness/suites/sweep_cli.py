@@ -8,7 +8,7 @@ import time
 
 from simharness.errors import UsageError
 from simharness.suites.executors import EXECUTORS, make_executor
-from simharness.suites.sweep import GRIDS, Axis, SweepConfig, default_base, sweep
+from simharness.suites.sweep import CONFIG_SCHEMA, GRIDS, RESULTS_SCHEMA, Axis, SweepConfig, sweep
 from simharness.suites.sweep_axes import AXES, axis_kind, parse_value
 
 
@@ -25,9 +25,10 @@ def parse_vary(text: str) -> Axis:
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """The `sweep` subcommand, on the subparsers of the `simharness` parser."""
-    from simharness.cli.common import QUIET, add_run_options, out_parent, sensor_parent
+    from simharness.cli.common import QUIET, RUN_READS, add_config_file_option, add_run_options, out_parent, sensor_parent
+    from simharness.run import RunConfig
 
-    base = default_base()
+    base = RunConfig()
     axes = "; ".join(f"{k.name}: {k.takes}" for k in AXES.values())
     p = subparsers.add_parser(
         "sweep", help="metrics against a grid of controlled conditions (noise, drift, detector, size, fps)",
@@ -38,12 +39,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                     "DIR/report.md and DIR/sweep.png (metric against condition, a band over seeds). Exit 1 when "
                     f"a run failed (the others are still written). The base run takes every option of `run`; "
                     f"--noise is the base noise the axes change. Axes: {axes}.")
-    p.add_argument("--vary", action="append", required=True, metavar="AXIS=V1,V2,...",
-                   help=f"an axis and its values; repeat for more axes ({', '.join(AXES)})")
-    p.add_argument("--grid", default="product", choices=GRIDS,
+    p.add_argument("--vary", action="append", metavar="AXIS=V1,V2,...",
+                   help=f"an axis and its values; repeat for more axes ({', '.join(AXES)}); required unless --config "
+                        f"gives them")
+    p.add_argument("--grid", choices=GRIDS,
                    help="product: every combination of the axes (default); each: one axis at a time, the others "
                         "as in the base run")
-    p.add_argument("--seeds", required=True, metavar="RANGE", help="apartment seeds of every cell: N, N-M or a list")
+    p.add_argument("--seeds", metavar="RANGE", help="apartment seeds of every cell: N, N-M or a list (required "
+                                                    "unless --config gives them)")
     p.add_argument("--executor", default="local", metavar="{" + ",".join(EXECUTORS) + "}",
                    help="where runs go: local (a process pool, the default) or ray (Ray tasks)")
     p.add_argument("--workers", type=int, help="local: worker processes (default 1: in this process); ray without "
@@ -51,17 +54,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--address", metavar="ADDR", help="ray: the cluster to join; its nodes must see DIR")
     p.add_argument("--resume", action="store_true", help="go on with the sweep in DIR: finished runs are kept")
     p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
+    add_config_file_option(p, "a sweep.json, results.json or summary.json (the sweep they record), or, as the "
+                              "base run, " + RUN_READS)
     add_run_options(p, base, skip=("seed",))
     p.set_defaults(func=cmd_sweep)
     return p
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    from simharness.cli.common import parse_seeds, run_config_from
+def sweep_config_from(args: argparse.Namespace) -> SweepConfig:
+    """The sweep of the command line: a run's defaults as the base, then ``--config FILE`` (a sweep's record,
+    or a run config for the base), then the options given (``--vary`` replaces the recorded axes)."""
+    from simharness.evaluation.check import SUMMARY_SCHEMA
+    from simharness.cli.common import base_config, parse_seeds, run_config_from
+    from simharness.configs import read_config_file
 
-    base = run_config_from(args, default_base())
-    seeds = tuple(dict.fromkeys(parse_seeds(args.seeds)))
-    config = SweepConfig(tuple(parse_vary(v) for v in args.vary), seeds, args.grid, base)
+    doc = read_config_file(args.config) if args.config else None
+    if doc is not None and doc.get("schema") in (CONFIG_SCHEMA, RESULTS_SCHEMA, SUMMARY_SCHEMA):
+        recorded = SweepConfig.from_dict(doc, args.config)
+    else:
+        recorded = None
+    base = run_config_from(args, recorded.base if recorded else base_config(args, doc))
+    axes = tuple(parse_vary(v) for v in args.vary) if args.vary else recorded.axes if recorded else ()
+    seeds = tuple(dict.fromkeys(parse_seeds(args.seeds))) if args.seeds else recorded.seeds if recorded else ()
+    if not seeds:
+        raise UsageError("--seeds RANGE is required (or a --config FILE that records the sweep)")
+    grid = args.grid or (recorded.grid if recorded else "product")
+    return SweepConfig(axes, seeds, grid, base)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    config = sweep_config_from(args)
     executor = make_executor(args.executor, workers=args.workers, address=args.address)
     t0 = time.perf_counter()
     result = sweep(config, args.out, executor, resume=args.resume, force=args.force,

@@ -10,6 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from scenes.io import atomic_write
+from scenes.spec import ApartmentSpec
+from simharness.scene_source import SceneSource
 from simharness.suites.sweep_axes import label
 
 #: The plotted metric groups: (title, dotted keys). Trajectory error only where the runs scored one.
@@ -104,9 +106,10 @@ def _fmt(mean, std) -> str:
 def report_markdown(results: dict, summary: dict) -> str:
     """report.md: what was swept, the curves, and a table of mean ± std over seeds per cell."""
     base = results["base"]
+    scene = SceneSource(ApartmentSpec.from_dict(base["scene"]["spec"]), base["scene"]["folder"])
     lines = ["# Sweep", "",
              f"{len(summary['cells'])} cells ({results['grid']} grid) x {len(results['seeds'])} seeds "
-             f"({', '.join(map(str, results['seeds']))}) on the {base['preset']} preset at "
+             f"({', '.join(map(str, results['seeds']))}) on {scene.describe()} at "
              f"{base['size'][0]}x{base['size'][1]}, {base['render']['robot']['fps']:g} frames/s, base noise "
              f"{base['render']['noise']}, poses {base['build']['poses']['mode']}, LLM {base['llm']}.", ""]
     lines += [f"- **{a['name']}**: {', '.join(label(v) for v in a['values'])}" for a in results["axes"]]

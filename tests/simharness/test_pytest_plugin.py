@@ -61,7 +61,7 @@ def test_marker_gives_scene_and_dataset(pytester, sim_cache, tiny_rooms):
 
         {MARK}
         def test_it(sim_config, sim_scene, sim_dataset):
-            assert (sim_config.seed, sim_config.preset, sim_config.size) == (2, "tiny", (64, 48))
+            assert (sim_config.seed, sim_config.scene.describe(), sim_config.size) == (2, "preset tiny", (64, 48))
             assert sim_config.render.robot.fps == 0.5 and sim_config.render.seed == 2
             assert len(sim_scene.rooms) == {tiny_rooms}
             assert (sim_dataset / "poses.txt").is_file()
@@ -193,7 +193,7 @@ def test_sim_config_defaults_and_marker_forms(pytester, sim_cache):
 
         def test_defaults(sim_config):
             assert sim_config == default_config()
-            assert (sim_config.seed, sim_config.preset, sim_config.render.robot.fps) == (1, "tiny", 1.0)
+            assert (sim_config.seed, sim_config.scene.describe(), sim_config.render.robot.fps) == (1, "preset tiny", 1.0)
 
         @pytest.mark.simharness(noise="drift", **{"render.robot.speed": 0.25})
         def test_shorthand_and_path(sim_config):
@@ -206,7 +206,7 @@ def test_sim_config_defaults_and_marker_forms(pytester, sim_cache):
         @pytest.mark.simharness(seed=4)
         class TestClassMarker:
             def test_it(self, sim_config):
-                assert (sim_config.seed, sim_config.preset) == (4, "tiny")
+                assert (sim_config.seed, sim_config.scene.describe()) == (4, "preset tiny")
     """)
     run(pytester, sim_cache).assert_outcomes(passed=4)
 

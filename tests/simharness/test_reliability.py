@@ -59,11 +59,13 @@ def error_of(capsys) -> str:
 #: The first stage each setting of RunConfig changes, by its dotted path or the path of the config
 #: holding it; a new field fails test_every_setting_reruns_exactly_the_stages_it_affects until it is
 #: placed here.
-FIRST_STAGE = {"seed": "generate", "preset": "generate", "camera": "render", "size": "render", "render": "render",
+FIRST_STAGE = {"seed": "generate", "scene": "generate", "camera": "render", "size": "render", "render": "render",
                "build": "build", "llm": "build", "llm_options": "build", "max_llm_failures": "report",
                "queries": "score"}
 #: A valid value other than the default, by path, where the type's rule (`_other`) does not give one.
-OTHER = {"seed": 4, "preset": "small", "size": (160, 120), "camera": "realsense-d435", "render.renderer": "tiny",
+OTHER = {"seed": 4, "scene.spec.floors": 2, "scene.spec.rooms": 8, "scene.spec.program": ("kitchen", "bedroom"),
+         "scene.spec.footprint": (12.0, 9.0), "scene.spec.floor_height": 3.0, "scene.spec.door_width": 1.0,
+         "size": (160, 120), "camera": "realsense-d435", "render.renderer": "tiny",
          "render.noise": "realistic", "render.robot.height": 2.0, "llm": "oracle", "build.segmenter": "detector", "build.descriptor": "onnx:x.onnx",
          "build.objects": OBJECTS_PRESETS["gt"], "build.places.resolution": 0.1,
          "build.annotation.polling.agreement": 3, "build.rooms.rule": "plateau", "build.annotation.method": "direct",
@@ -93,13 +95,14 @@ def _first_stage(path: str) -> str:
     return FIRST_STAGE[path]
 
 
-def test_every_setting_reruns_exactly_the_stages_it_affects():
+def test_every_setting_reruns_exactly_the_stages_it_affects(base):
+    scene_folder = str(base / "scene")  # a scene folder: the generate stage is keyed on its files
     base = RunConfig()
     keys = _stage_keys(base)
     leaves = [(p, v) for p, v in configs.leaves(base) if p not in RunConfig.DERIVED]
-    assert len(leaves) > 90  # every field of the composed configs, nested ones walked
+    assert len(leaves) > 100  # every field of the composed configs, nested ones walked
     for path, value in leaves:
-        changed = configs.replace_at(base, path, _other(path, value))
+        changed = configs.replace_at(base, path, scene_folder if path == "scene.folder" else _other(path, value))
         redone = [s for s, k in _stage_keys(changed).items() if k != keys[s]]
         assert redone == list(STAGES[STAGES.index(_first_stage(path)):]), path
     # A value that does not change what a stage is handed changes no key: "gt" is what the auto
@@ -386,3 +389,31 @@ def test_the_prior_floor_description_is_the_floor_not_the_instruction():
     answer = PriorLLM().chat(ChatRequest((Message("system", p.system), Message("user", p.user)),
                                          template=p.template))
     assert answer.text == "A floor of the home with kitchen, bedroom."
+
+
+# A run repeated from the folder it left, and the loop on a scene that `generate` wrote.
+
+
+def test_a_run_repeats_from_its_run_json_byte_for_byte(base, tmp_path):
+    again = tmp_path / "again"
+    assert main(["run", "--config", str(base / "run.json"), "--out", str(again), "--quiet"]) == 0
+    for name in ("graph/graph.json", "metrics.json", "scene/scene.json", "dataset/poses.txt"):
+        assert (again / name).read_bytes() == (base / name).read_bytes(), name
+    assert json.loads((again / "run.json").read_text())["config"] == json.loads((base / "run.json").read_text())["config"]
+
+
+def test_the_loop_runs_on_a_scene_from_generate(base, tmp_path):
+    scene = tmp_path / "generated"
+    assert main(["generate", "--seed", "3", "--preset", "tiny", "--out", str(scene)]) == 0
+    out = tmp_path / "on-scene"
+    # No --seed: a scene folder's run takes the seed it was generated from, so this is the run `base` made.
+    assert main(["run", "--scene", str(scene), "--size", "96x72", "--quiet", "--out", str(out)]) == 0
+    for name in ("scene/scene.json", "scene/scene.glb", "graph/graph.json", "metrics.json"):
+        assert (out / name).read_bytes() == (base / name).read_bytes(), name
+    state = json.loads((out / "run.json").read_text())
+    assert state["config"]["scene"]["folder"] == str(scene) and state["config"]["seed"] == 3
+    # Keyed on the scene's files, not on where they are: the same scene elsewhere is the same stage.
+    moved = tmp_path / "moved"
+    scene.rename(moved)
+    assert main(["run", "--scene", str(moved), "--size", "96x72", "--quiet", "--out", str(out), "--resume"]) == 0
+    assert json.loads((out / "run.json").read_text())["stages"]["generate"] == state["stages"]["generate"]

@@ -7,7 +7,9 @@ import pytest
 from sg_pipeline import build as build_module
 from sg_pipeline.build import BuildConfig, build
 from simharness.cli import main
+from scenes.spec import PRESETS
 from simharness.run import RunConfig, run
+from simharness.scene_source import SceneSource
 
 TINY = ["--seed", "2", "--preset", "tiny", "--size", "64x48", "--fps", "0.5", "--renderer", "tiny", "--llm", "none",
         "--quiet"]
@@ -47,7 +49,7 @@ def test_a_failed_build_stops_the_render_and_is_the_error_raised(tmp_path, monke
         return real(self, frame)
 
     monkeypatch.setattr(build_module.Pipeline, "add", failing)
-    config = RunConfig(seed=2, preset="tiny", size=(64, 48), llm=None)
+    config = RunConfig(seed=2, scene=SceneSource(PRESETS["tiny"]), size=(64, 48), llm=None)
     config = _with(config, renderer="tiny", fps=0.5)
     with pytest.raises(MemoryError, match="simulated"):
         run(config, tmp_path / "run")

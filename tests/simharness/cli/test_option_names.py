@@ -6,7 +6,9 @@ import argparse
 import contextlib
 import io
 
-from simharness.cli import build_parser
+import pytest
+
+from simharness.cli import build_parser, main
 
 
 def parsers(parser: argparse.ArgumentParser):
@@ -42,7 +44,7 @@ def test_no_prefix_of_an_option_is_taken_for_an_option_on_any_command():
     every = list(parsers(build_parser()))
     names = {p.prog.removeprefix("simharness").strip() for p in every}
     assert {"", "run", "benchmark", "sweep", "render", "build", "generate", "eval-polling", "mock-llm serve"} <= names
-    assert sum(len(p._option_string_actions) for p in every) > 500
+    assert sum(len(p._option_string_actions) for p in every) > 600
     assert [p.prog for p in every if p.allow_abbrev] == []
     assert [line for p in every for line in taken_prefixes(p)] == []
 
@@ -58,3 +60,17 @@ def test_the_check_catches_a_planted_clash():
     planted.allow_abbrev = False
     assert taken_prefixes(planted) == []
 
+
+def test_the_apartments_floors_and_the_floors_layers_options_are_apart(capsys):
+    from simharness.cli.common import base_config, run_config_from
+
+    args = build_parser().parse_args(["run", "--seed", "5", "--floors", "3", "--rooms", "24", "--floors.gap", "0.8",
+                                      "--out", "x"])
+    config = run_config_from(args, base_config(args))
+    assert (config.spec().seed, config.spec().floors, config.spec().rooms) == (5, 3, 24)
+    assert config.build.floors.gap == 0.8
+    # An abbreviation is refused, naming the option argparse did not find.
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "--seed", "5", "--floor", "3", "--out", "x"])
+    assert exit_.value.code == 2
+    assert "unrecognized arguments: --floor 3" in capsys.readouterr().err

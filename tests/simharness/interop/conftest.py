@@ -5,8 +5,9 @@ import pytest
 
 from scenes import generate
 from scenes.errors import ScenesError
-from scenes.spec import preset
+from scenes.spec import PRESETS, preset
 from simharness.run import RunConfig, run
+from simharness.scene_source import SceneSource
 
 #: Tried in order: the interop tests need some tiny apartment, not one seed's, and a placement bug
 #: of one seed belongs to the generator's tests, not to these.
@@ -26,5 +27,5 @@ def _first_seed() -> int:
 @pytest.fixture(scope="session")
 def tiny_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("interop") / "run"
-    run(RunConfig(seed=_first_seed(), preset="tiny", size=(160, 120), llm="prior"), out)
+    run(RunConfig(seed=_first_seed(), scene=SceneSource(PRESETS["tiny"]), size=(160, 120), llm="prior"), out)
     return out

@@ -125,7 +125,7 @@ def test_datasets_are_byte_identical(tmp_path):
 def test_render_command(tmp_path, capsys):
     out = tmp_path / "ds"
     assert main(["render", "--seed", "2", "--floors", "1", "--rooms", "3", "--size", "96x72", "--renderer", "egl",
-                 "--robot-fps", "1", "--out", str(out), "--quiet"]) == 0
+                 "--fps", "1", "--out", str(out), "--quiet"]) == 0
     text = capsys.readouterr().out
     assert "with egl at 96x72 (femto-bolt)" in text
     meta = json.loads((out / "render.json").read_text())
@@ -139,11 +139,11 @@ def test_render_command(tmp_path, capsys):
     f = ds.frame(0)
     assert f.rgb.shape == (72, 96, 3) and f.depth.dtype == np.float32 and ds.labels(0).instance.dtype == np.uint16
     assert main(["render", "--out", str(tmp_path / "x")]) == 2
-    assert "exactly one of --seed" in capsys.readouterr().err
+    assert "give --seed N (generate an apartment), --scene DIR (a scene folder) or --config FILE" in capsys.readouterr().err
 
 
 KILLED = ["render", "--seed", "2", "--floors", "1", "--rooms", "3", "--size", "96x72", "--renderer", "egl",
-          "--robot-fps", "2", "--quiet"]
+          "--fps", "2", "--quiet"]
 
 
 def test_a_killed_render_leaves_only_whole_pngs_and_renders_again(tmp_path, capsys):

@@ -21,7 +21,7 @@ from simharness.cli import main
 from simharness.suites.executors import EXECUTORS, make_executor
 from simharness.suites.manifest import read_manifest, seal, verify
 
-ITEM_ARGS = ["--preset", "small", "--size", "64x48", "--robot-fps", "0.2", "--quiet"]
+ITEM_ARGS = ["--preset", "small", "--size", "64x48", "--fps", "0.2", "--quiet"]
 SEEDS = range(1, 21)
 
 
@@ -134,6 +134,30 @@ def test_ray_gives_the_same_bytes_as_the_local_pool(killed_and_resumed, tmp_path
     # What a run took stays out of the compared files.
     assert json.loads((out / "timings.json").read_text())["executor"] == "ray"
     assert json.loads((local / "timings.json").read_text())["executor"] == "local"
+
+
+def test_a_suite_is_built_again_from_its_suite_json(killed_and_resumed, tmp_path, capsys):
+    from simharness.cli import build_parser
+    from simharness.suites.benchmark import SuiteConfig, suite_config_from
+
+    local = killed_and_resumed[0]
+    recorded = json.loads((local / "suite.json").read_text())
+    assert recorded["seeds"] == list(SEEDS) and recorded["spec"]["rooms"] == 6
+    # Alone, the file gives the whole suite: its spec, camera, render settings and seeds.
+    config = suite_config_from(build_parser().parse_args(["benchmark", "--config", str(local / "suite.json"),
+                                                          "--out", "unused"]))
+    assert isinstance(config, SuiteConfig) and config.seeds == tuple(SEEDS)
+    assert config.suite_json() == {k: v for k, v in recorded.items() if k != "seeds"}
+    # Two of its items built again from it: the same bytes, the same manifest lines.
+    out = tmp_path / "again"
+    assert main(["benchmark", "--config", str(local / "suite.json"), "--seeds", "5,6", "--quiet",
+                 "--out", str(out)]) == 0
+    assert "2 items, 2 built" in capsys.readouterr().out
+    for seed in (5, 6):
+        assert _files(out / f"seed-{seed:04d}") == _files(local / f"seed-{seed:04d}"), seed
+    lines = (local / "manifest.jsonl").read_text().splitlines()
+    assert (out / "manifest.jsonl").read_text().splitlines() == lines[4:6]
+    assert json.loads((out / "suite.json").read_text()) == {**recorded, "seeds": [5, 6]}
 
 
 def test_a_failing_item_is_reported_and_the_others_finish(tmp_path, capsys):

@@ -8,8 +8,10 @@ import shutil
 
 import pytest
 
+from scenes.spec import PRESETS
 from sensors.noise import NoiseError, noise_preset
 from simharness.cli import main
+from simharness.scene_source import SceneSource
 
 RUN_ARGS = ["--preset", "tiny", "--size", "64x48", "--fps", "0.25", "--renderer", "egl", "--poses", "given", "--seeds", "1",
             "--quiet"]
@@ -59,7 +61,7 @@ def test_the_grid_gives_its_cells_metrics_report_and_plot(swept):
     assert one["seeds"] == [1] and one["mean"]["rooms"]["precision"] == by_cell[CELLS[0]]["rooms.precision"]
     assert one["std"]["rooms"]["precision"] == 0.0
     report = (swept / "report.md").read_text()
-    assert "4 cells (product grid) x 1 seeds (1) on the tiny preset at 64x48" in report
+    assert "4 cells (product grid) x 1 seeds (1) on preset tiny at 64x48" in report
     assert sum(line.startswith("| depth_sigma=") for line in report.splitlines()) == 4
     png = (swept / "sweep.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
@@ -77,6 +79,32 @@ def test_resumed_on_two_workers_gives_the_same_bytes(swept, tmp_path, capsys):
     assert "4 runs, 2 finished before, 2 to run on local" in capsys.readouterr().out
     for name in ("results.json", "summary.json"):
         assert (out / name).read_bytes() == (swept / name).read_bytes(), name
+
+
+def test_a_sweep_runs_again_from_what_it_recorded(tmp_path, capsys):
+    """One cell, run, then run again from its sweep.json (and from its results.json) into new folders."""
+    first = tmp_path / "first"
+    assert main(["sweep", "--grid", "each", "--vary", "drift=0.05", *RUN_ARGS, "--out", str(first)]) == 0
+    recorded = _read(first / "sweep.json")
+    assert recorded["seeds"] == [1] and recorded["axes"] == [{"name": "drift", "values": [0.05]}]
+    assert recorded["base"]["scene"]["spec"]["rooms"] == 3 and recorded["base"]["size"] == [64, 48]
+    again = tmp_path / "again"
+    assert main(["sweep", "--config", str(first / "sweep.json"), "--quiet", "--out", str(again)]) == 0
+    for name in ("sweep.json", "results.json", "summary.json", "cells/drift=0.05/seed-1/graph/graph.json",
+                 "cells/drift=0.05/seed-1/metrics.json"):
+        assert (again / name).read_bytes() == (first / name).read_bytes(), name
+    # Its results.json records the same sweep; options given apply on top (a second seed here).
+    from simharness.cli import build_parser
+    from simharness.suites.sweep_cli import sweep_config_from
+
+    args = build_parser().parse_args(["sweep", "--config", str(first / "results.json"), "--seeds", "1,2",
+                                      "--out", "unused"])
+    config = sweep_config_from(args)
+    recorded.pop("schema")
+    assert config.seeds == (1, 2) and config.to_dict() == {**recorded, "seeds": [1, 2]}
+    (tmp_path / "bad.json").write_text(json.dumps({**_read(first / "sweep.json"), "axes": [{"name": "drift", "values": [-1]}]}))
+    assert main(["sweep", "--config", str(tmp_path / "bad.json"), "--out", str(tmp_path / "x")]) == 2
+    assert "bad.json: axes: sweep axis drift: value '-1' must be a number in [0, 1]" in capsys.readouterr().err
 
 
 def test_a_sweep_folder_is_not_overwritten_without_resume(swept, capsys):
@@ -160,7 +188,7 @@ def test_every_axis_changes_its_setting_of_the_base_run():
     assert set(samples) == set(AXES)  # a new axis needs its sample here
     from simharness.configs import replace_at
 
-    base = replace_at(RunConfig(preset="tiny", size=(64, 48)), "render.noise", "femto-bolt")
+    base = replace_at(RunConfig(scene=SceneSource(PRESETS["tiny"]), size=(64, 48)), "render.noise", "femto-bolt")
     runs = {}
     for name, value in samples.items():
         config = SweepConfig((parse_vary(f"{name}={value}"),), (5,), "each", base)
@@ -184,7 +212,7 @@ def test_a_detector_axis_crossed_with_a_rate_keeps_the_rate():
     from simharness.suites.sweep import Axis, SweepConfig
 
     config = SweepConfig((Axis("miss_rate", (0.5,)), Axis("detector", ("good", "poor"))), (1,),
-                         base=RunConfig(preset="tiny"))
+                         base=RunConfig(scene=SceneSource(PRESETS["tiny"])))
     detectors = [noise_preset(config.run_config(c, 1).render.noise).detector for c in config.cells()]
     assert [d.miss_rate for d in detectors] == [0.5, 0.5]
     assert [d.confusion_rate for d in detectors] == [0.02, 0.2]
