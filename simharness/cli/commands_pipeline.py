@@ -86,10 +86,10 @@ def _build_inputs(args: argparse.Namespace):
     from simharness.run import RunConfig
 
     doc = read_config_file(args.config) if args.config else None
-    base = None
-    if doc is not None and doc.get("schema") == "sg_pipeline.graph/1":
-        recorded = (doc.get("graph") or {}).get("config") or {}
-        base = merge(BuildConfig(segmenter=str(recorded.get("segmenter"))), recorded, args.config)
+    graph = doc.get("graph") if doc is not None else None  # graph.json is node-link JSON, its own record inside
+    if isinstance(graph, dict) and graph.get("schema") == "sg_pipeline.graph/1":
+        recorded = graph.get("config") or {}
+        base = merge(BuildConfig(segmenter=str(recorded.get("segmenter"))), recorded, args.config, "graph.config.")
         run = RunConfig()
     else:
         run = base_config(args, doc)

@@ -417,3 +417,19 @@ def test_the_loop_runs_on_a_scene_from_generate(base, tmp_path):
     scene.rename(moved)
     assert main(["run", "--scene", str(moved), "--size", "96x72", "--quiet", "--out", str(out), "--resume"]) == 0
     assert json.loads((out / "run.json").read_text())["stages"]["generate"] == state["stages"]["generate"]
+
+
+def test_build_repeats_the_runs_build_from_its_run_json_or_graph_json(base, tmp_path, capsys):
+    built = json.loads((base / "graph" / "graph.json").read_text())
+    for record in (base / "run.json", base / "graph" / "graph.json"):
+        out = tmp_path / record.name
+        # No --segmenter: the file gives it (the run's auto, resolved by its noise: the gt oracle here).
+        assert main(["build", str(base / "dataset"), "--config", str(record), "--quiet", "--out", str(out)]) == 0
+        again = json.loads((out / "graph.json").read_text())
+        # The same graph (the prior LLM's answers included) but where it says the dataset is, from its folder.
+        assert again["graph"].pop("dataset") != built["graph"]["dataset"]
+        assert again == {**built, "graph": {k: v for k, v in built["graph"].items() if k != "dataset"}}, record.name
+    (tmp_path / "bad.json").write_text(json.dumps({"graph": {"schema": "sg_pipeline.graph/1",
+                                                             "config": {"segmenter": "gt", "mesh": {"voxel": 1}}}}))
+    assert main(["build", str(base / "dataset"), "--config", str(tmp_path / "bad.json"), "--out", str(tmp_path / "x")]) == 2
+    assert "bad.json: unknown key 'graph.config.mesh.voxel'. Did you mean 'voxel_size'?" in error_of(capsys)
