@@ -115,6 +115,27 @@ def test_stanford_folder(tmp_path, capsys):
     assert {r["room"] for r in doc["rooms"]} == {"Alpha/1", "Alpha/2", "Alpha/3", "Beta/1", "Beta/2", "Beta/3"}
 
 
+def test_a_study_starts_from_a_config_file_or_the_results_it_wrote(tmp_path, capsys):
+    (tmp_path / "study.toml").write_text('llm = "prior"\n[study]\nrounds = 3\ntypical = ["kitchen", "bathroom"]\n')
+    first = tmp_path / "first"
+    assert main(["eval-polling", "--seeds", "1-2", "--config", str(tmp_path / "study.toml"), "--quiet",
+                 "--out", str(first)]) == 0
+    config = json.loads((first / "results.json").read_text())["config"]
+    assert (config["rounds"], config["typical"]) == (3, ["kitchen", "bathroom"])
+    # Its results.json gives the study's settings back; the command line names the LLM and changes the rest.
+    again = tmp_path / "again"
+    assert main(["eval-polling", "--seeds", "1-2", "--config", str(first / "results.json"), "--llm", "prior",
+                 "--rounds", "4", "--quiet", "--out", str(again)]) == 0
+    assert json.loads((again / "results.json").read_text())["config"] == {**config, "rounds": 4}
+    assert main(["eval-polling", "--seeds", "1-2", "--config", str(first / "results.json"), "--out",
+                 str(tmp_path / "x")]) == 2
+    assert "--llm NAME is required (or a --config FILE that names it)" in capsys.readouterr().err
+    (tmp_path / "bad.toml").write_text('[study]\nround = 3\n')
+    assert main(["eval-polling", "--seeds", "1", "--llm", "prior", "--config", str(tmp_path / "bad.toml"), "--out",
+                 str(tmp_path / "x")]) == 2
+    assert "bad.toml: unknown key 'study.round'. Did you mean 'rounds'?" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("argv, text", [
     (["eval-polling", "--llm", "prior"], "exactly one of --seeds"),
     (["eval-polling", "--seeds", "1", "--stanford", "x", "--llm", "prior"], "exactly one of --seeds"),
