@@ -108,7 +108,8 @@ def merge(base: Any, doc: Mapping, where: str, at: str = "", fill: Fill | None =
     pair, null only where the field may be None); each level is replaced once with all its changes,
     so that fields checked together (a spec's rooms and program) are checked as the file gives them.
     `fill` makes a None sub-config a table is given for (`replace_at`); else its class's defaults.
-    Raises `ConfigError` naming `where` (the file) and the key's dotted path.
+    Raises `ConfigError` naming `where` (the file) and the key's dotted path; with `where` empty (values
+    of the command line, typed already) a config's own refusal is raised as it is.
     """
     if not isinstance(doc, Mapping):
         raise ConfigError(f"{where}: {at.rstrip('.') or 'the file'} must be a table of settings, not {doc!r}")
@@ -134,7 +135,21 @@ def merge(base: Any, doc: Mapping, where: str, at: str = "", fill: Fill | None =
     try:
         return dataclasses.replace(base, **changes)
     except (*ERRORS, ValueError, TypeError) as e:
+        if not where:
+            raise
         raise ConfigError(f"{where}: {at.rstrip('.') or 'settings'}: {e}") from None
+
+
+def nest(paths: Mapping[str, Any]) -> dict:
+    """Dotted paths and their values as the nested table `merge` takes: ``{"a.b": 1}`` -> ``{"a": {"b": 1}}``."""
+    out: dict = {}
+    for path, value in paths.items():
+        *parents, name = path.split(".")
+        table = out
+        for parent in parents:
+            table = table.setdefault(parent, {})
+        table[name] = value
+    return out
 
 
 def _made(cls: type, path: str, where: str) -> Any:

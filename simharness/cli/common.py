@@ -16,7 +16,7 @@ from typing import Any
 
 from scenes.spec import PRESETS, ApartmentSpec
 from simharness.cli.options import Naming, add_config_options, choice, config_from, given, size
-from simharness.configs import read_config_file, replace_at
+from simharness.configs import merge, nest, read_config_file
 from simharness.errors import ConfigError, UsageError
 
 
@@ -132,11 +132,10 @@ def run_config_from(args: argparse.Namespace, base: Any) -> Any:
 
     from simharness.run import objects_preset
 
-    config = base
     options = given(args)
-    for path, value in options.items():
-        if not path.startswith(("build.objects.", "scene.")):
-            config = replace_at(config, path, value)
+    # All at once, each level replaced once: fields checked together (a robot's height and its camera's)
+    # are checked as given, whatever their order on the command line.
+    config = merge(base, nest({p: v for p, v in options.items() if not p.startswith(("build.objects.", "scene."))}), "")
     if hasattr(args, _PRESET):  # the command has the apartment options
         config = replace(config, scene=scene_from(args, config.scene))
         if "scene.folder" in options and "seed" not in options:
@@ -195,10 +194,7 @@ def build_config_from(args: argparse.Namespace, base: Any = None) -> Any:
             # and a build that uses an oracle must say so.
             raise UsageError(f"--segmenter is required, one of: {segmenter_help()}")
         base = BuildConfig(segmenter=paths["segmenter"])
-    config = base
-    for path, value in paths.items():
-        if not path.startswith("objects."):
-            config = replace_at(config, path, value)
+    config = merge(base, nest({p: v for p, v in paths.items() if not p.startswith("objects.")}), "")
     return config_from(args, config, "build.objects.", lambda parent, name: objects_preset(parent.segmenter),
                        at="objects.")
 

@@ -45,3 +45,14 @@ def test_a_config_file_is_json_or_toml_by_its_name(tmp_path):
     (tmp_path / "c.json").write_text("[1, 2]")
     with pytest.raises(ConfigError, match="c.json: holds a list, not a table of settings"):
         read_config_file(tmp_path / "c.json")
+
+
+def test_the_command_line_sets_fields_checked_together_in_any_order():
+    from simharness.cli import build_parser
+    from simharness.cli.common import base_config, run_config_from
+
+    for argv in (["--robot-height", "1.0", "--robot-camera-height", "0.9"],
+                 ["--robot-camera-height", "0.9", "--robot-height", "1.0"]):
+        args = build_parser().parse_args(["run", *argv, "--out", "x"])
+        robot = run_config_from(args, base_config(args)).render.robot
+        assert (robot.height, robot.camera_height) == (1.0, 0.9), argv
