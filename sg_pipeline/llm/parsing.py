@@ -3,7 +3,9 @@
 Models add words, quotes, markdown and full stops, answer in JSON or not, use synonyms
 ("lounge") and spelling variants ("Living_Room", "livingroom", "kitchn"). `parse_label` maps all
 of that onto the allowed set, and returns None (an invalid vote) for anything else: it never
-raises on model output.
+raises on model output. A hedge ("either a kitchen or a dining room", "bedroom/office, maybe")
+names no one label, so it is an invalid vote too (`is_hedge`), whichever of its labels are allowed:
+counting it for the first one named would turn a model's doubt into agreement.
 """
 
 from __future__ import annotations
@@ -37,8 +39,14 @@ ROOM_SYNONYMS: dict[str, str] = {
     "walk-in closet": "closet", "walk in closet": "closet", "wardrobe": "closet", "cloakroom": "closet",
     "empty": "empty_room", "vacant room": "empty_room", "unfurnished room": "empty_room",
     "master bedroom": "bedroom", "guest room": "bedroom", "guest bedroom": "bedroom", "bed room": "bedroom",
-    "kitchenette": "kitchen",
+    "kitchenette": "kitchen", "carport": "garage", "car port": "garage",
 }
+
+#: Words that make an answer naming two room types a hedge rather than a contrast ("not a bedroom").
+_HEDGE = re.compile(r"\b(either|or|maybe|perhaps|possibly|probably|might|could|both|combined|combination|mixed)\b")
+#: Words just before a room type that say the answer is not that type.
+_NEGATION = re.compile(r"\b(not|no|nor|rather than|instead of|unlike|than)\b")
+_JOINERS = {"or", "nor", "and", "a", "an", "the"}
 
 _KEYS = ("label", "room_type", "room type", "type", "answer", "room", "category", "class")
 
@@ -74,6 +82,8 @@ def parse_label(text: str, allowed: Sequence[str], synonyms: Mapping[str, str] =
         if norm in phrases:
             return phrases[norm]
     norm = normalize(text)
+    if is_hedge(text, allowed, synonyms):
+        return None
     # The earliest mention wins ("a kitchen, not a living room"); at one place, the longest phrase.
     best: tuple[int, int, str] | None = None
     for phrase, label in phrases.items():
@@ -88,6 +98,33 @@ def parse_label(text: str, allowed: Sequence[str], synonyms: Mapping[str, str] =
         if close:
             return phrases[close[0]]
     return None
+
+
+def is_hedge(text: str, allowed: Sequence[str] = (), synonyms: Mapping[str, str] = ROOM_SYNONYMS) -> bool:
+    """Whether `text` hedges between room types: it names at least two (allowed or not, any of
+    `allowed` and of the types `synonyms` know) that no negation rules out, with a word of doubt or
+    choice (``or``, ``either``, ``maybe``, ``both``...) or a slash between them."""
+    if not isinstance(text, str):
+        return False
+    norm = normalize(text)
+    vocabulary = {normalize(t): t for t in (*allowed, *synonyms.values())}
+    vocabulary.update({k.replace(" ", ""): t for k, t in list(vocabulary.items())})
+    vocabulary.update({normalize(k): t for k, t in synonyms.items()})
+    spans = sorted(((m.start(), m.end(), t) for phrase, t in vocabulary.items()
+                    for m in re.finditer(rf"(?<![a-z']){re.escape(phrase)}(?![a-z])", norm)),
+                   key=lambda s: (s[0], -s[1]))
+    named: set[str] = set()
+    end, negated = 0, False
+    for start, stop, t in spans:
+        if stop <= end:  # inside a longer phrase ("hall" in "entrance hall")
+            continue
+        gap = norm[end:start].split()
+        # A negation rules out the type it precedes and the ones listed after it ("not a bathroom or a kitchen").
+        negated = bool(_NEGATION.search(" ".join(gap[-4:]))) or (negated and set(gap) <= _JOINERS)
+        end = max(end, stop)
+        if not negated:
+            named.add(t)
+    return len(named) >= 2 and bool(_HEDGE.search(norm) or "/" in text)
 
 
 def _json_values(text: str) -> list[str]:

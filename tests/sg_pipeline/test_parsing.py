@@ -1,6 +1,6 @@
 import pytest
 
-from sg_pipeline.llm.parsing import parse_label
+from sg_pipeline.llm.parsing import is_hedge, parse_label
 
 ALLOWED = ["living_room", "kitchen", "bedroom", "bathroom", "childs_room", "home_office", "dining_room"]
 
@@ -40,3 +40,28 @@ def test_never_raises_on_odd_input():
 def test_a_synonym_of_a_label_not_allowed_does_not_count():
     assert parse_label("hallway", ["kitchen", "bedroom"]) is None
     assert parse_label("hallway", ["kitchen", "corridor"]) == "corridor"
+
+
+@pytest.mark.parametrize("answer", [
+    "It could be either a kitchen or a dining room.",
+    "Either a Dining Room or a Kitchen",
+    "bedroom/home office",
+    "Probably a bathroom, maybe a utility room.",  # utility room is not allowed here: a hedge all the same
+    '{"room_type": "kitchen or dining room"}',
+    "Both a living room and a dining room.",
+])
+def test_a_hedge_is_an_invalid_vote_not_a_vote_for_the_first_label_named(answer):
+    assert is_hedge(answer, ALLOWED)
+    assert parse_label(answer, ALLOWED) is None
+
+
+@pytest.mark.parametrize("answer, label", [
+    ("It is a kitchen, not a living room.", "kitchen"),
+    ("Kitchen rather than dining room.", "kitchen"),
+    ("The bedroom, not a bathroom or a kitchen.", "bedroom"),
+    ("An entrance hall or foyer.", None),  # two names of one type: no hedge, and lobby is not allowed
+    ("It could be a kitchen.", "kitchen"),  # doubt about one type is still a vote for it
+])
+def test_contrasts_and_one_doubtful_type_are_not_hedges(answer, label):
+    assert not is_hedge(answer, ALLOWED)
+    assert parse_label(answer, ALLOWED) == label
