@@ -45,6 +45,7 @@ from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.relations import is_operable, relations
 from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomsConfig, segment_rooms
+from sg_pipeline.stairs import StairsConfig, find_stairs
 from sg_pipeline.segmentation.base import Segmenter
 from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
 
@@ -71,6 +72,8 @@ class BuildConfig:
         None picks `OBJECTS_PRESETS` by segmenter: ``gt`` masks are exact, detector and model masks
         bleed over edges and include spurious ones.
     rooms : RoomsConfig
+    stairs : StairsConfig
+        How flights of stairs are found in the map (a room holding one is said to have stairs).
     floors : FloorsConfig
     annotation : RoomAnnotationConfig
         How rooms are labelled where an LLM is given.
@@ -91,6 +94,7 @@ class BuildConfig:
     places: PlacesConfig = field(default_factory=PlacesConfig)
     objects: ObjectsConfig | None = None
     rooms: RoomsConfig = field(default_factory=RoomsConfig)
+    stairs: StairsConfig = field(default_factory=StairsConfig)
     floors: FloorsConfig = field(default_factory=FloorsConfig)
     annotation: RoomAnnotationConfig = field(default_factory=RoomAnnotationConfig)
     structure_labels: tuple[str, ...] = ("wall", "floor", "ceiling", "door", "stairs", "window")
@@ -186,10 +190,13 @@ class Pipeline:
                 free = self.tsdf.free_space()
                 places = build_places(free, None, self.config.places)
             with _timed(self.seconds, "rooms"):
-                seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
+                object_voxels = self._object_voxels()
+                seg = segment_rooms(free, object_voxels, places.floor_heights, self.config.rooms)
+                flights = find_stairs(free, object_voxels, places.floor_heights, self.config.stairs)
             with _timed(self.seconds, "graph"):
                 graph = _graph(nodes, places, out)
-                summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
+                summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors, flights,
+                                        self.config.stairs)
             meshing.result()
         meta = dict(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
                     frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
@@ -216,8 +223,8 @@ class Pipeline:
         if llm is not None:
             rooms = graph.nodes(Layer.ROOMS)
             a = self.config.annotation
-            calls = len(rooms) * ((a.polling.rounds if a.method == "polling" or a.compare else 0)
-                                  + (1 if a.method == "direct" or a.compare else 0))
+            calls = len(rooms) * len(a.variants) * ((a.polling.rounds if a.method == "polling" or a.compare else 0)
+                                                    + (1 if a.method == "direct" or a.compare else 0))
             tick = progress("rooms", calls) if progress else None
             with _timed(self.seconds, "room_labels"):
                 annotate_hierarchy(graph, llm, a, progress=tick)

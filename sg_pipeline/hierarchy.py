@@ -6,12 +6,14 @@ first splitting open-plan rooms by the functions of their objects (`sg_pipeline.
 each place gets the ``room`` of its cell (places are layer 1 and rooms layer 3, which no edge may
 join), each object a ``parent`` edge to the room of its centre on its floor, rooms ``adjacent``
 edges, floors ``parent`` edges to their rooms and the building to its floors. `annotate_hierarchy`
-then labels rooms (polling or direct, `sg_pipeline.room_classification`) and describes floors.
+then labels rooms (polling or direct, `sg_pipeline.room_classification`, from their objects and,
+with the structure prompt, the cues `sg_pipeline.room_structure` reads from the graph) and
+describes floors.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,8 +21,10 @@ import numpy as np
 from sg_pipeline.floors import FloorsConfig, cluster_floors, describe_floors, room_height
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.llm.port import LLM
-from sg_pipeline.room_classification import RoomAnnotationConfig, RoomQuery, annotate_rooms
+from sg_pipeline.room_classification import RoomAnnotationConfig, RoomLabel, RoomQuery, annotate_rooms
+from sg_pipeline.room_structure import room_structures
 from sg_pipeline.rooms import RoomSegmentation, split_by_function
+from sg_pipeline.stairs import Flight, StairsConfig, flight_rooms
 
 #: Metres an object's bottom may lie below a floor's elevation and still stand on that floor
 #: (the floor estimate and the lowest fused points each blur by a few centimetres).
@@ -46,8 +50,10 @@ def object_floor(bottom_z: np.ndarray, floor_heights: np.ndarray) -> np.ndarray:
 
 
 def add_hierarchy(graph: SceneGraph, seg: RoomSegmentation, floor_heights: np.ndarray,
-                  floors_config: FloorsConfig = FloorsConfig()) -> HierarchySummary:
-    """Add rooms, floors and the building to a graph of places and objects, in place."""
+                  floors_config: FloorsConfig = FloorsConfig(), flights: Sequence[Flight] = (),
+                  stairs_config: StairsConfig = StairsConfig()) -> HierarchySummary:
+    """Add rooms, floors and the building to a graph of places and objects, in place; a room
+    holding one of `flights` (`sg_pipeline.stairs`) gets ``stairs`` True."""
     places = graph.nodes(Layer.PLACES)
     objects = graph.nodes(Layer.OBJECTS)
     o_bottom = np.array([o["bbox"]["aabb"][0][2] if "bbox" in o else o["position"][2] for o in objects])
@@ -62,6 +68,7 @@ def add_hierarchy(graph: SceneGraph, seg: RoomSegmentation, floor_heights: np.nd
     # anything in (the far side of a stairwell): no room.
     used = sorted(set(p_room[p_room >= 0].tolist()) | set(o_room[o_room >= 0].tolist()))
     new_id = {old: i for i, old in enumerate(used)}
+    with_stairs = flight_rooms(seg, flights, stairs_config.reach, among=used)
     heights = []
     for old in used:
         r = seg.rooms[old]
@@ -77,8 +84,9 @@ def add_hierarchy(graph: SceneGraph, seg: RoomSegmentation, floor_heights: np.nd
         graph.add_node(SceneGraph.node_id(Layer.ROOMS, i), Layer.ROOMS, "room", r.position, floor=floor_of[i],
                        polygon=np.asarray(r.polygon).tolist(), area=r.area, clearance=r.clearance,
                        persistence=None if not np.isfinite(r.persistence) else r.persistence,
-                       places=int((p_room == old).sum()), label=None, votes={}, description=None,
-                       method=None, direct_label=None, polled_label=None, invalid=0, failed=0, errors=[])
+                       places=int((p_room == old).sum()), stairs=old in with_stairs, label=None, votes={},
+                       description=None, method=None, cues=None, by_cues={}, direct_label=None, polled_label=None,
+                       invalid=0, failed=0, errors=[])
     for p, old in zip(places, p_room):
         graph.g.nodes[p["id"]]["room"] = SceneGraph.node_id(Layer.ROOMS, new_id[old]) if old in new_id else None
     for o, old in zip(objects, o_room):
@@ -87,7 +95,7 @@ def add_hierarchy(graph: SceneGraph, seg: RoomSegmentation, floor_heights: np.nd
     for a, b in seg.adjacency:
         if a in new_id and b in new_id:
             graph.add_edge(SceneGraph.node_id(Layer.ROOMS, new_id[a]), SceneGraph.node_id(Layer.ROOMS, new_id[b]),
-                           "adjacent")
+                           "adjacent", contact=seg.contact.get((a, b)))
     building = SceneGraph.node_id(Layer.BUILDING, 0)
     floor_pos = []
     for f in floors:
@@ -113,22 +121,32 @@ def room_objects(graph: SceneGraph, room_id: str) -> list[str]:
                   if g.nodes[n]["layer"] == Layer.OBJECTS and g.edges[n, room_id]["kind"] == "parent")
 
 
+def _cue_fields(polled: RoomLabel | None, direct: RoomLabel | None) -> dict:
+    """A room node's fields of one prompt variant's polling and direct outcomes."""
+    asked = [x for x in (polled, direct) if x is not None]
+    return {"polled_label": polled.label if polled is not None else None,
+            "direct_label": direct.label if direct is not None else None,
+            "votes": dict(polled.votes) if polled is not None else {},
+            "invalid": sum(x.invalid for x in asked), "failed": sum(x.failed for x in asked),
+            "errors": [e for x in asked for e in x.errors]}
+
+
 def annotate_hierarchy(graph: SceneGraph, llm: LLM, config: RoomAnnotationConfig = RoomAnnotationConfig(), *,
                        progress: Callable[[int], None] | None = None) -> None:
     """Label rooms and describe unlabeled rooms and floors through `llm`, in place. Failed calls
     are recorded on the node (``failed``, ``errors``), never raised."""
     rooms = graph.nodes(Layer.ROOMS)
-    queries = [RoomQuery(r["id"], tuple(room_objects(graph, r["id"]))) for r in rooms]
+    structure = room_structures(graph)
+    queries = [RoomQuery(r["id"], tuple(room_objects(graph, r["id"])), structure[r["id"]]) for r in rooms]
     for r, a in zip(rooms, annotate_rooms(llm, queries, config, progress=progress)):
         polled, direct = a.polled, a.direct
         graph.g.nodes[r["id"]].update(
-            label=a.label, method=config.method, votes=dict(a.result.votes),
+            label=a.label, method=config.method, cues=a.cues, votes=dict(a.result.votes),
             description=polled.description if polled is not None else None,
             polled_label=polled.label if polled is not None else None,
             direct_label=direct.label if direct is not None else None,
-            invalid=sum(x.invalid for x in (polled, direct) if x is not None),
-            failed=sum(x.failed for x in (polled, direct) if x is not None),
-            errors=[e for x in (polled, direct) if x is not None for e in x.errors])
+            by_cues={c: _cue_fields(x.polled, x.direct) for c, x in a.by_cues.items()},
+            **{k: v for k, v in _cue_fields(polled, direct).items() if k in ("invalid", "failed", "errors")})
     floors = graph.nodes(Layer.FLOORS)
     g = graph.g
     listing = []

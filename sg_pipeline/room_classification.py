@@ -3,8 +3,13 @@
 Polling (the paper's method): given N typical labels, ask the LLM L times; the room gets label n
 only if n won all L votes (or, as an option, at least k of them); otherwise it gets a concise
 description instead, which downstream planners use where the label is empty. Every answer is
-parsed leniently (`sg_pipeline.llm.parsing`); an answer naming no allowed label is an invalid
-vote, and a call that failed for good is recorded as failed, never raised.
+parsed leniently (`sg_pipeline.llm.parsing`); an answer naming no allowed label (or hedging
+between two) is an invalid vote, and a call that failed for good is recorded as failed, never raised.
+
+Two prompt variants (`CUES`): ``objects``, the paper's object list, and ``structure``, the same
+list with what the map says of the room beside it (`sg_pipeline.room_structure`: area, shape,
+doors and openings, stairs, floor, neighbours), for the rooms objects alone do not tell apart
+(corridors, staircases, lobbies, closets).
 """
 
 from __future__ import annotations
@@ -18,6 +23,13 @@ from sg_pipeline.errors import ConfigError, LLMError
 from sg_pipeline.llm.batch import chat_many
 from sg_pipeline.llm.parsing import parse_label
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Message
+from sg_pipeline.room_structure import RoomStructure, structure_text
+
+#: The prompt variants: the object list alone, or with the room's structure cues.
+CUES = ("objects", "structure")
+#: Template names of direct classification and of polling, per prompt variant.
+_TEMPLATES = {"objects": ("room_classify", "room_poll"),
+              "structure": ("room_classify_structure", "room_poll_structure")}
 
 
 @dataclass(frozen=True)
@@ -30,10 +42,13 @@ class RoomQuery:
         A name for the room shown in the prompt (a graph node id, ``"seed7/R3"``); carries no label.
     objects : tuple of str
         One category name per object instance in the room.
+    structure : RoomStructure or None
+        What the map says of the room; the ``structure`` prompt variant needs it.
     """
 
     key: str
     objects: tuple[str, ...]
+    structure: RoomStructure | None = None
 
 
 @dataclass(frozen=True)
@@ -126,15 +141,26 @@ def _request(prompt: prompts.Prompt, temperature: float, seed: int | None) -> Ch
                        temperature=temperature, seed=seed, max_tokens=64, template=prompt.template)
 
 
+def _prompt(room: RoomQuery, cues: str, task: int, labels: str) -> prompts.Prompt:
+    """The prompt of `room` for direct classification (task 0) or a polling vote (task 1)."""
+    if cues not in _TEMPLATES:
+        raise ConfigError(f"prompt cues {cues!r}: must be one of {', '.join(CUES)}")
+    values = dict(room=room.key, objects=prompts.format_objects(room.objects), labels=labels)
+    if cues == "structure":
+        if room.structure is None:
+            raise ConfigError(f"room {room.key!r} has no structure cues for the structure prompt")
+        values["structure"] = structure_text(room.structure)
+    return prompts.render(_TEMPLATES[cues][task], **values)
+
+
 def classify_direct(llm: LLM, rooms: Sequence[RoomQuery], labels: Sequence[str], *, temperature: float = 0.1,
-                    seed: int = 0, concurrency: int = 8,
+                    seed: int = 0, concurrency: int = 8, cues: str = "objects",
                     progress: Callable[[int], None] | None = None) -> list[RoomLabel]:
-    """One query per room over the full label set."""
+    """One query per room over the full label set, with the prompt variant `cues`."""
     if not labels:
         raise ConfigError("direct classification needs at least one label")
     text = _labels_text(labels)
-    reqs = [_request(prompts.render("room_classify", room=r.key, objects=prompts.format_objects(r.objects),
-                                    labels=text), temperature, seed) for r in rooms]
+    reqs = [_request(_prompt(r, cues, 0, text), temperature, seed) for r in rooms]
     out = []
     for room, ans in zip(rooms, chat_many(llm, reqs, concurrency=concurrency, progress=progress)):
         out.append(_tally(room.key, "direct", [ans], labels, k=1))
@@ -142,14 +168,15 @@ def classify_direct(llm: LLM, rooms: Sequence[RoomQuery], labels: Sequence[str],
 
 
 def classify_polling(llm: LLM, rooms: Sequence[RoomQuery], typical: Sequence[str], config: PollingConfig = PollingConfig(),
-                     *, progress: Callable[[int], None] | None = None) -> list[RoomLabel]:
-    """L votes per room over the typical labels; a description where they do not agree."""
+                     *, cues: str = "objects", progress: Callable[[int], None] | None = None) -> list[RoomLabel]:
+    """L votes per room over the typical labels, with the prompt variant `cues`; a description
+    where they do not agree."""
     if not typical:
         raise ConfigError("polling needs at least one typical label")
     text = _labels_text(typical)
     reqs = []
     for r in rooms:
-        p = prompts.render("room_poll", room=r.key, objects=prompts.format_objects(r.objects), labels=text)
+        p = _prompt(r, cues, 1, text)
         reqs += [_request(p, config.temperature, config.seed + i) for i in range(config.rounds)]
     answers = chat_many(llm, reqs, concurrency=config.concurrency, progress=progress)
     out = []
@@ -208,11 +235,13 @@ HOME_ROOM_TYPES: tuple[str, ...] = (
     "garage", "home_office", "kitchen", "living_room", "lobby", "pantry_room", "playroom", "staircase",
     "storage_room", "television_room", "utility_room")
 
-#: The typical labels polling chooses among: the types whose direct accuracy was at least 0.8 in
-#: the polling study (`simharness eval-polling --seeds 1-35 --llm prior`), as the paper chose its
-#: set empirically. Pass your own from a study of your LLM.
+#: The typical labels polling chooses among with the ``objects`` prompt: the types whose direct
+#: accuracy was at least 0.8 in the polling study (`simharness eval-polling --seeds 1-35 --llm prior`),
+#: as the paper chose its set empirically. Pass your own from a study of your LLM.
 TYPICAL_ROOM_TYPES: tuple[str, ...] = (
     "bathroom", "bedroom", "exercise_room", "home_office", "kitchen", "living_room", "storage_room", "utility_room")
+#: The same with the ``structure`` prompt.
+TYPICAL_ROOM_TYPES_STRUCTURE: tuple[str, ...] = TYPICAL_ROOM_TYPES
 
 METHODS = ("polling", "direct")
 
@@ -228,25 +257,65 @@ class RoomAnnotationConfig:
     compare : bool
         Also run the other method and keep its answer beside (``direct_label`` / ``polled_label``),
         so one run measures both.
+    cues : str
+        The prompt variant that gives a room its label: ``objects`` (the paper's object list) or
+        ``structure`` (the object list and the room's structure cues from the map).
+    compare_cues : bool
+        Also run the other prompt variant and keep its labels beside (``by_cues``), so one run
+        measures both.
     labels : tuple of str
         Every room type direct classification may answer.
     typical : tuple of str
-        The N typical labels of polling.
+        The N typical labels of polling with the ``objects`` prompt.
+    typical_structure : tuple of str
+        The N typical labels of polling with the ``structure`` prompt.
     polling : PollingConfig
     """
 
     method: str = "polling"
     compare: bool = True
+    cues: str = "structure"
+    compare_cues: bool = True
     labels: tuple[str, ...] = HOME_ROOM_TYPES
     typical: tuple[str, ...] = TYPICAL_ROOM_TYPES
+    typical_structure: tuple[str, ...] = TYPICAL_ROOM_TYPES_STRUCTURE
     polling: PollingConfig = field(default_factory=PollingConfig)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ConfigError(f"room annotation method {self.method!r}: must be one of {', '.join(METHODS)}")
-        unknown = sorted(set(self.typical) - set(self.labels))
-        if unknown:
-            raise ConfigError(f"typical room labels {unknown} are not among the labels {list(self.labels)}")
+        if self.cues not in CUES:
+            raise ConfigError(f"room annotation cues {self.cues!r}: must be one of {', '.join(CUES)}")
+        for cues in self.variants:  # the typical labels of a prompt variant not asked are not used
+            unknown = sorted(set(self.typical_for(cues)) - set(self.labels))
+            if unknown:
+                name = "typical_structure" if cues == "structure" else "typical"
+                raise ConfigError(f"{name} room labels {unknown} are not among the labels {list(self.labels)}")
+
+    def typical_for(self, cues: str) -> tuple[str, ...]:
+        """The typical labels of the prompt variant `cues`."""
+        return self.typical_structure if cues == "structure" else self.typical
+
+    @property
+    def variants(self) -> tuple[str, ...]:
+        """The prompt variants a run asks, the labelling one first."""
+        return (self.cues, *(c for c in CUES if c != self.cues)) if self.compare_cues else (self.cues,)
+
+
+@dataclass(frozen=True)
+class CueResult:
+    """One prompt variant's outcome for a room.
+
+    Attributes
+    ----------
+    polled : RoomLabel or None
+        Polling's outcome, None where polling was not run.
+    direct : RoomLabel or None
+        Direct classification's, None where it was not run.
+    """
+
+    polled: RoomLabel | None
+    direct: RoomLabel | None
 
 
 @dataclass(frozen=True)
@@ -256,17 +325,23 @@ class RoomAnnotation:
     Attributes
     ----------
     label : str or None
-        From `RoomAnnotationConfig.method`.
+        From `RoomAnnotationConfig.method` with the prompt variant `cues`.
     result : RoomLabel
         That method's full outcome (votes, invalid and failed calls, description).
     other : RoomLabel or None
         The other method's outcome when `compare` is set.
+    cues : str
+        The prompt variant of `label`, `result` and `other`.
+    by_cues : dict of str to CueResult
+        Every prompt variant asked (`RoomAnnotationConfig.variants`), `cues` among them.
     """
 
     key: str
     label: str | None
     result: RoomLabel
     other: RoomLabel | None = None
+    cues: str = "objects"
+    by_cues: dict[str, CueResult] = field(default_factory=dict)
 
     @property
     def polled(self) -> RoomLabel | None:
@@ -279,17 +354,26 @@ class RoomAnnotation:
 
 def annotate_rooms(llm: LLM, rooms: Sequence[RoomQuery], config: RoomAnnotationConfig = RoomAnnotationConfig(),
                    *, progress: Callable[[int], None] | None = None) -> list[RoomAnnotation]:
-    """Label every room by `config.method` (and, with `compare`, by the other method too)."""
+    """Label every room by `config.method` with the prompt variant `config.cues` (and, with
+    `compare`, by the other method too; with `compare_cues`, with the other variant too)."""
     if not rooms:
         return []
     pc = config.polling
-    polled = direct = None
-    if config.method == "polling" or config.compare:
-        polled = classify_polling(llm, rooms, config.typical, pc, progress=progress)
-    if config.method == "direct" or config.compare:
-        direct = classify_direct(llm, rooms, config.labels, temperature=pc.temperature, seed=pc.seed,
-                                 concurrency=pc.concurrency, progress=progress)
-    main, other = (polled, direct) if config.method == "polling" else (direct, polled)
-    assert main is not None
-    return [RoomAnnotation(r.key, m.label, m, other[i] if other is not None else None)
-            for i, (r, m) in enumerate(zip(rooms, main))]
+    per: dict[str, tuple[list | None, list | None]] = {}
+    for cues in config.variants:
+        polled = direct = None
+        if config.method == "polling" or config.compare:
+            polled = classify_polling(llm, rooms, config.typical_for(cues), pc, cues=cues, progress=progress)
+        if config.method == "direct" or config.compare:
+            direct = classify_direct(llm, rooms, config.labels, temperature=pc.temperature, seed=pc.seed,
+                                     concurrency=pc.concurrency, cues=cues, progress=progress)
+        per[cues] = (polled, direct)
+    out = []
+    for i, r in enumerate(rooms):
+        runs = {c: CueResult(p[i] if p is not None else None, d[i] if d is not None else None)
+                for c, (p, d) in per.items()}
+        own = runs[config.cues]
+        main, other = (own.polled, own.direct) if config.method == "polling" else (own.direct, own.polled)
+        assert main is not None
+        out.append(RoomAnnotation(r.key, main.label, main, other, config.cues, runs))
+    return out

@@ -283,6 +283,9 @@ class RoomSegmentation:
         One per floor height, in order.
     adjacency : list of (int, int)
         Pairs of room indices (i < j) whose regions touch along at least `min_contact`.
+    contact : dict of (int, int) to float
+        Metres along which each adjacent pair touches: the width of the doorway between them, or
+        of the open boundary where no wall parts them.
     config : RoomsConfig
         The settings it was made with (`split_by_function` reads its own from here).
     """
@@ -290,6 +293,7 @@ class RoomSegmentation:
     rooms: list[Room]
     floors: list[FloorRooms]
     adjacency: list[tuple[int, int]] = field(default_factory=list)
+    contact: dict[tuple[int, int], float] = field(default_factory=dict)
     config: RoomsConfig = field(default_factory=RoomsConfig)
 
     def room_at(self, xy: np.ndarray, floor: np.ndarray | int, max_distance: float = 1.0) -> np.ndarray:
@@ -390,7 +394,7 @@ def segment_rooms(free_space: VoxelGrid, object_voxels: np.ndarray, floor_height
     """
     rooms: list[Room] = []
     floors: list[FloorRooms] = []
-    adjacency: list[tuple[int, int]] = []
+    contact: dict[tuple[int, int], float] = {}
     vs = free_space.voxel_size
     origin = free_space.origin[:2].astype(np.float64)
     for f, h in enumerate(np.asarray(floor_heights, np.float64).reshape(-1)):
@@ -403,10 +407,10 @@ def segment_rooms(free_space: VoxelGrid, object_voxels: np.ndarray, floor_height
         base = len(rooms)
         for k, (peak, birth, pers) in enumerate(found):
             rooms.append(_room(base + k, f, float(h), fr, fr.labels == k, peak, birth, pers))
-        adjacency += [(a + base, b + base) for a, b in _adjacent(fr.labels, len(found), config.min_contact / vs)]
+        contact.update({(a + base, b + base): m for (a, b), m in _adjacent(fr.labels, vs, config.min_contact).items()})
         fr.labels = np.where(fr.labels >= 0, fr.labels + base, -1).astype(np.int32)
         floors.append(fr)
-    return RoomSegmentation(rooms, floors, adjacency, config)
+    return RoomSegmentation(rooms, floors, sorted(contact), contact, config)
 
 
 def _room(index: int, floor: int, elevation: float, fr: FloorRooms, mask: np.ndarray, peak: tuple[int, int],
@@ -459,8 +463,8 @@ def split_by_function(seg: RoomSegmentation, xy: np.ndarray, floor: np.ndarray, 
                 labels_new[part] = len(rooms)
                 rooms.append(_room(len(rooms), f, r.elevation, fr, part, peak, birth, pers))
         floors.append(replace(fr, labels=labels_new))
-    adjacency = sorted({p for fr in floors for p in _adjacent(fr.labels, len(rooms), config.min_contact / fr.resolution)})
-    return RoomSegmentation(rooms, floors, adjacency, config)
+    contact = {p: m for fr in floors for p, m in _adjacent(fr.labels, fr.resolution, config.min_contact).items()}
+    return RoomSegmentation(rooms, floors, sorted(contact), contact, config)
 
 
 def _function_parts(fr: FloorRooms, mask: np.ndarray, room: Room, xy: np.ndarray, function: np.ndarray,
@@ -692,12 +696,13 @@ def _polygon(mask: np.ndarray, origin: np.ndarray, res: float) -> np.ndarray:
     return np.round(origin + ring * res, 6)
 
 
-def _adjacent(labels: np.ndarray, n: int, min_cells: float) -> list[tuple[int, int]]:
-    """Room pairs whose cells are 4-neighbours along at least `min_cells` cell edges."""
+def _adjacent(labels: np.ndarray, res: float, min_contact: float) -> dict[tuple[int, int], float]:
+    """Room pairs whose cells are 4-neighbours along at least `min_contact` metres of cell edges
+    (cells `res` metres wide), with those metres."""
     pairs: dict[tuple[int, int], int] = {}
     for a, b in ((labels[1:, :], labels[:-1, :]), (labels[:, 1:], labels[:, :-1])):
         touch = (a >= 0) & (b >= 0) & (a != b)
         lo, hi = np.minimum(a[touch], b[touch]), np.maximum(a[touch], b[touch])
         for i, j in zip(lo.tolist(), hi.tolist()):
             pairs[(i, j)] = pairs.get((i, j), 0) + 1
-    return sorted(k for k, v in pairs.items() if v >= min_cells)
+    return {k: round(v * res, 6) for k, v in sorted(pairs.items()) if v * res >= min_contact - 1e-9}

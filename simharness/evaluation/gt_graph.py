@@ -5,7 +5,9 @@ category as label, its box, a description and attributes in the form the pipelin
 them), every room (label, all labels, description, polygon), every floor and the building, with
 ``parent`` edges up the hierarchy, ``on`` / ``in`` edges between objects (``subject`` names the
 object that is on or in the other, since graph.json's edges are undirected) and ``adjacent`` edges
-between rooms joined by a door, an opening or a flight of stairs (``via`` names it). Node ids are
+between rooms joined by a door, an opening or a flight of stairs (``via`` names it, ``kinds`` says
+which: ``door``, ``opening``, ``stairs``). A room a flight of stairs starts or ends in has
+``stairs`` True, so `sg_pipeline.room_structure` reads the same cues from it as from a built graph. Node ids are
 the scene's own (``O17``, ``R3``, ``F0``, ``B0``), so an answer on this graph is a ground-truth id.
 
 It reads ground truth, so it lives in the harness; it reads scene.json as a document and ignores
@@ -90,17 +92,20 @@ def gt_graph(doc: dict) -> SceneGraph:
         g.add_node(f["id"], Layer.FLOORS, "floor", [*np.mean(xy, axis=0), f["elevation"]], index=f["index"],
                    elevation=f["elevation"], label=f"floor {f['index']}", description=None)
         g.add_edge(f["id"], b["id"], "parent")
+    with_stairs = {room for s in doc.get("stairs", []) for room in s["rooms"]}
     for r in doc["rooms"]:
         f = floors[r["floor"]]
         g.add_node(r["id"], Layer.ROOMS, "room", [*rooms_xy[r["id"]], f["elevation"]], floor=f["index"],
                    polygon=r["polygon"], label=r["label"], labels=list(r.get("labels") or [r["label"]]),
-                   description=r.get("description"), votes={})
+                   description=r.get("description"), votes={}, stairs=r["id"] in with_stairs)
         g.add_edge(r["id"], r["floor"], "parent")
     for a, nbrs in room_adjacency(doc).items():
         for c in sorted(nbrs):
             if a < c:
-                via = [d["id"] for d in doc.get("doors", []) + doc.get("stairs", []) if set(d["rooms"]) == {a, c}]
-                g.add_edge(a, c, "adjacent", via=via)
+                doors = [d for d in doc.get("doors", []) if set(d["rooms"]) == {a, c}]
+                flights = [s for s in doc.get("stairs", []) if set(s["rooms"]) == {a, c}]
+                g.add_edge(a, c, "adjacent", via=[d["id"] for d in doors + flights],
+                           kinds=sorted({d.get("kind", "door") for d in doors} | ({"stairs"} if flights else set())))
     for o in doc["objects"]:
         aabb = np.asarray(o["aabb"], float)
         state = o.get("state")

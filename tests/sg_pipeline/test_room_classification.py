@@ -110,14 +110,42 @@ def test_annotate_rooms_labels_by_one_method_and_keeps_the_other():
     script = {"r1": ["bathroom"] * 5, "r2": ["bedroom", "home office"] * 3, "r3": ["kitchen"] * 5}
     labels = ("bathroom", "bedroom", "home_office", "kitchen")
     both = annotate_rooms(Scripted(script), ROOMS, RoomAnnotationConfig(labels=labels, typical=tuple(TYPICAL),
+                                                                       cues="objects", compare_cues=False,
                                                                        polling=PollingConfig(concurrency=1)))
     assert [a.label for a in both] == ["bathroom", None, None]  # polling: r3's kitchen is no typical label
     assert [a.direct.label for a in both] == ["bathroom", "bedroom", "kitchen"]
     assert both[1].polled.description == "description of r2"
     llm = Scripted(script)
     direct = annotate_rooms(llm, ROOMS, RoomAnnotationConfig(method="direct", compare=False, labels=labels,
-                                                             typical=tuple(TYPICAL)))
+                                                             typical=tuple(TYPICAL), cues="objects",
+                                                             compare_cues=False))
     assert [a.label for a in direct] == ["bathroom", "bedroom", "kitchen"]
     assert all(a.polled is None and a.other is None for a in direct)
     assert len(llm.asked) == 3  # one query per room, no polling rounds
     assert annotate_rooms(llm, [], RoomAnnotationConfig()) == []
+
+
+def test_both_prompt_variants_side_by_side_and_the_structure_prompt_shows_the_cues():
+    from sg_pipeline.room_classification import RoomAnnotationConfig, annotate_rooms
+    from sg_pipeline.room_structure import RoomStructure
+
+    stairs = RoomStructure(6.0, 4.0, 1.5, 1, 0, True, 0, 2, (("picture",),))
+    rooms = [RoomQuery("r1", ("toilet", "sink")), RoomQuery("r4", ("picture",), stairs)]
+    llm = Scripted({"r1": ["bathroom"] * 5, "r4": ["corridor"] * 5})
+    config = RoomAnnotationConfig(method="direct", compare=False, labels=("bathroom", "corridor", "staircase"),
+                                  typical=("bathroom",), typical_structure=("bathroom",))
+    with pytest.raises(ConfigError, match="room 'r1' has no structure cues for the structure prompt"):
+        annotate_rooms(llm, rooms, config)
+    rooms[0] = RoomQuery("r1", ("toilet", "sink"), RoomStructure(4.0, 2.0, 2.0, 1, 0, False, 0, 2))
+    llm.asked.clear()
+    out = annotate_rooms(llm, rooms, config)
+    assert [a.cues for a in out] == ["structure", "structure"] and set(out[1].by_cues) == {"structure", "objects"}
+    assert out[1].by_cues["objects"].direct.label == "corridor" and out[1].by_cues["objects"].polled is None
+    asked = sorted(r.template for r in llm.asked)
+    assert asked == ["room_classify@1", "room_classify@1", "room_classify_structure@1", "room_classify_structure@1"]
+    text = next(r.prompt for r in llm.asked if r.template.startswith("room_classify_structure") and "r4" in r.prompt)
+    assert "Floor area: 6.0 square metres." in text and "Stairs in the room: yes." in text
+    assert "about 4.0 m long and 1.5 m wide (elongation 2.7)" in text and "Next to: a room with picture." in text
+    assert "Floor: the ground floor, of 2 floors." in text
+    with pytest.raises(ConfigError, match="cues 'walls': must be one of objects, structure"):
+        RoomAnnotationConfig(cues="walls")
