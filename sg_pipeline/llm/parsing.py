@@ -14,6 +14,7 @@ import difflib
 import json
 import re
 from collections.abc import Mapping, Sequence
+from functools import lru_cache
 
 #: Words people and models use for the room types, mapped to the type names.
 ROOM_SYNONYMS: dict[str, str] = {
@@ -73,10 +74,7 @@ def parse_label(text: str, allowed: Sequence[str], synonyms: Mapping[str, str] =
     """
     if not isinstance(text, str) or not text.strip():
         return None
-    allowed_set = set(allowed)
-    phrases: dict[str, str] = {normalize(a): a for a in allowed}
-    phrases.update({normalize(a).replace(" ", ""): a for a in allowed})  # "livingroom"
-    phrases.update({normalize(k): v for k, v in synonyms.items() if v in allowed_set and normalize(k) not in phrases})
+    phrases = _phrases(tuple(allowed), tuple(synonyms.items()))
     for candidate in _json_values(text) + [text]:
         norm = normalize(candidate)
         if norm in phrases:
@@ -85,19 +83,41 @@ def parse_label(text: str, allowed: Sequence[str], synonyms: Mapping[str, str] =
     if is_hedge(text, allowed, synonyms):
         return None
     # The earliest mention wins ("a kitchen, not a living room"); at one place, the longest phrase.
-    best: tuple[int, int, str] | None = None
-    for phrase, label in phrases.items():
-        for m in re.finditer(rf"(?<![a-z']){re.escape(phrase)}(?![a-z])", norm):
-            cand = (m.start(), -len(phrase), label)
-            if best is None or cand < best:
-                best = cand
-    if best is not None:
-        return best[2]
+    first = _matcher(tuple(phrases)).search(norm)
+    if first is not None:
+        return phrases[first.group(1)]
     if len(norm.split()) <= 3:  # a short answer with a typo: "kitchn", "bathrom"
         close = difflib.get_close_matches(norm, list(phrases), n=1, cutoff=0.85)
         if close:
             return phrases[close[0]]
     return None
+
+
+@lru_cache(maxsize=256)
+def _phrases(allowed: tuple[str, ...], synonyms: tuple[tuple[str, str], ...]) -> dict[str, str]:
+    """Normalised phrase -> the allowed label it names (the label, its spelling without spaces,
+    its synonyms); made once per label set, as parsing runs once per answer."""
+    allowed_set = set(allowed)
+    phrases: dict[str, str] = {normalize(a): a for a in allowed}
+    phrases.update({normalize(a).replace(" ", ""): a for a in allowed})  # "livingroom"
+    phrases.update({normalize(k): v for k, v in synonyms if v in allowed_set and normalize(k) not in phrases})
+    return phrases
+
+
+@lru_cache(maxsize=256)
+def _matcher(phrases: tuple[str, ...]) -> re.Pattern:
+    """One pattern finding any of `phrases` as whole words, the longest first at each place."""
+    alternatives = "|".join(re.escape(p) for p in sorted(phrases, key=lambda p: (-len(p), p)))
+    return re.compile(rf"(?<![a-z'])({alternatives})(?![a-z])")
+
+
+@lru_cache(maxsize=256)
+def _vocabulary(allowed: tuple[str, ...], synonyms: tuple[tuple[str, str], ...]) -> dict[str, str]:
+    """Normalised phrase -> room type, for every type `allowed` or `synonyms` know."""
+    vocabulary = {normalize(t): t for t in (*allowed, *(v for _, v in synonyms))}
+    vocabulary.update({k.replace(" ", ""): t for k, t in list(vocabulary.items())})
+    vocabulary.update({normalize(k): t for k, t in synonyms})
+    return vocabulary
 
 
 def is_hedge(text: str, allowed: Sequence[str] = (), synonyms: Mapping[str, str] = ROOM_SYNONYMS) -> bool:
@@ -107,17 +127,12 @@ def is_hedge(text: str, allowed: Sequence[str] = (), synonyms: Mapping[str, str]
     if not isinstance(text, str):
         return False
     norm = normalize(text)
-    vocabulary = {normalize(t): t for t in (*allowed, *synonyms.values())}
-    vocabulary.update({k.replace(" ", ""): t for k, t in list(vocabulary.items())})
-    vocabulary.update({normalize(k): t for k, t in synonyms.items()})
-    spans = sorted(((m.start(), m.end(), t) for phrase, t in vocabulary.items()
-                    for m in re.finditer(rf"(?<![a-z']){re.escape(phrase)}(?![a-z])", norm)),
-                   key=lambda s: (s[0], -s[1]))
+    vocabulary = _vocabulary(tuple(allowed), tuple(synonyms.items()))
     named: set[str] = set()
     end, negated = 0, False
-    for start, stop, t in spans:
-        if stop <= end:  # inside a longer phrase ("hall" in "entrance hall")
-            continue
+    # Mentions left to right, the longest phrase at each place ("entrance hall", not its "hall").
+    for m in _matcher(tuple(vocabulary)).finditer(norm):
+        start, stop, t = m.start(1), m.end(1), vocabulary[m.group(1)]
         gap = norm[end:start].split()
         # A negation rules out the type it precedes and the ones listed after it ("not a bathroom or a kitchen").
         negated = bool(_NEGATION.search(" ".join(gap[-4:]))) or (negated and set(gap) <= _JOINERS)
