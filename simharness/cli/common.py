@@ -97,7 +97,7 @@ def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) 
         flags={"render.robot.fps": "--fps", "build.rooms.rule": "--rooms-rule",
                "build.annotation.method": "--room-method", "build.poses.mode": "--poses",
                "llm_options.hallucination_rate": "--hallucination-rate",
-               "llm_options.malformed_rate": "--malformed-rate"},
+               "llm_options.malformed_rate": "--malformed-rate", "llm_options.hedge_rate": "--hedge-rate"},
         skip=(*SENSOR_PATHS, "render.seed", *skip),
         types={"preset": choice(sorted(PRESETS)), "llm": _llm_name, "build.rooms.rule": choice(RULES),
                "build.annotation.method": choice(METHODS), "build.poses.mode": choice(POSE_MODES)},

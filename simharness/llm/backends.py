@@ -1,6 +1,7 @@
 """LLM backends by name, like any other backend kind: mocks and the real HTTP client.
 
-Names: ``oracle``, ``prior``, ``replay:PATH`` (a recording), ``openai:MODEL`` (an
+Names: ``oracle``, ``prior`` (or ``prior:PROFILE``, `simharness.llm.mocks.prior.PROFILES`: ``weak``,
+``strong``), ``replay:PATH`` (a recording), ``openai:MODEL`` (an
 OpenAI-compatible endpoint, `LLMOptions.base_url`), or the endpoint URL itself
 (``http://127.0.0.1:8000/v1``, with `LLMOptions.model`). `BACKENDS` registers each by the part
 before its first colon (``replay``, ``openai``, ``http``, ``https``).
@@ -13,7 +14,8 @@ from dataclasses import dataclass
 
 from sg_pipeline.llm.port import LLM
 from simharness.errors import UsageError, did_you_mean
-from simharness.llm.mocks import OracleLLM, PriorConfig, PriorLLM, ReplayLLM, RoomTruth
+from simharness.llm.mocks import OracleLLM, PriorLLM, ReplayLLM, RoomTruth
+from simharness.llm.mocks.prior import profile
 
 
 @dataclass(frozen=True)
@@ -34,10 +36,14 @@ class LLMOptions:
         Retries of a failed HTTP request (429, 5xx, timeouts, garbage) before it counts as failed.
     max_backoff_s : float
         Longest wait between retries in seconds, also for a server's Retry-After on 429 and 503.
-    hallucination_rate : float
-        `prior` mock: share of answers naming a label outside the allowed set.
-    malformed_rate : float
-        `prior` mock: share of malformed answers.
+    hallucination_rate : float or None
+        `prior` mocks: share of answers naming a room type outside any home list; unset: the
+        profile's (``prior`` 0.005).
+    malformed_rate : float or None
+        `prior` mocks: share of malformed answers; unset: the profile's (``prior`` 0.005).
+    hedge_rate : float or None
+        `prior` mock: share of answers hedging between two close types; unset: the profile's
+        (``prior`` 0.3). Measure all three on a recording of your model: ``simharness mock-llm rates``.
     """
 
     base_url: str | None = None
@@ -46,8 +52,9 @@ class LLMOptions:
     timeout_s: float = 60.0
     max_retries: int = 4
     max_backoff_s: float = 20.0
-    hallucination_rate: float = 0.02
-    malformed_rate: float = 0.02
+    hallucination_rate: float | None = None
+    malformed_rate: float | None = None
+    hedge_rate: float | None = None
 
 
 def _oracle(name: str, o: LLMOptions, truth: Mapping[str, RoomTruth] | None) -> LLM:
@@ -57,7 +64,8 @@ def _oracle(name: str, o: LLMOptions, truth: Mapping[str, RoomTruth] | None) -> 
 
 
 def _prior(name: str, o: LLMOptions, truth) -> LLM:
-    return PriorLLM(PriorConfig(o.hallucination_rate, o.malformed_rate))
+    return PriorLLM(profile(name.partition(":")[2] or "default", hallucination_rate=o.hallucination_rate,
+                            malformed_rate=o.malformed_rate, hedge_rate=o.hedge_rate))
 
 
 def _replay(name: str, o: LLMOptions, truth) -> LLM:
@@ -94,7 +102,8 @@ BACKENDS: dict[str, Callable[[str, LLMOptions, Mapping[str, RoomTruth] | None], 
 }
 
 #: The forms of the names `make_llm` takes, as help and errors show them.
-LLM_NAMES: tuple[str, ...] = ("oracle", "prior", "replay:PATH", "openai:MODEL", "http(s)://HOST/v1")
+LLM_NAMES: tuple[str, ...] = ("oracle", "prior", "prior:weak|strong", "replay:PATH", "openai:MODEL",
+                              "http(s)://HOST/v1")
 
 
 def make_llm(name: str, options: LLMOptions = LLMOptions(), truth: Mapping[str, RoomTruth] | None = None) -> LLM:

@@ -138,7 +138,10 @@ def oracle_answers(case: SceneCase, graph: str) -> dict[str, dict]:
 def _prior(options: LLMOptions) -> LLM:
     from simharness.llm.mocks.search_prior import SearchPriorConfig, SearchPriorLLM
 
-    return SearchPriorLLM(SearchPriorConfig(options.hallucination_rate, options.malformed_rate))
+    d = SearchPriorConfig()
+    return SearchPriorLLM(SearchPriorConfig(
+        d.hallucination_rate if options.hallucination_rate is None else options.hallucination_rate,
+        d.malformed_rate if options.malformed_rate is None else options.malformed_rate))
 
 
 #: The search mocks by name (None: the oracle, made per scene from its ground truth by

@@ -1,4 +1,5 @@
-"""How the mocks read a prompt: the task, the room, its objects and the allowed labels.
+"""How the mocks read a prompt: the task, the room, its objects, its structure cues (the lines
+`sg_pipeline.room_structure.structure_text` writes) and the allowed labels.
 
 They read the rendered text, not the template's variables, because a real model gets only the
 text, and through `mock-llm serve` so do the mocks.
@@ -14,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sg_pipeline.llm.port import ChatRequest, ChatResponse, Usage
+from sg_pipeline.room_structure import RoomStructure
 
 _TASKS = {
     "classify the room": "classify", "vote for the room type": "vote", "describe the room": "describe_room",
@@ -34,6 +36,7 @@ class ReadPrompt:
     labels: tuple[str, ...] = ()  # allowed room types, as type names ("living_room")
     subject: str | None = None  # the object of an object prompt ("cup")
     text: str = ""
+    structure: RoomStructure | None = None  # the structure prompt's cues
 
 
 def read(text: str) -> ReadPrompt:
@@ -55,7 +58,30 @@ def read(text: str) -> ReadPrompt:
     if choice:
         labels = tuple(s.strip().replace(" ", "_") for s in choice.split(","))
     subject = _line(text, r"The image shows an? (.+?)\.") or _line(text, r"descriptions are of the same (.+?):$")
-    return ReadPrompt(task, room, objects, labels, subject, text)
+    return ReadPrompt(task, room, objects, labels, subject, text, read_structure(text))
+
+
+def read_structure(text: str) -> RoomStructure | None:
+    """The structure cues of a structure prompt, None where the prompt has none."""
+    area = re.search(r"^Floor area: ([\d.]+) square metres", text, re.M)
+    shape = re.search(r"^Shape: about ([\d.]+) m long and ([\d.]+) m wide", text, re.M)
+    doors = re.search(r"^Doors to other rooms: (\d+); open-plan openings to other rooms: (\d+)", text, re.M)
+    if not (area and shape and doors):
+        return None
+    stairs = {"yes": True, "none seen": False}.get(_line(text, r"^Stairs in the room: (.+?)\.$") or "")
+    floor, floors = 0, 1
+    m = re.search(r"^Floor: (?:the ground floor|floor (\d+) above the ground floor), of (\d+) floors", text, re.M)
+    if m:
+        floor, floors = int(m.group(1) or 0), int(m.group(2))
+    neighbours = []
+    listing = _line(text, r"^Next to: (.+?)\.$") or ""
+    for part in listing.split("; "):
+        m = re.fullmatch(r"a room with (.+?)(?: and \d+ more)?(?: \((\d+) such rooms\))?", part.strip())
+        if m:
+            objs = () if m.group(1) == "no objects seen" else tuple(o.strip() for o in m.group(1).split(","))
+            neighbours += [objs] * int(m.group(2) or 1)
+    return RoomStructure(float(area.group(1)), float(shape.group(1)), float(shape.group(2)), int(doors.group(1)),
+                         int(doors.group(2)), stairs, floor, floors, tuple(neighbours))
 
 
 def singular(name: str) -> str:

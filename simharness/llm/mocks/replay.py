@@ -1,9 +1,12 @@
 """`replay`: answers recorded from a real backend, keyed by request, for CI without network.
 
 A recording is a JSON-lines file: a header ``{"backend": name}`` and then one line per answer,
-``{"key", "template", "text", "model", "usage"}``. `RecordingLLM` writes one around any backend;
-`ReplayLLM` takes the recorded backend's name, so its requests have the recorded keys.
-Recordings hold answers only: never headers or credentials.
+``{"key", "template", "temperature", "text", "model", "usage"}``, and for room classification and
+polling (templates ``room_classify*``, ``room_poll*``) ``prompt``, the user message asked, which
+`simharness.llm.mocks.rates` reads (older recordings lack it; other prompts, such as a graph
+search's, are long and are left out). `RecordingLLM` writes one
+around any backend; `ReplayLLM` takes the recorded backend's name, so its requests have the
+recorded keys. Recordings hold prompts and answers only: never headers or credentials.
 """
 
 from __future__ import annotations
@@ -16,6 +19,9 @@ from pathlib import Path
 from sg_pipeline.errors import ReplayMissError
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Usage
 from simharness.errors import UsageError
+
+#: Templates whose prompts a recording keeps (the room answers `simharness.llm.mocks.rates` reads).
+_PROMPTS_KEPT = ("room_classify", "room_poll")
 
 
 class RecordingLLM:
@@ -40,8 +46,11 @@ class RecordingLLM:
 
     def chat(self, request: ChatRequest) -> ChatResponse:
         r = self.inner.chat(request)
-        line = {"key": request.key(self.inner.name), "template": request.template, "text": r.text, "model": r.model,
+        line = {"key": request.key(self.inner.name), "template": request.template,
+                "temperature": request.temperature, "text": r.text, "model": r.model,
                 "usage": {"prompt_tokens": r.usage.prompt_tokens, "completion_tokens": r.usage.completion_tokens}}
+        if request.template.startswith(_PROMPTS_KEPT):
+            line["prompt"] = request.prompt
         with self._lock, self.path.open("a") as f:
             f.write(json.dumps(line, sort_keys=True) + "\n")
         return r
