@@ -1,4 +1,5 @@
-"""Time of the room-polling study: 35 generated apartments, the `prior` mock, L = 5.
+"""Time of the room-polling study: 35 generated apartments, the `prior` mock, L = 5, both prompt
+variants (objects, objects + structure).
 
 Prints a table: the whole `simharness eval-polling` command (a fresh process, as a user runs it)
 with an empty cache and again with the cache it filled, then the stages of a cold in-process run.
@@ -18,6 +19,7 @@ from pathlib import Path
 from scenes.room_types import STANFORD_ROOM_TYPES
 from sg_pipeline.llm.cache import CachedLLM
 from simharness.evaluation import polling_study as ev
+from simharness.evaluation.polling_report import write_report
 from simharness.cli import parse_seeds
 from simharness.llm.mocks import PriorLLM
 
@@ -44,10 +46,11 @@ def main() -> None:
         llm = CachedLLM(PriorLLM(), tmp)
         t0 = time.perf_counter()
         result = ev.run(llm, rooms, STANFORD_ROOM_TYPES, ev.EvalConfig(rounds=args.rounds))
-        rows.append(("  direct + polling + descriptions", time.perf_counter() - t0, f"{llm.stats.misses} requests"))
+        rows.append((f"  direct + polling + descriptions ({', '.join(result.variants)})", time.perf_counter() - t0,
+                     f"{llm.stats.misses} requests"))
         t0 = time.perf_counter()
-        ev.write_report(result, tmp)
-        rows.append(("  report (Markdown, JSON, 3 PNG)", time.perf_counter() - t0, ""))
+        write_report(result, tmp)
+        rows.append((f"  report (Markdown, JSON, {2 + len(result.variants)} PNG)", time.perf_counter() - t0, ""))
     print(f"{'stage':<40} {'seconds':>8}  notes")
     for label, sec, note in rows:
         print(f"{label:<40} {sec:>8.2f}  {note}")

@@ -1,4 +1,5 @@
-"""The subcommands of the LLM studies and mocks: `eval-polling`, `eval-queries` and `mock-llm serve`."""
+"""The subcommands of the LLM studies and mocks: `eval-polling`, `eval-queries`, `mock-llm serve` and
+`mock-llm rates`."""
 
 from __future__ import annotations
 
@@ -24,11 +25,18 @@ def _add_cache_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--record", metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
 
 
-def _add_room_source(p: argparse.ArgumentParser) -> None:
+def _add_room_source(p: argparse.ArgumentParser, split: bool = False) -> None:
     p.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-35")
     p.add_argument("--stanford", metavar="DIR", help="a Stanford 3D Scene Graph folder (.npz or .scn files)")
     p.add_argument("--trust-pickle", action="store_true",
                    help="allow loading .npz files, which are pickles and can run code: only for files you trust")
+    if split:
+        p.add_argument("--calibration-seeds", metavar="RANGE",
+                       help="with --seeds: choose the typical labels on these other apartments (e.g. 1-35 for "
+                            "--seeds 36-70), so the evaluated rooms are held out (default: on the evaluated rooms)")
+        p.add_argument("--split-homes", action="store_true",
+                       help="with --stanford: choose the typical labels on every other home by name (first, third, "
+                            "...) and evaluate the others")
 
 
 def _add_eval_polling(sub) -> None:
@@ -38,10 +46,13 @@ def _add_eval_polling(sub) -> None:
     e = sub.add_parser("eval-polling", help="the paper's room-polling study on rooms with known labels",
                        parents=[out_parent("output folder (default out/eval-polling-<backend>)", required=False),
                                 QUIET],
-                       description="Direct room classification and polling against known labels: Table I, the "
-                                   "accuracy-coverage curve, per-type and per-object accuracy, unlabeled rooms. "
-                                   "Resumable: answers are cached in OUT/cache.")
-    _add_room_source(e)
+                       description="Direct room classification and polling against known labels, with the "
+                                   "paper's object-list prompt and with the rooms' structure cues (area, shape, doors, "
+                                   "stairs, floor, neighbours) side by side: Table I, the accuracy-coverage curve, "
+                                   "per-type and per-object accuracy, unlabeled rooms. Typical labels are chosen on "
+                                   "a calibration split where one is given. Resumable: answers are cached in "
+                                   "OUT/cache.")
+    _add_room_source(e, split=True)
     e.add_argument("--llm", required=True, metavar="NAME",
                    help=f"the LLM backend: {', '.join(LLM_NAMES)} (an OpenAI-compatible endpoint)")
     e.add_argument("--typical", metavar="TYPE,TYPE,...", help="fixed typical labels instead of selecting them")
@@ -64,6 +75,29 @@ def _eval_rooms(args: argparse.Namespace):
     return eval_polling.rooms_from_seeds(parse_seeds(args.seeds)), STANFORD_ROOM_TYPES
 
 
+def _calibration_split(args: argparse.Namespace, rooms):
+    """(evaluated rooms, calibration rooms or None, split) of the eval-polling options."""
+    from simharness.evaluation import polling_study as eval_polling
+
+    if args.split_homes and not args.stanford:
+        raise UsageError("--split-homes goes with --stanford (generated apartments: --calibration-seeds RANGE)")
+    if args.calibration_seeds and not args.seeds:
+        raise UsageError("--calibration-seeds goes with --seeds (Stanford homes: --split-homes)")
+    if args.split_homes:
+        cal, evaluated, split = eval_polling.split_by_home(rooms)
+        return evaluated, cal, split
+    if not args.calibration_seeds:
+        return rooms, None, None
+    seeds, cal_seeds = parse_seeds(args.seeds), parse_seeds(args.calibration_seeds)
+    both = sorted(set(seeds) & set(cal_seeds))
+    if both:
+        raise UsageError(f"--calibration-seeds {args.calibration_seeds} overlaps --seeds {args.seeds} (seeds "
+                         f"{', '.join(map(str, both[:10]))}): calibration and evaluation must be disjoint")
+    split = {"rule": f"generated apartments: calibration seeds {args.calibration_seeds}, evaluation seeds {args.seeds}",
+             "calibration": list(cal_seeds), "evaluation": list(seeds)}
+    return rooms, eval_polling.rooms_from_seeds(cal_seeds), split
+
+
 def _llm_counts(llm, counted, cached, t0: float) -> dict:
     calls = counted.counts()["calls"]
     info = {"backend": llm.name, "calls": calls, "cached": cached.stats.hits if cached else 0,
@@ -79,28 +113,35 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     from sg_pipeline.llm.counting import CountingLLM
     from simharness.cli.progress import stage
     from simharness.evaluation import polling_study as eval_polling
+    from simharness.evaluation.polling_report import CUES_NAMES, write_report
     from simharness.llm.backends import make_llm
     from simharness.llm.mocks import RecordingLLM
     from simharness.outdir import writable_dir
 
     rooms, labels = _eval_rooms(args)
+    rooms, calibration, split = _calibration_split(args, rooms)
     typical = tuple(t.strip() for t in args.typical.split(",")) if args.typical else None
     config = config_from(args, eval_polling.EvalConfig(typical=typical), "study.")
-    llm = make_llm(args.llm, llm_options_from(args), truth=eval_polling.truth_table(rooms))
+    llm = make_llm(args.llm, llm_options_from(args), truth=eval_polling.truth_table([*rooms, *(calibration or [])]))
     out = writable_dir(args.out or f"out/eval-polling-{args.llm.split(':')[0].replace('/', '_')}")
     inner = RecordingLLM(llm, args.record) if args.record else llm
     cached = CachedLLM(inner, args.cache or out / "cache") if not args.no_cache else None
     t0 = time.perf_counter()
     counted = CountingLLM(cached or inner)
-    result = eval_polling.run(counted, rooms, labels, config, progress=None if args.quiet else stage)
+    result = eval_polling.run(counted, rooms, labels, config, calibration=calibration, split=split,
+                              progress=None if args.quiet else stage)
     result.llm = _llm_counts(llm, counted, cached, t0)
-    paths = eval_polling.write_report(result, out)
-    for row in result.table():
-        print(f"{row['method']:<18} accuracy {row['accuracy']:.4f}  rooms annotated {row['rooms_annotated']:>4} / "
-              f"{row['rooms']}  coverage {row['coverage']:.1%}")
-    mf = result.multifunctional()
-    print(f"typical labels: {', '.join(result.typical)}; multi-functional rooms unlabeled: "
-          f"{mf['unlabeled']} / {mf['rooms']}; failed calls: {result.failures()['failed_calls']}")
+    paths = write_report(result, out)
+    for cues in result.variants:
+        for row in result.table(cues):
+            print(f"{CUES_NAMES[cues]:<20} {row['method']:<14} accuracy {row['accuracy']:.4f}  rooms annotated "
+                  f"{row['rooms_annotated']:>4} / {row['rooms']}  coverage {row['coverage']:.1%}")
+        mf = result.multifunctional(cues)
+        print(f"{CUES_NAMES[cues]:<20} typical labels: {', '.join(result.variants[cues].typical)}; multi-functional "
+              f"rooms unlabeled: {mf['unlabeled']} / {mf['rooms']}")
+    print(f"{'held-out' if result.split['held_out'] else 'no'} calibration split ({result.split['calibration_rooms']} "
+          f"calibration rooms, {result.split['evaluation_rooms']} evaluated); failed calls: "
+          f"{result.failures()['failed_calls']}")
     print(f"LLM calls: {result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
     for note in result.notes:
         print(f"note: {note}")
@@ -214,6 +255,33 @@ def _add_mock_llm(sub) -> None:
                        "faults.")
     add_llm_options(s)
     s.set_defaults(func=cmd_mock_llm_serve)
+    r = msub.add_parser("rates", help="measure a recorded model's invalid room answers, as prior mock options",
+                        description="Reads a recording (--record FILE of eval-polling, run or build) and counts the "
+                                    "room answers that are valid, hedges, off the offered list, hallucinated rooms "
+                                    "and malformed; prints the --malformed-rate, --hallucination-rate and "
+                                    "--hedge-rate that make the prior mock answer the same way.")
+    r.add_argument("recording", metavar="FILE", help="a recording (JSON lines)")
+    r.add_argument("--labels", metavar="TYPE,TYPE,...",
+                   help="the room types direct classification offered, for recordings without prompts (default: the "
+                        "19 home types)")
+    r.set_defaults(func=cmd_mock_llm_rates)
+
+
+def cmd_mock_llm_rates(args: argparse.Namespace) -> int:
+    from sg_pipeline.room_classification import HOME_ROOM_TYPES
+    from simharness.llm.mocks.rates import KINDS, measure_rates
+
+    labels = tuple(t.strip() for t in args.labels.split(",")) if args.labels else HOME_ROOM_TYPES
+    rates = measure_rates(args.recording, labels)
+    print(f"recording of {rates.backend}: {rates.answers} room answers"
+          + (f" ({rates.skipped} votes without their prompt skipped)" if rates.skipped else ""))
+    for kind in KINDS:
+        print(f"  {kind:<14} {rates.counts[kind]:>6}  {rates.share(kind):7.2%}")
+    close = (f"over the {rates.close_answers} answers to close calls" if rates.close_answers
+             else "over all answers (no prompts recorded to find close calls)")
+    print(f"hedge rate {rates.hedge_rate:.2%} {close}")
+    print("prior mock options: " + " ".join(rates.options()))
+    return 0
 
 
 def cmd_mock_llm_serve(args: argparse.Namespace) -> int:

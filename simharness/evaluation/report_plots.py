@@ -18,21 +18,24 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
-def plot_curve(curve: list[dict], table: list[dict]) -> bytes:
-    """Accuracy on labeled rooms against coverage, one point per k-of-L rule, with direct for reference."""
+def plot_curve(series: list[tuple[str, list[dict], dict]]) -> bytes:
+    """Accuracy on labeled rooms against coverage, one point per k-of-L rule, with direct for
+    reference: one curve per (name, curve rows, direct row) of `series`."""
     fig, ax = plt.subplots(figsize=(5, 4))
-    ax.plot([r["coverage"] for r in curve], [r["accuracy"] for r in curve], "o-", label="polling, k of L")
-    for r in curve:
-        ax.annotate(f"k={r['k']}", (r["coverage"], r["accuracy"]), textcoords="offset points", xytext=(4, -10),
-                    fontsize=7)
-    d = table[0]
-    ax.plot([d["coverage"]], [d["accuracy"]], "s", color="tab:red", label="direct")
+    for i, (name, curve, direct) in enumerate(series):
+        colour = f"C{i}"
+        ax.plot([r["coverage"] for r in curve], [r["accuracy"] for r in curve], "o-", color=colour,
+                label=f"polling, k of L ({name})")
+        for r in curve:
+            ax.annotate(f"k={r['k']}", (r["coverage"], r["accuracy"]), textcoords="offset points", xytext=(4, -10),
+                        fontsize=7, color=colour)
+        ax.plot([direct["coverage"]], [direct["accuracy"]], "s", color=colour, mfc="white", label=f"direct ({name})")
     ax.set_xlabel("coverage (share of rooms labeled)")
     ax.set_ylabel("accuracy on labeled rooms")
     ax.set_xlim(0, 1.02)
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
+    ax.legend(loc="lower left", fontsize=7)
     return _png(fig)
 
 
@@ -52,8 +55,9 @@ def _bars(rows: list[dict], title: str, height: float) -> bytes:
     return _png(fig)
 
 
-def plot_per_type(rows: list[dict]) -> bytes:
-    return _bars(rows, "accuracy per room type (rooms)", max(2.5, 0.28 * len(rows) + 1))
+def plot_per_type(rows: list[dict], prompt: str = "") -> bytes:
+    title = "accuracy per room type (rooms)" + (f", prompt: {prompt}" if prompt else "")
+    return _bars(rows, title, max(2.5, 0.28 * len(rows) + 1))
 
 
 def plot_per_object(rows: list[dict]) -> bytes:

@@ -35,15 +35,44 @@ def test_oracle_is_perfect(rooms_35):
 
 def test_prior_polling_beats_direct_and_leaves_mixed_rooms_unlabeled(rooms_35):
     result = ev.run(PriorLLM(), rooms_35, STANFORD_ROOM_TYPES)
-    direct, polling = result.table()
-    assert polling["accuracy"] > direct["accuracy"]
-    assert 0.3 < polling["coverage"] < 1.0
-    mf = result.multifunctional()
-    assert mf["unlabeled"] > mf["rooms"] / 2
-    # The curve runs from the paper's unanimity rule to plain majority: coverage only grows.
-    cov = [row["coverage"] for row in result.curve()]
-    assert cov == sorted(cov) and result.curve()[0]["k"] == 5
-    assert all(u["description"] for u in result.unlabeled())
+    assert list(result.variants) == ["objects", "structure"]
+    for cues in result.variants:
+        direct, polling = result.table(cues)
+        assert polling["accuracy"] > direct["accuracy"] + 0.05
+        assert 0.25 < polling["coverage"] < 1.0
+        mf = result.multifunctional(cues)
+        assert mf["unlabeled"] > mf["rooms"] / 2
+        # The curve runs from the paper's unanimity rule to plain majority: coverage only grows,
+        # and a label that won fewer votes is more often wrong (agreement means confidence).
+        curve = result.curve(cues)
+        cov = [row["coverage"] for row in curve]
+        assert cov == sorted(cov) and curve[0]["k"] == 5
+        exact = [row["exact_accuracy"] for row in curve[:3]]
+        assert exact == sorted(exact, reverse=True) and exact[0] > 0.9 > 0.8 > exact[1]
+        assert all(u["description"] for u in result.unlabeled(cues))
+    # The map's cues tell the rooms objects cannot: corridors, staircases and lobbies.
+    objects = {r["name"]: r["direct_accuracy"] for r in result.per_type("objects")}
+    structure = {r["name"]: r["direct_accuracy"] for r in result.per_type("structure")}
+    assert all(structure[t] > max(0.8, objects[t]) for t in ("corridor", "staircase", "lobby"))
+    assert objects["staircase"] < 0.5 and objects["lobby"] < 0.7
+    assert result.table("structure")[0]["accuracy"] > result.table("objects")[0]["accuracy"] + 0.1
+    assert result.split == {"rule": "none: typical labels chosen on the evaluated rooms themselves",
+                            "calibration_rooms": len(rooms_35), "evaluation_rooms": len(rooms_35), "held_out": False}
+
+
+def test_typical_labels_are_chosen_on_a_disjoint_calibration_split(rooms_35):
+    cal, evaluated = rooms_35[:200], rooms_35[200:]
+    result = ev.run(PriorLLM(), evaluated, STANFORD_ROOM_TYPES, ev.EvalConfig(cues=("objects",)), calibration=cal,
+                    split={"rule": "test"})
+    v = result.variants["objects"]
+    assert len(v.calibration) == 200 and len(v.direct) == len(evaluated) and list(result.variants) == ["objects"]
+    typical, by_type = ev.select_typical(cal, v.calibration, 0.8, 1, 0.5)
+    assert v.typical == typical and v.direct_by_type == by_type
+    assert result.split == {"rule": "test", "calibration_rooms": 200, "evaluation_rooms": len(evaluated),
+                            "held_out": True}
+    # Precision keeps out a type other rooms fall into: objects alone call staircases corridors.
+    recall_only, _ = ev.select_typical(cal, v.calibration, 0.0, 1, 0.0)
+    assert "corridor" in recall_only and "corridor" not in ev.select_typical(cal, v.calibration, 0.0, 1, 0.5)[0]
 
 
 def test_report_files_and_a_cached_rerun(tmp_path, capsys):
@@ -52,10 +81,17 @@ def test_report_files_and_a_cached_rerun(tmp_path, capsys):
     first = capsys.readouterr().out
     assert "sent: 0" not in first
     assert sorted(p.name for p in tmp_path.iterdir()) == ["accuracy_coverage.png", "cache", "per_object.png",
-                                                          "per_type.png", "report.md", "results.json"]
+                                                          "per_type-structure.png", "per_type.png", "report.md",
+                                                          "results.json"]
     doc = json.loads((tmp_path / "results.json").read_text())
-    assert [r["method"] for r in doc["table"]] == ["direct", "polling (L=5)"]
-    assert "## Table II: rooms left unlabeled" in (tmp_path / "report.md").read_text()
+    assert [r["method"] for r in doc["table"]] == ["direct", "polling (L=5)"] and doc["cues"] == "objects"
+    assert [(r["cues"], r["method"]) for r in doc["comparison"]] == [
+        ("objects", "direct"), ("objects", "polling (L=5)"), ("structure", "direct"), ("structure", "polling (L=5)")]
+    assert doc["variants"]["objects"]["table"] == doc["table"] and set(doc["rooms"][0]["by_cues"]) == {
+        "objects", "structure"}
+    report = (tmp_path / "report.md").read_text()
+    assert "## Table II: rooms left unlabeled" in report and "| objects + structure | polling (L=5) |" in report
+    assert "Typical labels chosen on the evaluated rooms themselves" in report
     assert main(argv) == 0
     assert "from cache: " in (out := capsys.readouterr().out) and "sent: 0" in out
     assert json.loads((tmp_path / "results.json").read_text())["table"] == doc["table"]
@@ -115,11 +151,37 @@ def test_stanford_folder(tmp_path, capsys):
     assert {r["room"] for r in doc["rooms"]} == {"Alpha/1", "Alpha/2", "Alpha/3", "Beta/1", "Beta/2", "Beta/3"}
 
 
+def test_a_calibration_split_by_seeds_and_by_homes(tmp_path, capsys):
+    assert main(["eval-polling", "--seeds", "3-4", "--calibration-seeds", "1-2", "--llm", "prior", "--out",
+                 str(tmp_path / "g"), "--quiet", "--cues", "structure"]) == 0
+    doc = json.loads((tmp_path / "g" / "results.json").read_text())
+    assert doc["split"]["calibration"] == [1, 2] and doc["split"]["evaluation"] == [3, 4] and doc["split"]["held_out"]
+    assert {r["room"].split("/")[0] for r in doc["rooms"]} == {"seed3", "seed4"} and list(doc["variants"]) == [
+        "structure"]
+    assert "calibration rooms" in (tmp_path / "g" / "report.md").read_text()
+    rooms = [{"id": i, "scene_category": c, "floor_number": "A", "location": [0, 0, 0], "size": [3, 3, 3],
+              "volume": 27.0, "parent_building": 1} for i, c in ((1, "bathroom"), (2, "kitchen"))]
+    objs = [{"id": i, "class_": c, "parent_room": r, "location": [0, 0, 0], "size": [1, 1, 1]}
+            for i, (c, r) in enumerate([("toilet", 1), ("oven", 2)])]
+    (tmp_path / "homes").mkdir()
+    for name in ("Alpha", "Beta", "Gamma"):
+        (tmp_path / "homes" / f"{name}.scn").write_text(json.dumps({"rooms": rooms, "objects": objs}))
+    assert main(["eval-polling", "--stanford", str(tmp_path / "homes"), "--split-homes", "--llm", "oracle", "--out",
+                 str(tmp_path / "s"), "--quiet"]) == 0
+    doc = json.loads((tmp_path / "s" / "results.json").read_text())
+    assert doc["split"]["calibration"] == ["Alpha", "Gamma"] and doc["split"]["evaluation"] == ["Beta"]
+    assert list(doc["variants"]) == ["objects"] and "no structure cues" in doc["notes"][0]
+
+
 @pytest.mark.parametrize("argv, text", [
     (["eval-polling", "--llm", "prior"], "exactly one of --seeds"),
     (["eval-polling", "--seeds", "1", "--stanford", "x", "--llm", "prior"], "exactly one of --seeds"),
     (["eval-polling", "--seeds", "1", "--llm", "gpt"], "unknown LLM backend 'gpt'"),
     (["eval-polling", "--seeds", "1", "--llm", "prior", "--threshold", "2"], "threshold = 2.0"),
+    (["eval-polling", "--seeds", "1-3", "--calibration-seeds", "3-5", "--llm", "prior"],
+     "--calibration-seeds 3-5 overlaps --seeds 1-3 (seeds 3)"),
+    (["eval-polling", "--seeds", "1", "--split-homes", "--llm", "prior"], "--split-homes goes with --stanford"),
+    (["eval-polling", "--seeds", "1", "--llm", "prior", "--cues", "walls"], "cues = 'walls': give one or more of"),
 ])
 def test_bad_arguments(argv, text, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path / "x")]) == 2
