@@ -152,6 +152,10 @@ def print_rooms(metrics: dict) -> None:
               f"{r['ground_truth']} true); labels: polling accuracy {_fmt(r['label_accuracy'])} coverage "
               f"{_fmt(r['label_coverage'])}, direct accuracy {_fmt(r['direct_label_accuracy'])}; "
               f"object parents {_fmt(r['object_parent_accuracy'])}")
+        for cues, m in (r.get("by_cues") or {}).items():
+            print(f"  {'objects only' if cues == 'objects' else 'objects + structure'} prompt: polling accuracy "
+                  f"{_fmt(m['label_accuracy'])} coverage {_fmt(m['label_coverage'])}, direct accuracy "
+                  f"{_fmt(m['direct_label_accuracy'])}")
     if f:
         print(f"floors: {f['predicted']} predicted, {f['ground_truth']} true, accuracy {f['accuracy']:.3f}, rooms on "
               f"the right floor {_fmt(f['room_floor_accuracy'])}")

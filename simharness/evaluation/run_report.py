@@ -35,6 +35,12 @@ HEADLINE = (
     ("rooms.label_coverage", "rooms: label coverage", "{:.3f}"),
     ("rooms.direct_label_accuracy", "rooms: direct classification accuracy", "{:.3f}"),
     ("rooms.direct_label_coverage", "rooms: direct classification coverage", "{:.3f}"),
+    ("rooms.by_cues.objects.label_accuracy", "rooms, objects-only prompt: polling accuracy", "{:.3f}"),
+    ("rooms.by_cues.objects.label_coverage", "rooms, objects-only prompt: polling coverage", "{:.3f}"),
+    ("rooms.by_cues.objects.direct_label_accuracy", "rooms, objects-only prompt: direct accuracy", "{:.3f}"),
+    ("rooms.by_cues.structure.label_accuracy", "rooms, objects + structure prompt: polling accuracy", "{:.3f}"),
+    ("rooms.by_cues.structure.label_coverage", "rooms, objects + structure prompt: polling coverage", "{:.3f}"),
+    ("rooms.by_cues.structure.direct_label_accuracy", "rooms, objects + structure prompt: direct accuracy", "{:.3f}"),
     ("rooms.object_parent_accuracy", "objects: parent room accuracy", "{:.3f}"),
     ("floors.accuracy", "floors: accuracy", "{:.3f}"),
     ("floors.room_floor_accuracy", "rooms: on the right floor", "{:.3f}"),
@@ -183,16 +189,21 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         atomic_write(out / "rooms.png", plot_rooms(scene, graph, best))
         lines += ["## Rooms: ground truth and predicted", "", "![rooms](rooms.png)", ""]
         per = {r["id"]: r for r in (metrics.get("rooms") or {}).get("per_room", [])}
-        lines += ["| room | floor | stands for | precision | label (polling) | votes | direct | description |",
-                  "|---|---:|---|---:|---|---|---|---|"]
+        lines += [f"Labels from the `{graph.nodes(Layer.ROOMS)[0].get('cues') or 'objects'}` prompt; the objects-only "
+                  "prompt's beside them where both ran (polling / direct).", "",
+                  "| room | floor | stands for | precision | stairs | label (polling) | votes | direct | "
+                  "objects only | description |", "|---|---:|---|---:|:-:|---|---|---|---|---|"]
         gt = {r.id: r for r in scene.rooms}
         for r in graph.nodes(Layer.ROOMS):
             g = best.get(r["id"])
             votes = ", ".join(f"{k} {v}" for k, v in sorted((r.get("votes") or {}).items())) or "-"
             p = per.get(r["id"], {}).get("precision")
+            objects = (r.get("by_cues") or {}).get("objects") if r.get("cues") != "objects" else None
+            alone = f"{objects.get('polled_label') or '-'} / {objects.get('direct_label') or '-'}" if objects else "-"
             lines.append(f"| {r['id']} | {r.get('floor')} | {f'{g} ({gt[g].label})' if g else '-'} | "
-                         f"{'-' if p is None else f'{p:.3f}'} | {r.get('label') or '-'} | {votes} | "
-                         f"{r.get('direct_label') or '-'} | {(r.get('description') or '').replace('|', '/')} |")
+                         f"{'-' if p is None else f'{p:.3f}'} | {'yes' if r.get('stairs') else ''} | "
+                         f"{r.get('label') or '-'} | {votes} | {r.get('direct_label') or '-'} | {alone} | "
+                         f"{(r.get('description') or '').replace('|', '/')} |")
         lines.append("")
         conf = (metrics.get("rooms") or {}).get("confusion") or {}
         if conf:

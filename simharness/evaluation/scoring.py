@@ -376,6 +376,14 @@ def _label_metrics(pred: list[dict], best: dict, gt_by_id: dict) -> dict:
             got = r.get("label") or "(none)"
             row[got] = row.get(got, 0) + 1
     out["confusion"] = {k: dict(sorted(v.items())) for k, v in sorted(confusion.items())}
+    variants = sorted({c for r in pred for c in (r.get("by_cues") or {})})
+    if variants:
+        # Each prompt variant's labels on their own (objects only, objects + structure), side by side.
+        out["by_cues"] = {c: _label_metrics([{"id": r["id"], **(r.get("by_cues") or {}).get(c, {}),
+                                              "label": (r.get("by_cues") or {}).get(c, {}).get("polled_label")}
+                                             for r in pred], best, gt_by_id) for c in variants}
+        for c in variants:
+            out["by_cues"][c].pop("confusion")
     return out
 
 
