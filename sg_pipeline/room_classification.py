@@ -236,12 +236,16 @@ HOME_ROOM_TYPES: tuple[str, ...] = (
     "storage_room", "television_room", "utility_room")
 
 #: The typical labels polling chooses among with the ``objects`` prompt: the types whose direct
-#: accuracy was at least 0.8 in the polling study (`simharness eval-polling --seeds 1-35 --llm prior`),
-#: as the paper chose its set empirically. Pass your own from a study of your LLM.
+#: accuracy reached 0.8 (and precision 0.5) on the calibration split of the polling study with the
+#: `prior` mock, `simharness eval-polling --seeds 36-70 --calibration-seeds 1-35 --llm prior` (its
+#: results.json ``variants.objects.typical``), as the paper chose its set empirically. Pass your own
+#: from a study of your LLM.
 TYPICAL_ROOM_TYPES: tuple[str, ...] = (
-    "bathroom", "bedroom", "exercise_room", "home_office", "kitchen", "living_room", "storage_room", "utility_room")
-#: The same with the ``structure`` prompt.
-TYPICAL_ROOM_TYPES_STRUCTURE: tuple[str, ...] = TYPICAL_ROOM_TYPES
+    "bathroom", "dining_room", "exercise_room", "kitchen", "living_room", "pantry_room")
+#: The same with the ``structure`` prompt (that command's ``variants.structure.typical``).
+TYPICAL_ROOM_TYPES_STRUCTURE: tuple[str, ...] = (
+    "bathroom", "bedroom", "closet", "corridor", "dining_room", "exercise_room", "kitchen", "living_room", "lobby",
+    "pantry_room", "staircase")
 
 METHODS = ("polling", "direct")
 

@@ -178,7 +178,7 @@ def test_the_committed_ci_baseline_holds(small_run):
 
 
 def test_run_with_the_oracle_labels_every_labeled_room_right(tmp_path):
-    from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES
+    from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES_STRUCTURE as TYPICAL
 
     out = tmp_path / "oracle"
     assert main(["run", "--seed", "2", "--preset", "tiny", "--size", "96x72", "--fps", "0.5", "--llm", "oracle",
@@ -189,7 +189,7 @@ def test_run_with_the_oracle_labels_every_labeled_room_right(tmp_path):
     assert json.loads((out / "run.json").read_text())["stages"]["build"]["segmenter"] == "gt (oracle)"
     assert "Segmenter `gt` (oracle: the ground-truth masks" in (out / "report.md").read_text()
     typical = [x for x in r["per_room"] if x["label"] is not None]
-    assert len(typical) == r["labeled_rooms"] and all(x["label"] in TYPICAL_ROOM_TYPES for x in typical)
+    assert len(typical) == r["labeled_rooms"] and all(x["label"] in TYPICAL for x in typical)
 
 
 def test_frames_fed_one_by_one_give_the_same_graph(small_run, tmp_path):

@@ -108,7 +108,7 @@ def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
 
 def test_oracle_labels_every_labeled_room_right(clean, scene, seen):
     from sg_pipeline.hierarchy import annotate_hierarchy
-    from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES
+    from sg_pipeline.room_classification import TYPICAL_ROOM_TYPES_STRUCTURE as TYPICAL
     from simharness.llm.mocks import oracle_for_graph
 
     root = clean[0]
@@ -117,8 +117,9 @@ def test_oracle_labels_every_labeled_room_right(clean, scene, seen):
     config = ScoreConfig()
     r = score_rooms(scene, g, config, match_objects(scene, g, seen, config))
     assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0
-    # Polling labels exactly the rooms whose true label is typical; the others get a description.
-    typical = sum(scene.room(x["gt"]).label in TYPICAL_ROOM_TYPES for x in r["per_room"])
+    # Polling (with the structure prompt, the default) labels exactly the rooms whose true label is
+    # typical; the others get a description.
+    typical = sum(scene.room(x["gt"]).label in TYPICAL for x in r["per_room"])
     assert r["labeled_rooms"] == typical and 0 < typical < 12
     unlabeled = [n for n in g.nodes(Layer.ROOMS) if n["label"] is None]
     assert unlabeled and all(n["description"] for n in unlabeled)
