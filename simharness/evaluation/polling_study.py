@@ -354,10 +354,10 @@ def _variant(llm: LLM, cues: str, rooms: Sequence[EvalRoom], calibration: Sequen
     else:
         # A finding, not a usage error: under a failing or poor LLM no type may qualify, and the
         # report (with its failed calls) is what the user needs to see why.
-        notes.append(f"{cues}: no room type reached direct accuracy {config.threshold:g} over {config.min_rooms}+ "
-                     f"calibration rooms (accuracies: {', '.join(f'{t} {a:.2f}' for t, a in by_type.items())}), so "
-                     f"polling had no typical labels and left every room unlabeled; lower --threshold or give "
-                     f"--typical.")
+        notes.append(f"No room type reached direct accuracy {config.threshold:g} over {config.min_rooms}+ "
+                     f"calibration rooms with the {cues} prompt (accuracies: "
+                     f"{', '.join(f'{t} {a:.2f}' for t, a in by_type.items())}), so polling had no typical labels "
+                     f"and left every room unlabeled; lower --threshold or give --typical.")
         polling = [RoomLabel(q.key, "polling", None) for q in queries]
     return Variant(cues, evaluated, polling, typical, by_type, cal)
 

@@ -188,7 +188,7 @@ def test_add_hierarchy_two_storeys(seg2):
         assert abs(g.g.nodes[a]["layer"] - g.g.nodes[b]["layer"]) <= 1, (a, b)
 
 
-TRUTH = {"R0": RoomTruth("kitchen", "A kitchen."), "R1": RoomTruth("corridor", "A corridor.")}
+TRUTH = {"R0": RoomTruth("kitchen", "A kitchen."), "R1": RoomTruth("garage", "A garage.")}
 
 
 def test_annotate_hierarchy_with_the_oracle(seg1):
@@ -200,9 +200,13 @@ def test_annotate_hierarchy_with_the_oracle(seg1):
     assert (r0["label"], r0["method"], r0["votes"], r0["polled_label"], r0["direct_label"]) == (
         "kitchen", "polling", {"kitchen": 5}, "kitchen", "kitchen")
     assert (r0["description"], r0["invalid"], r0["failed"], r0["errors"]) == (None, 0, 0, [])
-    # Corridor is not: every vote is invalid, the room gets a description; direct names it.
-    assert (r1["label"], r1["votes"], r1["polled_label"], r1["direct_label"]) == (None, {}, None, "corridor")
-    assert (r1["description"], r1["invalid"], r1["failed"], r1["errors"]) == ("A corridor.", 5, 0, [])
+    # Garage is not: every vote is invalid, the room gets a description; direct names it.
+    assert (r1["label"], r1["votes"], r1["polled_label"], r1["direct_label"]) == (None, {}, None, "garage")
+    assert (r1["description"], r1["invalid"], r1["failed"], r1["errors"]) == ("A garage.", 5, 0, [])
+    # Both prompt variants ran (the oracle answers both alike), the structure one labels the room.
+    assert r0["cues"] == "structure" and r0["by_cues"] == {
+        c: {"polled_label": "kitchen", "direct_label": "kitchen", "votes": {"kitchen": 5}, "invalid": 0, "failed": 0,
+            "errors": []} for c in ("structure", "objects")}
     f0 = g.g.nodes["F0"]
     assert (f0["description"], f0["errors"]) == ("A floor of the home.", [])
 
@@ -228,7 +232,7 @@ def test_annotate_hierarchy_records_failed_calls(seg1):
     annotate_hierarchy(g, NoFloors(TRUTH), RoomAnnotationConfig(method="direct", compare=False))
     r1 = g.g.nodes["R1"]
     assert (r1["label"], r1["method"], r1["direct_label"], r1["polled_label"], r1["failed"]) == (
-        "corridor", "direct", "corridor", None, 0)
+        "garage", "direct", "garage", None, 0)
     f0 = g.g.nodes["F0"]
     assert (f0["description"], f0["errors"]) == (None, ["floor service down"])
 

@@ -69,7 +69,9 @@ OTHER = {"seed": 4, "preset": "small", "size": (160, 120), "camera": "realsense-
          "build.annotation.polling.agreement": 3, "build.rooms.rule": "plateau", "build.annotation.method": "direct",
          "build.poses.mode": "corrected", "build.annotation.typical": ("bathroom", "kitchen"), "max_llm_failures": 0.5,
          "llm_options.base_url": "http://127.0.0.1:8000/v1", "llm_options.model": "other-model",
-         "llm_options.api_key_env": "OTHER_KEY"}
+         "llm_options.api_key_env": "OTHER_KEY", "build.annotation.cues": "objects",
+         "build.annotation.typical_structure": ("bathroom", "kitchen"), "llm_options.hallucination_rate": 0.1,
+         "llm_options.malformed_rate": 0.1, "llm_options.hedge_rate": 0.5}
 
 
 def _other(name: str, value):

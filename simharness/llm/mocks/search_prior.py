@@ -4,8 +4,8 @@ It reads only the prompt: the query, the answer form, the graph JSON (what is ex
 with or without descriptions) and the steps left. It understands the query with its own language
 rules, and searches like a careful model would: rooms that the query names (by label, or by
 description where descriptions are shown) or, failing that, the rooms its common sense
-(`simharness.llm.mocks.prior.KNOWLEDGE`) associates with the object, best first, one expansion per
-step, answering as soon as it sees a match and "none" once the likely rooms are exhausted or the
+(`simharness.llm.mocks.knowledge.OBJECTS`: the room types it names for the object) associates
+with the object, best first, one expansion per step, answering as soon as it sees a match and "none" once the likely rooms are exhausted or the
 steps run out. Colour, state and affordances it can only check where object descriptions are
 shown; without them it guesses among the objects of the class, and for needs and affordances it
 falls back on its own, separately written knowledge of which classes serve them (`AFFORDS`,
@@ -27,10 +27,10 @@ from sg_pipeline.llm.parsing import ROOM_SYNONYMS, normalize
 from sg_pipeline.llm.port import ChatRequest, ChatResponse
 from sg_pipeline.room_classification import HOME_ROOM_TYPES
 from simharness.errors import UsageError
-from simharness.llm.mocks.prior import KNOWLEDGE
+from simharness.llm.mocks.knowledge import OBJECTS
 from simharness.llm.mocks.reading import request_rng, respond, singular
 
-SEARCH_KNOWLEDGE_VERSION = 2
+SEARCH_KNOWLEDGE_VERSION = 3
 
 #: Which classes the model believes serve an affordance, most likely first (for graphs without
 #: object descriptions). Written from common sense, not from the generator's catalog.
@@ -276,7 +276,8 @@ class _Searcher:
             types.add(room["label"])
         if not types:
             return 0.2  # a room it knows nothing about: worth a look before the unlikely ones
-        return max(KNOWLEDGE.get(c, {}).get(t, 0.0) for c in categories for t in types) if categories else 0.0
+        # The rooms the knowledge names for an object; "_", every other type, is no association.
+        return max(OBJECTS.get(c, {}).get(t, 0.0) for c in categories for t in types) if categories else 0.0
 
     # -- objects ------------------------------------------------------------------------------
     def _support_is(self, o: dict, rel: str, support: str) -> bool:
