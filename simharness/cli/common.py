@@ -89,7 +89,7 @@ def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) 
     render's and the build's flat (the robot's as ``--robot-*``, the LLM options' as ``--llm-*``), the
     build's parts dotted (``--objects.min-detection-rate``), and the older names of a few fields kept."""
     from sg_pipeline.poses import POSE_MODES
-    from sg_pipeline.room_classification import METHODS
+    from sg_pipeline.room_classification import CUES, METHODS
     from sg_pipeline.rooms import RULES
 
     return Naming(
@@ -100,7 +100,8 @@ def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) 
                "llm_options.malformed_rate": "--malformed-rate", "llm_options.hedge_rate": "--hedge-rate"},
         skip=(*SENSOR_PATHS, "render.seed", *skip),
         types={"preset": choice(sorted(PRESETS)), "llm": _llm_name, "build.rooms.rule": choice(RULES),
-               "build.annotation.method": choice(METHODS), "build.poses.mode": choice(POSE_MODES)},
+               "build.annotation.method": choice(METHODS), "build.annotation.cues": choice(CUES),
+               "build.poses.mode": choice(POSE_MODES)},
         metavars={"llm": "NAME", "build.segmenter": "NAME", "build.descriptor": "NAME", "max_llm_failures": "SHARE"},
         helps=helps or {})
 
