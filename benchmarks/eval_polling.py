@@ -4,7 +4,9 @@ variants (objects, objects + structure).
 Prints a table: the whole `simharness eval-polling` command (a fresh process, as a user runs it)
 with an empty cache and again with the cache it filled, then the stages of a cold in-process run.
 
-    .venv/bin/python benchmarks/eval_polling.py [--seeds 1-35] [--rounds 5]
+    .venv/bin/python benchmarks/eval_polling.py [--seeds 1-35] [--rounds 5] [--cues objects,structure]
+
+`--cues objects` times the paper's prompt alone (the study before the structure prompt joined it).
 """
 
 from __future__ import annotations
@@ -28,12 +30,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", default="1-35")
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--cues", default="objects,structure", help="prompt variants (default objects,structure)")
     args = ap.parse_args()
+    cues = tuple(c.strip() for c in args.cues.split(","))
     exe = Path(sys.executable).with_name("simharness")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [str(exe), "eval-polling", "--seeds", args.seeds, "--llm", "prior", "--rounds", str(args.rounds),
-               "--out", tmp, "--quiet"]
+               "--cues", ",".join(cues), "--out", tmp, "--quiet"]
         for label in ("command, empty cache", "command, warm cache"):
             t0 = time.perf_counter()
             out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
@@ -45,7 +49,7 @@ def main() -> None:
         rows.append((f"  generate {len(rooms)} rooms' apartments", time.perf_counter() - t0, ""))
         llm = CachedLLM(PriorLLM(), tmp)
         t0 = time.perf_counter()
-        result = ev.run(llm, rooms, STANFORD_ROOM_TYPES, ev.EvalConfig(rounds=args.rounds))
+        result = ev.run(llm, rooms, STANFORD_ROOM_TYPES, ev.EvalConfig(rounds=args.rounds, cues=cues))
         rows.append((f"  direct + polling + descriptions ({', '.join(result.variants)})", time.perf_counter() - t0,
                      f"{llm.stats.misses} requests"))
         t0 = time.perf_counter()
