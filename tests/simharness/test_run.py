@@ -60,6 +60,25 @@ def test_polling_beats_direct_with_the_prior_mock_in_the_same_run(small_run):
     assert all(n["votes"] for n in g.nodes(Layer.ROOMS))
 
 
+def test_both_prompt_variants_side_by_side_in_the_run(small_run):
+    r = json.loads((small_run / "metrics.json").read_text())["rooms"]
+    # The structure prompt labels the rooms; the object list alone is scored beside it.
+    assert set(r["by_cues"]) == {"objects", "structure"}
+    assert r["by_cues"]["structure"]["label_coverage"] == r["label_coverage"]
+    assert r["by_cues"]["objects"]["label_coverage"] < r["label_coverage"]
+    g = SceneGraph.read(small_run / "graph" / "graph.json")
+    rooms = g.nodes(Layer.ROOMS)
+    assert {n["cues"] for n in rooms} == {"structure"} and all(set(n["by_cues"]) == {"objects", "structure"}
+                                                                 for n in rooms)
+    assert all(n["stairs"] is False for n in rooms)  # one floor: no flight of stairs
+    ids = {n["id"] for n in rooms}
+    contacts = [d["contact"] for a, b, d in g.g.edges(data=True) if d["kind"] == "adjacent" and {a, b} <= ids]
+    assert contacts and all(x >= 0.3 for x in contacts)  # metres of doorway or open boundary
+    report = (small_run / "report.md").read_text()
+    coverage = r["by_cues"]["objects"]["label_coverage"]
+    assert f"| rooms, objects-only prompt: polling coverage | {coverage:.3f} |" in report
+
+
 def test_score_command_gives_the_runs_metrics(small_run, tmp_path):
     # The run scores the scene as written, so `score` on its files reproduces metrics.json exactly.
     assert main(["score", "--gt", str(small_run / "scene" / "scene.json"), "--pred",
