@@ -16,7 +16,8 @@ O objects   OBJECTS (2)        ``O<i>``        `ObjectNodeAttributes`: position,
 R rooms     ROOMS (4)          ``R<i>``        `RoomNodeAttributes`: position, name = label or
                                                "", semantic_label in the room labelspace;
                                                metadata description, votes, floor, floor_id,
-                                               floor_elevation, direct_label, area, polygon
+                                               floor_elevation, direct_label, area, polygon,
+                                               stairs, cues, by_cues
 F floors    none               none            recorded in metadata (see below)
 B building  BUILDINGS (5)      ``B<i>``        `SemanticNodeAttributes`: position, name =
                                                label; metadata description, floors
@@ -359,6 +360,7 @@ def _room_attributes(sd: Any, room: str, d: dict, floor: dict | None, room_label
         "floor": index if index is not None else (floor or {}).get("index"),
         "floor_id": (floor or {}).get("id"), "floor_elevation": (floor or {}).get("elevation"),
         "direct_label": d.get("direct_label"), "area": d.get("area"), "polygon": d.get("polygon"),
+        "stairs": d.get("stairs"), "cues": d.get("cues"), "by_cues": d.get("by_cues"),
     }, f"room {room}"))
     return attrs
 

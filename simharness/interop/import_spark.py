@@ -11,7 +11,7 @@ as unmapped and left out. Node ids keep their index: ``p12`` -> ``P12``, ``O3`` 
 - Objects: position; ``bbox.aabb`` from the bounding box (its centre and dimensions).
 - Places: position, ``clearance`` = ``distance``, ``room`` = the room that is its parent.
 - Rooms: position, label (None when empty); ``polygon``, ``votes``, ``description``,
-  ``direct_label`` from metadata where the exporter put them (graphs of Hydra have none: they are
+  ``direct_label``, ``stairs``, ``cues``, ``by_cues`` from metadata where the exporter put them (graphs of Hydra have none: they are
   scored by the clearance discs of their places). An object without a room parent gets the room
   of the place it hangs from (Hydra links objects to places).
 - Floors: Spark-DSG has none. Our exporter keeps them in the graph metadata (``floors``) and
@@ -64,6 +64,10 @@ class ImportReport:
     layers: dict[str, int] = field(default_factory=dict)
     unmapped: dict[str, int] = field(default_factory=dict)
     relabelled: int = 0
+
+
+#: Room metadata our exporter writes that comes back onto the room node as it is.
+_ROOM_FIELDS = ("polygon", "direct_label", "area", "floor", "stairs", "cues", "by_cues")
 
 
 def _spark():
@@ -141,7 +145,7 @@ def read_spark(path: str | os.PathLike, label_map: dict[str, str] | None = None)
                          "description": data.get("description", ""), "attributes": data.get("attributes", {}),
                          "operable": bool(data.get("operable", False))}
             elif layer == Layer.ROOMS:
-                kept = {k: data[k] for k in ("polygon", "direct_label", "area", "floor") if data.get(k) is not None}
+                kept = {k: data[k] for k in _ROOM_FIELDS if data.get(k) is not None}
                 attrs = {"label": label, "votes": data.get("votes", {}), "description": data.get("description", ""),
                          **kept}
             elif layer == Layer.PLACES:

@@ -113,7 +113,8 @@ def test_export_loads_in_spark_dsg_with_every_layer_attribute_and_edge(tmp_path)
     assert (r1.attributes.name, r1.attributes.semantic_label) == ("", sd.RoomNodeAttributes.NO_SEMANTIC_LABEL)
     assert meta(r1) == {"description": "A room with a lamp.", "votes": {"bedroom": 1, "office": 1}, "floor": 1,
                         "floor_id": "F1", "floor_elevation": round(F1_ELEVATION, 6), "direct_label": None,
-                        "area": 4.5, "polygon": [[0, 0], [3, 0], [3, 3]]}
+                        "area": 4.5, "polygon": [[0, 0], [3, 0], [3, 3]], "stairs": None, "cues": None,
+                        "by_cues": None}
 
     building = dsg.get_node(S("B", 0))
     assert building.attributes.name == "apartment"
