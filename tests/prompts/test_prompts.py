@@ -6,11 +6,13 @@ from prompts.templates_io import PromptError
 
 def test_every_template_loads_and_names_its_version():
     assert prompts.names() == ["floor_annotate", "graph_search", "object_describe", "object_summary",
-                               "room_classify", "room_describe", "room_poll"]
+                               "room_classify", "room_classify_structure", "room_describe", "room_poll",
+                               "room_poll_structure"]
     for name in prompts.names():
         t = prompts.load(name)
         assert t.id == f"{name}@{t.version}" and t.system and "Task:" in t.user
     assert prompts.load("room_poll").variables == ("labels", "objects", "room")
+    assert prompts.load("room_poll_structure").variables == ("labels", "objects", "room", "structure")
 
 
 def test_render_fills_variables_and_keeps_the_template_id():
