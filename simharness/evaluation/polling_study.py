@@ -378,22 +378,27 @@ def rooms_from_seeds(seeds: Sequence[int], base=None) -> list[EvalRoom]:
     """Rooms with at least one object of the apartments of `seeds` (the paper's evaluation set rule),
     with their structure cues read from each apartment's ground-truth graph."""
     from scenes import ApartmentSpec, generate
+
+    base = base or ApartmentSpec()
+    # Geometry is not looked at here, so the exact collision check is skipped.
+    return rooms_from_scenes([generate(base.with_seed(seed), check=False) for seed in seeds])
+
+
+def rooms_from_scenes(scenes: Sequence) -> list[EvalRoom]:
+    """`rooms_from_seeds` of generated `scenes.model.Scene` objects (keys ``seed<seed>/<room id>``)."""
     from scenes.io import scene_to_dict
     from sg_pipeline.room_structure import room_structures
     from simharness.evaluation.gt_graph import gt_graph
 
-    base = base or ApartmentSpec()
     out = []
-    for seed in seeds:
-        # Geometry is not looked at here, so the exact collision check is skipped.
-        scene = generate(base.with_seed(seed), check=False)
+    for scene in scenes:
         structure = room_structures(gt_graph(scene_to_dict(scene)))
         objs: dict[str, list[str]] = defaultdict(list)
         for o in scene.objects:
             objs[o.room].append(o.category)
         for r in scene.rooms:
             if objs[r.id]:
-                out.append(EvalRoom(f"seed{seed}/{r.id}", r.label, r.labels, r.multifunctional, tuple(objs[r.id]),
+                out.append(EvalRoom(f"seed{scene.seed}/{r.id}", r.label, r.labels, r.multifunctional, tuple(objs[r.id]),
                                     structure[r.id]))
     return out
 

@@ -14,8 +14,8 @@ from simharness.llm.mocks import OracleLLM, PriorLLM
 
 
 @pytest.fixture(scope="module")
-def rooms_35():
-    return ev.rooms_from_seeds(range(1, 36))
+def rooms_35(generated):
+    return ev.rooms_from_scenes(generated.seeds(range(1, 36), check=False))
 
 
 def test_evaluation_rooms_hold_objects(rooms_35):
