@@ -95,7 +95,7 @@ def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) 
     build's parts dotted (``--objects.min-detection-rate``, ``--floors.gap``: the apartment's fields,
     `add_scene_options`, are plain ``--floors`` and ``--rooms``), and the older names of a few fields kept."""
     from sg_pipeline.poses import POSE_MODES
-    from sg_pipeline.room_classification import METHODS
+    from sg_pipeline.room_classification import CUES, METHODS
     from sg_pipeline.rooms import RULES
 
     return Naming(
@@ -103,10 +103,11 @@ def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) 
         flags={"render.robot.fps": "--fps", "build.rooms.rule": "--rooms-rule",
                "build.annotation.method": "--room-method", "build.poses.mode": "--poses",
                "llm_options.hallucination_rate": "--hallucination-rate",
-               "llm_options.malformed_rate": "--malformed-rate"},
+               "llm_options.malformed_rate": "--malformed-rate", "llm_options.hedge_rate": "--hedge-rate"},
         skip=(*SENSOR_PATHS, "render.seed", "scene", *skip),
         types={"llm": llm_name, "build.rooms.rule": choice(RULES),
-               "build.annotation.method": choice(METHODS), "build.poses.mode": choice(POSE_MODES)},
+               "build.annotation.method": choice(METHODS), "build.annotation.cues": choice(CUES),
+               "build.poses.mode": choice(POSE_MODES)},
         metavars={"llm": "NAME", "build.segmenter": "NAME", "build.descriptor": "NAME", "max_llm_failures": "SHARE"},
         helps=helps or {})
 
