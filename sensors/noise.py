@@ -312,23 +312,88 @@ class OdometryDrift:
         gauss = rng.standard_normal((n - 1, 3))
         est_xy, est_yaw = xy[0].copy(), yaw[0]
         for i in range(1, n):
-            # The true motion in the robot's frame at the previous pose, as the wheels measure it.
-            c, s = math.cos(yaw[i - 1]), math.sin(yaw[i - 1])
-            dx, dy = xy[i] - xy[i - 1]
-            body = np.array([c * dx + s * dy, -s * dx + c * dy])
-            dist = math.hypot(dx, dy)
-            dyaw = _wrap(yaw[i] - yaw[i - 1])
-            body = body + self.sigma_translation * dist * gauss[i - 1, :2]
-            dyaw += (self.sigma_yaw * abs(dyaw) + self.sigma_yaw_per_m * dist) * gauss[i - 1, 2]
-            c, s = math.cos(est_yaw), math.sin(est_yaw)
-            est_xy = est_xy + np.array([c * body[0] - s * body[1], s * body[0] + c * body[1]])
-            est_yaw += dyaw
-            # Rotating about world z on the left keeps the camera's roll and pitch.
-            err = est_yaw - yaw[i]
-            ce, se = math.cos(err), math.sin(err)
-            out[i, :3, :3] = np.array([[ce, -se, 0.0], [se, ce, 0.0], [0.0, 0.0, 1.0]]) @ poses[i, :3, :3]
-            out[i, :2, 3] = est_xy
+            est_xy, est_yaw = self._integrate(est_xy, est_yaw, xy[i - 1], yaw[i - 1], xy[i], yaw[i], gauss[i - 1])
+            out[i] = _drifted(poses[i], est_xy, est_yaw - yaw[i])
         return out
+
+    def stepper(self, first: np.ndarray, rng: np.random.Generator) -> OdometryStepper:
+        """This drift applied one motion at a time from the true pose `first` (see `OdometryStepper`)."""
+        return OdometryStepper(self, first, rng)
+
+    def _integrate(self, est_xy: np.ndarray, est_yaw: float, xy0: np.ndarray, yaw0: float, xy1: np.ndarray,
+                   yaw1: float, gauss: np.ndarray) -> tuple[np.ndarray, float]:
+        """The odometry estimate (xy, yaw) after the true motion (xy0, yaw0) -> (xy1, yaw1), measured
+        with the standard normal draws `gauss` (3,)."""
+        # The true motion in the robot's frame at the previous pose, as the wheels measure it.
+        c, s = math.cos(yaw0), math.sin(yaw0)
+        dx, dy = xy1 - xy0
+        body = np.array([c * dx + s * dy, -s * dx + c * dy])
+        dist = math.hypot(dx, dy)
+        dyaw = _wrap(yaw1 - yaw0)
+        body = body + self.sigma_translation * dist * gauss[:2]
+        dyaw += (self.sigma_yaw * abs(dyaw) + self.sigma_yaw_per_m * dist) * gauss[2]
+        c, s = math.cos(est_yaw), math.sin(est_yaw)
+        return est_xy + np.array([c * body[0] - s * body[1], s * body[0] + c * body[1]]), est_yaw + dyaw
+
+
+class OdometryStepper:
+    """`OdometryDrift` applied step by step, as a robot's odometry reports each motion when it is made.
+
+    Fed the true poses of a trajectory one at a time, it returns bit for bit the poses
+    ``drift.apply(trajectory, rng)`` gives for the whole trajectory with a generator in the same
+    state: it draws the same three standard normals per motion, in the same order, and integrates
+    them with the same arithmetic. A live loop (a robot driven step by step) so reports exactly the
+    odometry a render of the same poses writes.
+
+    Parameters
+    ----------
+    drift : OdometryDrift
+    first : (4, 4) float64
+        The true first pose, ``T_world_camera`` (OpenCV camera axes, world z up); it is reported
+        exactly.
+    rng : numpy.random.Generator
+        Drawn from at every `step` only.
+    """
+
+    def __init__(self, drift: OdometryDrift, first: np.ndarray, rng: np.random.Generator) -> None:
+        first = _pose(first, "OdometryStepper")
+        self.drift, self.rng = drift, rng
+        self._xy, self._yaw = first[:2, 3].copy(), float(_headings(first[None, :3, :3])[0])
+        self._est_xy, self._est_yaw = self._xy.copy(), self._yaw
+        self.pose = first.copy()
+
+    def step(self, pose: np.ndarray) -> np.ndarray:
+        """The odometry pose after the robot moved to the true `pose` ((4, 4) float64, ``T_world_camera``).
+
+        A pose equal to the last one (a blocked step) is a motion of length 0: it still draws, as
+        `OdometryDrift.apply` does for a repeated pose. Returns a new (4, 4) float64 array; `pose`
+        (the attribute) holds the latest.
+        """
+        pose = _pose(pose, "OdometryStepper.step")
+        xy, yaw = pose[:2, 3], _headings(pose[None, :3, :3])[0]
+        gauss = self.rng.standard_normal(3)
+        self._est_xy, self._est_yaw = self.drift._integrate(self._est_xy, self._est_yaw, self._xy, self._yaw, xy,
+                                                            yaw, gauss)
+        self._xy, self._yaw = xy.copy(), yaw
+        self.pose = _drifted(pose, self._est_xy, self._est_yaw - yaw)
+        return self.pose.copy()
+
+
+def _pose(T: np.ndarray, where: str) -> np.ndarray:
+    T = np.asarray(T, dtype=np.float64)
+    if T.shape != (4, 4):
+        raise NoiseError(f"{where}: pose is {T.shape}; expected (4, 4)")
+    return T
+
+
+def _drifted(pose: np.ndarray, est_xy: np.ndarray, err: float) -> np.ndarray:
+    """`pose` ((4, 4)) moved to the estimated `est_xy` and turned by the heading error `err` about world z."""
+    out = pose.copy()
+    # Rotating about world z on the left keeps the camera's roll and pitch.
+    ce, se = math.cos(err), math.sin(err)
+    out[:3, :3] = np.array([[ce, -se, 0.0], [se, ce, 0.0], [0.0, 0.0, 1.0]]) @ pose[:3, :3]
+    out[:2, 3] = est_xy
+    return out
 
 
 def _headings(R: np.ndarray) -> np.ndarray:

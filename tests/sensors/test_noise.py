@@ -198,6 +198,23 @@ def test_odometry_is_deterministic_and_checks_shape():
         OdometryDrift().apply(np.eye(4), np.random.default_rng(0))
 
 
+def test_the_stepper_gives_the_whole_trajectorys_drift_bit_for_bit():
+    poses = robot_tour(60)
+    poses = np.concatenate([poses[:30], poses[29:30], poses[30:]])  # a blocked step: the same pose twice
+    drift = OdometryDrift()
+    whole = drift.apply(poses, np.random.default_rng(9))
+    stepper = drift.stepper(poses[0], np.random.default_rng(9))
+    stepped = np.array([stepper.pose] + [stepper.step(T) for T in poses[1:]])
+    assert stepped.tobytes() == whole.tobytes()
+    assert np.array_equal(stepper.pose, whole[-1])
+    # The check sees a stepper that skips a motion: every later pose differs.
+    skipping = drift.stepper(poses[0], np.random.default_rng(9))
+    skipped = np.array([skipping.pose] + [skipping.step(T) for T in np.delete(poses, 30, axis=0)[1:]])
+    assert not np.array_equal(skipped, np.delete(whole, 30, axis=0))
+    with pytest.raises(NoiseError, match=r"OdometryStepper.step: pose is \(3, 3\); expected \(4, 4\)"):
+        stepper.step(np.eye(3))
+
+
 def test_presets():
     assert set(NOISE_PRESETS) == {"none", "realsense-d435", "femto-bolt", "drift", "yolov8-like", "realistic",
                                   "detector-perfect", "detector-good", "detector-poor"}

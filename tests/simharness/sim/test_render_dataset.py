@@ -172,3 +172,19 @@ def test_a_killed_render_leaves_only_whole_pngs_and_renders_again(tmp_path, caps
     capsys.readouterr()
     assert main([*KILLED, "--out", str(tmp_path / "x"), "--writer-threads", "-1"]) == 2
     assert "writer threads = -1: must be an integer from 0 (write in the render loop) to 64" in capsys.readouterr().err
+
+
+def test_step_by_step_odometry_gives_the_rendered_tours_drift(scene):
+    """The drift a render writes (one stream over the tours of both floors, the carry between them
+    included) is what `OdometryStepper` reports when fed the same poses one at a time."""
+    from sensors.noise import noise_preset
+    from simharness.sim.render_dataset import _rng, _schedule
+    from simharness.sim.trajectory import plan_tours
+
+    noise = noise_preset("drift")
+    tours = plan_tours(scene, robot=ROBOT, rng_or_seed=5)
+    plan = _schedule(tours, ROBOT, noise, 5)
+    assert len(plan.segments) == 2 and len(plan.poses) > 100
+    stepper = noise.odometry.stepper(plan.poses[0], _rng(5, 4, 0))
+    stepped = np.array([stepper.pose] + [stepper.step(T) for T in plan.poses[1:]])
+    assert stepped.tobytes() == plan.noisy_poses.tobytes()
