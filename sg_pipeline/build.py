@@ -3,7 +3,8 @@
 Per frame (`Pipeline.add`): segment, fuse depth and mask labels into the semantic TSDF, associate
 and fuse the masks' point clouds into object nodes. At the end, two phases (`Pipeline.finish` runs
 both): `Pipeline.segment` makes the mesh (PLY), places from the free space, relations between
-objects, rooms from the free space split by structure, floors and the building; `Pipeline.annotate`
+objects, rooms from the free space split by structure, floors and the building, and the free space
+as a 2D map per floor (``free_space.npz``, `sg_pipeline.free_map`); `Pipeline.annotate`
 adds what the LLM says, where one is given (object attributes, room labels by polling, floor
 descriptions) and writes graph.json with the point clouds beside it. Between the phases a harness
 may look at the segmented rooms to build its LLM (the oracle mock answers as the true room a
@@ -34,6 +35,7 @@ from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.floors import FloorsConfig
+from sg_pipeline.free_map import FILE_NAME as FREE_MAP_FILE, floor_grids, write_free_map
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
@@ -185,6 +187,9 @@ class Pipeline:
             with _timed(self.seconds, "places"):
                 free = self.tsdf.free_space()
                 places = build_places(free, None, self.config.places)
+                # Where the robot can drive, for acting on the graph later (an extra output: graph.json
+                # does not change).
+                write_free_map(out / FREE_MAP_FILE, floor_grids(free, places.floor_heights, self.config.places))
             with _timed(self.seconds, "rooms"):
                 seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
             with _timed(self.seconds, "graph"):

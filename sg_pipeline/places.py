@@ -216,6 +216,29 @@ def estimate_floors(poses: np.ndarray, camera_height: float | None = None,
 
 def floor_map(free_space: VoxelGrid, floor_height: float, config: PlacesConfig = PlacesConfig()) -> FloorMap:
     """The 2D free map and distance field of the floor at `floor_height` metres (`FloorMap`)."""
+    free, _, origin, res = band_cells(free_space, floor_height, config)
+    # Padded: beyond the grid is unobserved, an obstacle like any unknown cell.
+    distance = ndimage.distance_transform_edt(np.pad(free, 1), sampling=res)[1:-1, 1:-1] if free.any() \
+        else np.zeros(free.shape)
+    return FloorMap(origin, res, free, distance)
+
+
+def band_cells(free_space: VoxelGrid, floor_height: float,
+               config: PlacesConfig = PlacesConfig()) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The robot's band of the floor at `floor_height` metres, collapsed to 2D cells.
+
+    Returns
+    -------
+    free : (nx, ny) bool
+        Cells whose band column is observed free (`PlacesConfig.min_free_fraction`, gaps closed by
+        `fill_cells`); x is axis 0.
+    occupied : (nx, ny) bool
+        Cells whose band column holds an occupied voxel (never free); the rest are unknown.
+    origin : (2,) float64
+        World (x, y) in metres of the minimum corner of cell (0, 0).
+    resolution : float
+        Cell edge in metres (`PlacesConfig.resolution`, or the voxel size).
+    """
     vs = free_space.voxel_size
     zc = free_space.centers_z()
     band = (zc >= floor_height + config.band[0]) & (zc <= floor_height + config.band[1])
@@ -237,11 +260,9 @@ def floor_map(free_space: VoxelGrid, floor_height: float, config: PlacesConfig =
         k = int(round(k))
         nx_, ny_ = free.shape[0] // k, free.shape[1] // k
         free = free[:nx_ * k, :ny_ * k].reshape(nx_, k, ny_, k).all(axis=(1, 3))
+        blocked = blocked[:nx_ * k, :ny_ * k].reshape(nx_, k, ny_, k).any(axis=(1, 3))
         res = vs * k
-    # Padded: beyond the grid is unobserved, an obstacle like any unknown cell.
-    distance = ndimage.distance_transform_edt(np.pad(free, 1), sampling=res)[1:-1, 1:-1] if free.any() \
-        else np.zeros(free.shape)
-    return FloorMap(origin, res, free, distance)
+    return free, blocked, origin, res
 
 
 def build_places(free_space: VoxelGrid, floor_heights: Sequence[float] | None = None,

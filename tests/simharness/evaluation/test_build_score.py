@@ -84,6 +84,34 @@ def test_mesh_and_places(clean):
     assert p["in_free_space"] >= 0.99 and p["min_clearance"] > 0 and p["connected_per_floor"], p
 
 
+def test_the_free_space_map_agrees_with_the_world(clean, scene):
+    """free_space.npz beside graph.json: per floor, its free cells are free in the world's exact
+    occupancy and its occupied cells lie on or next to an obstacle."""
+    from sg_pipeline.free_map import read_free_map
+    from sg_pipeline.mesh_layer import FREE, OCCUPIED
+    from simharness.sim.world import World
+
+    root, _ = clean
+    floors = read_free_map(root / "graph" / "free_space.npz")
+    assert [f.index for f in floors] == [0, 1]
+    assert [round(f.elevation, 1) for f in floors] == [f.elevation for f in scene.floors]
+    with World(scene) as world:
+        for f in floors:
+            bare, origin = world.occupancy(f.index, 0.05, 0.0)
+            near, _ = world.occupancy(f.index, 0.05, 0.1)
+
+            def truth(grid, cells):
+                rows, cols = f.cells(f.centres(*cells))
+                ij = np.floor((f.centres(rows, cols) - origin) / 0.05).astype(int)
+                ok = (ij >= 0).all(axis=1) & (ij[:, 0] < grid.shape[1]) & (ij[:, 1] < grid.shape[0])
+                return grid[ij[ok, 1], ij[ok, 0]]
+
+            free = truth(bare, np.nonzero(f.states == FREE))
+            occupied = truth(near, np.nonzero(f.states == OCCUPIED))
+            assert free.size > 20000 and free.mean() < 0.02, (f.index, free.mean())
+            assert occupied.size > 5000 and occupied.mean() > 0.9, (f.index, occupied.mean())
+
+
 def test_objects_from_the_yolov8_like_detector(scene, dataset, root):
     o = _run(scene, dataset, root / "det", "detector")["objects"]
     assert o["recall"] > 0.8 and o["precision"] > 0.8, o

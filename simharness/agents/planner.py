@@ -1,0 +1,216 @@
+"""Shortest paths for a round robot on one floor of its own map, replanned as it learns obstacles.
+
+The planner grows every obstacle cell of a `FloorGrid` (occupied, and unknown unless told
+otherwise) by the robot's radius plus a clearance; the robot's centre may stand in the cells
+left. Paths are Dijkstra's on the 8-connected free cells (a diagonal move never cuts the corner
+of a blocked cell), to the nearest cell of a goal mask, then shortcut greedily by line of sight
+over the same grid. A step the world refuses (a collision the map did not show) is learned with
+`Planner.block`, and the next plan goes around it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage, sparse
+from scipy.sparse import csgraph
+
+from simharness.agents.maps import OCCUPIED, UNKNOWN, FloorGrid
+from simharness.errors import UsageError
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How an agent plans on its map.
+
+    Attributes
+    ----------
+    clearance : float
+        Metres the robot's edge keeps from obstacles beyond its radius: room for the sideways
+        error of driving a line with 30-degree headings and 0.25 m steps.
+    unknown_is_free : bool
+        Plan through unknown cells too (False: only through cells the map has as free).
+    """
+
+    clearance: float = 0.06
+    unknown_is_free: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.clearance) and self.clearance >= 0):
+            raise UsageError(f"planner clearance = {self.clearance!r}: must be >= 0 metres")
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """A planned path.
+
+    Attributes
+    ----------
+    waypoints : (k, 2) float64
+        World (x, y) in metres from the start to the goal cell's centre; straight lines between
+        them keep the planner's clearance.
+    length : float
+        Metres along the waypoints.
+    goal : (int, int)
+        The goal cell (row, column) reached.
+    """
+
+    waypoints: np.ndarray
+    length: float
+    goal: tuple[int, int]
+
+
+class Planner:
+    """Paths on one floor for a robot of `radius` metres (see the module docstring).
+
+    Parameters
+    ----------
+    grid : FloorGrid
+        The floor of the agent's map.
+    radius : float
+        The robot's radius plus the world's collision margin, metres.
+    config : PlannerConfig
+    """
+
+    def __init__(self, grid: FloorGrid, radius: float, config: PlannerConfig = PlannerConfig()) -> None:
+        if not (math.isfinite(radius) and radius > 0):
+            raise UsageError(f"planner radius = {radius!r}: must be > 0 metres")
+        self.grid, self.radius, self.config = grid, float(radius), config
+        bad = grid.states == OCCUPIED
+        if not config.unknown_is_free:
+            bad |= grid.states == UNKNOWN
+        self._obstacles = bad
+        self._blocked: np.ndarray | None = None
+        self._graph: sparse.csr_matrix | None = None
+        self._tree: tuple[int, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def keep_off(self) -> float:
+        """Metres from the robot's centre to any obstacle: radius plus clearance."""
+        return self.radius + self.config.clearance
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        """(ny, nx) bool: the map's obstacle cells and those learned by `block` (a copy)."""
+        return self._obstacles.copy()
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """(ny, nx) bool: cells where the robot's centre may not stand."""
+        if self._blocked is None:
+            # Cell centres within keep_off of an obstacle cell's centre, plus half a cell: an obstacle
+            # cell stands for a surface anywhere up to half a cell from its centre.
+            res = self.grid.resolution
+            gap = ndimage.distance_transform_edt(~self._obstacles) * res if self._obstacles.any() \
+                else np.full(self._obstacles.shape, np.inf)
+            self._blocked = gap < self.keep_off + res / 2
+        return self._blocked
+
+    def block(self, xy: np.ndarray, radius: float) -> None:
+        """Learn an obstacle: every cell whose centre lies within `radius` metres of `xy` ((2,) world)."""
+        g = self.grid
+        rows, cols = np.indices(g.shape)
+        centres = g.centres(rows.ravel(), cols.ravel())
+        near = np.hypot(*(centres - np.asarray(xy, float)).T) <= radius
+        self._obstacles = self._obstacles | near.reshape(g.shape)
+        self._blocked = self._graph = self._tree = None
+
+    def free(self, xy: np.ndarray) -> np.ndarray:
+        """(k,) bool: whether the robot's centre may stand at each point of `xy` ((k, 2) metres)."""
+        rows, cols = self.grid.cells(xy)
+        ok = self.grid.inside(rows, cols)
+        out = np.zeros(len(rows), bool)
+        out[ok] = ~self.blocked[rows[ok], cols[ok]]
+        return out
+
+    def line_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the robot's centre can drive straight from `a` to `b` ((2,) metres) through free cells."""
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        n = max(2, int(math.ceil(np.hypot(*(b - a)) / (self.grid.resolution / 3))) + 1)
+        return bool(self.free(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)).all())
+
+    def distances(self, start: np.ndarray) -> np.ndarray | None:
+        """(ny, nx) float64 metres along the grid from `start` ((2,) world) to every cell (inf where
+        unreachable), or None when no free cell is near the start."""
+        tree = self._search(np.asarray(start, float))
+        return None if tree is None else tree[1].reshape(self.grid.shape)
+
+    def plan(self, start: np.ndarray, goal: np.ndarray) -> Path | None:
+        """The shortest path from `start` ((2,) world metres) to the nearest cell of `goal` ((ny, nx)
+        bool), or None when no goal cell is free and reachable."""
+        start = np.asarray(start, float)
+        goal = np.asarray(goal, bool)
+        if goal.shape != self.grid.shape:
+            raise UsageError(f"plan goal is a {goal.shape} mask; expected the floor's grid {self.grid.shape}")
+        tree = self._search(start)
+        if tree is None:
+            return None
+        source, dist, pred = tree
+        cost = np.where(goal.ravel() & ~self.blocked.ravel(), dist, np.inf)
+        target = int(np.argmin(cost))
+        if not np.isfinite(cost[target]):
+            return None
+        cells = [target]
+        while cells[-1] != source:
+            cells.append(int(pred[cells[-1]]))
+        rows, cols = np.divmod(np.array(cells[::-1]), self.grid.shape[1])
+        points = self.grid.centres(rows, cols)
+        if self.free(start[None])[0] and self.line_free(start, points[0]):
+            points = np.vstack([start, points[1:]]) if len(points) > 1 else start[None]
+        else:
+            points = np.vstack([start, points])  # the start stands too close to an obstacle: out to free space first
+        waypoints = np.array(self._shortcut(points))
+        length = float(np.hypot(*np.diff(waypoints, axis=0).T).sum()) if len(waypoints) > 1 else 0.0
+        return Path(waypoints, length, (int(rows[-1]), int(cols[-1])))
+
+    def _search(self, start: np.ndarray) -> tuple[int, np.ndarray, np.ndarray] | None:
+        """(source cell, distances, predecessors) of Dijkstra's from the free cell at or nearest `start`."""
+        g = self.grid
+        rows, cols = g.cells(start[None])
+        if not g.inside(rows, cols)[0]:
+            return None
+        blocked = self.blocked
+        r, c = int(rows[0]), int(cols[0])
+        if blocked[r, c]:
+            if blocked.all():
+                return None
+            _, (ir, ic) = ndimage.distance_transform_edt(blocked, return_indices=True)
+            r, c = int(ir[r, c]), int(ic[r, c])
+            if math.hypot(*(g.centres(np.array([r]), np.array([c]))[0] - start)) > 2 * self.keep_off:
+                return None
+        source = r * g.shape[1] + c
+        if self._tree is None or self._tree[0] != source:
+            dist, pred = csgraph.dijkstra(self._free_graph(), directed=False, indices=source, return_predecessors=True)
+            self._tree = (source, dist, pred)
+        return self._tree
+
+    def _free_graph(self) -> sparse.csr_matrix:
+        """8-connected graph of the unblocked cells, edge weights in metres; diagonals never cut a corner."""
+        if self._graph is None:
+            f = ~self.blocked
+            ny, nx = f.shape
+            res = self.grid.resolution
+            idx = np.arange(ny * nx).reshape(ny, nx)
+            square = f[:-1, :-1] & f[1:, 1:] & f[:-1, 1:] & f[1:, :-1]
+            pairs = [(f[:, :-1] & f[:, 1:], idx[:, :-1], idx[:, 1:], res),
+                     (f[:-1, :] & f[1:, :], idx[:-1, :], idx[1:, :], res),
+                     (square, idx[:-1, :-1], idx[1:, 1:], res * math.sqrt(2)),
+                     (square, idx[:-1, 1:], idx[1:, :-1], res * math.sqrt(2))]
+            a = np.concatenate([s[m] for m, s, _, _ in pairs])
+            b = np.concatenate([t[m] for m, _, t, _ in pairs])
+            w = np.concatenate([np.full(int(m.sum()), d) for m, _, _, d in pairs])
+            self._graph = sparse.csr_matrix((w, (a, b)), shape=(ny * nx, ny * nx))
+        return self._graph
+
+    def _shortcut(self, points: np.ndarray) -> list[np.ndarray]:
+        """Greedy line-of-sight shortcuts of a cell path (its first and last points kept)."""
+        out, i = [points[0]], 0
+        while i < len(points) - 1:
+            j = i + 1
+            while j + 1 < len(points) and self.line_free(points[i], points[j + 1]):
+                j += 1
+            out.append(points[j])
+            i = j
+        return out

@@ -1,0 +1,120 @@
+"""The agent's map and planner on synthetic floors with known answers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from simharness.agents.maps import FREE, OCCUPIED, UNKNOWN, AgentMap, FloorGrid
+from simharness.agents.planner import Planner, PlannerConfig
+from simharness.errors import UsageError
+
+RES = 0.05
+RADIUS = 0.23
+
+
+def floor(free_boxes, size=(6.0, 6.0), index=0, elevation=0.0, fill=OCCUPIED) -> FloorGrid:
+    """A floor of `size` metres, occupied (or `fill`) but for the axis-aligned boxes (x0, y0, x1, y1)."""
+    nx, ny = int(round(size[0] / RES)), int(round(size[1] / RES))
+    states = np.full((ny, nx), fill, np.int8)
+    yc, xc = (np.arange(ny) + 0.5) * RES, (np.arange(nx) + 0.5) * RES
+    for x0, y0, x1, y1 in free_boxes:
+        states[np.ix_((yc > y0) & (yc < y1), (xc > x0) & (xc < x1))] = FREE
+    return FloorGrid(index, elevation, np.zeros(2), RES, states, (0.1, 1.4))
+
+
+#: An L-shaped corridor 1 m wide: along y = 0.5..1.5 from x = 0.5 to 5, then up x = 4..5 to y = 5.5.
+L_CORRIDOR = [(0.5, 0.5, 5.0, 1.5), (4.0, 0.5, 5.0, 5.5)]
+
+
+def goal_near(grid: FloorGrid, xy, r: float) -> np.ndarray:
+    rows, cols = np.indices(grid.shape)
+    c = grid.centres(rows.ravel(), cols.ravel())
+    return (np.hypot(*(c - np.asarray(xy)).T) <= r).reshape(grid.shape)
+
+
+def test_a_path_around_the_corner_is_near_the_taut_string():
+    grid = floor(L_CORRIDOR)
+    planner = Planner(grid, RADIUS, PlannerConfig(clearance=0.05))
+    start, end = np.array([1.0, 1.0]), np.array([4.5, 5.0])
+    path = planner.plan(start, goal_near(grid, end, 0.05))
+    assert path is not None and np.array_equal(path.waypoints[0], start)
+    assert np.hypot(*(path.waypoints[-1] - end)) < 0.05
+    # The taut string bends once, round the inner corner (4, 1.5) kept off by the planner's margin:
+    # through the corner itself it would be shorter, through the corner pushed out diagonally longer.
+    keep = RADIUS + 0.05 + RES / 2
+    corner = np.array([4.0, 1.5])
+    pushed = corner + keep * np.array([1.0, -1.0]) / math.sqrt(2)
+    through, taut = (float(np.hypot(*(c - start)) + np.hypot(*(end - c))) for c in (corner, pushed))
+    assert through < path.length < taut + 0.1
+    assert len(path.waypoints) <= 4
+    assert all(planner.line_free(a, b) for a, b in zip(path.waypoints, path.waypoints[1:]))
+    # Every waypoint keeps the keep-off from the walls (less half a cell: distances between cell centres).
+    walls = np.argwhere(grid.states != FREE)
+    for x, y in path.waypoints:
+        d = np.hypot(*(grid.centres(walls[:, 0], walls[:, 1]) - (x, y)).T).min()
+        assert d >= RADIUS + 0.05 - RES / 2
+
+
+def test_no_path_through_a_blocked_doorway_and_unknown_is_an_obstacle():
+    rooms = [(0.5, 0.5, 2.9, 5.5), (3.1, 0.5, 5.5, 5.5)]
+    door = (2.8, 2.5, 3.2, 3.5)
+    start, goal = np.array([1.5, 3.0]), np.array([4.5, 3.0])
+    open_ = floor(rooms + [door])
+    assert Planner(open_, RADIUS).plan(start, goal_near(open_, goal, 0.1)) is not None
+    shut = floor(rooms)
+    assert Planner(shut, RADIUS).plan(start, goal_near(shut, goal, 0.1)) is None
+    # The doorway unknown: blocked unless the planner is told to go through unknown cells.
+    unknown = floor(rooms)
+    states = unknown.states.copy()
+    states[open_.states != shut.states] = UNKNOWN
+    unknown = FloorGrid(0, 0.0, np.zeros(2), RES, states)
+    assert Planner(unknown, RADIUS).plan(start, goal_near(unknown, goal, 0.1)) is None
+    assert Planner(unknown, RADIUS, PlannerConfig(unknown_is_free=True)).plan(start, goal_near(unknown, goal, 0.1))
+
+
+def test_a_learned_obstacle_is_planned_around():
+    grid = floor([(0.5, 0.5, 5.5, 5.5)])
+    planner = Planner(grid, RADIUS)
+    start, goal = np.array([1.0, 3.0]), np.array([5.0, 3.0])
+    straight = planner.plan(start, goal_near(grid, goal, 0.05))
+    assert len(straight.waypoints) == 2 and straight.length == pytest.approx(4.0, abs=0.06)
+    planner.block(np.array([3.0, 3.0]), 0.5)
+    around = planner.plan(start, goal_near(grid, goal, 0.05))
+    assert around.length > straight.length + 0.2 and len(around.waypoints) >= 3
+    assert not planner.free(np.array([[3.0, 3.0]]))[0]
+    assert min(np.hypot(*(w - (3.0, 3.0))) for w in around.waypoints) > 0.5 + planner.keep_off - RES
+
+
+def test_a_start_too_near_a_wall_drives_out_first_and_the_distances():
+    grid = floor([(0.5, 0.5, 5.5, 5.5)])
+    planner = Planner(grid, RADIUS)
+    start = np.array([0.7, 3.0])  # 0.2 m from the wall: inside the grown obstacle
+    assert not planner.free(start[None])[0]
+    path = planner.plan(start, goal_near(grid, (3.0, 3.0), 0.05))
+    assert np.array_equal(path.waypoints[0], start) and planner.free(path.waypoints[1:]).all()
+    dist = planner.distances(np.array([3.0, 3.0]))
+    r, c = grid.cells(np.array([[4.0, 3.0]]))
+    assert dist[r[0], c[0]] == pytest.approx(1.0, abs=RES)
+    assert np.isinf(dist[0, 0])  # inside the wall
+    assert planner.plan(np.array([-1.0, 3.0]), goal_near(grid, (3.0, 3.0), 0.05)) is None  # off the map
+
+
+def test_the_map_type():
+    f0, f1 = floor([(0.5, 0.5, 5.5, 5.5)]), floor([(0.5, 0.5, 5.5, 5.5)], index=1, elevation=2.9)
+    m = AgentMap((f0, f1), "oracle")
+    assert m.floor_at(0.0) is f0 and m.floor_at(1.2) is f0 and m.floor_at(2.75) is f1 and m.floor_at(4.1) is f1
+    assert m.floor_at(-0.5) is f0 and m.floor(1) is f1
+    with pytest.raises(UsageError, match="floor 2: the map has floors 0..1"):
+        m.floor(2)
+    with pytest.raises(UsageError, match="source 'truth': must be one of built, oracle"):
+        AgentMap((f0,), "truth")
+    with pytest.raises(UsageError, match="must be indexed 0, 1, ... by ascending elevation"):
+        AgentMap((f1, f0), "built")
+    with pytest.raises(UsageError, match="planner radius = 0"):
+        Planner(f0, 0)
+    with pytest.raises(UsageError, match=r"plan goal is a \(3, 3\) mask"):
+        Planner(f0, RADIUS).plan(np.array([1.0, 1.0]), np.zeros((3, 3), bool))
+    assert math.isclose(Planner(f0, RADIUS, PlannerConfig(clearance=0.1)).keep_off, RADIUS + 0.1)
