@@ -10,7 +10,7 @@ world's exact test), when it stays where it is and ``info["collided"]`` says so;
 TURN_RIGHT turn 30 degrees in place; FLOOR_UP and FLOOR_DOWN take the stairs, valid only while the
 robot stands inside a staircase room with a flight that way: it arrives at that flight's landing
 on the other floor (the free spot of the staircase room nearest the flight's foot), heading kept;
-anywhere else the action does nothing and ``info["invalid_action"]`` says so.
+anywhere else the action does nothing and ``info["invalid_action"]`` says so (`simharness.sim.stairs`).
 
 Observations are what the robot's own sensors give, and a policy chooses which it needs
 (`observations`; rendering them is most of a step's cost, so a policy that plans on a map asks for
@@ -53,6 +53,7 @@ from simharness.sim.actions import (ACTIONS, FLOOR_DOWN, FLOOR_UP, FORWARD_STEP,
                                     TURN_LEFT, TURN_RIGHT)
 from simharness.sim.robot import RobotConfig, T_world_camera, base_from_camera, wrap_angle
 from simharness.sim.scene_render import render_meshes, room_lights
+from simharness.sim.stairs import free_cells, landings
 from simharness.sim.world import World
 
 ENV_ID = "simharness/ApartmentNav-v0"
@@ -61,12 +62,6 @@ OBSERVATIONS = ("rgb", "depth", "pose", "camera_pose", "floor", "intrinsics", "g
 #: Characters a goal text may hold, and its length.
 GOAL_CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
 GOAL_LENGTH = 400
-#: Start and landing cells keep this much farther from obstacles than the collision test needs, so a
-#: cell centre rasterised as free is a collision-free pose.
-_START_SLACK = 0.005
-#: A flight's landing is looked for this far beyond its foot (m).
-_LANDING_REACH = 0.6
-_CELL = 0.05
 
 
 class ApartmentNavEnv(gymnasium.Env):
@@ -124,8 +119,8 @@ class ApartmentNavEnv(gymnasium.Env):
             self._floor_of_room = {r.id: next(f.index for f in self.scene.floors if f.id == r.floor)
                                    for r in self.scene.rooms}
             self._polygons = {r.id: Polygon(r.polygon) for r in self.scene.rooms}
-            self._cells = {k: _free_cells(self._world, k, robot) for k in self._floors}
-            self._landings = _landings(self.scene, self._cells, self._polygons, self._floor_of_room)
+            self._cells = {k: free_cells(self._world, k, robot) for k in self._floors}
+            self._landings = landings(self.scene, self._cells)
         except BaseException:
             self.close()  # the renderer's (or the scene's) error is the one to see; nothing may leak
             raise
@@ -345,35 +340,6 @@ def _goal_text(goal: Any) -> str:
     if not isinstance(goal, str) or len(goal) > GOAL_LENGTH or any(c not in GOAL_CHARSET for c in goal):
         raise UsageError(f"reset goal {goal!r}: must be text of at most {GOAL_LENGTH} printable ASCII characters")
     return goal
-
-
-def _free_cells(world: World, k: int, robot: RobotConfig) -> np.ndarray:
-    """(n, 2) world xy of the centres of the cells of floor `k` where the robot stands free."""
-    occupied, origin = world.occupancy(k, _CELL, robot.radius + world.margin + _START_SLACK, robot=robot)
-    i, j = np.nonzero(~occupied)
-    return np.stack([origin[0] + (j + 0.5) * _CELL, origin[1] + (i + 0.5) * _CELL], axis=1)
-
-
-def _landings(scene: Scene, cells: dict[int, np.ndarray], polygons: dict[str, Polygon],
-              floor_of_room: dict[str, int]) -> dict[tuple[str, int], tuple[int, float, float]]:
-    """(staircase room, FLOOR_UP or FLOOR_DOWN) -> (floor, x, y) where that action arrives.
-
-    A flight rises from its foot at the north end of its box (``aabb`` max y); both staircase rooms
-    stand over each other, so each landing is the free cell of the arrival room nearest the point
-    just beyond the foot."""
-    out = {}
-    for s in scene.stairs:
-        (x0, _, _), (x1, y1, _) = s.aabb
-        foot = np.array([(x0 + x1) / 2, y1 + _LANDING_REACH])
-        for here, there, action in ((s.rooms[0], s.rooms[1], FLOOR_UP), (s.rooms[1], s.rooms[0], FLOOR_DOWN)):
-            k = floor_of_room[there]
-            xy = cells[k][shapely.contains_xy(polygons[there], cells[k][:, 0], cells[k][:, 1])]
-            if not len(xy):
-                raise HarnessError(f"stairs {s.id}: the staircase room {there} has no free spot for a robot to "
-                                   "arrive at")
-            x, y = xy[int(np.argmin(np.hypot(*(xy - foot).T)))]
-            out[(here, action)] = (k, float(x), float(y))
-    return out
 
 
 def register() -> None:
