@@ -86,6 +86,12 @@ class Planner:
         self._graph: sparse.csr_matrix | None = None
         self._tree: tuple[int, np.ndarray, np.ndarray] | None = None
 
+    def copy(self) -> Planner:
+        """A planner of the same map that learns obstacles of its own (caches are shared until then)."""
+        other = Planner.__new__(Planner)
+        other.__dict__.update(self.__dict__)
+        return other
+
     @property
     def keep_off(self) -> float:
         """Metres from the robot's centre to any obstacle: radius plus clearance."""

@@ -1,0 +1,55 @@
+"""Driving a planned path with the navigation env's discrete actions.
+
+The robot turns in 30-degree steps and drives 0.25 m at a time, so it cannot follow a line of any
+heading exactly: at each step it aims at the next waypoint, turns when the waypoint lies more than
+half a turn step off its heading, and drives otherwise. It stays within a few centimetres of the
+line (the planner's clearance keeps that much room), and zigzags at most 1/cos(15 deg) - 1, 3.5%,
+longer than the line.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from simharness.sim.actions import MOVE_FORWARD, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
+
+#: A waypoint closer than this is passed (m): half a step, so a step never overshoots it by more.
+REACHED = 0.13
+
+
+def heading_error(pose: np.ndarray, point: np.ndarray) -> float:
+    """Radians from the robot's heading to the bearing of `point` ((2,) world), in [-pi, pi)."""
+    bearing = math.atan2(point[1] - pose[1], point[0] - pose[0])
+    return (bearing - pose[2] + math.pi) % (2 * math.pi) - math.pi
+
+
+def turn_towards(error: float) -> int | None:
+    """TURN_LEFT or TURN_RIGHT to bring a heading `error` (radians) within half a turn step, or
+    None when it is within already."""
+    if abs(error) <= TURN_ANGLE / 2 + 1e-9:
+        return None
+    return TURN_LEFT if error > 0 else TURN_RIGHT
+
+
+class Follower:
+    """The actions along one path (world (x, y) waypoints, (k, 2))."""
+
+    def __init__(self, waypoints: np.ndarray) -> None:
+        self.waypoints = np.asarray(waypoints, float)
+        self.next = 1 if len(self.waypoints) > 1 else 0
+
+    @property
+    def finished(self) -> bool:
+        """Whether every waypoint is passed."""
+        return self.next >= len(self.waypoints)
+
+    def action(self, pose: np.ndarray) -> int | None:
+        """The next action from `pose` (x, y, yaw), or None once the path's end is reached."""
+        while not self.finished and math.dist(pose[:2], self.waypoints[self.next]) < REACHED:
+            self.next += 1
+        if self.finished:
+            return None
+        turn = turn_towards(heading_error(pose, self.waypoints[self.next]))
+        return MOVE_FORWARD if turn is None else turn
