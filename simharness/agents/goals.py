@@ -11,6 +11,7 @@ small, is no place to stop.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -23,17 +24,24 @@ from simharness.agents.maps import OCCUPIED, AgentMap, FloorGrid
 from simharness.agents.protocol import AgentSetup
 from simharness.sim.robot import T_base_camera
 
-#: Points of a box whose sight lines are tested: (x, y, z) in units of its half extents from its centre.
-_SAMPLES = np.array([[0, 0, 0.9], [0, 0, 0], [0.5, 0.5, 0.9], [-0.5, -0.5, 0.9], [0.5, -0.5, 0.9], [-0.5, 0.5, 0.9]])
+#: Points of a box whose sight lines are tested: (x, y, z) in units of its half extents from its
+#: centre, a 3 x 3 x 4 lattice through it, up to its top.
+_SAMPLES = np.array(list(itertools.product((-0.6, 0.0, 0.6), (-0.6, 0.0, 0.6), (-0.6, 0.0, 0.6, 0.95))))
 #: A spot sees the box when this many of its points are in view and unoccluded.
 _MIN_SEEN = 3
-#: The box should look at least this big (pixels at 160x120, scaled with the camera's focal lengths).
+#: The part of the box in view should look at least this big (pixels at 160x120, scaled with the
+#: camera's focal lengths): its apparent size times the share of its points seen.
 _MIN_AREA_PX = 60.0
 #: The camera may end up this far off facing the box (half a turn step, radians), so points must lie
 #: this far inside the horizontal field of view.
 _HEADING_SLACK = math.radians(15.0)
-#: Cells of the map within this distance of a graph object's footprint are that object, not a wall (m).
-_OBJECT_CELLS = 0.1
+#: A room's polygon grows by this much to hold its doorways (m): about a wall's thickness.
+_DOORWAY = 0.15
+#: View spots are tried on a lattice of this many cells' pitch.
+_LATTICE = 2
+#: Cells of the map within this distance of a graph object's footprint are that object, not a wall (m):
+#: the half cell by which a footprint's cells may overhang it.
+_OBJECT_CELLS = 0.03
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +62,9 @@ class Target:
         World position, metres (the object's box centre; the room's position).
     box : (2, 3) float64 or None
         An object's world box (min, max corners), metres.
+    space : shapely geometry or None
+        Where to look at an object from: its room's polygon grown to hold the room's doorways (None
+        where the graph gives it no room): across a wall it is near, but out of sight.
     """
 
     node: str
@@ -62,6 +73,7 @@ class Target:
     region: shapely.Geometry
     centre: np.ndarray
     box: np.ndarray | None = None
+    space: shapely.Geometry | None = None
 
 
 def target_of(graph: SceneGraph, node: str, amap: AgentMap) -> Target | None:
@@ -73,7 +85,10 @@ def target_of(graph: SceneGraph, node: str, amap: AgentMap) -> Target | None:
     if d.get("layer") == Layer.OBJECTS:
         aabb = np.asarray((d.get("bbox") or {}).get("aabb") or [d["position"], d["position"]], float)
         footprint = box(aabb[0, 0], aabb[0, 1], max(aabb[1, 0], aabb[0, 0] + 1e-3), max(aabb[1, 1], aabb[0, 1] + 1e-3))
-        return Target(node, "object", amap.floor_at(float(aabb[0, 2])).index, footprint, aabb.mean(axis=0), aabb)
+        rooms = [g.nodes[n] for n in g.neighbors(node) if g.nodes[n].get("layer") == Layer.ROOMS
+                 and g.edges[node, n].get("kind") == "parent" and g.nodes[n].get("polygon")]
+        space = shapely.make_valid(Polygon(rooms[0]["polygon"])).buffer(_DOORWAY, join_style="mitre") if rooms else None
+        return Target(node, "object", amap.floor_at(float(aabb[0, 2])).index, footprint, aabb.mean(axis=0), aabb, space)
     if d.get("layer") == Layer.ROOMS and d.get("polygon"):
         poly = shapely.make_valid(Polygon(d["polygon"]))
         return Target(node, "room", amap.floor_at(_room_elevation(graph, node)).index, poly,
@@ -130,36 +145,52 @@ class ViewModel:
         self._R_bc, self._t_bc = T[:3, :3], T[:3, 3]
 
     def walls(self, grid: FloorGrid) -> np.ndarray:
-        """(ny, nx) bool: occupied cells of `grid` under no object box of the graph (full height)."""
+        """(ny, nx) bool: occupied cells of `grid` under no object box of the graph on its floor (full height)."""
         if grid.index not in self._walls:
             c = cell_centres(grid)
             near = np.zeros(len(c), bool)
-            for lo, hi in self.boxes[:, :, :2]:
+            here = [self.setup.map.floor_at(float(lo[2])).index == grid.index for lo in self.boxes[:, 0]]
+            for lo, hi in self.boxes[here][:, :, :2]:
                 lo, hi = lo - _OBJECT_CELLS, hi + _OBJECT_CELLS
                 near |= (c[:, 0] >= lo[0]) & (c[:, 0] <= hi[0]) & (c[:, 1] >= lo[1]) & (c[:, 1] <= hi[1])
             self._walls[grid.index] = (grid.states == OCCUPIED) & ~near.reshape(grid.shape)
         return self._walls[grid.index]
 
-    def goal(self, grid: FloorGrid, target: Target, reach: float, free: np.ndarray) -> np.ndarray:
-        """(ny, nx) bool: cells within `reach` metres of the box's footprint, free (`free` mask), from
-        which the box is in view; if none is, those where it looks biggest among those in view."""
+    def goal(self, grid: FloorGrid, target: Target, reach: float, free: np.ndarray) -> tuple[np.ndarray, float]:
+        """(goal cells, the apparent size they need): cells within `reach` metres of the box's
+        footprint, free (`free` mask), from which the box is in view and looks at least
+        `_MIN_AREA_PX` big; if none does, those where it looks at least half as big as it can; if it
+        is in view from none, every cell within reach (need 0: it stops there unseeing)."""
         c = cell_centres(grid)
         lo, hi = target.box[0, :2], target.box[1, :2]
         gap = np.hypot(np.maximum(np.maximum(lo[0] - c[:, 0], c[:, 0] - hi[0]), 0),
                        np.maximum(np.maximum(lo[1] - c[:, 1], c[:, 1] - hi[1]), 0))
-        cand = np.flatnonzero((gap <= reach) & free.ravel())
+        rows, cols = np.divmod(np.arange(len(c)), grid.shape[1])
+        lattice = (rows % _LATTICE == 0) & (cols % _LATTICE == 0)  # arrival allows more than the pitch
+        inside = shapely.contains_xy(target.space, c[:, 0], c[:, 1]) if target.space is not None else True
+        cand = np.flatnonzero((gap <= reach) & free.ravel() & lattice & inside)
         out = np.zeros(len(c), bool)
-        if not len(cand):
-            return out.reshape(grid.shape)
-        seen, area = self._view(grid, target, c[cand])
-        ok = seen >= _MIN_SEEN
-        scale = self.setup.intrinsics.fx * self.setup.intrinsics.fy / (104.26 * 94.18)
-        big = ok & (area >= _MIN_AREA_PX * scale)
-        if big.any():
-            out[cand[big]] = True
-        elif ok.any():
-            out[cand[ok & (area >= 0.5 * area[ok].max())]] = True
-        return out.reshape(grid.shape)
+        need = _MIN_AREA_PX * self._scale
+        if len(cand):
+            area = self._seen_area(grid, target, c[cand])
+            if not (area >= need).any():
+                need = 0.5 * float(area.max())
+            out[cand[area >= need]] = True
+        return out.reshape(grid.shape), need
+
+    def sees(self, grid: FloorGrid, target: Target, xy: np.ndarray, need: float) -> bool:
+        """Whether the box is in view from the spot `xy` ((2,) world) and looks at least `need` pixels big."""
+        return bool(self._seen_area(grid, target, np.asarray(xy, float)[None])[0] >= max(need, 1e-9))
+
+    @property
+    def _scale(self) -> float:
+        return self.setup.intrinsics.fx * self.setup.intrinsics.fy / (104.26 * 94.18)
+
+    def _seen_area(self, grid: FloorGrid, target: Target, xy: np.ndarray) -> np.ndarray:
+        """(k,) the apparent size in pixels of the part of the box in view from each spot (0 where too
+        few of its points are in view)."""
+        seen, area = self._view(grid, target, xy)
+        return np.where(seen >= _MIN_SEEN, area * seen / len(_SAMPLES), 0.0)
 
     def _view(self, grid: FloorGrid, target: Target, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(points of the box in view and unoccluded, its area in pixels) from each spot `xy` (k, 2)."""
@@ -197,15 +228,19 @@ class ViewModel:
         for b in np.flatnonzero(near & ~own):
             hit = _segment_hits_box(cam[:, None], pts[None], box_lo[b], box_hi[b])
             clear &= ~(hit & ~holds[b][None])
+        # Walls stand full height: only the sight lines' floor plans matter, one per column of points.
         walls = self.walls(grid)
-        for t in np.linspace(0.05, 0.95, 19):
-            xy = cam[:, None, :2] + t * (pts[None, :, :2] - cam[:, None, :2])
-            rows, cols = grid.cells(xy.reshape(-1, 2))
-            ok = grid.inside(rows, cols)
+        cols, col_of = np.unique(np.round(pts[:, :2], 9), axis=0, return_inverse=True)
+        span = np.hypot(*(cols[None] - cam[:, None, :2]).transpose(2, 0, 1)).max()
+        blocked = np.zeros((len(cam), len(cols)), bool)
+        for t in np.linspace(0.0, 1.0, max(2, int(np.ceil(span / (grid.resolution / 2))) + 1))[1:-1]:
+            xy = cam[:, None, :2] + t * (cols[None] - cam[:, None, :2])
+            rows, cc = grid.cells(xy.reshape(-1, 2))
+            ok = grid.inside(rows, cc)
             wall = np.zeros(len(rows), bool)
-            wall[ok] = walls[rows[ok], cols[ok]]
-            clear &= ~wall.reshape(clear.shape)
-        return clear
+            wall[ok] = walls[rows[ok], cc[ok]]
+            blocked |= wall.reshape(blocked.shape)
+        return clear & ~blocked[:, col_of.ravel()]
 
 
 def _segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

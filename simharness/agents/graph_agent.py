@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from sg_pipeline.search import GraphView, SearchTask, search_many
 from simharness.agents.drive import REACHED, Follower, heading_error, turn_towards
@@ -23,12 +24,18 @@ from simharness.agents.goals import Target, ViewModel, room_goal, staircase, tar
 from simharness.agents.planner import Planner, PlannerConfig
 from simharness.agents.protocol import AgentReport, AgentSetup, Task
 from simharness.errors import UsageError
-from simharness.sim.actions import FLOOR_DOWN, FLOOR_UP, STOP
+from simharness.sim.actions import FLOOR_DOWN, FLOOR_UP, FORWARD_STEP, MOVE_FORWARD, STOP, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
 
-#: A step blocked this far ahead of the robot's centre (m) marks an obstacle of this radius there.
-_BUMP_AHEAD, _BUMP_RADIUS = 0.3, 0.08
+#: A step blocked this far ahead of the robot's centre (m) marks an obstacle of this radius there:
+#: about where its front met something its map lacks.
+_BUMP_AHEAD, _BUMP_RADIUS = 0.3, 0.05
 #: Metres inside a room's outline it counts as arrived; deeper in a staircase that refused the stairs.
 _INSET, _DEEP = 0.15, 0.6
+#: Metres inside the success distance its own pose must be to stop at an object.
+_ARRIVAL_SLACK = 0.02
+#: Paths replanned at a goal without arriving before it gives up as stuck; each goes to goal cells
+#: this far away at least (m).
+_MAX_REPLANS, _MOVE_ON = 6, 0.3
 
 
 @dataclass(frozen=True)
@@ -40,7 +47,8 @@ class GraphAgentConfig:
     clearance : float
         Metres its edge keeps from mapped obstacles beyond its radius and collision margin.
     stop_margin : float
-        Metres inside the success distance it stops at (room for its own errors).
+        Metres inside the success distance its goal cells lie (it stops only where its own pose is
+        within the distance, so this is room for a map's errors).
     max_collisions : int
         Blocked steps in an episode after which it gives up as stuck.
     unknown_is_free : bool
@@ -48,7 +56,7 @@ class GraphAgentConfig:
     """
 
     clearance: float = 0.06
-    stop_margin: float = 0.15
+    stop_margin: float = 0.05
     max_collisions: int = 25
     unknown_is_free: bool = False
 
@@ -64,11 +72,9 @@ class GraphAgent:
 
     def __init__(self, setup: AgentSetup, config: GraphAgentConfig = GraphAgentConfig()) -> None:
         self.setup, self.config = setup, config
-        self.view = GraphView(setup.graph)
-        self.model = ViewModel(setup)
-        pc = PlannerConfig(config.clearance, config.unknown_is_free)
-        self._base = [Planner(f, setup.robot.radius + setup.margin, pc) for f in setup.map.floors]
-        self._goals: dict[tuple, np.ndarray] = {}
+        shared = _shared(setup, config)
+        self.view, self.model, self._base, self._tight_base = shared.view, shared.model, shared.planners, shared.tight
+        self._goals, self._needs = shared.goals, shared.needs
         self._task: Task | None = None
 
     # -- the protocol ---------------------------------------------------------------------------
@@ -76,12 +82,15 @@ class GraphAgent:
     def reset(self, task: Task) -> None:
         self._task = task
         self._planners = [p.copy() for p in self._base]
+        self._tight = [p.copy() for p in self._tight_base]
         self._target: Target | None = None
         self._candidates: list[Target] | None = None
+        self._ranked: list[Target] = []
         self._follow: Follower | None = None
         self._goal_key: tuple | None = None
-        self._collisions = 0
-        self._deeper = self._deeper_tried = False
+        self._collisions = self._replans = 0
+        self._queue: list[int] = []
+        self._deeper = self._deeper_tried = self._sidestepped = False
         self._done = False
         result = search_many(self.setup.llm, self.view, [SearchTask("goal", task.text, task.form)],
                              self.setup.search)[0]
@@ -102,12 +111,13 @@ class GraphAgent:
         pose = np.asarray(observation["pose"], float)
         floor = self.setup.map.floor_at(float(observation["camera_pose"][2, 3]) - self.setup.robot.camera_height).index
         if self._target is None:
-            self._target = self._choose(pose, floor)
+            self._ranked = self._rank(pose, floor)
+            self._target = self._ranked.pop(0)
             self._report = _replace(self._report, target=self._target.node)
         if info.get("collided"):
             self._bumped(pose, floor)
         if info.get("floor_changed") or info.get("collided"):
-            self._follow = None
+            self._follow, self._queue = None, []
         if self._done:
             return STOP
         return self._next(pose, floor, info)
@@ -133,41 +143,131 @@ class GraphAgent:
                 self._deeper_tried = self._deeper
                 return FLOOR_UP if t.floor > floor else FLOOR_DOWN
             return self._drive(pose, floor, key, goal)
-        goal = self._goal(("target", t.node), floor, t)
-        if self._arrived(goal, pose, floor):
-            if t.kind == "object":
-                turn = turn_towards(heading_error(pose, t.centre[:2]))
-                if turn is not None:
-                    return turn
+        key = ("target", t.node)
+        goal = self._goal(key, floor, t)
+        if self._stop_here(goal, pose, floor, t):
+            turn = turn_towards(heading_error(pose, t.centre[:2])) if t.kind == "object" else None
+            if turn is not None:
+                return turn
             self._done = True
             return STOP
-        return self._drive(pose, floor, ("target", t.node), goal)
+        if self._queue:
+            return self._queue.pop(0)
+        return self._drive(pose, floor, key, goal, t)
 
-    def _drive(self, pose: np.ndarray, floor: int, key: tuple, goal: np.ndarray) -> int:
+    def _stop_here(self, goal: np.ndarray, pose: np.ndarray, floor: int, t: Target) -> bool:
+        """Whether the robot stands where it may stop: well inside a room; within reach of an object
+        box with it in view (facing it, as it will turn to)."""
+        if t.kind == "room":
+            return self._arrived(goal, pose, floor)
+        return self._near_enough(pose, t) and self._viewable(floor, t, pose[:2])
+
+    def _viewable(self, floor: int, t: Target, xy: np.ndarray) -> bool:
+        """Whether the target is in view from `xy` as its goal cells need (where no cell sees it: from
+        its room)."""
+        need = self._needs[("target", t.node)]
+        if need <= 0:
+            return t.space is None or bool(t.space.covers(shapely.Point(*xy)))
+        return self.model.sees(self.setup.map.floor(floor), t, xy, need)
+
+    def _drive(self, pose: np.ndarray, floor: int, key: tuple, goal: np.ndarray, target: Target | None = None) -> int:
         for _ in range(2):
             if self._follow is None or self._goal_key != key:
-                path = self._planners[floor].plan(pose[:2], goal)
+                far = goal & ~_near_cells(self.setup.map.floor(floor), pose, _MOVE_ON) if self._replans else goal
+                path = self._planners[floor].plan(pose[:2], far if far.any() else goal)
+                if path is None:  # too narrow for its clearance: with none but the collision margin
+                    path = self._tight[floor].plan(pose[:2], (far if far.any() else goal) & ~self._tight[floor].blocked)
+                if path is None and key[0] == "target" and self._ranked:
+                    # No way to this one: on to the next candidate the search answered.
+                    self._target = self._ranked.pop(0)
+                    self._report = _replace(self._report, target=self._target.node)
+                    self._follow, self._replans = None, 0
+                    return self._next(pose, floor, {})
                 if path is None:
                     return self._give_up("no_path")
                 self._follow, self._goal_key = Follower(path.waypoints), key
             action = self._follow.action(pose)
             if action is not None:
-                return action
-            self._follow = None  # at the path's end but not arrived (stepped past the goal): plan again
+                return self._sidestep(pose, floor, action)
+            # At the path's end but not where it may stop: a few steps to a spot that is, else on to
+            # another goal cell, a few times.
+            self._follow = None
+            self._replans += 1
+            if target is not None and target.kind == "object":
+                self._queue = self._approach(pose, floor, target)
+                if self._queue:
+                    return self._queue.pop(0)
+            if self._replans > _MAX_REPLANS:
+                break
         return self._give_up("stuck")
+
+    def _sidestep(self, pose: np.ndarray, floor: int, action: int) -> int:
+        """`action`, unless it is a step its map says would graze an obstacle (a zigzag off the planned
+        line near a door frame): then a turn to the neighbouring heading whose step is clear, if any,
+        and that heading's step next (not the turn back the path would ask for)."""
+        aim = self._follow.waypoints[min(self._follow.next, len(self._follow.waypoints) - 1)]
+        bearing = math.atan2(aim[1] - pose[1], aim[0] - pose[0])
+
+        def off(yaw: float) -> float:
+            return abs((bearing - yaw + math.pi) % (2 * math.pi) - math.pi)
+
+        if self._sidestepped and action != MOVE_FORWARD and off(pose[2]) <= 1.5 * TURN_ANGLE + 1e-9 and \
+                self._clear_step(pose, floor, pose[2]):
+            action = MOVE_FORWARD
+        self._sidestepped = False
+        if action != MOVE_FORWARD or self._clear_step(pose, floor, pose[2]):
+            return action
+        for turn, sign in ((TURN_LEFT, 1), (TURN_RIGHT, -1)):
+            yaw = pose[2] + sign * TURN_ANGLE
+            if off(yaw) <= 1.5 * TURN_ANGLE + 1e-9 and self._clear_step(pose, floor, yaw):
+                self._sidestepped = True
+                return turn
+        return action
+
+    def _clear_step(self, pose: np.ndarray, floor: int, yaw: float) -> bool:
+        """Whether a step at heading `yaw` keeps the robot clear of the obstacles its map has."""
+        step = FORWARD_STEP * np.array([math.cos(yaw), math.sin(yaw)])
+        return bool(self._tight[floor].free(np.array([pose[:2] + step / 2, pose[:2] + step])).all())
+
+    def _approach(self, pose: np.ndarray, floor: int, t: Target) -> list[int]:
+        """The fewest actions (turns, then up to three steps straight) to a spot it may stop at, or []."""
+        planner = self._planners[floor]
+        best = None
+        for turns in sorted(range(-6, 6), key=abs):
+            yaw = pose[2] + turns * TURN_ANGLE
+            step = FORWARD_STEP * np.array([math.cos(yaw), math.sin(yaw)])
+            for n in range(1, 4):
+                end = pose[:2] + n * step
+                if best is not None and (n, abs(turns)) >= best[0]:
+                    break
+                spot = np.array([*end, yaw])
+                if planner.line_free(pose[:2], end) and self._near_enough(spot, t) and self._viewable(floor, t, end):
+                    best = ((n, abs(turns)), [TURN_LEFT if turns > 0 else TURN_RIGHT] * abs(turns) + [MOVE_FORWARD] * n)
+                    break
+        return best[1] if best else []
 
     def _goal(self, key: tuple, floor: int, target: Target) -> np.ndarray:
         """The goal cells of `target` on map floor `floor` (cached per agent: they depend on the map only)."""
         if key not in self._goals:
             grid = self.setup.map.floor(floor)
-            free = ~self._base[floor].blocked
+            free = ~self._tight_base[floor].blocked  # where it may stand at all: paths keep clear where they can
             if target.kind == "room":
                 deep = key[0] == "stairs" and key[-1]
                 self._goals[key] = room_goal(grid, target, inset=_DEEP if deep else _INSET) & free
             else:
-                reach = self._task.success_distance - self.config.stop_margin - _box_slack(self.setup.graph, target)
-                self._goals[key] = self.model.goal(grid, target, max(reach, 0.05), free)
+                self._goals[key], self._needs[key] = self.model.goal(grid, target, max(self._reach(target), 0.05),
+                                                                     free)
         return self._goals[key]
+
+    def _reach(self, target: Target) -> float:
+        """Metres from the target's box footprint within which the agent may stop."""
+        return self._task.success_distance - self.config.stop_margin - _box_slack(self.setup.graph, target)
+
+    def _near_enough(self, pose: np.ndarray, target: Target) -> bool:
+        """Whether its own pose lies within reach of the box: a goal cell may be up to `REACHED` off."""
+        lo, hi = target.box[0, :2], target.box[1, :2]
+        gap = np.hypot(*np.maximum(np.maximum(lo - pose[:2], pose[:2] - hi), 0.0))
+        return bool(gap <= self._reach(target) + self.config.stop_margin - _ARRIVAL_SLACK)
 
     def _arrived(self, goal: np.ndarray, pose: np.ndarray, floor: int) -> bool:
         """Whether a goal cell's centre lies within `REACHED` of the robot (as a waypoint is passed)."""
@@ -181,20 +281,19 @@ class GraphAgent:
         centres = grid.centres(near[:, 0] + r0, near[:, 1] + c0)
         return bool((np.hypot(*(centres - pose[:2]).T) <= REACHED).any())
 
-    def _choose(self, pose: np.ndarray, floor: int) -> Target:
-        """The candidate reached soonest: on this floor by path length to its goal cells, else by
-        path length to the stairs (then straight-line distance)."""
-        best, best_cost = self._candidates[0], math.inf
-        for t in self._candidates:
+    def _rank(self, pose: np.ndarray, floor: int) -> list[Target]:
+        """The candidates, the one reached soonest first: on this floor by path length to its goal
+        cells, else after those, by straight-line distance (the stairs come first)."""
+        costs = []
+        for i, t in enumerate(self._candidates):
             if t.floor == floor:
                 dist = self._planners[floor].distances(pose[:2])
                 goal = self._goal(("target", t.node), floor, t)
                 cost = float(dist[goal].min()) if dist is not None and goal.any() else math.inf
             else:
                 cost = 1e3 + math.dist(pose[:2], t.centre[:2])
-            if cost < best_cost:
-                best, best_cost = t, cost
-        return best
+            costs.append((cost, i, t))
+        return [t for _, _, t in sorted(costs, key=lambda c: c[:2])]
 
     def _bumped(self, pose: np.ndarray, floor: int) -> None:
         self._collisions += 1
@@ -203,11 +302,49 @@ class GraphAgent:
             return
         ahead = pose[:2] + _BUMP_AHEAD * np.array([math.cos(pose[2]), math.sin(pose[2])])
         self._planners[floor].block(ahead, _BUMP_RADIUS)
+        self._tight[floor].block(ahead, _BUMP_RADIUS)
 
     def _give_up(self, why: str) -> int:
         self._done = True
         self._report = _replace(self._report, gave_up=why)
         return STOP
+
+
+@dataclass
+class _Shared:
+    """What agents of one graph on one map share (their arms differ in the LLM only): the search
+    view, the view model, the planners of the map's floors and the goal cells found."""
+
+    graph: object
+    view: GraphView
+    model: ViewModel
+    planners: list[Planner]
+    tight: list[Planner]
+    goals: dict
+    needs: dict
+
+
+def _shared(setup: AgentSetup, config: GraphAgentConfig) -> _Shared:
+    """The `_Shared` of `setup`'s graph and map (kept on the map, so it lives as long as the map)."""
+    cache = getattr(setup.map, "_agent_cache", None)
+    if cache is None:
+        cache = {}
+        object.__setattr__(setup.map, "_agent_cache", cache)
+    key = (id(setup.graph), setup.robot, setup.margin, setup.intrinsics, config)
+    if key not in cache:
+        radius = setup.robot.radius + setup.margin
+        planners = [Planner(f, radius, PlannerConfig(config.clearance, config.unknown_is_free)) for f in setup.map.floors]
+        tight = [Planner(f, radius, PlannerConfig(0.0, config.unknown_is_free)) for f in setup.map.floors]
+        # It holds the graph, so the graph's id cannot be reused while the entry lives.
+        cache[key] = _Shared(setup.graph, GraphView(setup.graph), ViewModel(setup), planners, tight, {}, {})
+    return cache[key]
+
+
+def _near_cells(grid, pose: np.ndarray, radius: float) -> np.ndarray:
+    """(ny, nx) bool: cells whose centres lie within `radius` metres of the pose."""
+    rows, cols = np.indices(grid.shape)
+    c = grid.centres(rows.ravel(), cols.ravel())
+    return (np.hypot(*(c - pose[:2]).T) <= radius).reshape(grid.shape)
 
 
 def _box_slack(graph, target: Target) -> float:

@@ -30,7 +30,7 @@ import numpy as np
 import shapely
 from scipy import sparse
 from scipy.sparse import csgraph
-from shapely.geometry import Polygon
+from shapely.geometry import Polygon, box
 
 from simharness.errors import UsageError
 from simharness.sim.actions import FLOOR_DOWN, FLOOR_UP
@@ -43,8 +43,8 @@ QUAD_SEGS = 8
 #: Segments shorter than this are moved off their ends before the visibility test (m): an end on
 #: an obstacle's boundary touches it without crossing it.
 _EPS = 1e-7
-#: Leg candidates tested for visibility at once.
-_BATCH = 64
+#: Nodes whose last legs are tested for visibility at once.
+_CHUNK = 16
 
 
 @dataclass(frozen=True)
@@ -115,6 +115,7 @@ class FloorSpace:
         shapely.prepare(self._interior)
         self.vertices, self._prev, self._next = _convex_corners(self.blocked)
         self._graph = self._visibility_graph()
+        self._free: np.ndarray | None = None
 
     def inside(self, xy: np.ndarray) -> np.ndarray:
         """(k,) bool: points (k, 2) that lie in an obstacle (the robot's centre cannot be there)."""
@@ -130,22 +131,18 @@ class FloorSpace:
         """The part of `region` where the robot's centre can stand."""
         return shapely.difference(region, self.blocked)
 
-    def shortest(self, start: np.ndarray, regions: Sequence[shapely.Geometry]) -> tuple[float, np.ndarray, int] | None:
-        """(length, (k, 2) polyline, index of the region reached) of the shortest path from `start`
-        ((2,) world) into the nearest of `regions`, or None when none is reachable."""
+    def shortest(self, start: np.ndarray, region: shapely.Geometry) -> tuple[float, np.ndarray] | None:
+        """(length, (k, 2) polyline) of the shortest path from `start` ((2,) world) into `region`, or
+        None when it cannot be reached."""
         start = np.asarray(start, float)
         if self.inside(start)[0]:
             return None
         dist, pred = self._from(start)
-        best = None
-        for i, region in enumerate(regions):
-            leg = self._last_leg(start, dist, shapely.make_valid(self.free_region(region)))
-            if leg is not None and (best is None or leg[0] < best[0]):
-                best = (*leg, i)
-        if best is None:
+        leg = self._last_leg(start, dist, shapely.make_valid(self.free_region(region)))
+        if leg is None:
             return None
-        length, node, end, i = best
-        return length, np.vstack([self._chain(start, pred, node), end]), i
+        length, node, end = leg
+        return length, np.vstack([self._chain(start, pred, node), end])
 
     # -- the graph ------------------------------------------------------------------------------
 
@@ -195,29 +192,46 @@ class FloorSpace:
         return np.array([start] + out[::-1]).reshape(-1, 2)
 
     def _last_leg(self, start: np.ndarray, dist: np.ndarray, region: shapely.Geometry):
-        """(length, node, end point) of the best straight leg from a reached node into `region`."""
+        """(length, node, end point) of the best straight leg from a reached node into `region`.
+
+        Nodes are taken a chunk at a time in the order of a lower bound of their leg (their distance
+        plus the straight-line distance to the region), until that bound exceeds the best leg found."""
+        region = shapely.intersection(region, self._part(start))  # the part the start can reach at all
         if region.is_empty:
             return None
         if shapely.covers(region, shapely.Point(start)):
             return 0.0, len(self.vertices), start.copy()
         nodes = np.flatnonzero(np.isfinite(dist))
         points = np.vstack([self.vertices, start[None]])[nodes]
+        bound = dist[nodes] + shapely.distance(region, shapely.points(points))
         a, b = _boundary_edges(region)
-        # The foot of the perpendicular from every node on every edge, clamped to the edge.
         d = b - a
-        t = np.clip(np.einsum("nmk,mk->nm", points[:, None, :] - a[None], d) / np.maximum((d * d).sum(1), 1e-18),
-                    0.0, 1.0)
-        feet = a[None] + t[..., None] * d[None]
-        key = dist[nodes][:, None] + np.hypot(*(feet - points[:, None, :]).transpose(2, 0, 1))
-        order = np.argsort(key, axis=None, kind="stable")
-        for s in range(0, len(order), _BATCH):
-            pick = order[s:s + _BATCH]
-            ni, ei = np.unravel_index(pick, key.shape)
-            ok = self.visible(points[ni], feet[ni, ei])
+        dd = np.maximum((d * d).sum(1), 1e-18)
+        order = np.argsort(bound, kind="stable")
+        best = None
+        for s in range(0, len(order), _CHUNK):
+            chunk = order[s:s + _CHUNK]
+            if best is not None and bound[chunk[0]] >= best[0]:
+                break
+            p = points[chunk][:, None, :]
+            # The foot of the perpendicular from each node on every edge, clamped to the edge.
+            feet = a[None] + np.clip(((p - a[None]) * d[None]).sum(2) / dd, 0.0, 1.0)[..., None] * d[None]
+            key = dist[nodes[chunk]][:, None] + np.hypot(*(feet - p).transpose(2, 0, 1))
+            ni, ei = np.nonzero(key < (best[0] if best else np.inf))
+            ok = self.visible(points[chunk][ni], feet[ni, ei])
             if ok.any():
-                f = int(np.argmax(ok))
-                return float(key[ni[f], ei[f]]), int(nodes[ni[f]]), feet[ni[f], ei[f]]
-        return None
+                f = int(np.argmin(np.where(ok, key[ni, ei], np.inf)))
+                best = (float(key[ni[f], ei[f]]), int(nodes[chunk[ni[f]]]), feet[ni[f], ei[f]])
+        return best
+
+    def _part(self, start: np.ndarray) -> shapely.Geometry:
+        """The connected part of the free space holding `start`."""
+        if self._free is None:
+            x0, y0, x1, y1 = self.blocked.bounds
+            self._free = shapely.get_parts(shapely.difference(box(x0 - 1, y0 - 1, x1 + 1, y1 + 1), self.blocked))
+            shapely.prepare(self._free)
+        at = shapely.covers(self._free, shapely.Point(start))
+        return self._free[int(np.argmax(at))] if at.any() else shapely.Polygon()
 
 
 class Geodesic:
@@ -255,36 +269,37 @@ class Geodesic:
         """The shortest path from `start` ((2,) world xy) on `floor` into the nearest of `zones`, or None."""
         best = None
         for k in sorted({z.floor for z in zones}):
-            legs = self._route(floor, np.asarray(start, float), k, [z.region for z in zones if z.floor == k])
+            region = shapely.union_all([z.region for z in zones if z.floor == k])
+            legs = self._route(floor, np.asarray(start, float), k, region)
             if legs is not None and (best is None or legs[0] < best[0]):
                 best = legs
         if best is None:
             return None
-        length, legs, local = best
-        k = legs[-1][0]
-        index = [i for i, z in enumerate(zones) if z.floor == k][local]
-        return GeodesicPath(length, tuple(legs), index)
+        length, legs = best
+        k, end = legs[-1][0], shapely.Point(*legs[-1][1][-1])
+        near = [(shapely.distance(z.region, end), i) for i, z in enumerate(zones) if z.floor == k]
+        return GeodesicPath(length, tuple(legs), min(near)[1])
 
-    def _route(self, floor: int, start: np.ndarray, goal_floor: int, regions: list):
-        """(length, legs, region index) from (floor, start) to `regions` on `goal_floor`, by the stairs."""
+    def _route(self, floor: int, start: np.ndarray, goal_floor: int, region: shapely.Geometry):
+        """(length, legs) from (floor, start) into `region` on `goal_floor`, by the stairs."""
         legs, total, here, k = [], 0.0, start, floor
         while k != goal_floor:
             action = FLOOR_UP if goal_floor > k else FLOOR_DOWN
             if (k, action) not in self._stair_rooms:
                 return None
             room, polygon = self._stair_rooms[(k, action)]
-            leg = self.floor(k).shortest(here, [polygon])
+            leg = self.floor(k).shortest(here, polygon)
             if leg is None:
                 return None
             total += leg[0]
             legs.append((k, leg[1]))
             k, x, y = self.landings[(room, action)]
             here = np.array([x, y])
-        leg = self.floor(k).shortest(here, regions)
+        leg = self.floor(k).shortest(here, region)
         if leg is None:
             return None
         legs.append((k, leg[1]))
-        return total + leg[0], legs, leg[2]
+        return total + leg[0], legs
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -109,15 +109,12 @@ class World:
                                             baseOrientation=_quat(ob.rotation), physicsClientId=self._client)
             pybullet.setCollisionFilterGroupMask(body, -1, _SOLID, _DEFAULT, physicsClientId=self._client)
             self._bodies.append(body)
-        # The instance id (0 for structure) of every body of the ray layer, by pybullet body id.
-        self._instance_of: dict[int, int] = {}
         for m in render_meshes(scene):
             shape = pybullet.createCollisionShape(
                 pybullet.GEOM_MESH, vertices=m.vertices.tolist(), indices=m.faces.reshape(-1).tolist(),
                 flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self._client)
             body = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
             pybullet.setCollisionFilterGroupMask(body, -1, _RAYS, _DEFAULT, physicsClientId=self._client)
-            self._instance_of[body] = m.instance
         # Per floor: indices of the obstacles a robot there can touch (floor plates excluded, as it
         # stands on them) and their world AABBs, for a cheap broad phase before pybullet.
         self._near: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -264,11 +261,6 @@ class World:
         normals : (N, 3) float64
             Surface normal at the hit, world (0 where none).
         """
-        hit, pos, nrm, _ = self._cast(origins, targets)
-        return hit, pos, nrm
-
-    def _cast(self, origins: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, ...]:
-        """`cast_rays`, and the pybullet body each ray hit first (-1 where none)."""
         cid = self._cid()
         origins = np.asarray(origins, float).reshape(-1, 3)
         targets = np.asarray(targets, float).reshape(-1, 3)
@@ -277,7 +269,6 @@ class World:
         hit = np.zeros(len(origins), bool)
         pos = np.zeros((len(origins), 3))
         nrm = np.zeros((len(origins), 3))
-        body = np.full(len(origins), -1, np.int64)
         for s in range(0, len(origins), RAY_BATCH):
             out = pybullet.rayTestBatch(origins[s:s + RAY_BATCH].tolist(), targets[s:s + RAY_BATCH].tolist(),
                                         collisionFilterMask=_RAYS, numThreads=0, physicsClientId=cid)
@@ -285,44 +276,8 @@ class World:
                 raise HarnessError(f"pybullet answered {len(out)} of {len(origins[s:s + RAY_BATCH])} rays in a batch")
             for k, r in enumerate(out, start=s):
                 if r[0] >= 0:
-                    hit[k], pos[k], nrm[k], body[k] = True, r[3], r[4], r[0]
-        return hit, pos, nrm, body
-
-    def ray_instance(self, T_world_camera: np.ndarray, intrinsics: Intrinsics,
-                     window: tuple[int, int, int, int] | None = None, *, zfar: float = 30.0) -> np.ndarray:
-        """An instance image by ray casting through pixel centres, as a renderer's instance image.
-
-        Parameters
-        ----------
-        T_world_camera : (4, 4) float
-            Camera pose, OpenCV axes.
-        intrinsics : Intrinsics
-        window : (u0, v0, u1, v1) or None
-            Cast only the pixels u0 <= u < u1, v0 <= v < v1 (the rest read 0); None: all.
-        zfar : float
-            Far plane (m).
-
-        Returns
-        -------
-        (H, W) uint16
-            The instance id (scene.json ``objects[].instance_id``) of the first surface each pixel's
-            ray meets; 0 for structure, nothing, or outside the window.
-        """
-        T = np.asarray(T_world_camera, float)
-        u0, v0, u1, v1 = window or (0, 0, intrinsics.width, intrinsics.height)
-        u0, v0 = max(int(u0), 0), max(int(v0), 0)
-        u1, v1 = min(int(u1), intrinsics.width), min(int(v1), intrinsics.height)
-        out = np.zeros((intrinsics.height, intrinsics.width), np.uint16)
-        if u1 <= u0 or v1 <= v0:
-            return out
-        v, u = np.mgrid[v0:v1, u0:u1]
-        d = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy,
-                      np.ones(u.shape)], axis=-1).reshape(-1, 3)
-        origins = np.broadcast_to(T[:3, 3], d.shape)
-        hit, _, _, body = self._cast(origins, origins + (d * zfar) @ T[:3, :3].T)
-        ids = np.array([self._instance_of.get(int(b), 0) for b in body], np.uint16)
-        out[v0:v1, u0:u1] = np.where(hit, ids, 0).reshape(u.shape)
-        return out
+                    hit[k], pos[k], nrm[k] = True, r[3], r[4]
+        return hit, pos, nrm
 
     def ray_depth(self, T_world_camera: np.ndarray, intrinsics: Intrinsics, stride: int = 1, *,
                   zfar: float = 30.0) -> np.ndarray:

@@ -32,8 +32,8 @@ def around_the_corner(a, b, c, r: float) -> float:
 
 def test_an_l_shaped_corridor_is_longer_than_the_straight_line_and_brackets_the_exact_length():
     start, goal = np.array([0.5, 0.5]), np.array([3.5, 3.5])
-    upper = FloorSpace(WALLS, R).shortest(start, [Point(goal).buffer(0.05, quad_segs=32)])
-    lower = FloorSpace(WALLS, R, outside=False).shortest(start, [Point(goal).buffer(0.05, quad_segs=32)])
+    upper = FloorSpace(WALLS, R).shortest(start, Point(goal).buffer(0.05, quad_segs=32))
+    lower = FloorSpace(WALLS, R, outside=False).shortest(start, Point(goal).buffer(0.05, quad_segs=32))
     exact = around_the_corner(start, goal, (3.0, 1.0), R) - 0.05
     assert lower[0] <= exact <= upper[0] and upper[0] - lower[0] < 2e-3
     assert upper[0] > math.dist(start, goal) + 0.5  # the straight line goes through the wall
@@ -46,23 +46,28 @@ def test_an_l_shaped_corridor_is_longer_than_the_straight_line_and_brackets_the_
 def test_a_straight_corridor_is_the_straight_line_and_the_goal_boundary_is_reached_exactly():
     corridor = box(-0.2, -0.2, 6.2, 1.2).difference(box(0, 0, 6, 1))
     space = FloorSpace(corridor, R)
-    length, line, i = space.shortest(np.array([0.5, 0.5]), [box(4.0, 0.0, 6.0, 1.0)])
-    assert length == pytest.approx(3.5, abs=1e-9) and i == 0 and line.shape == (2, 2)
+    length, line = space.shortest(np.array([0.5, 0.5]), box(4.0, 0.0, 6.0, 1.0))
+    assert length == pytest.approx(3.5, abs=1e-9) and line.shape == (2, 2)
     # Already inside: length 0; unreachable behind a wall: None; inside an obstacle: None.
-    assert space.shortest(np.array([5.0, 0.5]), [box(4.0, 0.0, 6.0, 1.0)])[0] == 0.0
+    assert space.shortest(np.array([5.0, 0.5]), box(4.0, 0.0, 6.0, 1.0))[0] == 0.0
     shut = FloorSpace(corridor.union(box(2.9, 0, 3.1, 1)), R)
-    assert shut.shortest(np.array([0.5, 0.5]), [box(4.0, 0.0, 6.0, 1.0)]) is None
-    assert space.shortest(np.array([0.1, 0.5]), [box(4.0, 0.0, 6.0, 1.0)]) is None
+    assert shut.shortest(np.array([0.5, 0.5]), box(4.0, 0.0, 6.0, 1.0)) is None
+    assert space.shortest(np.array([0.1, 0.5]), box(4.0, 0.0, 6.0, 1.0)) is None
 
 
-def test_the_nearest_of_several_goals_sets_the_distance():
+def test_the_nearest_of_several_goals_sets_the_distance(world):
     room = box(-0.2, -0.2, 8.2, 8.2).difference(box(0, 0, 8, 8))
     space = FloorSpace(room, R)
     start = np.array([4.0, 4.0])
     goals = [Point(7.0, 7.0).buffer(1.0, quad_segs=16), Point(4.0, 1.5).buffer(1.0, quad_segs=16)]
-    length, line, i = space.shortest(start, goals)
-    assert i == 1 and length == pytest.approx(1.5, abs=2e-3)
-    assert space.shortest(start, goals[:1])[0] == pytest.approx(math.hypot(3, 3) - 1.0, abs=2e-3)
+    assert space.shortest(start, shapely.union_all(goals))[0] == pytest.approx(1.5, abs=2e-3)
+    assert space.shortest(start, goals[0])[0] == pytest.approx(math.hypot(3, 3) - 1.0, abs=2e-3)
+    # In an apartment, of two instances the nearer sets the distance and is the one reached.
+    geo = Geodesic(world)
+    start = np.array([4.6, 9.0])
+    zones = [Zone(0, Point(2.0, 9.0).buffer(0.5)), Zone(0, Point(4.6, 7.9).buffer(0.5))]
+    both, far = geo.path(0, start, zones), geo.path(0, start, zones[:1])
+    assert both.zone == 1 and both.length < far.length and both.length == pytest.approx(0.6, abs=0.01)
 
 
 @pytest.fixture(scope="module")

@@ -243,21 +243,23 @@ def test_structure_that_is_not_made_of_boxes_is_refused(two_floor):
 
 
 def test_ray_cast_instances_are_the_rendered_instance_image(generated, rendered):
-    """World.ray_instance against the instance images of the session's rendered flat (EGL), whole
-    and through a window."""
+    """sim.raycast.InstanceRays against the instance images of the session's rendered flat (EGL),
+    whole and through a window."""
     from scenes import ApartmentSpec
     from sensors.dataset import DatasetReader
+    from simharness.sim.raycast import InstanceRays
     from simharness.sim.render_dataset import RenderConfig
 
     spec = ApartmentSpec(seed=1, floors=1, rooms=3)  # test_places and test_mesh_layer read the same dataset
     reader = DatasetReader(rendered.get(spec, (160, 120), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0))))
     labels = [reader.labels(i).instance for i in range(len(reader))]
     i = int(np.argmax([len(np.unique(x)) for x in labels]))  # the frame that sees the most objects
-    with World(generated.one(spec)) as world:
-        cast = world.ray_instance(reader.frame(i).T_world_camera, reader.intrinsics)
-        window = world.ray_instance(reader.frame(i).T_world_camera, reader.intrinsics, (40, 20, 120, 90))
-        off = world.ray_instance(reader.frame(i).T_world_camera, reader.intrinsics, (170, 0, 190, 10))
+    rays = InstanceRays(generated.one(spec))
+    T = reader.frame(i).T_world_camera
+    cast = rays.image(T, reader.intrinsics)
+    window = rays.image(T, reader.intrinsics, (40, 20, 120, 90))
     assert cast.dtype == np.uint16 and cast.shape == (120, 160) and len(np.unique(cast)) >= 4
     assert (cast == labels[i]).mean() > 0.98
     assert np.array_equal(window[20:90, 40:120], cast[20:90, 40:120]) and window.sum() == window[20:90, 40:120].sum()
-    assert not off.any()  # a window off the image casts nothing
+    assert not rays.image(T, reader.intrinsics, (170, 0, 190, 10)).any()  # a window off the image casts nothing
+    assert not rays.image(T, reader.intrinsics, zfar=0.1).any()  # nothing within 10 cm
