@@ -90,6 +90,7 @@ class GraphAgent:
         self._goal_key: tuple | None = None
         self._collisions = self._replans = 0
         self._queue: list[int] = []
+        self._bumps: set[tuple[int, int, int]] = set()
         self._deeper = self._deeper_tried = self._sidestepped = False
         self._done = False
         result = search_many(self.setup.llm, self.view, [SearchTask("goal", task.text, task.form)],
@@ -225,7 +226,10 @@ class GraphAgent:
         return action
 
     def _clear_step(self, pose: np.ndarray, floor: int, yaw: float) -> bool:
-        """Whether a step at heading `yaw` keeps the robot clear of the obstacles its map has."""
+        """Whether a step at heading `yaw` keeps the robot clear of the obstacles its map has, and is
+        none that was refused before."""
+        if _bump_key(pose[:2], yaw) in self._bumps:
+            return False
         step = FORWARD_STEP * np.array([math.cos(yaw), math.sin(yaw)])
         return bool(self._tight[floor].free(np.array([pose[:2] + step / 2, pose[:2] + step])).all())
 
@@ -300,9 +304,11 @@ class GraphAgent:
         if self._collisions >= self.config.max_collisions:
             self._give_up("stuck")
             return
+        # Its planner learns the obstacle; its tight planner, the last resort through narrow places,
+        # only that this step is refused (an obstacle grown there could close a doorway).
         ahead = pose[:2] + _BUMP_AHEAD * np.array([math.cos(pose[2]), math.sin(pose[2])])
         self._planners[floor].block(ahead, _BUMP_RADIUS)
-        self._tight[floor].block(ahead, _BUMP_RADIUS)
+        self._bumps.add(_bump_key(pose[:2], pose[2]))
 
     def _give_up(self, why: str) -> int:
         self._done = True
@@ -338,6 +344,11 @@ def _shared(setup: AgentSetup, config: GraphAgentConfig) -> _Shared:
         # It holds the graph, so the graph's id cannot be reused while the entry lives.
         cache[key] = _Shared(setup.graph, GraphView(setup.graph), ViewModel(setup), planners, tight, {}, {})
     return cache[key]
+
+
+def _bump_key(xy: np.ndarray, yaw: float) -> tuple[int, int, int]:
+    """A refused step, by where it started (to 5 cm) and its heading (to a turn step)."""
+    return int(round(xy[0] / 0.05)), int(round(xy[1] / 0.05)), int(round(yaw / TURN_ANGLE)) % 12
 
 
 def _near_cells(grid, pose: np.ndarray, radius: float) -> np.ndarray:

@@ -19,6 +19,7 @@ from scipy.sparse import csgraph
 
 from simharness.agents.maps import OCCUPIED, UNKNOWN, FloorGrid
 from simharness.errors import UsageError
+from simharness.sim.grid import grid_graph
 
 
 @dataclass(frozen=True)
@@ -195,19 +196,7 @@ class Planner:
     def _free_graph(self) -> sparse.csr_matrix:
         """8-connected graph of the unblocked cells, edge weights in metres; diagonals never cut a corner."""
         if self._graph is None:
-            f = ~self.blocked
-            ny, nx = f.shape
-            res = self.grid.resolution
-            idx = np.arange(ny * nx).reshape(ny, nx)
-            square = f[:-1, :-1] & f[1:, 1:] & f[:-1, 1:] & f[1:, :-1]
-            pairs = [(f[:, :-1] & f[:, 1:], idx[:, :-1], idx[:, 1:], res),
-                     (f[:-1, :] & f[1:, :], idx[:-1, :], idx[1:, :], res),
-                     (square, idx[:-1, :-1], idx[1:, 1:], res * math.sqrt(2)),
-                     (square, idx[:-1, 1:], idx[1:, :-1], res * math.sqrt(2))]
-            a = np.concatenate([s[m] for m, s, _, _ in pairs])
-            b = np.concatenate([t[m] for m, _, t, _ in pairs])
-            w = np.concatenate([np.full(int(m.sum()), d) for m, _, _, d in pairs])
-            self._graph = sparse.csr_matrix((w, (a, b)), shape=(ny * nx, ny * nx))
+            self._graph = grid_graph(~self.blocked, self.grid.resolution)
         return self._graph
 
     def _shortcut(self, points: np.ndarray) -> list[np.ndarray]:

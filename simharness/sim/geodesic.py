@@ -43,8 +43,8 @@ QUAD_SEGS = 8
 #: Segments shorter than this are moved off their ends before the visibility test (m): an end on
 #: an obstacle's boundary touches it without crossing it.
 _EPS = 1e-7
-#: Nodes whose last legs are tested for visibility at once.
-_CHUNK = 16
+#: Nodes whose last legs are tested for visibility together, and legs tested at once.
+_CHUNK, _BATCH = 16, 128
 
 
 @dataclass(frozen=True)
@@ -218,10 +218,16 @@ class FloorSpace:
             feet = a[None] + np.clip(((p - a[None]) * d[None]).sum(2) / dd, 0.0, 1.0)[..., None] * d[None]
             key = dist[nodes[chunk]][:, None] + np.hypot(*(feet - p).transpose(2, 0, 1))
             ni, ei = np.nonzero(key < (best[0] if best else np.inf))
-            ok = self.visible(points[chunk][ni], feet[ni, ei])
-            if ok.any():
-                f = int(np.argmin(np.where(ok, key[ni, ei], np.inf)))
-                best = (float(key[ni[f], ei[f]]), int(nodes[chunk[ni[f]]]), feet[ni[f], ei[f]])
+            rank = np.argsort(key[ni, ei], kind="stable")
+            ni, ei = ni[rank], ei[rank]
+            # In order of length: the first visible leg of a batch is the chunk's best.
+            for b in range(0, len(ni), _BATCH):
+                sel = slice(b, b + _BATCH)
+                ok = self.visible(points[chunk][ni[sel]], feet[ni[sel], ei[sel]])
+                if ok.any():
+                    f = b + int(np.argmax(ok))
+                    best = (float(key[ni[f], ei[f]]), int(nodes[chunk[ni[f]]]), feet[ni[f], ei[f]])
+                    break
         return best
 
     def _part(self, start: np.ndarray) -> shapely.Geometry:
@@ -280,8 +286,14 @@ class Geodesic:
         near = [(shapely.distance(z.region, end), i) for i, z in enumerate(zones) if z.floor == k]
         return GeodesicPath(length, tuple(legs), min(near)[1])
 
-    def _route(self, floor: int, start: np.ndarray, goal_floor: int, region: shapely.Geometry):
-        """(length, legs) from (floor, start) into `region` on `goal_floor`, by the stairs."""
+    def arrival(self, floor: int, start: np.ndarray, goal_floor: int) -> tuple[float, np.ndarray] | None:
+        """(metres driven, (2,) xy) to reach `goal_floor` from (floor, start) by the stairs: the start
+        itself on its own floor, the last landing otherwise; None when the stairs cannot be reached."""
+        lead = self._stairs(floor, np.asarray(start, float), goal_floor)
+        return None if lead is None else (lead[0], lead[2])
+
+    def _stairs(self, floor: int, start: np.ndarray, goal_floor: int):
+        """(length, legs, where it arrives) of the stairs legs from (floor, start) to `goal_floor`."""
         legs, total, here, k = [], 0.0, start, floor
         while k != goal_floor:
             action = FLOOR_UP if goal_floor > k else FLOOR_DOWN
@@ -295,11 +307,18 @@ class Geodesic:
             legs.append((k, leg[1]))
             k, x, y = self.landings[(room, action)]
             here = np.array([x, y])
-        leg = self.floor(k).shortest(here, region)
+        return total, legs, here
+
+    def _route(self, floor: int, start: np.ndarray, goal_floor: int, region: shapely.Geometry):
+        """(length, legs) from (floor, start) into `region` on `goal_floor`, by the stairs."""
+        lead = self._stairs(floor, start, goal_floor)
+        if lead is None:
+            return None
+        total, legs, here = lead
+        leg = self.floor(goal_floor).shortest(here, region)
         if leg is None:
             return None
-        legs.append((k, leg[1]))
-        return total + leg[0], legs
+        return total + leg[0], [*legs, (goal_floor, leg[1])]
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ from shapely.geometry import Polygon
 
 from scenes.model import Room, Scene
 from simharness.errors import HarnessError, UsageError
+from simharness.sim.grid import grid_graph
 from simharness.sim.robot import RobotConfig, camera_poses, wrap_angle
 from simharness.sim.world import World
 
@@ -215,18 +216,7 @@ class _Grid:
 
     def graph(self) -> sparse.csr_matrix:
         """8-connected graph of free cells, edge weights in metres; diagonals never cut a corner."""
-        f = self.free
-        ny, nx = f.shape
-        idx = np.arange(ny * nx).reshape(ny, nx)
-        square = f[:-1, :-1] & f[1:, 1:] & f[:-1, 1:] & f[1:, :-1]
-        pairs = [(f[:, :-1] & f[:, 1:], idx[:, :-1], idx[:, 1:], self.res),
-                 (f[:-1, :] & f[1:, :], idx[:-1, :], idx[1:, :], self.res),
-                 (square, idx[:-1, :-1], idx[1:, 1:], self.res * math.sqrt(2)),
-                 (square, idx[:-1, 1:], idx[1:, :-1], self.res * math.sqrt(2))]
-        a = np.concatenate([s[m] for m, s, _, _ in pairs])
-        b = np.concatenate([t[m] for m, _, t, _ in pairs])
-        w = np.concatenate([np.full(int(m.sum()), c) for m, _, _, c in pairs])
-        return sparse.csr_matrix((w, (a, b)), shape=(ny * nx, ny * nx))
+        return grid_graph(self.free, self.res)
 
     def path(self, pred: np.ndarray, source: int, target: int) -> np.ndarray:
         """(n, 2) cell centres from `source` to `target` along a Dijkstra predecessor row."""

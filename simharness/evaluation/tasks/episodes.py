@@ -7,12 +7,16 @@ the class is clearly nearer to the anchor than the second (`PROXIMITY_RATIO`, `P
 episode starts at a free pose in a room that holds no answer (a route starts in its start room),
 drawn from ``default_rng([seed, 22, i])`` for the set's i-th query; it names the target objects
 (object types, task, proximity) or rooms (room; plan: its goal room), and the geodesic from the
-start to the nearest point of the success zone (`targets.object_zone`, `simharness.sim.geodesic`). An
-episode that cannot
-be done is left out and counted by reason (`INFEASIBLE`): no room without an answer to start in,
-every start drawn lies in the success zone, no path reaches the zone, or no reachable pose in the
-zone has a target in view (`targets.Visibility`; the camera's lowest ray meets the floor about a
-metre ahead, so a small object on the floor may be out of view from everywhere within reach).
+start into the success zone (`simharness.sim.geodesic`). For a room the zone is its polygon. For
+an object it is where a STOP succeeds: within the success distance of a target's footprint, in its
+walled space (`targets.object_zone`), with the target in view; the view is tested on a lattice of
+0.1 m (`VIEW_PITCH` cells) from the cells nearest the start on, the robot facing the target as
+nearly as its 30-degree turns allow, and the zone is the lattice squares of the cells that see it
+(so the geodesic may be up to about 7 cm short of the true one). An episode that cannot be done is
+left out and counted by reason (`INFEASIBLE`): no room without an answer to start in, every start
+drawn lies in the success zone, no path reaches the zone, or no reachable pose in it has a target
+in view (`targets.Visibility`; the camera's lowest ray meets the floor about a metre ahead, so a
+small object on the floor may be out of view from everywhere within reach).
 
 The set is written as JSON (`EpisodeSet.write`, schema `SCHEMA`); `GENERATOR_VERSION` is bumped
 whenever the same scene, seed and config would give other episodes.
@@ -30,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 from scipy import ndimage
+from scipy.sparse import csgraph
 from shapely.geometry import Polygon
 
 from scenes.model import Scene
@@ -38,7 +43,8 @@ from simharness.errors import UsageError
 from simharness.evaluation.queries.generate import Query, generate_queries
 from simharness.evaluation.tasks.targets import Visibility, floor_of, object_zone, room_zone
 from simharness.sim.actions import TURN_ANGLE
-from simharness.sim.geodesic import Geodesic
+from simharness.sim.geodesic import Geodesic, Zone
+from simharness.sim.grid import grid_graph
 from simharness.sim.raycast import InstanceRays
 from simharness.sim.robot import RobotConfig, wrap_angle
 from simharness.sim.stairs import CELL, START_SLACK
@@ -53,10 +59,12 @@ INFEASIBLE = ("no_start_room", "start_in_zone", "unreachable", "not_visible")
 #: A proximity query needs the second-nearest instance at least this many times, and this many
 #: metres, farther from the anchor than the nearest.
 PROXIMITY_RATIO, PROXIMITY_GAP = 1.5, 1.0
-#: Starts drawn per episode before it counts as infeasible; view poses tried per target.
-_START_TRIES, _VIEW_TRIES = 8, 60
-#: View poses are tried on a lattice of this many free cells' pitch.
-_VIEW_PITCH = 5
+#: Starts drawn per episode before it counts as infeasible.
+_START_TRIES = 8
+#: View cells lie on a lattice of this many free cells' pitch (0.1 m).
+VIEW_PITCH = 2
+#: A path along the 8-connected grid is at most this many times the true one (1 / cos(22.5 deg)).
+_GRID_EXCESS = 1.0824
 
 
 @dataclass(frozen=True)
@@ -121,9 +129,12 @@ class Episode:
     geodesic : float
         Metres of the shortest path from the start into the nearest success zone.
     viewpoint : (int, float, float, float) or None
-        A pose in the zone with a target in view (object goals), as found when the episode was made.
+        The pose in the zone nearest the start with a target in view (object goals).
     criteria : dict
         What the answer was selected by (the query's criteria).
+    view_cells : tuple of (int, float, float)
+        (floor, x, y) of the view cells near the start (object goals): `view_zones` makes the zone the
+        geodesic goes to from them.
     """
 
     id: str
@@ -138,11 +149,13 @@ class Episode:
     geodesic: float
     viewpoint: tuple[int, float, float, float] | None = None
     criteria: dict = field(default_factory=dict)
+    view_cells: tuple[tuple[int, float, float], ...] = ()
 
     def to_dict(self) -> dict:
         d = asdict(self)
         d.update(objects=list(self.objects), rooms=list(self.rooms), start=list(self.start),
-                 viewpoint=list(self.viewpoint) if self.viewpoint else None)
+                 viewpoint=list(self.viewpoint) if self.viewpoint else None,
+                 view_cells=[list(c) for c in self.view_cells])
         return d
 
     @classmethod
@@ -150,7 +163,8 @@ class Episode:
         vp = d.get("viewpoint")
         return cls(d["id"], d["scene"], d["query"], d["type"], d["text"], d["form"], tuple(d["objects"]),
                    tuple(d["rooms"]), (int(d["start"][0]), *map(float, d["start"][1:])), float(d["geodesic"]),
-                   (int(vp[0]), *map(float, vp[1:])) if vp else None, dict(d.get("criteria") or {}))
+                   (int(vp[0]), *map(float, vp[1:])) if vp else None, dict(d.get("criteria") or {}),
+                   tuple((int(c[0]), float(c[1]), float(c[2])) for c in d.get("view_cells") or ()))
 
 
 @dataclass(frozen=True)
@@ -256,6 +270,7 @@ class _Maker:
         self.view = Visibility(scene, rays, camera_preset(config.camera, config.size), robot, config.min_pixels)
         self._grids: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._cells: dict[str, np.ndarray] = {}
+        self._graphs: dict[int, object] = {}
 
     def grid(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(free cells (ny, nx), their connected parts (ny, nx) int, origin (2,)) of floor `k`."""
@@ -294,44 +309,85 @@ class _Maker:
             x, y = cells[int(rng.integers(len(cells)))]
             yaw = float(wrap_angle(rng.uniform(-math.pi, math.pi)))
             k = self.floor_of[room]
+            start = (k, float(x), float(y), yaw)
+            viewpoint, view_cells = None, ()
+            if not room_goal:
+                view = self.in_view(start, [self.objects[o] for o in objects])
+                if isinstance(view, str):
+                    return view
+                viewpoint, view_cells = view
+                zones = view_zones(self.scene, self.config.success_distance, objects, view_cells)
             path = self.geo.path(k, np.array([x, y]), zones)
             if path is None:
                 reason = "unreachable"
                 continue
             if path.length <= 0.0:
                 continue
-            start = (k, float(x), float(y), yaw)
-            viewpoint = None if room_goal else self.viewpoint(start, path, [self.objects[o] for o in objects])
-            if not room_goal and viewpoint is None:
-                return "not_visible"
             return Episode(f"{key}/{q.id}", key, q.id, q.type, q.text, q.form, objects, rooms, start,
-                           float(path.length), viewpoint, dict(q.criteria))
+                           float(path.length), viewpoint, dict(q.criteria), view_cells)
         return reason
 
-    def viewpoint(self, start, path, targets) -> tuple[int, float, float, float] | None:
-        """A reachable pose within the success distance of a target that sees it, the robot facing it as
-        nearly as its turns allow from the start heading; tried nearest the path's end first."""
-        k0, end = path.end
-        arrival = path.legs[-1][1][0]  # the start, or the landing the path went on from
+    def in_view(self, start, targets) -> tuple[tuple[int, float, float, float], tuple] | str:
+        """(a view pose, the view cells): the cells of a `VIEW_PITCH` lattice within a target's
+        success zone, reachable, from which it is in view (the robot facing it as nearly as its turns
+        from the start heading allow), nearest the start by the grid's path length (all within
+        `_GRID_EXCESS` of the nearest: the grid's paths may be that much longer than the true ones);
+        ``"unreachable"`` when no cell of a zone can be reached, ``"not_visible"`` when none sees a target."""
         headings = start[3] + TURN_ANGLE * np.arange(12)
-        tried = []
-        for o in targets:
-            k = self.floor_of[o.room]
-            if k != k0:
+        cand = []
+        for k in sorted({self.floor_of[o.room] for o in targets}):
+            lead = self.geo.arrival(start[0], np.array(start[1:3]), k)
+            if lead is None:
                 continue
-            free, parts, origin = self.grid(k)
-            i, j = np.nonzero(free)
-            lattice = (i % _VIEW_PITCH == 0) & (j % _VIEW_PITCH == 0)
+            dist, origin = self.distances(k, lead[1])
+            free, _, _ = self.grid(k)
+            i, j = np.nonzero(free & np.isfinite(dist))
+            lattice = (i % VIEW_PITCH == 0) & (j % VIEW_PITCH == 0)
             i, j = i[lattice], j[lattice]
             xy = np.stack([origin[0] + (j + 0.5) * CELL, origin[1] + (i + 0.5) * CELL], axis=1)
-            part = parts[tuple(((arrival - origin) / CELL).astype(int)[::-1])]
-            near = shapely.contains_xy(object_zone(self.scene, o, self.config.success_distance).region, *xy.T)
-            keep = near & (parts[i, j] == part)
-            tried += [(math.dist(p, end), o, p) for p in xy[keep]]
-        for _, o, (x, y) in sorted(tried, key=lambda t: (t[0], t[1].id))[:_VIEW_TRIES]:
-            c = np.asarray(o.aabb, float).mean(axis=0)
+            for o in (o for o in targets if self.floor_of[o.room] == k):
+                inside = shapely.contains_xy(object_zone(self.scene, o, self.config.success_distance).region, *xy.T)
+                cand += [(lead[0] + float(dist[a, b]), k, o.id, float(p[0]), float(p[1]))
+                         for a, b, p in zip(i[inside], j[inside], xy[inside])]
+        cand.sort()
+        seen: dict[tuple[int, float, float], None] = {}
+        first = viewpoint = None
+        for cost, k, oid, x, y in cand:
+            if first is not None and cost > first * _GRID_EXCESS + 2 * CELL:
+                break
+            if (k, x, y) in seen:
+                continue
+            c = np.asarray(self.objects[oid].aabb, float).mean(axis=0)
             bearing = math.atan2(c[1] - y, c[0] - x)
-            yaw = float(headings[np.argmin(np.abs(wrap_angle(headings - bearing)))])
-            if self.view.visible(k0, float(x), float(y), float(wrap_angle(yaw)), o):
-                return (k0, float(x), float(y), float(wrap_angle(yaw)))
-        return None
+            yaw = float(wrap_angle(headings[np.argmin(np.abs(wrap_angle(headings - bearing)))]))
+            if self.view.visible(k, x, y, yaw, self.objects[oid]):
+                if first is None:
+                    first, viewpoint = cost, (k, x, y, yaw)
+                seen[(k, x, y)] = None
+        if first is None:
+            return "not_visible" if cand else "unreachable"
+        return viewpoint, tuple(seen)
+
+    def distances(self, k: int, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(metres along the free grid of floor `k` from the point `at` to every cell (ny, nx), inf where
+        unreachable; the grid's origin)."""
+        free, _, origin = self.grid(k)
+        if k not in self._graphs:
+            self._graphs[k] = grid_graph(free, CELL)
+        i, j = (np.floor((np.asarray(at) - origin) / CELL).astype(int))[::-1]
+        d = csgraph.dijkstra(self._graphs[k], directed=False, indices=int(i * free.shape[1] + j))
+        return d.reshape(free.shape), origin
+
+
+def view_zones(scene: Scene, success_distance: float, objects: tuple[str, ...], cells: tuple) -> list[Zone]:
+    """The success zone an object episode's geodesic goes to: its view cells (squares of the lattice's
+    pitch round them) within the targets' success zones."""
+    objs = {o.id: o for o in scene.objects}
+    half = VIEW_PITCH * CELL / 2
+    out = []
+    for k in sorted({c[0] for c in cells}):
+        squares = shapely.union_all([shapely.box(x - half, y - half, x + half, y + half) for f, x, y in cells if f == k])
+        zone = shapely.union_all([object_zone(scene, objs[o], success_distance).region for o in objects
+                                  if floor_of(scene)[objs[o].room] == k])
+        out.append(Zone(k, shapely.intersection(squares, zone).simplify(0.0)))
+    return out

@@ -6,7 +6,8 @@ at least `min_pixels` of it in the instance image cast there); the flags at 0.5,
 the one without the visibility check are reported beside it. SPL is success times
 ``geodesic / max(path length, geodesic)`` with the episode's exact geodesic; SoftSPL replaces
 success by the progress made, ``max(0, 1 - d_end / geodesic)``, where ``d_end`` is the geodesic
-from the stop (or the last pose) into the success zone.
+from the stop (or the last pose) into the episode's success zone (for an object, its view cells:
+`episodes.view_zones`).
 
 A failed episode gets the first class of `FAILURES` that holds: the search gave no answer
 (``search_failed``); the node driven to stands for a true object or room that is no target
@@ -30,8 +31,8 @@ from scenes.model import Scene
 from sg_pipeline.graph import SceneGraph
 from simharness.agents.protocol import AgentReport
 from simharness.evaluation.queries.score import Resolver
-from simharness.evaluation.tasks.episodes import Episode
-from simharness.evaluation.tasks.targets import Visibility, floor_of, footprint, object_zone, room_zone
+from simharness.evaluation.tasks.episodes import Episode, view_zones
+from simharness.evaluation.tasks.targets import Visibility, floor_of, footprint, room_zone
 from simharness.sim.geodesic import Geodesic
 
 #: Failure classes, in the order they are tested.
@@ -109,9 +110,9 @@ class TaskTruth:
         return out
 
     def remaining(self, episode: Episode, final) -> float:
-        """The geodesic from the final pose into the success zone (the episode's own if unreachable)."""
+        """The geodesic from the final pose into the episode's success zone (its own if unreachable)."""
         zones = [room_zone(self.scene, self.scene.room(r)) for r in episode.rooms] or \
-            [object_zone(self.scene, self.objects[o], self.success_distance) for o in episode.objects]
+            view_zones(self.scene, self.success_distance, episode.objects, episode.view_cells)
         path = self.geodesic.path(final[0], np.array(final[1:3]), zones)
         return episode.geodesic if path is None else path.length
 

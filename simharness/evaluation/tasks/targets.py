@@ -23,6 +23,9 @@ from simharness.sim.geodesic import Zone
 from simharness.sim.raycast import InstanceRays
 from simharness.sim.robot import RobotConfig, T_world_camera
 
+#: Pixels a projected box may cover before every other pixel is cast first.
+_BIG_WINDOW = 400
+
 def footprint(o: SceneObject) -> Polygon:
     """The object's oriented box projected onto the floor (world xy)."""
     T = o.T_world_object
@@ -91,6 +94,15 @@ class Visibility:
         window = self._window(T, np.asarray(o.aabb, float))
         if window is None:
             return 0
+        u0, v0, u1, v1 = window
+        if (u1 - u0) * (v1 - v0) > _BIG_WINDOW:
+            # Every other pixel in each direction is a pixel of the full image: enough of them is
+            # enough, and none of them is taken for none (a big box that shows only between them
+            # shows a sliver narrower than two pixels).
+            sub = self.rays.image(T, _strided(self.intrinsics, 2), (u0 // 2, v0 // 2, -(-u1 // 2), -(-v1 // 2)))
+            n = int((sub == o.instance_id).sum())
+            if n >= self.min_pixels or n == 0:
+                return n
         return int((self.rays.image(T, self.intrinsics, window) == o.instance_id).sum())
 
     def visible(self, floor: int, x: float, y: float, yaw: float, o: SceneObject) -> bool:
@@ -111,3 +123,11 @@ class Visibility:
         u0, u1 = max(int(math.floor(u.min())), 0), min(int(math.ceil(u.max())) + 1, intr.width)
         v0, v1 = max(int(math.floor(v.min())), 0), min(int(math.ceil(v.max())) + 1, intr.height)
         return None if u1 <= u0 or v1 <= v0 else (u0, v0, u1, v1)
+
+
+def _strided(intr: Intrinsics, s: int) -> Intrinsics:
+    """The camera sampled at every `s`-th pixel from (0, 0): pixel (u, v) of it is (s u, s v) of `intr`."""
+    from dataclasses import replace
+
+    return replace(intr, width=-(-intr.width // s), height=-(-intr.height // s), fx=intr.fx / s, fy=intr.fy / s,
+                   cx=intr.cx / s, cy=intr.cy / s)
