@@ -31,7 +31,7 @@ def render_map(scene: Scene, *, dpi: int = 120) -> bytes:
     h_in = max(3.5, fp[1] * 0.75)
     fig, axes = plt.subplots(1, n, figsize=(w_in * n, h_in + 0.6), squeeze=False)
     for ax, floor in zip(axes[0], scene.floors):
-        _draw_floor(ax, scene, floor)
+        draw_floor(ax, scene, floor)
     fig.suptitle(f"seed {scene.seed}: {len(scene.rooms)} rooms, {len(scene.objects)} objects", fontsize=11)
     fig.tight_layout()
     buf = io.BytesIO()
@@ -50,7 +50,9 @@ def _extent(scene: Scene) -> tuple[float, float]:
     return float(pts[:, 0].max()), float(pts[:, 1].max())
 
 
-def _draw_floor(ax, scene: Scene, floor) -> None:
+def draw_floor(ax, scene: Scene, floor) -> None:
+    """Draw one floor of `scene` onto the matplotlib axes `ax` (rooms, walls, doors, windows, stairs,
+    objects, labels), in world metres."""
     rooms = [r for r in scene.rooms if r.floor == floor.id]
     for r in rooms:
         ax.add_patch(MplPolygon(r.polygon, closed=True, facecolor=(*ROOM_COLORS[r.label][:3], 0.35),

@@ -94,6 +94,10 @@ class RunConfig:
         Also run the query study (`simharness.evaluation.queries`) on the built graph beside the ground-truth
         graph, searched by the `llm` backend's search model: metrics.json ``queries``, a section of
         report.md.
+    tasks : bool
+        Also run the task study (`simharness.evaluation.tasks`): the queries executed by the robot in
+        every arm (ground-truth and built graph, ground-truth and built map, the `llm` backend's search
+        model and the search oracle): metrics.json ``tasks`` (success, SPL), a section of report.md.
     """
 
     seed: int = 1
@@ -106,6 +110,7 @@ class RunConfig:
     llm_options: LLMOptions = field(default_factory=LLMOptions)
     max_llm_failures: float = 0.1
     queries: bool = False
+    tasks: bool = False
 
     #: Paths set from other fields, never on their own: the render's seed is the run's, and the
     #: build reads the noisy variants exactly when the noise writes them.
@@ -216,7 +221,8 @@ def stage_inputs(config: RunConfig) -> dict[str, dict]:
     inputs = {"generate": {"spec": asdict(config.spec())},
               "render": {"intrinsics": asdict(config.intrinsics()), "render": asdict(config.render)},
               "build": {"build": asdict(config.pipeline()), "llm": llm},
-              "score": {"score": asdict(ScoreConfig()), **({"queries": True} if config.queries else {})},
+              "score": {"score": asdict(ScoreConfig()), **({"queries": True} if config.queries else {}),
+                        **({"tasks": True} if config.tasks else {})},
               "report": {"max_llm_failures": config.max_llm_failures}}
     return json.loads(json.dumps(inputs, default=str))
 
@@ -480,6 +486,10 @@ def _score(stages: _Stages, scene: Scene, llm_info: dict, truth) -> dict:
 
         metrics["queries"] = study_for_run(out / "scene", out / "graph" / "graph.json", config.llm,
                                            config.llm_options, out / "cache")
+    if config.tasks:
+        from simharness.evaluation.tasks.study import tasks_for_run
+
+        metrics["tasks"] = tasks_for_run(out / "scene", out / "graph", config.llm, config.llm_options, out / "cache")
     atomic_write(out / "metrics.json", (json.dumps(metrics, indent=1) + "\n").encode())
     stages.finish("score", t0)
     return metrics

@@ -24,13 +24,13 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from simharness.cli import commands_export, commands_llm, commands_pipeline, commands_scene
+    from simharness.cli import commands_export, commands_llm, commands_pipeline, commands_scene, commands_tasks
     from simharness.suites import benchmark, sweep_cli
 
     parser = _Parser(prog="simharness", description="A simulation-in-the-loop test harness for "
                                      "hierarchical 3D scene graph pipelines: generate apartments, render RGB-D "
                                      "datasets, build and score scene graphs, run the whole loop and check it "
-                                     "against a baseline, evaluate LLM room polling.")
+                                     "against a baseline, evaluate LLM room polling and tasks executed by the robot.")
     parser.add_argument("--version", action="version", version=f"simharness {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands_scene.add_parsers(sub)
@@ -39,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_cli.add_parser(sub)
     commands_export.add_parsers(sub)
     commands_llm.add_parsers(sub)
+    commands_tasks.add_parsers(sub)
     return parser
 
 

@@ -70,6 +70,9 @@ CHECKED: dict[str, Direction] = {
     "floors.elevation_error": "lower",
     "queries.success": "higher",
     "queries.success_gt": "higher",
+    "tasks.success": "higher",
+    "tasks.spl": "higher",
+    "tasks.success_oracle": "higher",
 }
 
 # Two points of a rate or fraction: about two objects in a hundred-object apartment flipping, which is

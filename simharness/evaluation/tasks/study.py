@@ -273,3 +273,96 @@ def run_episode(env: ApartmentNavEnv, agent, episode, tally: Tally, config: Epis
             break
     return Outcome(stopped, steps, collisions, length, env.state, agent.report(), tally.calls, tally.prompt_tokens,
                    tally.completion_tokens, trajectory)
+
+
+def search_llms(name: str | None, options=None, cache=None, *, oracle: bool = True) -> tuple[dict, Callable[[], dict]]:
+    """The LLMs of a study's arms (name -> ``(case, graph name, episodes) -> LLM``) and a function
+    giving the chosen backend's call counts: `name` through `simharness.evaluation.queries.study.SearchBackend`
+    (``prior`` the simulated search model; None: the prior), and, with `oracle`, the search oracle
+    answering each episode from its graph's ground truth (`oracle_replies`)."""
+    from simharness.evaluation.queries.study import SearchBackend
+    from simharness.llm.backends import LLMOptions
+    from simharness.llm.mocks.search_oracle import SearchOracleLLM
+
+    def the_oracle(case: TaskCase, graph: str, episodes: EpisodeSet) -> LLM:
+        return SearchOracleLLM(oracle_replies(case, graph, episodes))
+
+    name = name or "prior"
+    llms: dict[str, Callable] = {}
+    stats: Callable[[], dict] = dict
+    if name != "oracle":
+        backend = SearchBackend(name, options or LLMOptions(), cache)
+        llms[name] = lambda case, graph, episodes: backend._shared
+        stats = lambda: {k: v for k, v in backend.stats(0).items() if k != "calls"}  # noqa: E731
+    if oracle or name == "oracle":
+        llms["oracle"] = the_oracle
+    return llms, stats
+
+
+def case_from_scene(key: str, scene: Scene, doc: dict, graph_dir=None) -> TaskCase:
+    """A case with the ground-truth graph of `doc` and, given a built graph's folder (graph.json, and
+    free_space.npz where the pipeline wrote one), the built graph and map."""
+    from pathlib import Path
+
+    from sg_pipeline.free_map import FILE_NAME
+    from simharness.evaluation.gt_graph import gt_graph
+    from simharness.evaluation.tasks.maps import built_map
+
+    case = TaskCase(key, scene, doc, {"gt": (gt_graph(doc), Resolver.identity(doc))})
+    if graph_dir is not None:
+        graph = SceneGraph.read(Path(graph_dir) / "graph.json")
+        case.graphs["built"] = (graph, Resolver.matched(scene, graph))
+        if (Path(graph_dir) / FILE_NAME).exists():
+            case.maps["built"] = built_map(graph_dir)
+    return case
+
+
+def case_from_graph_dir(graph_dir, scene_path=None) -> TaskCase:
+    """The case of a built graph's folder: its scene from `scene_path` (scene.json or its folder), or
+    from the dataset graph.json names (a dataset folder holds its scene.json and scene.glb)."""
+    import json
+    from pathlib import Path
+
+    from scenes import read_scene
+    from simharness.evaluation.gt_graph import read_scene_doc
+
+    graph_dir = Path(graph_dir)
+    if not (graph_dir / "graph.json").exists():
+        raise UsageError(f"--graph {graph_dir}: no graph.json there; give the folder a build wrote (graph/ of a run)")
+    if scene_path is None:
+        meta = json.loads((graph_dir / "graph.json").read_text()).get("graph", {})
+        if not meta.get("dataset"):
+            raise UsageError(f"--graph {graph_dir}: graph.json names no dataset to find the scene in; give --scene")
+        scene_path = (graph_dir / meta["dataset"]).resolve()
+    scene_path = Path(scene_path)
+    doc = read_scene_doc(scene_path)
+    folder = scene_path if scene_path.is_dir() else scene_path.parent
+    if not (folder / "scene.glb").exists():
+        raise UsageError(f"--scene {scene_path}: no scene.glb beside its scene.json; the robot needs the meshes")
+    return case_from_scene(f"seed{doc.get('seed')}", read_scene(folder), doc, graph_dir)
+
+
+def tasks_for_run(scene_dir, graph_dir, llm: str | None, options, cache) -> dict:
+    """The task study of one run (its built graph and map beside the ground truth, every arm): the
+    ``tasks`` entry of its metrics.json. Without an LLM the simulated search model searches."""
+    from simharness.evaluation.tasks.report import results
+
+    case = case_from_graph_dir(graph_dir, scene_dir)
+    llms, _ = search_llms(llm, options, cache)
+    result = run_task_study([case], llms, TaskStudyConfig())
+    return run_metrics(results(result))
+
+
+def run_metrics(doc: dict) -> dict:
+    """What a run's metrics.json carries of a results document (`simharness check` guards
+    ``tasks.success``, ``tasks.spl`` and ``tasks.success_oracle``): the headline arm is the built
+    graph on the built map with the chosen LLM, where there is one."""
+    arms = doc["arms"]
+    chosen = [a for a in arms if not a.endswith("/oracle")] or list(arms)
+    head = next((a for a in chosen if a.startswith("built-graph/built-map")), chosen[0])
+    oracle = arms.get(ORACLE_ARM) or {}
+    return {"episodes": doc["episodes"], "infeasible": sum(doc["infeasible"].values()), "arm": head,
+            "success": arms[head]["success"], "spl": arms[head]["spl"], "soft_spl": arms[head]["soft_spl"],
+            "success_oracle": oracle.get("success"), "spl_oracle": oracle.get("spl"),
+            "failures": arms[head]["failures"],
+            "arms": {a: {"success": s["success"], "spl": s["spl"]} for a, s in arms.items()}}
