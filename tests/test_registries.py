@@ -38,6 +38,8 @@ from simharness.interop.datasets import DATASET_FORMATS
 from simharness.interop.ground_truth import GT_FORMATS, GroundTruthFormat
 from simharness.interop.imports import PRED_FORMATS, PredictionFormat
 from simharness.llm.backends import BACKENDS, LLMOptions, make_llm
+from simharness.agents.protocol import TaskAgent
+from simharness.agents.registry import AGENTS
 from simharness.suites.executors import EXECUTORS, Executor, Outcome, make_executor
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,7 +50,7 @@ REGISTRIES: dict[str, Any] = {
     "renderer": RENDERERS, "noise preset": NOISE_PRESETS, "depth model": DEPTH_MODELS,
     "detector preset": DETECTOR_PRESETS, "segmenter": SEGMENTERS, "descriptor": DESCRIPTORS,
     "LLM backend": BACKENDS, "executor": EXECUTORS, "dataset format": DATASET_FORMATS,
-    "ground-truth format": GT_FORMATS, "prediction format": PRED_FORMATS,
+    "ground-truth format": GT_FORMATS, "prediction format": PRED_FORMATS, "task agent": AGENTS,
 }
 ENTRIES = [(kind, name) for kind, registry in REGISTRIES.items() for name in registry]
 
@@ -343,11 +345,41 @@ def check_prediction_format(name: str, tiny: dict) -> None:
              lambda f: f.graph_json(pred, work / "import", {}), expect)
 
 
+def check_task_agent(name: str, tiny: dict) -> None:
+    from simharness.agents.protocol import AgentSetup, Task
+    from simharness.evaluation.gt_graph import gt_graph, read_scene_doc
+    from simharness.evaluation.tasks.maps import oracle_map
+    from simharness.llm.mocks.search_oracle import SearchOracleLLM
+    from simharness.sim.actions import ACTIONS
+    from simharness.sim.nav_env import ApartmentNavEnv
+
+    scene = read_scene(tiny["scene"])
+    doc = read_scene_doc(tiny["scene"] / "scene.json")
+    room = scene.rooms[0]
+    env = ApartmentNavEnv(scene, observations=AGENTS[name].observations, size=(32, 24))
+    try:
+        setup = AgentSetup(gt_graph(doc), oracle_map(env.world), SearchOracleLLM({"Go there.": {"nodes": [room.id]}}),
+                           env.robot, env.intrinsics)
+        obs, info = env.reset(seed=0, options={"goal": "Go there."})
+
+        def episode(agent):
+            agent.reset(Task("Go there."))
+            return agent.act(obs, info), agent.report()
+
+        expect = (lambda out: None if isinstance(out[0], int) and 0 <= out[0] < len(ACTIONS) and
+                  out[1].answer == (room.id,) else f"act and report gave {out!r:.160}; expected an action id and "
+                                                   f"the answer {room.id}")
+        conforms("task agent", name, AGENTS[name](setup), TaskAgent, episode, expect)
+    finally:
+        env.close()
+
+
 CHECKS: dict[str, Callable[[str, dict], None]] = {
     "renderer": check_renderer, "noise preset": check_noise_preset, "depth model": check_depth_model,
     "detector preset": check_detector_preset, "segmenter": check_segmenter, "descriptor": check_descriptor,
     "LLM backend": check_llm, "executor": check_executor, "dataset format": check_dataset_format,
     "ground-truth format": check_gt_format, "prediction format": check_prediction_format,
+    "task agent": check_task_agent,
 }
 
 
@@ -416,6 +448,7 @@ TYPOS = [
     (["export-dataset", "DATASET", "--format", "scanet"], "Did you mean 'scannet'?"),
     (["export-gt", "SCENE", "--format", "hydra-room"], "Did you mean 'hydra-rooms'?"),
     (["score", "--gt", "SCENE", "--pred", "GRAPH", "--pred-format", "sprak"], "Did you mean 'spark'?"),
+    (["eval-tasks", "--graph", "GRAPH", "--agent", "grpah"], "Did you mean 'graph'?"),
 ]
 
 

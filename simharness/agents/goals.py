@@ -37,8 +37,8 @@ _MIN_AREA_PX = 60.0
 _HEADING_SLACK = math.radians(15.0)
 #: A room's polygon grows by this much to hold its doorways (m): about a wall's thickness.
 _DOORWAY = 0.15
-#: View spots are tried on a lattice of this many cells' pitch.
-_LATTICE = 2
+#: View spots are tried on a lattice of this pitch (m), a whole number of cells.
+_LATTICE = 0.1
 #: Cells of the map within this distance of a graph object's footprint are that object, not a wall (m):
 #: the half cell by which a footprint's cells may overhang it.
 _OBJECT_CELLS = 0.03
@@ -166,7 +166,8 @@ class ViewModel:
         gap = np.hypot(np.maximum(np.maximum(lo[0] - c[:, 0], c[:, 0] - hi[0]), 0),
                        np.maximum(np.maximum(lo[1] - c[:, 1], c[:, 1] - hi[1]), 0))
         rows, cols = np.divmod(np.arange(len(c)), grid.shape[1])
-        lattice = (rows % _LATTICE == 0) & (cols % _LATTICE == 0)  # arrival allows more than the pitch
+        pitch = max(1, int(round(_LATTICE / grid.resolution)))
+        lattice = (rows % pitch == 0) & (cols % pitch == 0)  # arrival allows more than the pitch
         inside = shapely.contains_xy(target.space, c[:, 0], c[:, 1]) if target.space is not None else True
         cand = np.flatnonzero((gap <= reach) & free.ravel() & lattice & inside)
         out = np.zeros(len(c), bool)

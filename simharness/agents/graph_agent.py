@@ -36,6 +36,8 @@ _ARRIVAL_SLACK = 0.02
 #: Paths replanned at a goal without arriving before it gives up as stuck; each goes to goal cells
 #: this far away at least (m).
 _MAX_REPLANS, _MOVE_ON = 6, 0.3
+#: Clearance of the tight planner, the next resort through narrow places (m).
+_TIGHT = 0.03
 
 
 @dataclass(frozen=True)
@@ -56,7 +58,7 @@ class GraphAgentConfig:
     """
 
     clearance: float = 0.06
-    stop_margin: float = 0.05
+    stop_margin: float = 0.02
     max_collisions: int = 25
     unknown_is_free: bool = False
 
@@ -73,7 +75,8 @@ class GraphAgent:
     def __init__(self, setup: AgentSetup, config: GraphAgentConfig = GraphAgentConfig()) -> None:
         self.setup, self.config = setup, config
         shared = _shared(setup, config)
-        self.view, self.model, self._base, self._tight_base = shared.view, shared.model, shared.planners, shared.tight
+        self.view, self.model, self._levels = shared.view, shared.model, shared.levels
+        self._base = self._levels[0]
         self._goals, self._needs = shared.goals, shared.needs
         self._task: Task | None = None
 
@@ -81,8 +84,9 @@ class GraphAgent:
 
     def reset(self, task: Task) -> None:
         self._task = task
-        self._planners = [p.copy() for p in self._base]
-        self._tight = [p.copy() for p in self._tight_base]
+        self._ladder = [[p.copy() for p in level] for level in self._levels]
+        self._planners, self._tight = self._ladder[0], self._ladder[1]
+        self._level = 0
         self._target: Target | None = None
         self._candidates: list[Target] | None = None
         self._ranked: list[Target] = []
@@ -175,9 +179,12 @@ class GraphAgent:
         for _ in range(2):
             if self._follow is None or self._goal_key != key:
                 far = goal & ~_near_cells(self.setup.map.floor(floor), pose, _MOVE_ON) if self._replans else goal
-                path = self._planners[floor].plan(pose[:2], far if far.any() else goal)
-                if path is None:  # too narrow for its clearance: with none but the collision margin
-                    path = self._tight[floor].plan(pose[:2], (far if far.any() else goal) & ~self._tight[floor].blocked)
+                path = None
+                # Too narrow for its clearance: with less, down to none but the collision margin.
+                for self._level, level in enumerate(self._ladder):
+                    path = level[floor].plan(pose[:2], far if far.any() else goal)
+                    if path is not None:
+                        break
                 if path is None and key[0] == "target" and self._ranked:
                     # No way to this one: on to the next candidate the search answered.
                     self._target = self._ranked.pop(0)
@@ -231,7 +238,8 @@ class GraphAgent:
         if _bump_key(pose[:2], yaw) in self._bumps:
             return False
         step = FORWARD_STEP * np.array([math.cos(yaw), math.sin(yaw)])
-        return bool(self._tight[floor].free(np.array([pose[:2] + step / 2, pose[:2] + step])).all())
+        planner = self._ladder[max(self._level, 1)][floor]  # the path's own clearance, if it has less
+        return bool(planner.free(np.array([pose[:2] + step / 2, pose[:2] + step])).all())
 
     def _approach(self, pose: np.ndarray, floor: int, t: Target) -> list[int]:
         """The fewest actions (turns, then up to three steps straight) to a spot it may stop at, or []."""
@@ -254,7 +262,7 @@ class GraphAgent:
         """The goal cells of `target` on map floor `floor` (cached per agent: they depend on the map only)."""
         if key not in self._goals:
             grid = self.setup.map.floor(floor)
-            free = ~self._tight_base[floor].blocked  # where it may stand at all: paths keep clear where they can
+            free = ~self._levels[-1][floor].blocked  # where it may stand at all: paths keep clear where they can
             if target.kind == "room":
                 deep = key[0] == "stairs" and key[-1]
                 self._goals[key] = room_goal(grid, target, inset=_DEEP if deep else _INSET) & free
@@ -308,7 +316,10 @@ class GraphAgent:
         # only that this step is refused (an obstacle grown there could close a doorway).
         ahead = pose[:2] + _BUMP_AHEAD * np.array([math.cos(pose[2]), math.sin(pose[2])])
         self._planners[floor].block(ahead, _BUMP_RADIUS)
-        self._bumps.add(_bump_key(pose[:2], pose[2]))
+        key = _bump_key(pose[:2], pose[2])
+        if key in self._bumps:  # refused twice from here: the tight planner must go round it too
+            self._tight[floor].block(ahead, _BUMP_RADIUS)
+        self._bumps.add(key)
 
     def _give_up(self, why: str) -> int:
         self._done = True
@@ -324,8 +335,7 @@ class _Shared:
     graph: object
     view: GraphView
     model: ViewModel
-    planners: list[Planner]
-    tight: list[Planner]
+    levels: list[list[Planner]]
     goals: dict
     needs: dict
 
@@ -339,10 +349,12 @@ def _shared(setup: AgentSetup, config: GraphAgentConfig) -> _Shared:
     key = (id(setup.graph), setup.robot, setup.margin, setup.intrinsics, config)
     if key not in cache:
         radius = setup.robot.radius + setup.margin
-        planners = [Planner(f, radius, PlannerConfig(config.clearance, config.unknown_is_free)) for f in setup.map.floors]
-        tight = [Planner(f, radius, PlannerConfig(0.0, config.unknown_is_free)) for f in setup.map.floors]
+        # Its own clearance; then a cell's worth (a cell of the map stands for a surface up to a cell
+        # beyond its centre, half of which the planner allows for); then none but the collision margin.
+        levels = [[Planner(f, radius, PlannerConfig(c, config.unknown_is_free)) for f in setup.map.floors]
+                  for c in (config.clearance, _TIGHT, 0.0)]
         # It holds the graph, so the graph's id cannot be reused while the entry lives.
-        cache[key] = _Shared(setup.graph, GraphView(setup.graph), ViewModel(setup), planners, tight, {}, {})
+        cache[key] = _Shared(setup.graph, GraphView(setup.graph), ViewModel(setup), levels, {}, {})
     return cache[key]
 
 

@@ -1,21 +1,18 @@
 """A build with a non-oracle segmenter opens no ground-truth file; the `gt` oracle opens them.
 
-Every file open of the build is traced through Python's audit hook (the "open" event, raised by
-`open`, `Path.read_bytes`, `os.open` and so by numpy and Pillow readers alike), so the check does
-not depend on which reader a layer happens to use.
+Every file open of the build is traced through Python's audit hook (`tests/audit.py`), so the check
+does not depend on which reader a layer happens to use.
 """
 
 from __future__ import annotations
 
 import ast
 import os
-import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pytest
+from audit import traced_opens
 from onnx_models import constant_model
 
 from sg_pipeline.build import BuildConfig, build
@@ -28,29 +25,6 @@ REGISTRY = "sg_pipeline/segmentation/registry.py"
 #: The ground truth a dataset folder holds beside the sensor data: pipelines must not open it.
 GROUND_TRUTH_FOLDERS = ("semantic", "instance")
 GROUND_TRUTH_FILES = ("categories.json", "scene.json", "scene.glb")
-
-_opened: list[str] | None = None
-_hooked = False
-
-
-def _record_open(event: str, args: tuple) -> None:
-    if event == "open" and _opened is not None and isinstance(args[0], (str, bytes, os.PathLike)):
-        _opened.append(os.path.abspath(os.fsdecode(args[0])))
-
-
-@contextmanager
-def traced_opens() -> Iterator[list[str]]:
-    """The absolute path of every file opened inside the block, in order."""
-    global _opened, _hooked
-    if not _hooked:
-        sys.addaudithook(_record_open)  # an audit hook cannot be removed: one for the session, switched by _opened
-        _hooked = True
-    _opened = []
-    try:
-        yield _opened
-    finally:
-        _opened = None
-
 
 def ground_truth_opened(opened: list[str], dataset: Path) -> list[str]:
     """The ground-truth files among `opened`: label images and the label map of `dataset`, and any scene file."""

@@ -11,8 +11,9 @@ start into the success zone (`simharness.sim.geodesic`). For a room the zone is 
 an object it is where a STOP succeeds: within the success distance of a target's footprint, in its
 walled space (`targets.object_zone`), with the target in view; the view is tested on a lattice of
 0.1 m (`VIEW_PITCH` cells) from the cells nearest the start on, the robot facing the target as
-nearly as its 30-degree turns allow, and the zone is the lattice squares of the cells that see it
-(so the geodesic may be up to about 7 cm short of the true one). An episode that cannot be done is
+nearly as its 30-degree turns allow, and the zone is the centres of the cells that see it (so the
+geodesic ends where a STOP is known to succeed, and is at most about 7 cm, half a cell's
+diagonal, longer than one into the true region from which the target is in view). An episode that cannot be done is
 left out and counted by reason (`INFEASIBLE`): no room without an answer to start in, every start
 drawn lies in the success zone, no path reaches the zone, or no reachable pose in it has a target
 in view (`targets.Visibility`; the camera's lowest ray meets the floor about a metre ahead, so a
@@ -65,6 +66,8 @@ _START_TRIES = 8
 VIEW_PITCH = 2
 #: A path along the 8-connected grid is at most this many times the true one (1 / cos(22.5 deg)).
 _GRID_EXCESS = 1.0824
+#: Half the side of the square a view cell's centre stands for in a zone (m): a point, to the geodesic.
+_POINT = 1e-6
 
 
 @dataclass(frozen=True)
@@ -316,7 +319,7 @@ class _Maker:
                 if isinstance(view, str):
                     return view
                 viewpoint, view_cells = view
-                zones = view_zones(self.scene, self.config.success_distance, objects, view_cells)
+                zones = view_zones(view_cells)
             path = self.geo.path(k, np.array([x, y]), zones)
             if path is None:
                 reason = "unreachable"
@@ -379,15 +382,11 @@ class _Maker:
         return d.reshape(free.shape), origin
 
 
-def view_zones(scene: Scene, success_distance: float, objects: tuple[str, ...], cells: tuple) -> list[Zone]:
-    """The success zone an object episode's geodesic goes to: its view cells (squares of the lattice's
-    pitch round them) within the targets' success zones."""
-    objs = {o.id: o for o in scene.objects}
-    half = VIEW_PITCH * CELL / 2
+def view_zones(cells: tuple) -> list[Zone]:
+    """The success zone an object episode's geodesic goes to: its view cells' centres (each a square
+    of `_POINT` metres), from every one of which a target is in view."""
     out = []
     for k in sorted({c[0] for c in cells}):
-        squares = shapely.union_all([shapely.box(x - half, y - half, x + half, y + half) for f, x, y in cells if f == k])
-        zone = shapely.union_all([object_zone(scene, objs[o], success_distance).region for o in objects
-                                  if floor_of(scene)[objs[o].room] == k])
-        out.append(Zone(k, shapely.intersection(squares, zone).simplify(0.0)))
+        out.append(Zone(k, shapely.union_all([shapely.box(x - _POINT, y - _POINT, x + _POINT, y + _POINT)
+                                              for f, x, y in cells if f == k])))
     return out

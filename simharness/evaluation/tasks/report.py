@@ -55,7 +55,9 @@ def results(result: TaskStudyResult) -> dict:
         per_type = {t: {"episodes": len(x), "success": _mean(x, "success"), "spl": _mean(x, "spl")}
                     for t in EPISODE_TYPES if (x := [r for r in mine if r["type"] == t])}
         summary[arm] = {**summarise(mine), "per_type": per_type}
-    return {"schema": SCHEMA, "config": asdict(result.config), "scenes": [c.key for c in result.cases],
+    # The thread count is how it ran, not what it measured: the bytes do not depend on it.
+    config = {k: v for k, v in asdict(result.config).items() if k != "threads"}
+    return {"schema": SCHEMA, "config": config, "scenes": [c.key for c in result.cases],
             "episodes": sum(made.values()), "episodes_per_type": {t: made[t] for t in EPISODE_TYPES if made[t]},
             "infeasible": {r: left.get(r, 0) for r in INFEASIBLE},
             "infeasible_per_type": {t: dict(sorted(c.items())) for t, c in sorted(left_by_type.items())},

@@ -6,8 +6,8 @@ at least `min_pixels` of it in the instance image cast there); the flags at 0.5,
 the one without the visibility check are reported beside it. SPL is success times
 ``geodesic / max(path length, geodesic)`` with the episode's exact geodesic; SoftSPL replaces
 success by the progress made, ``max(0, 1 - d_end / geodesic)``, where ``d_end`` is the geodesic
-from the stop (or the last pose) into the episode's success zone (for an object, its view cells:
-`episodes.view_zones`).
+from the stop (or the last pose) into the episode's success zone (for an object, its view cells'
+centres: `episodes.view_zones`).
 
 A failed episode gets the first class of `FAILURES` that holds: the search gave no answer
 (``search_failed``); the node driven to stands for a true object or room that is no target
@@ -112,7 +112,7 @@ class TaskTruth:
     def remaining(self, episode: Episode, final) -> float:
         """The geodesic from the final pose into the episode's success zone (its own if unreachable)."""
         zones = [room_zone(self.scene, self.scene.room(r)) for r in episode.rooms] or \
-            view_zones(self.scene, self.success_distance, episode.objects, episode.view_cells)
+            view_zones(episode.view_cells)
         path = self.geodesic.path(final[0], np.array(final[1:3]), zones)
         return episode.geodesic if path is None else path.length
 

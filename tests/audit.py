@@ -1,0 +1,31 @@
+"""Every file a block of code opens, through Python's audit hook (the "open" event, raised by `open`,
+`Path.read_bytes`, `os.open` and so by numpy and Pillow readers alike), for the no-ground-truth audits."""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+_opened: list[str] | None = None
+_hooked = False
+
+
+def _record_open(event: str, args: tuple) -> None:
+    if event == "open" and _opened is not None and isinstance(args[0], (str, bytes, os.PathLike)):
+        _opened.append(os.path.abspath(os.fsdecode(args[0])))
+
+
+@contextmanager
+def traced_opens() -> Iterator[list[str]]:
+    """The absolute path of every file opened inside the block, in order."""
+    global _opened, _hooked
+    if not _hooked:
+        sys.addaudithook(_record_open)  # an audit hook cannot be removed: one for the session, switched by _opened
+        _hooked = True
+    _opened = []
+    try:
+        yield _opened
+    finally:
+        _opened = None
