@@ -103,7 +103,7 @@ def cmd_eval_tasks(args: argparse.Namespace) -> int:
                 resume_hint="the same command goes on with it")
         atomic_write(out / RECORD, (json.dumps(settings, indent=1) + "\n").encode())
         cases = _cases(args, config, out)
-        llms, stats = search_llms(args.llm, llm_options_from(args), args.cache or out / "cache")
+        llms, stats = search_llms(args.llm, llm_options_from(args), args.cache or out / "cache", oracle=config.oracle)
         result = run_task_study(cases, llms, config, log=None if args.quiet else print)
         result.llm = stats()
         paths = report.write(result, out)

@@ -1,0 +1,68 @@
+"""The task study in a run (`run --tasks`, guarded by `check`) and on a graph built before
+(`eval-tasks --graph`), and the command's bad input."""
+
+import json
+
+import pytest
+
+from simharness.cli import main
+
+TINY = ["--seed", "2", "--preset", "tiny", "--size", "96x72", "--fps", "0.5", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("trun")
+    assert main(["run", *TINY, "--tasks", "--out", str(out)]) == 0
+    return out
+
+
+def test_a_run_with_tasks_scores_every_arm_and_check_guards_them(tiny_run, tmp_path, capsys):
+    m = json.loads((tiny_run / "metrics.json").read_text())
+    t = m["tasks"]
+    assert t["arm"] == "built-graph/built-map/prior" and t["episodes"] >= 10
+    assert set(t["arms"]) == {f"{a}/{llm}" for a in ("gt-graph/oracle-map", "gt-graph/built-map",
+                                                     "built-graph/built-map") for llm in ("prior", "oracle")}
+    assert 0.0 <= t["spl"] <= t["success"] <= 1.0 and t["success_oracle"] >= t["success"]
+    assert (tiny_run / "graph" / "free_space.npz").exists()
+    assert "## Tasks executed by the robot" in (tiny_run / "report.md").read_text()
+    base = tmp_path / "base.json"
+    better = json.loads(json.dumps(m))
+    better["tasks"]["spl"] = min(1.0, t["spl"] + 0.1)
+    base.write_text(json.dumps(better))
+    capsys.readouterr()
+    assert main(["check", str(tiny_run / "metrics.json"), "--baseline", str(base)]) == 1
+    assert "tasks.spl" in capsys.readouterr().out
+    base.write_text(json.dumps(m))
+    assert main(["check", str(tiny_run / "metrics.json"), "--baseline", str(base)]) == 0
+
+
+def test_eval_tasks_on_a_graph_built_before(tiny_run, tmp_path, capsys):
+    out = tmp_path / "et"
+    args = ["eval-tasks", "--graph", str(tiny_run / "graph"), "--per-type", "1", "--no-oracle", "--out", str(out),
+            "--quiet"]
+    assert main(args) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert list(doc["arms"]) == ["gt-graph/oracle-map/prior", "gt-graph/built-map/prior",
+                                 "built-graph/built-map/prior"]
+    rows = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(rows) == 3 * doc["episodes"] and {"spl", "soft_spl", "failure", "geodesic"} <= set(rows[0])
+    assert "built-graph/built-map/prior: success" in capsys.readouterr().out
+    assert main(args) == 0  # the same settings again: it goes on with the folder
+    capsys.readouterr()
+    assert main([*args[:-3], "--per-type", "2", "--out", str(out), "--quiet"]) == 2
+    assert "holds an earlier output with other settings" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--seeds", "1", "--graph", "G"], "give exactly one of --seeds RANGE"),
+    (["--seeds", "1", "--scene", "S"], "--scene goes with --graph"),
+    (["--graph", "NOWHERE"], "no graph.json there"),
+    (["--seeds", "1", "--arms", "gt-graph/gt-map"], "'gt-graph/gt-map' is no arm; known: gt-graph/oracle-map"),
+    (["--seeds", "1", "--threads", "0"], "threads = 0: must be in [1, 64]"),
+])
+def test_bad_input_is_named(argv, message, tmp_path, capsys):
+    argv = [str(tmp_path / a) if a in ("G", "S", "NOWHERE") else a for a in argv]
+    assert main(["eval-tasks", *argv, "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
