@@ -24,7 +24,8 @@ from simharness.agents.goals import Target, ViewModel, room_goal, staircase, tar
 from simharness.agents.planner import Planner, PlannerConfig
 from simharness.agents.protocol import AgentReport, AgentSetup, Task
 from simharness.errors import UsageError
-from simharness.sim.actions import FLOOR_DOWN, FLOOR_UP, FORWARD_STEP, MOVE_FORWARD, STOP, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
+from simharness.sim.actions import (FLOOR_DOWN, FLOOR_UP, FORWARD_STEP, MOVE_FORWARD, STOP, TURN_ANGLE, TURN_LEFT,
+                                    TURN_RIGHT)
 
 #: A step blocked this far ahead of the robot's centre (m) marks an obstacle of this radius there:
 #: about where its front met something its map lacks.
@@ -294,18 +295,35 @@ class GraphAgent:
         return bool((np.hypot(*(centres - pose[:2]).T) <= REACHED).any())
 
     def _rank(self, pose: np.ndarray, floor: int) -> list[Target]:
-        """The candidates, the one reached soonest first: on this floor by path length to its goal
-        cells, else after those, by straight-line distance (the stairs come first)."""
+        """The candidates, the one reached soonest first: by path length to its goal cells, through
+        the staircase rooms the graph names where it lies on another floor (from the staircase room's
+        position there)."""
         costs = []
         for i, t in enumerate(self._candidates):
-            if t.floor == floor:
-                dist = self._planners[floor].distances(pose[:2])
-                goal = self._goal(("target", t.node), floor, t)
-                cost = float(dist[goal].min()) if dist is not None and goal.any() else math.inf
-            else:
-                cost = 1e3 + math.dist(pose[:2], t.centre[:2])
-            costs.append((cost, i, t))
+            costs.append((self._cost(pose[:2], floor, t), i, t))
         return [t for _, _, t in sorted(costs, key=lambda c: c[:2])]
+
+    def _cost(self, xy: np.ndarray, floor: int, t: Target) -> float:
+        """Metres the agent's map puts between `xy` on `floor` and the goal cells of `t` (inf: no way)."""
+        total = 0.0
+        while floor != t.floor:
+            step = 1 if t.floor > floor else -1
+            here, there = (staircase(self.setup.graph, self.setup.map, k) for k in (floor, floor + step))
+            if here is None or there is None:
+                return math.inf
+            total += self._reach_cost(xy, floor, self._goal(("stairs", here.node, floor, False), floor, here))
+            # On from the free spot of the staircase room there nearest its position (the landing is unknown).
+            floor += step
+            cells = np.argwhere(self._goal(("stairs", there.node, floor, False), floor, there))
+            if not len(cells):
+                return math.inf
+            centres = self.setup.map.floor(floor).centres(cells[:, 0], cells[:, 1])
+            xy = centres[int(np.argmin(np.hypot(*(centres - there.centre[:2]).T)))]
+        return total + self._reach_cost(xy, floor, self._goal(("target", t.node), floor, t))
+
+    def _reach_cost(self, xy: np.ndarray, floor: int, goal: np.ndarray) -> float:
+        dist = self._planners[floor].distances(xy)
+        return float(dist[goal].min()) if dist is not None and goal.any() else math.inf
 
     def _bumped(self, pose: np.ndarray, floor: int) -> None:
         self._collisions += 1

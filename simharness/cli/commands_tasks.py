@@ -40,14 +40,16 @@ def add_parsers(sub) -> None:
     p.add_argument("--scene", metavar="SCENE", help="with --graph: the scene.json (or its folder, with scene.glb) it "
                                                     "was built from (default: the dataset graph.json names)")
     p.add_argument("--preset", default="two-floor", type=choice(sorted(PRESETS)),
-                   metavar="{" + ",".join(sorted(PRESETS)) + "}", help="apartment preset of --seeds (default two-floor)")
+                   metavar="{" + ",".join(sorted(PRESETS)) + "}",
+                   help="apartment preset of --seeds (default two-floor)")
     p.add_argument("--build-size", type=size, default=(160, 120), metavar="WxH",
                    help="image size of the runs that build --seeds (default 160x120)")
     p.add_argument("--build-llm", default="prior", metavar="NAME",
                    help="LLM of the pipeline that builds --seeds (object attributes, room labels), or none (default "
                         "prior)")
     p.add_argument("--llm", default="prior", metavar="NAME",
-                   help="the search model: oracle, prior, replay:PATH, openai:MODEL, or an endpoint URL (default prior)")
+                   help="the search model: oracle, prior, replay:PATH, openai:MODEL, or an endpoint URL "
+                        "(default prior)")
     p.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
     p.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
     add_config_options(p, TaskStudyConfig, TaskStudyConfig(),

@@ -159,14 +159,16 @@ class ApartmentNavEnv(gymnasium.Env):
         self._steps = 0
         self._stepper = None
         if self.noise.odometry is not None:
-            self._stepper = self.noise.odometry.stepper(self._camera_pose(), np.random.default_rng([self.noise_seed, 4, 0]))
+            rng = np.random.default_rng([self.noise_seed, 4, 0])
+            self._stepper = self.noise.odometry.stepper(self._camera_pose(), rng)
         return self._observe(), self._info(False, False, False)
 
     def step(self, action):
         if self._state is None:
             raise HarnessError("step() before reset(): call reset() to start an episode")
         if not self.action_space.contains(action):
-            raise UsageError(f"action {action!r}: must be one of " + ", ".join(f"{i} ({a})" for i, a in enumerate(ACTIONS)))
+            known = ", ".join(f"{i} ({a})" for i, a in enumerate(ACTIONS))
+            raise UsageError(f"action {action!r}: must be one of {known}")
         k, x, y, yaw = self._state
         collided = changed = invalid = False
         if action == MOVE_FORWARD:

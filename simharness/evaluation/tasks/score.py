@@ -95,7 +95,8 @@ class TaskTruth:
         if episode.rooms:
             d = [self.polygons[r].distance(p) for r in episode.rooms if self.floor_of[r] == floor]
         else:
-            d = [self.footprints[o].distance(p) for o in episode.objects if self.floor_of[self.objects[o].room] == floor]
+            d = [self.footprints[o].distance(p) for o in episode.objects
+                 if self.floor_of[self.objects[o].room] == floor]
         return min(d) if d else None
 
     def views(self, episode: Episode, final, within: float) -> list[tuple[float, int]]:

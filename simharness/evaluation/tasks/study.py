@@ -92,7 +92,8 @@ class TaskStudyConfig:
         object.__setattr__(self, "arms", tuple(self.arms))
         bad = [a for a in self.arms if a not in ARMS]
         if bad or not self.arms:
-            raise UsageError(f"arms {list(self.arms)}: {bad[0] if bad else 'none'!r} is no arm; known: {', '.join(ARMS)}")
+            raise UsageError(f"arms {list(self.arms)}: {bad[0] if bad else 'none'!r} is no arm; known: "
+                             f"{', '.join(ARMS)}")
         if not 1 <= self.threads <= 64:
             raise UsageError(f"threads = {self.threads!r}: must be in [1, 64]")
         agent_factory(self.agent)  # an unknown agent fails here, named, before any work
