@@ -37,6 +37,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--seeds", metavar="RANGE", help="generated apartments, e.g. 1-10 (built by runs into OUT/built)")
     p.add_argument("--graph", metavar="DIR", help="or a built graph's folder (graph.json, free_space.npz), ours or "
                                                   "imported (a folder without free_space.npz gets no built-map arms)")
+    p.add_argument("--graph-format", default="graph", type=choice(_formats()), metavar="{" + ",".join(_formats()) + "}",
+                   help="with --graph: what it is; graph: our graph.json (or its folder); the others are imported "
+                        "(simharness.interop.imports) into OUT/imported, with a free_space.npz beside the file if "
+                        "there is one (default graph)")
     p.add_argument("--scene", metavar="SCENE", help="with --graph: the scene.json (or its folder, with scene.glb) it "
                                                     "was built from (default: the dataset graph.json names)")
     p.add_argument("--preset", default="two-floor", type=choice(sorted(PRESETS)),
@@ -60,6 +64,34 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_eval_tasks)
 
 
+def _formats() -> tuple[str, ...]:
+    from simharness.interop.imports import PRED_FORMATS
+
+    return tuple(PRED_FORMATS)
+
+
+def _graph_dir(args: argparse.Namespace, out: Path) -> Path:
+    """The folder of the graph.json to act on: ours as given, another pipeline's imported first."""
+    import shutil
+
+    from sg_pipeline.free_map import FILE_NAME
+    from simharness.interop.imports import PRED_FORMATS
+    from simharness.outdir import clear
+
+    given = Path(args.graph)
+    if args.graph_format == "graph":
+        return given.parent if given.name == "graph.json" else given
+    if not given.is_file():
+        raise UsageError(f"--graph {given}: no {args.graph_format} file there")
+    work = out / "imported"
+    work.mkdir(exist_ok=True)
+    clear(work)
+    PRED_FORMATS[args.graph_format].graph_json(given, work, {})
+    if (given.parent / FILE_NAME).exists():
+        shutil.copyfile(given.parent / FILE_NAME, work / FILE_NAME)
+    return work
+
+
 def _cases(args: argparse.Namespace, config, out: Path) -> list:
     from simharness.evaluation.tasks.study import ARMS, case_from_graph_dir
     from simharness.studies import tasks as studies
@@ -69,7 +101,7 @@ def _cases(args: argparse.Namespace, config, out: Path) -> list:
     if args.scene and not args.graph:
         raise UsageError("--scene goes with --graph: the scene the graph was built from")
     if args.graph:
-        return [case_from_graph_dir(args.graph, args.scene)]
+        return [case_from_graph_dir(_graph_dir(args, out), args.scene)]
     seeds = parse_seeds(args.seeds)
     if all(ARMS[a][0] == "gt" and ARMS[a][1] == "oracle" for a in config.arms):
         return studies.generated_cases(seeds, args.preset)  # nothing built is needed
@@ -81,7 +113,8 @@ def _cases(args: argparse.Namespace, config, out: Path) -> list:
 def _settings(args: argparse.Namespace, config) -> dict:
     """What an eval-tasks folder's outputs depend on (its record)."""
     return json.loads(json.dumps({"schema": "simharness.eval-tasks-settings/1", "study": asdict(config),
-                                  "seeds": args.seeds, "graph": args.graph, "scene": args.scene,
+                                  "seeds": args.seeds, "graph": args.graph, "graph_format": args.graph_format,
+                                  "scene": args.scene,
                                   "preset": args.preset, "build_size": list(args.build_size),
                                   "build_llm": args.build_llm, "llm": args.llm,
                                   "llm_options": asdict(llm_options_from(args))}, default=str))

@@ -66,3 +66,22 @@ def test_bad_input_is_named(argv, message, tmp_path, capsys):
     assert main(["eval-tasks", *argv, "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_eval_tasks_on_another_pipelines_graph_imported_first(tiny_run, tmp_path):
+    """A Spark-DSG export of the run's graph, with the free-space map beside it, imported and acted on."""
+    import shutil
+
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    assert main(["export", str(tiny_run / "graph" / "graph.json"), "--spark", str(theirs / "dsg.json")]) == 0
+    out = tmp_path / "et"
+    args = ["eval-tasks", "--graph", str(theirs / "dsg.json"), "--graph-format", "spark", "--scene",
+            str(tiny_run / "scene"), "--per-type", "1", "--no-oracle", "--out", str(out), "--quiet"]
+    assert main(args) == 0
+    assert list(json.loads((out / "results.json").read_text())["arms"]) == ["gt-graph/oracle-map/prior"]
+    shutil.copyfile(tiny_run / "graph" / "free_space.npz", theirs / "free_space.npz")
+    assert main([*args, "--force"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert list(doc["arms"]) == ["gt-graph/oracle-map/prior", "gt-graph/built-map/prior", "built-graph/built-map/prior"]
+    assert (out / "imported" / "graph.json").exists()
