@@ -15,8 +15,10 @@ import numpy as np
 
 from simharness.sim.actions import MOVE_FORWARD, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
 
-#: A waypoint closer than this is passed (m): half a step, so a step never overshoots it by more.
-REACHED = 0.13
+#: A waypoint closer than this is passed (m): half a step and the sideways error of a heading half
+#: a turn step off (sqrt(0.125^2 + (0.25 sin 15 deg)^2) = 0.141), so that of two steps either side
+#: of it one is near enough.
+REACHED = 0.15
 
 
 def heading_error(pose: np.ndarray, point: np.ndarray) -> float:
@@ -46,10 +48,20 @@ class Follower:
         return self.next >= len(self.waypoints)
 
     def action(self, pose: np.ndarray) -> int | None:
-        """The next action from `pose` (x, y, yaw), or None once the path's end is reached."""
-        while not self.finished and math.dist(pose[:2], self.waypoints[self.next]) < REACHED:
+        """The next action from `pose` (x, y, yaw), or None once the path's end is reached.
+
+        A waypoint is passed when the robot is near it, or (but for the last) beyond the line through
+        it square to the way there: turning back for one it stepped past would only step past again."""
+        while not self.finished and (math.dist(pose[:2], self.waypoints[self.next]) < REACHED or self._beyond(pose)):
             self.next += 1
         if self.finished:
             return None
         turn = turn_towards(heading_error(pose, self.waypoints[self.next]))
         return MOVE_FORWARD if turn is None else turn
+
+    def _beyond(self, pose: np.ndarray) -> bool:
+        i = self.next
+        if i == 0 or i >= len(self.waypoints) - 1:
+            return False
+        w, before = self.waypoints[i], self.waypoints[i - 1]
+        return float(np.dot(pose[:2] - w, w - before)) > 0

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,9 +118,17 @@ def staircase(graph: SceneGraph, amap: AgentMap, floor: int) -> Target | None:
 
 
 def cell_centres(grid: FloorGrid) -> np.ndarray:
-    """(ny * nx, 2) world xy of every cell centre, row by row."""
-    rows, cols = np.indices(grid.shape)
-    return grid.centres(rows.ravel(), cols.ravel())
+    """(ny * nx, 2) world xy of every cell centre, row by row (made once per grid; read only)."""
+    if grid not in _CENTRES:
+        rows, cols = np.indices(grid.shape)
+        centres = grid.centres(rows.ravel(), cols.ravel())
+        centres.flags.writeable = False
+        _CENTRES[grid] = centres
+    return _CENTRES[grid]
+
+
+#: Cell centres by grid, for as long as the grid lives.
+_CENTRES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def room_goal(grid: FloorGrid, target: Target, inset: float = 0.15) -> np.ndarray:

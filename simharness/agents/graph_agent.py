@@ -20,7 +20,7 @@ import shapely
 
 from sg_pipeline.search import GraphView, SearchTask, search_many
 from simharness.agents.drive import REACHED, Follower, heading_error, turn_towards
-from simharness.agents.goals import Target, ViewModel, room_goal, staircase, target_of
+from simharness.agents.goals import Target, ViewModel, cell_centres, room_goal, staircase, target_of
 from simharness.agents.planner import Planner, PlannerConfig
 from simharness.agents.protocol import AgentReport, AgentSetup, Task
 from simharness.errors import UsageError
@@ -31,7 +31,7 @@ from simharness.sim.actions import (FLOOR_DOWN, FLOOR_UP, FORWARD_STEP, MOVE_FOR
 #: about where its front met something its map lacks.
 _BUMP_AHEAD, _BUMP_RADIUS = 0.3, 0.05
 #: Metres inside a room's outline it counts as arrived; deeper in a staircase that refused the stairs.
-_INSET, _DEEP = 0.15, 0.6
+_INSET, _DEEP = 0.2, 0.6
 #: Metres inside the success distance its own pose must be to stop at an object.
 _ARRIVAL_SLACK = 0.02
 #: Paths replanned at a goal without arriving before it gives up as stuck; each goes to goal cells
@@ -383,9 +383,7 @@ def _bump_key(xy: np.ndarray, yaw: float) -> tuple[int, int, int]:
 
 def _near_cells(grid, pose: np.ndarray, radius: float) -> np.ndarray:
     """(ny, nx) bool: cells whose centres lie within `radius` metres of the pose."""
-    rows, cols = np.indices(grid.shape)
-    c = grid.centres(rows.ravel(), cols.ravel())
-    return (np.hypot(*(c - pose[:2]).T) <= radius).reshape(grid.shape)
+    return (np.hypot(*(cell_centres(grid) - pose[:2]).T) <= radius).reshape(grid.shape)
 
 
 def _box_slack(graph, target: Target) -> float:

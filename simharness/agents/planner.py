@@ -118,10 +118,18 @@ class Planner:
     def block(self, xy: np.ndarray, radius: float) -> None:
         """Learn an obstacle: every cell whose centre lies within `radius` metres of `xy` ((2,) world)."""
         g = self.grid
-        rows, cols = np.indices(g.shape)
-        centres = g.centres(rows.ravel(), cols.ravel())
-        near = np.hypot(*(centres - np.asarray(xy, float)).T) <= radius
-        self._obstacles = self._obstacles | near.reshape(g.shape)
+        # Only the cells of a box round the disc: a grid may hold a million cells.
+        r0, c0 = g.cells(np.asarray(xy, float)[None] - radius)
+        r1, c1 = g.cells(np.asarray(xy, float)[None] + radius)
+        r0, c0 = max(int(r0[0]), 0), max(int(c0[0]), 0)
+        r1, c1 = min(int(r1[0]) + 1, g.shape[0]), min(int(c1[0]) + 1, g.shape[1])
+        if r1 <= r0 or c1 <= c0:
+            return
+        rows, cols = np.mgrid[r0:r1, c0:c1]
+        near = np.hypot(*(g.centres(rows.ravel(), cols.ravel()) - np.asarray(xy, float)).T) <= radius
+        obstacles = self._obstacles.copy()
+        obstacles[r0:r1, c0:c1] |= near.reshape(rows.shape)
+        self._obstacles = obstacles
         self._blocked = self._graph = self._tree = None
 
     def free(self, xy: np.ndarray) -> np.ndarray:
