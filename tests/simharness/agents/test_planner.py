@@ -118,3 +118,18 @@ def test_the_map_type():
     with pytest.raises(UsageError, match=r"plan goal is a \(3, 3\) mask"):
         Planner(f0, RADIUS).plan(np.array([1.0, 1.0]), np.zeros((3, 3), bool))
     assert math.isclose(Planner(f0, RADIUS, PlannerConfig(clearance=0.1)).keep_off, RADIUS + 0.1)
+
+
+def test_driving_a_path_with_discrete_actions_never_turns_back_for_a_passed_waypoint():
+    from simharness.agents.drive import REACHED, Follower
+    from simharness.sim.actions import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
+
+    f = Follower(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]))
+    assert f.action(np.array([0.0, 0.0, 0.0])) == MOVE_FORWARD and f.next == 1
+    assert f.action(np.array([0.5, 0.0, 0.6])) == TURN_RIGHT  # 34 degrees off: turn
+    assert f.action(np.array([0.5, 0.0, 0.2])) == MOVE_FORWARD  # within half a turn step: drive
+    # Stepped past the corner 0.17 m away (more than REACHED): on to the next waypoint, not back.
+    beyond = np.array([1.1, -0.14, 0.0])
+    assert math.dist(beyond[:2], (1.0, 0.0)) > REACHED
+    assert f.action(beyond) == TURN_LEFT and f.next == 2
+    assert f.action(np.array([1.0, 0.9, math.pi / 2])) is None and f.finished  # the end, within REACHED
