@@ -30,8 +30,8 @@ from simharness.sim.actions import (FLOOR_DOWN, FLOOR_UP, FORWARD_STEP, MOVE_FOR
 #: A step blocked this far ahead of the robot's centre (m) marks an obstacle of this radius there:
 #: about where its front met something its map lacks.
 _BUMP_AHEAD, _BUMP_RADIUS = 0.3, 0.05
-#: Metres inside a room's outline it counts as arrived; deeper in a staircase that refused the stairs.
-_INSET, _DEEP = 0.2, 0.6
+#: Metres inside a room's outline its goal cells lie; deeper in a staircase that refused the stairs.
+_INSET, _DEEP = 0.1, 0.6
 #: Metres inside the success distance its own pose must be to stop at an object.
 _ARRIVAL_SLACK = 0.02
 #: Paths replanned at a goal without arriving before it gives up as stuck; each goes to goal cells
@@ -96,7 +96,7 @@ class GraphAgent:
         self._collisions = self._replans = 0
         self._queue: list[int] = []
         self._bumps: set[tuple[int, int, int]] = set()
-        self._deeper = self._deeper_tried = self._sidestepped = False
+        self._deeper = self._deeper_tried = self._sidestepped = self._settle = False
         self._done = False
         result = search_many(self.setup.llm, self.view, [SearchTask("goal", task.text, task.form)],
                              self.setup.search)[0]
@@ -162,11 +162,11 @@ class GraphAgent:
         return self._drive(pose, floor, key, goal, t)
 
     def _stop_here(self, goal: np.ndarray, pose: np.ndarray, floor: int, t: Target) -> bool:
-        """Whether the robot stands where it may stop: well inside a room; within reach of an object
-        box with it in view (facing it, as it will turn to)."""
+        """Whether the robot stands where it may stop: inside a room; within reach of an object box
+        with it in view (facing it, as it will turn to), or settled there."""
         if t.kind == "room":
-            return self._arrived(goal, pose, floor)
-        return self._near_enough(pose, t) and self._viewable(floor, t, pose[:2])
+            return bool(t.region.buffer(-_ARRIVAL_SLACK).covers(shapely.Point(*pose[:2])))
+        return self._near_enough(pose, t) and (self._settle or self._viewable(floor, t, pose[:2]))
 
     def _viewable(self, floor: int, t: Target, xy: np.ndarray) -> bool:
         """Whether the target is in view from `xy` as its goal cells need (where no cell sees it: from
@@ -202,12 +202,17 @@ class GraphAgent:
             # another goal cell, a few times.
             self._follow = None
             self._replans += 1
-            if target is not None and target.kind == "object":
+            if target is not None:
                 self._queue = self._approach(pose, floor, target)
                 if self._queue:
                     return self._queue.pop(0)
             if self._replans > _MAX_REPLANS:
                 break
+        if target is not None and target.kind == "object" and self._near_enough(pose, target):
+            # Within reach but nowhere its model sees the target from: it stops here, facing it (its
+            # model of what hides what is coarser than the camera).
+            self._settle = True
+            return self._next(pose, floor, {})
         return self._give_up("stuck")
 
     def _sidestep(self, pose: np.ndarray, floor: int, action: int) -> int:
@@ -244,6 +249,7 @@ class GraphAgent:
 
     def _approach(self, pose: np.ndarray, floor: int, t: Target) -> list[int]:
         """The fewest actions (turns, then up to three steps straight) to a spot it may stop at, or []."""
+        inside = t.region.buffer(-_ARRIVAL_SLACK) if t.kind == "room" else None
         planner = self._planners[floor]
         best = None
         for turns in sorted(range(-6, 6), key=abs):
@@ -254,7 +260,9 @@ class GraphAgent:
                 if best is not None and (n, abs(turns)) >= best[0]:
                     break
                 spot = np.array([*end, yaw])
-                if planner.line_free(pose[:2], end) and self._near_enough(spot, t) and self._viewable(floor, t, end):
+                arrives = inside.covers(shapely.Point(*end)) if inside is not None else \
+                    self._near_enough(spot, t) and self._viewable(floor, t, end)
+                if planner.line_free(pose[:2], end) and arrives:
                     best = ((n, abs(turns)), [TURN_LEFT if turns > 0 else TURN_RIGHT] * abs(turns) + [MOVE_FORWARD] * n)
                     break
         return best[1] if best else []

@@ -21,6 +21,9 @@ from simharness.agents.maps import OCCUPIED, UNKNOWN, FloorGrid
 from simharness.errors import UsageError
 from simharness.sim.grid import grid_graph
 
+#: Points of a path tested ahead at once for a shortcut (a run longer than this is cut there).
+_SIGHT = 256
+
 
 @dataclass(frozen=True)
 class PlannerConfig:
@@ -86,6 +89,7 @@ class Planner:
         self._blocked: np.ndarray | None = None
         self._graph: sparse.csr_matrix | None = None
         self._tree: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._snap: tuple | None = None
 
     def copy(self) -> Planner:
         """A planner of the same map that learns obstacles of its own (caches are shared until then)."""
@@ -127,10 +131,21 @@ class Planner:
             return
         rows, cols = np.mgrid[r0:r1, c0:c1]
         near = np.hypot(*(g.centres(rows.ravel(), cols.ravel()) - np.asarray(xy, float)).T) <= radius
-        obstacles = self._obstacles.copy()
-        obstacles[r0:r1, c0:c1] |= near.reshape(rows.shape)
-        self._obstacles = obstacles
-        self._blocked = self._graph = self._tree = None
+        if not near.any():
+            return
+        new = np.zeros(g.shape, bool)
+        new[r0:r1, c0:c1] = near.reshape(rows.shape)
+        self._obstacles = self._obstacles | new
+        if self._blocked is not None:
+            # Obstacles only grow: the cells the new ones block are added, a window round them worked out.
+            pad = int(math.ceil((self.keep_off + g.resolution / 2) / g.resolution)) + 1
+            w0, w1 = max(r0 - pad, 0), min(r1 + pad, g.shape[0])
+            v0, v1 = max(c0 - pad, 0), min(c1 + pad, g.shape[1])
+            gap = ndimage.distance_transform_edt(~new[w0:w1, v0:v1]) * g.resolution
+            blocked = self._blocked.copy()
+            blocked[w0:w1, v0:v1] |= gap < self.keep_off + g.resolution / 2
+            self._blocked = blocked
+        self._graph = self._tree = self._snap = None
 
     def free(self, xy: np.ndarray) -> np.ndarray:
         """(k,) bool: whether the robot's centre may stand at each point of `xy` ((k, 2) metres)."""
@@ -189,10 +204,12 @@ class Planner:
         blocked = self.blocked
         r, c = int(rows[0]), int(cols[0])
         if blocked[r, c]:
-            if blocked.all():
+            if self._snap is None:  # the nearest unblocked cell of every cell, made once per map state
+                self._snap = (None,) if blocked.all() else \
+                    ndimage.distance_transform_edt(blocked, return_distances=False, return_indices=True)
+            if self._snap[0] is None:
                 return None
-            _, (ir, ic) = ndimage.distance_transform_edt(blocked, return_indices=True)
-            r, c = int(ir[r, c]), int(ic[r, c])
+            r, c = int(self._snap[0][r, c]), int(self._snap[1][r, c])
             if math.hypot(*(g.centres(np.array([r]), np.array([c]))[0] - start)) > 2 * self.keep_off:
                 return None
         source = r * g.shape[1] + c
@@ -208,12 +225,23 @@ class Planner:
         return self._graph
 
     def _shortcut(self, points: np.ndarray) -> list[np.ndarray]:
-        """Greedy line-of-sight shortcuts of a cell path (its first and last points kept)."""
+        """Greedy line-of-sight shortcuts of a cell path (its first and last points kept): from each
+        waypoint on to the farthest of the points after it up to which every one is in sight."""
         out, i = [points[0]], 0
         while i < len(points) - 1:
-            j = i + 1
-            while j + 1 < len(points) and self.line_free(points[i], points[j + 1]):
-                j += 1
+            ahead = points[i + 1:i + 1 + _SIGHT]
+            seen = self._lines_free(points[i], ahead)
+            # The first point not in sight ends the run (those before it are, one after another).
+            j = i + (int(np.argmin(seen)) if not seen.all() else len(ahead))
+            j = max(j, i + 1)
             out.append(points[j])
             i = j
         return out
+
+    def _lines_free(self, a: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """(k,) bool: `line_free` from `a` to each of `ends` ((k, 2)), at once."""
+        step = self.grid.resolution / 3
+        n = max(2, int(math.ceil(float(np.hypot(*(ends - a).T).max()) / step)) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        pts = a + t[None, :, None] * (ends - a)[:, None, :]
+        return self.free(pts.reshape(-1, 2)).reshape(len(ends), n).all(axis=1)

@@ -12,7 +12,7 @@ from simharness.sim.robot import RobotConfig
 from simharness.sim.world import World
 
 #: Cell edge of the oracle map (m), the pipeline's voxel size.
-ORACLE_RESOLUTION = 0.025
+ORACLE_RESOLUTION = 0.05
 
 
 def oracle_map(world: World, robot: RobotConfig = RobotConfig(), resolution: float = ORACLE_RESOLUTION) -> AgentMap:
