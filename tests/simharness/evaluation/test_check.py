@@ -27,6 +27,7 @@ def _metrics() -> dict:
         "floors": {"predicted": 2, "ground_truth": 2, "accuracy": 1.0, "room_floor_accuracy": 0.95,
                    "elevation_error": 0.02},
         "queries": {"success": 0.8, "success_gt": 0.9},
+        "tasks": {"success": 0.5, "spl": 0.4, "success_oracle": 0.95},
     }
 
 
