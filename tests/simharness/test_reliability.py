@@ -61,7 +61,7 @@ def error_of(capsys) -> str:
 #: placed here.
 FIRST_STAGE = {"seed": "generate", "scene": "generate", "camera": "render", "size": "render", "render": "render",
                "build": "build", "llm": "build", "llm_options": "build", "max_llm_failures": "report",
-               "queries": "score"}
+               "queries": "score", "tasks": "score"}
 #: A valid value other than the default, by path, where the type's rule (`_other`) does not give one.
 OTHER = {"seed": 4, "scene.spec.floors": 2, "scene.spec.rooms": 8, "scene.spec.program": ("kitchen", "bedroom"),
          "scene.spec.footprint": (12.0, 9.0), "scene.spec.floor_height": 3.0, "scene.spec.door_width": 1.0,

@@ -25,13 +25,23 @@ def composed(argv: list[str]) -> RunConfig:
     return run_config_from(args, base_config(args))
 
 
-def test_an_older_run_json_with_a_preset_loads_to_the_same_run_and_stage_keys():
+def test_an_older_run_json_with_a_preset_loads_to_its_run_and_keeps_its_scene_and_frames():
     doc = json.loads(OLD_RUN_JSON.read_text())
     assert "preset" in doc["config"] and "scene" not in doc["config"]
     config = RunConfig.from_dict(doc, str(OLD_RUN_JSON))
-    assert config == RunConfig(seed=3, scene=SceneSource(PRESETS["small"]), size=(160, 120), llm="prior")
-    # The same keys as it recorded: `run --resume` on such a folder skips every stage it finished.
-    assert _stage_keys(config) == {stage: record["key"] for stage, record in doc["stages"].items()}
+    scene = RunConfig(seed=3, scene=SceneSource(PRESETS["small"])).scene  # the run's seed drawn into the spec
+    assert (config.seed, config.scene, config.size, config.llm) == (3, scene, (160, 120), "prior")
+    # Every other setting is the one the file recorded, not today's default (the typical rooms and the
+    # mock's error rates have changed since): the preset's translation touches only the scene.
+    translated = {k: v for k, v in doc["config"].items() if k != "preset"}
+    translated["scene"] = json.loads(json.dumps(asdict(scene)))
+    assert config == RunConfig.from_dict({**doc, "config": translated}, str(OLD_RUN_JSON))
+    assert config.build.annotation.typical == tuple(doc["config"]["build"]["annotation"]["typical"])
+    # The scene and render keys it recorded: `run --resume` on such a folder keeps its scene and frames.
+    # The build has gained settings since this file was written (the structure cues of room labelling),
+    # which change what it makes, so the build and the stages after it are redone.
+    keys, recorded = _stage_keys(config), {stage: record["key"] for stage, record in doc["stages"].items()}
+    assert [s for s in keys if keys[s] == recorded[s]] == ["generate", "render"]
 
 
 def test_a_run_json_written_now_reads_back_to_its_config(tmp_path):
