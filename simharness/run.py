@@ -491,13 +491,14 @@ def _annotate(stages: _Stages, scene: Scene, backend, state, t0: float, progress
     from sg_pipeline.llm.cache import CachedLLM
     from sg_pipeline.llm.counting import CountingLLM
     from sg_pipeline.segmentation.registry import is_oracle
+    from simharness.evaluation.scoring import room_overlap
     from simharness.llm.mocks import oracle_for_graph
 
     out, config = stages.out, stages.config
     llm = counted = None
     if config.llm == "oracle":
         # Built from the segmented rooms between the two phases: which true room each one is.
-        llm = oracle_for_graph(scene, state.graph)
+        llm = oracle_for_graph(scene, room_overlap(scene, state.graph).best_gt())
     elif backend is not None:
         cached = CachedLLM(backend, out / "cache")
         llm = counted = CountingLLM(cached)

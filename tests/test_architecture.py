@@ -142,3 +142,116 @@ def test_size_check_catches_a_601_line_module_and_a_301_line_class():
     assert oversized(klass("Fits", 300) + "y = 1\n" * 300) == []  # 600 lines, a class of 300
     nested = "def f():\n" + "".join("    " + line + "\n" for line in klass("Inner", 301).splitlines())
     assert oversized(nested) == [("<string>", "class Inner", 301)]
+
+
+# -- Inside the packages: sub-package order and no circles -------------------------------------------
+
+#: simharness's parts, lowest first, as simharness/__init__.py writes them down: a part imports only
+#: the parts of lower levels (and of its own level, where no circle forms), never one above it, also
+#: not inside a function.
+SIMHARNESS_LEVELS = (
+    {"", "errors", "configs", "outdir", "scene_source", "text_table"},  # the plumbing every part shares
+    {"sim"},  # the simulated world
+    {"llm"},  # LLM backends and mocks
+    {"agents"},  # policies acting on the pipeline's own map
+    {"evaluation"},  # scoring, studies on given graphs, reports
+    {"run"},  # the run of one apartment
+    {"studies"},  # studies that start runs
+    {"suites"},  # benchmark suites and sweeps over runs
+    {"interop"},  # exports and imports for other pipelines
+    {"cli", "pytest_plugin"},  # the entry points
+)
+PACKAGES = ("scenes", "sensors", "prompts", "sg_pipeline", "simharness")
+
+
+def module_name(path: Path, root: Path = ROOT) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imported_modules(module: str, source: str, known: set[str], is_package: bool = False) -> set[str]:
+    """The modules of `known` that `source` (module `module`) imports anywhere, in functions too;
+    ``from a.b import c`` counts as an import of ``a.b.c`` where that is a module, else of ``a.b``.
+    A module's own ancestors (its packages' __init__) are left out: Python runs them first anyway."""
+    found = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = module.split(".") if is_package else module.split(".")[:-1]
+                base = base[:len(base) - node.level + 1]
+                stem = ".".join(base + ([node.module] if node.module else []))
+            else:
+                stem = node.module or ""
+            targets = [stem, *(f"{stem}.{a.name}" for a in node.names)]
+        else:
+            continue
+        for target in targets:
+            while target and target not in known:
+                target = target.rpartition(".")[0]
+            if target and target != module and not module.startswith(target + "."):
+                found.add(target)
+    return found
+
+
+def import_graph(root: Path = ROOT, packages=PACKAGES) -> dict[str, set[str]]:
+    paths = {module_name(p, root): p for pkg in packages for p in sorted((root / pkg).rglob("*.py"))}
+    known = set(paths)
+    return {m: imported_modules(m, p.read_text(), known, p.name == "__init__.py") for m, p in paths.items()}
+
+
+def part(module: str, package: str = "simharness") -> str:
+    return module.split(".")[1] if module.count(".") else ""
+
+
+def order_violations(graph: dict[str, set[str]], levels=SIMHARNESS_LEVELS, package: str = "simharness") -> list[str]:
+    level = {name: i for i, names in enumerate(levels) for name in names}
+    out = []
+    for module, targets in sorted(graph.items()):
+        if not module.startswith(package + ".") and module != package:
+            continue
+        if part(module) not in level:
+            out.append(f"{module}: part {part(module)!r} has no level in SIMHARNESS_LEVELS")
+            continue
+        for target in sorted(targets):
+            if target.split(".")[0] == package and level.get(part(target), -1) > level[part(module)]:
+                out.append(f"{module} imports {target}: {part(target)!r} is above {part(module)!r}")
+    return out
+
+
+def circles(graph: dict[str, set[str]], depth: int | None = None) -> list[list[str]]:
+    """Circles of modules (depth None) or of the parts `depth` names deep (1: scenes.floorplan)."""
+    import networkx as nx
+
+    cut = (lambda m: m) if depth is None else (lambda m: ".".join(m.split(".")[:depth + 1]))
+    g = nx.DiGraph()
+    for module, targets in graph.items():
+        g.add_node(cut(module))
+        g.add_edges_from((cut(module), cut(t)) for t in targets if cut(t) != cut(module))
+    return sorted(sorted(c) for c in nx.strongly_connected_components(g) if len(c) > 1)
+
+
+def test_simharness_parts_import_only_downward():
+    assert order_violations(import_graph()) == []
+
+
+def test_no_circle_of_modules_or_of_parts_in_any_package():
+    graph = import_graph()
+    assert circles(graph) == []
+    assert circles(graph, depth=1) == []
+
+
+def test_order_and_circle_checks_catch_a_planted_import(tmp_path):
+    for name, source in {"simharness/__init__.py": "", "simharness/llm/__init__.py": "",
+                         "simharness/llm/mock.py": "def f():\n    from simharness.evaluation.scoring import score\n",
+                         "simharness/evaluation/__init__.py": "",
+                         "simharness/evaluation/scoring.py": "from simharness.llm import mock\n"}.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(source)
+    graph = import_graph(tmp_path, ("simharness",))
+    assert graph["simharness.llm.mock"] == {"simharness.evaluation.scoring"}  # the function-level import counts
+    assert order_violations(graph) == ["simharness.llm.mock imports simharness.evaluation.scoring: 'evaluation' is "
+                                       "above 'llm'"]
+    assert circles(graph) == [["simharness.evaluation.scoring", "simharness.llm.mock"]]
+    assert circles(graph, depth=1) == [["simharness.evaluation", "simharness.llm"]]

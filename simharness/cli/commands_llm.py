@@ -238,9 +238,11 @@ def _query_cases(args: argparse.Namespace, study, config, out: Path) -> list:
     if args.scene:
         return [study.case_from_files(args.scene, args.graph, config)]
     if args.build:
-        return study.built_cases(parse_seeds(args.seeds), out, config, preset=args.preset, size=args.size,
-                                 build_llm=None if args.build_llm == "none" else args.build_llm,
-                                 log=None if args.quiet else print)
+        from simharness.studies.queries import built_cases
+
+        return built_cases(parse_seeds(args.seeds), out, config, preset=args.preset, size=args.size,
+                           build_llm=None if args.build_llm == "none" else args.build_llm,
+                           log=None if args.quiet else print)
     return study.cases_from_seeds(parse_seeds(args.seeds), config, PRESETS[args.preset])
 
 

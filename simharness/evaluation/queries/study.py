@@ -351,22 +351,6 @@ def case_from_files(scene_path: str | os.PathLike, graph_path: str | os.PathLike
     return case_from_doc(key, doc, config, SceneGraph.read(graph_path), read_scene(scene_path, meshes=False))
 
 
-def built_cases(seeds: Sequence[int], out: str | os.PathLike, config: QueryStudyConfig, *, preset: str,
-                size: tuple[int, int], build_llm: str | None, log=None) -> list[SceneCase]:
-    """A case per seed with the graph `simharness run` builds of it (resumed where it was built before)."""
-    from scenes.spec import PRESETS
-    from simharness.run import RunConfig, run
-    from simharness.scene_source import SceneSource
-
-    cases = []
-    for s in seeds:
-        run_dir = Path(out) / "built" / f"seed-{s}"
-        config = RunConfig(seed=s, scene=SceneSource(PRESETS[preset]), size=tuple(size), llm=build_llm)
-        run(config, run_dir, resume=True, log=log)
-        cases.append(case_from_files(run_dir / "scene", run_dir / "graph" / "graph.json", config))
-    return cases
-
-
 def study_for_run(scene_dir: str | os.PathLike, graph_path: str | os.PathLike, llm: str | None,
                   options: LLMOptions, cache: str | os.PathLike) -> dict:
     """The query study of one run (its built graph beside the ground truth): the ``queries`` entry of

@@ -3,7 +3,7 @@
 It finds the room by the ``Room:`` line of the prompt and answers its true label, even when the
 label is not among the allowed ones (then the vote is invalid, as it should be). For a build, the
 harness makes it between the pipeline's two phases (`oracle_for_graph`: the rooms must be segmented
-to know which true room each one is) and hands it in as an ordinary LLM.
+and matched to the true ones first) and hands it in as an ordinary LLM.
 """
 
 from __future__ import annotations
@@ -53,15 +53,15 @@ class OracleLLM:
         return respond(text, request, self.model)
 
 
-def oracle_for_graph(scene: Scene, graph: SceneGraph) -> OracleLLM:
+def oracle_for_graph(scene: Scene, matches: Mapping[str, str | None]) -> OracleLLM:
     """The oracle of a graph's segmented rooms: each predicted room answers as the true room of
-    `scene` it overlaps most (`simharness.evaluation.scoring.room_overlap`); a room overlapping
-    none has no truth, and its calls fail as an LLM's would."""
-    from simharness.evaluation.scoring import room_overlap
-
+    `scene` it is matched to (`matches`, predicted room id -> true room id, as the scorer's
+    `simharness.evaluation.scoring.room_overlap(...).best_gt()` gives; the caller matches, since
+    the matching is the scorer's and sits above the mocks); a room matched to none has no truth,
+    and its calls fail as an LLM's would."""
     gt = {r.id: r for r in scene.rooms}
     truth = {}
-    for pred_id, gt_id in room_overlap(scene, graph).best_gt().items():
+    for pred_id, gt_id in matches.items():
         if gt_id is not None:
             r = gt[gt_id]
             truth[pred_id] = RoomTruth(r.label, r.description or f"A {r.label.replace('_', ' ')}.")

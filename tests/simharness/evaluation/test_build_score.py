@@ -19,7 +19,7 @@ from sg_pipeline.graph import Layer, SceneGraph
 from simharness.cli import main
 from simharness.sim.render_dataset import RenderConfig, render_dataset
 from simharness.sim.robot import RobotConfig
-from simharness.evaluation.scoring import ScoreConfig, match_objects, score, score_objects, score_rooms, seen_objects
+from simharness.evaluation.scoring import ScoreConfig, match_objects, room_overlap, score, score_objects, score_rooms, seen_objects
 
 
 @pytest.fixture(scope="module")
@@ -151,7 +151,7 @@ def test_oracle_labels_every_labeled_room_right(clean, scene, seen):
 
     root = clean[0]
     g = SceneGraph.read(root / "graph" / "graph.json")
-    annotate_hierarchy(g, oracle_for_graph(scene, g))
+    annotate_hierarchy(g, oracle_for_graph(scene, room_overlap(scene, g).best_gt()))
     config = ScoreConfig()
     r = score_rooms(scene, g, config, match_objects(scene, g, seen, config))
     assert r["label_accuracy"] == 1.0 and r["direct_label_accuracy"] == 1.0

@@ -60,6 +60,22 @@ def test_built_against_ground_truth_graph_gap_per_query_type(tiny_run, tmp_path)
     assert "## Built graph against the ground-truth graph (full)" in (out / "report.md").read_text()
 
 
+def test_build_searches_the_graph_each_seed_is_built_into(tmp_path):
+    out = tmp_path / "eq"
+    args = ["eval-queries", "--seeds", "2", "--preset", "tiny", "--build", "--size", "64x48", "--build-llm", "none",
+            "--llm", "oracle", "--variants", "full", "--per-type", "2", "--quiet"]
+    assert main([*args, "--out", str(out)]) == 0
+    built = out / "built" / "seed-2"
+    assert json.loads((built / "run.json").read_text())["config"]["size"] == [64, 48]
+    doc = json.loads((out / "results.json").read_text())
+    assert set(doc["summary"]) == {"gt", "built"} and doc["gap"]["gt"] == 1.0
+    # The same as searching that built graph by hand: the study's settings reached each case.
+    again = tmp_path / "by-hand"
+    assert main(["eval-queries", "--scene", str(built / "scene"), "--graph", str(built / "graph" / "graph.json"),
+                 "--llm", "oracle", "--variants", "full", "--per-type", "2", "--quiet", "--out", str(again)]) == 0
+    assert json.loads((again / "results.json").read_text())["summary"] == doc["summary"]
+
+
 def test_record_then_replay_gives_the_same_rows(tmp_path):
     rec = tmp_path / "rec.jsonl"
     base = ["eval-queries", "--seeds", "1", "--variants", "full", "--quiet", "--no-cache"]
