@@ -45,7 +45,7 @@ def _add_build(sub) -> None:
                               "graph.json (the pipeline config it records)")
     add_rerun_option(b, "mesh, objects, rooms and graph edges")
     add_config_options(b, BuildConfig, None, run_naming(helps={"build.segmenter": "required (unless --config names it): " + segmenter_help()}),
-                       "pipeline", "build.")
+                       "pipeline", "build.", depth=1)
     add_llm_options(b)
     b.set_defaults(func=cmd_build)
 
@@ -196,7 +196,8 @@ def _add_run(sub) -> None:
                                     "OUT/metrics.json, which `simharness check` compares with a baseline. Every "
                                     "field of the run's config (`simharness.run.RunConfig`: the render's, the "
                                     "pipeline's and the LLM's) is an option; the pipeline's parts are dotted "
-                                    "(--objects.min-detection-rate 0.2, --mesh.voxel-size 0.04).")
+                                    "(--objects.min-detection-rate 0.2, --mesh.voxel-size 0.04) and listed "
+                                    "by --help-all.")
     rn.add_argument("--resume", action="store_true",
                     help="go on with the earlier run in OUT: skip the stages it finished with these settings, redo "
                          "the others")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import inspect
 import math
 import re
 import types
@@ -28,12 +29,14 @@ _DEST = "cfg:"
 
 def field_help(cls: type) -> dict[str, str]:
     """Field name -> its entry in the class docstring's ``Attributes`` section (``%`` escaped for argparse)."""
-    doc = cls.__doc__ or ""
+    doc = inspect.cleandoc(cls.__doc__ or "")
     out: dict[str, str] = {}
     section = doc.split("Attributes", 1)[-1]
-    for m in re.finditer(r"^\s{4}(\w+) : [^\n]+\n((?:\s{8}[^\n]*\n?)+)", section, re.M):
-        text = " ".join(line.strip() for line in m.group(2).splitlines())
-        out[m.group(1)] = text.replace("%", "%%")
+    # numpydoc entries ``name : type`` with the text indented below; ``a, b : type`` documents both.
+    for m in re.finditer(r"^(\w+(?:, \w+)*) : [^\n]+\n((?:[ ]{4}[^\n]*\n?)+)", section, re.M):
+        text = " ".join(line.strip() for line in m.group(2).splitlines()).replace("%", "%%")
+        for name in m.group(1).split(", "):
+            out[name] = text
     return out
 
 
@@ -147,9 +150,31 @@ class Naming:
         return "--" + self.prefix(parent) + name.replace("_", "-")
 
 
+#: Nested configs this deep (the run's ``build.mesh``, ``render.robot``) are shown by ``--help-all``
+#: only: ``--help`` stays a screen or two of the options most runs set.
+HIDDEN_DEPTH = 2
+
+
+class HelpAll(argparse.Action):
+    """``--help-all``: the help with every option, the nested configs' fields included."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        for action in parser._actions:
+            if hasattr(action, "full_help"):
+                action.help = action.full_help
+        parser.print_help()
+        parser.exit()
+
+
 def add_config_options(parser: argparse.ArgumentParser, cls: type, base: Any, naming: Naming = Naming(),
-                       title: str | None = None, root: str = "") -> None:
-    """One option per field of `cls` (nested configs walked into groups of their own), defaults from `base`."""
+                       title: str | None = None, root: str = "", depth: int = 0) -> None:
+    """One option per field of `cls` (nested configs walked into groups of their own), defaults from `base`.
+
+    Options of configs nested `HIDDEN_DEPTH` deep or more are left out of ``--help`` and shown by
+    ``--help-all``, which the parser gets with the first of them."""
     group = parser.add_argument_group(title) if title else parser
     helps = field_help(cls)
     nested = []
@@ -163,10 +188,16 @@ def add_config_options(parser: argparse.ArgumentParser, cls: type, base: Any, na
         if sub is not None:
             nested.append((sub, value, path, helps.get(f.name)))
             continue
-        _add_option(group, path, hint, value, helps.get(f.name, ""), naming)
+        action = _add_option(group, path, hint, value, helps.get(f.name, ""), naming)
+        if depth >= HIDDEN_DEPTH:
+            action.full_help, action.help = action.help, argparse.SUPPRESS
+            if "--help-all" not in parser._option_string_actions:
+                parser.add_argument("--help-all", action=HelpAll,
+                                    help="show the help with every option, the nested settings' too, and exit")
     for sub, value, path, text in nested:
         add_config_options(parser, sub, value, naming,
-                           f"{path} ({sub.__name__})" + (f": {text.rstrip('.')}" if text else ""), path + ".")
+                           f"{path} ({sub.__name__})" + (f": {text.rstrip('.')}" if text else ""), path + ".",
+                           depth + 1)
 
 
 def _default(f: dataclasses.Field) -> Any:
@@ -174,7 +205,7 @@ def _default(f: dataclasses.Field) -> Any:
     return f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
 
 
-def _add_option(group, path: str, hint: Any, default: Any, text: str, naming: Naming) -> None:
+def _add_option(group, path: str, hint: Any, default: Any, text: str, naming: Naming) -> argparse.Action:
     kw: dict[str, Any] = {"dest": _DEST + path, "default": argparse.SUPPRESS}
     plain = _plain(hint)
     if plain is bool:
@@ -188,7 +219,7 @@ def _add_option(group, path: str, hint: Any, default: Any, text: str, naming: Na
         kw["metavar"] = naming.metavars.get(path) or _metavar(kind, plain)
     given_help = naming.helps.get(path)
     kw["help"] = given_help.replace("%", "%%") if given_help else (text + " " if text else "") + _default_text(default)
-    group.add_argument(naming.flag(path), **kw)
+    return group.add_argument(naming.flag(path), **kw)
 
 
 def _default_text(default: Any) -> str:
