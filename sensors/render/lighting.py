@@ -29,6 +29,7 @@ import numpy as np
 from sensors.errors import SensorsError
 from sensors.render.base import Light, RenderMesh, Texture, check_meshes
 from sensors.render.textures import PERIOD
+from sensors.threads import capped
 
 #: Vertices closer than this to a cutting plane (metres) count as lying on it, so no sliver is made.
 _ON_PLANE = 1e-6
@@ -121,15 +122,11 @@ class LightingModel:
 
 #: Threads that light the lamps of a bake: one per core, up to 4 (the bake of 37 lamps takes seconds).
 BAKE_THREADS = min(4, os.cpu_count() or 1)
-#: Where a caller that runs several bakes side by side (a suite's worker processes) caps the threads
-#: of each: a positive integer, read at every bake.
-THREADS_ENV = "SIMHARNESS_THREADS"
 
 
 def bake_threads() -> int:
-    """`BAKE_THREADS`, or fewer where the environment's `THREADS_ENV` asks for fewer."""
-    cap = os.environ.get(THREADS_ENV, "")
-    return max(1, min(BAKE_THREADS, int(cap))) if cap.isdigit() and int(cap) > 0 else BAKE_THREADS
+    """`BAKE_THREADS`, or fewer where the environment caps threads (`sensors.threads`)."""
+    return capped(BAKE_THREADS)
 
 
 def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel = LightingModel()

@@ -34,7 +34,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from scenes.model import Scene
-from sensors.render.lighting import THREADS_ENV
+from sensors.threads import capped
 from sg_pipeline.graph import Layer, SceneGraph
 from simharness.errors import HarnessError, UsageError
 
@@ -490,11 +490,10 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
 
 
 def score_threads() -> int:
-    """Threads `score` runs on: 2, or 1 where `sensors.render.lighting.THREADS_ENV` caps a suite
-    item's threads at 1 (items side by side must not fight for the cores); the metrics do not
+    """Threads `score` runs on: 2, or fewer where the environment caps a suite item's threads
+    (`sensors.threads`: items side by side must not fight for the cores); the metrics do not
     depend on it."""
-    cap = os.environ.get(THREADS_ENV, "")
-    return 1 if cap.isdigit() and int(cap) == 1 else 2
+    return capped(2)
 
 
 #: Layers that are None in metrics.json when the graph lacks them, and what it lacks then.

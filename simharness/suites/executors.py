@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-from sensors.render.lighting import THREADS_ENV
+from sensors.threads import THREADS_ENV
 from simharness.errors import HarnessError, UsageError, unknown_name_error
 
 #: How to get the optional Ray dependency, for the message of an executor that lacks it.

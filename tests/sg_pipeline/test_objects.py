@@ -20,7 +20,9 @@ from sensors.detector import DetectorConfig, detect
 from sensors.frame import Frame
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
-from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectsConfig, _Node, _overlap, oriented_box, voxel_downsample
+from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
+from sg_pipeline.objects.clouds import mask_pixels
+from sg_pipeline.objects.nodes import _Node, _overlap
 from sg_pipeline.segmentation.base import Mask
 from simharness.sim.render_dataset import RenderConfig, render_dataset
 from simharness.sim.robot import RobotConfig
@@ -265,7 +267,7 @@ def test_overlap_queries_only_points_near_the_cloud_and_gives_the_plain_fraction
 def test_mask_pixels_and_erosion_inside_the_box_are_those_of_the_whole_image():
     rng = np.random.default_rng(7)
     valid = rng.uniform(size=(H, W)) > 0.1
-    om = ObjectMap(ObjectsConfig(mask_erosion_px=2, min_mask_pixels=5, min_points=5), MeanColour())
+    config = ObjectsConfig(mask_erosion_px=2, min_mask_pixels=5, min_points=5)
     # At the image's corners and edges, inside it, and a sliver the erosion would wipe out.
     for y0, x0, y1, x1 in ((0, 0, 30, 40), (50, 100, H, W), (10, 20, 90, 140), (60, 0, 70, 4)):
         m = np.zeros((H, W), bool)
@@ -274,10 +276,10 @@ def test_mask_pixels_and_erosion_inside_the_box_are_those_of_the_whole_image():
         kept = eroded if eroded.sum() >= 5 else m
         ys, xs = np.nonzero(kept)
         ok = valid[ys, xs]
-        box, area, py, px = om._pixels(m, valid)
+        box, area, py, px = mask_pixels(m, valid, config)
         assert box == (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1) and area == len(ys)
         assert np.array_equal(py, ys[ok]) and np.array_equal(px, xs[ok])
-    assert om._pixels(np.zeros((H, W), bool), valid) is None
+    assert mask_pixels(np.zeros((H, W), bool), valid, config) is None
 
 
 def test_bad_config_values_are_named():
