@@ -4,7 +4,7 @@ For each seed, the default apartment (``ApartmentSpec(seed=s)``) is toured as `s
 tours it (one tour per floor, every room entered and scanned) and every frame's instance image is
 rendered; a frame "shows no object" when none of its pixels belongs to an object instance, and
 "shows little" when objects cover less than 1% of it. The table gives per seed the frames, the
-rooms, and both shares; the last line is over all seeds (issue 10 asks for at most 10% empty).
+rooms, and both shares; the last line is over all seeds (the target: at most 10% empty).
 
     .venv/bin/python benchmarks/frames.py [--seeds 1-10] [--size 160x120] [--renderer egl]
 """

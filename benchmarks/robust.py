@@ -1,4 +1,4 @@
-"""Rooms, objects and trajectory under realistic sensors, beside clean data (issue 13's acceptance).
+"""Rooms, objects and trajectory under realistic sensors, beside clean data.
 
 Per seed: the 2-floor apartment rendered at 320x240, 1 frame a second, under the `realistic` noise
 preset (the clean images, poses and masks are written beside the noisy ones); built twice, as

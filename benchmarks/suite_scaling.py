@@ -4,7 +4,7 @@ Each item is a small-preset apartment generated, rendered at 160x120 and 1 frame
 frames) and sealed: a few seconds of work, so that the start of a pool or of Ray does not dominate.
 Every run builds the same seeds into a fresh folder; its wall time includes the executor's start
 (spawning the pool, starting a local Ray of `workers` CPUs), as a user's run does. The last column
-is the speed-up over 1 worker of the same executor (the acceptance of issue 16: at least 1.7 for 2).
+is the speed-up over 1 worker of the same executor (the target: at least 1.7 for 2).
 
     .venv/bin/python benchmarks/suite_scaling.py                      # seeds 1-6, both executors
     .venv/bin/python benchmarks/suite_scaling.py --seeds 1-10 --executors local --workers 1,2

@@ -265,7 +265,7 @@ _LATER_OBJECTS: tuple[ObjectCategory, ...] = (
     ObjectCategory("towel", (_p("wall_mounted", 0.5, 0.06, 0.7),),
                    ("white", "blue", "cream", "grey", "pink", "green", "navy"), ("silver",),
                    ("dry hands", "dry off", "carry"), operable=True, coco=False, jitter=0.15),
-    # What real halls, bathrooms and bare walls hold (issue 10): fixtures and household things that
+    # What real halls, bathrooms and bare walls hold: fixtures and household things that
     # fill the wall stretches furniture leaves free; none is a reference class.
     ObjectCategory("radiator", (_p("wall_mounted", 0.8, 0.1, 0.6, weight=2), _p("wall_mounted", 1.2, 0.1, 0.5),
                                 _p("wall_mounted", 0.5, 0.1, 0.8)),

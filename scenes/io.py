@@ -1,4 +1,4 @@
-"""scene.json and scene.glb: writing and reading a scene (formats in DESIGN.md).
+"""scene.json and scene.glb: writing and reading a scene (the format: docs/scene-format.md).
 
 Writes are atomic (a temporary file renamed into place), so a crash never leaves half a file, and
 byte-stable: floats are rounded to 1e-6 m and keys keep a fixed order, so the same scene always

@@ -1,7 +1,7 @@
 """Statistics over many generated homes, and the realism table: how far they are from real homes.
 
 `SceneStats` gathers counts from `Scene` records (mergeable, so seeds can be generated in worker
-processes); `realism` turns them into `Figure` rows, each beside its target from issue 10 and the
+processes); `realism` turns them into `Figure` rows, each beside its realism target and the
 Stanford 3D Scene Graph reference (`scenes.reference`). Definitions:
 
 - a floor's door graph: its rooms as nodes, doors and open-plan openings as edges (entrances and
@@ -320,7 +320,7 @@ def top_object_rooms(stats: SceneStats, ref: Reference, n: int = 12) -> list[tup
 
 
 def realism(stats: SceneStats, ref: Reference | None = None) -> list[Figure]:
-    """The figures of issue 10's acceptance list, each beside its target."""
+    """The realism figures (layout, calibration, furniture, failed specs), each beside its target."""
     ref = ref or reference()
     rooms = len(stats.counted_per_room)
 

@@ -1,6 +1,6 @@
 """Dataset folders on disk: `DatasetWriter` writes one, `DatasetReader` reads and checks one.
 
-The format (DESIGN.md; other tools rely on it exactly)::
+The format (docs/formats.md; other tools rely on it exactly)::
 
     intrinsics.json       {"width", "height", "fx", "fy", "cx", "cy", "depth_scale": 1000, ...}
     poses.txt             TUM lines "timestamp tx ty tz qx qy qz qw": T_world_camera, OpenCV axes

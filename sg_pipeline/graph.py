@@ -119,7 +119,7 @@ def _file_inside(rel: Any, folder: Path) -> bool:
 
 
 def validate(doc: Any, path: str | os.PathLike = "graph.json") -> None:
-    """Check a graph.json document against the format (DESIGN.md); `GraphError` names the first fault.
+    """Check a graph.json document against the format (docs/formats.md); `GraphError` names the first fault.
 
     The one check of graph.json that scoring, export and every reader go through: the schema;
     an undirected simple graph; ``nodes`` and ``edges`` lists; unique string ids whose prefix says their layer; layers 1-5;

@@ -174,7 +174,7 @@ def sim_scene(sim_config, _simharness_store):
 
 @pytest.fixture
 def sim_dataset(sim_config, _simharness_store) -> Path:
-    """The dataset folder rendered from the apartment (DESIGN.md format)."""
+    """The dataset folder rendered from the apartment (docs/formats.md)."""
     return _simharness_store.dataset(sim_config)
 
 

@@ -3,7 +3,7 @@
 Layout of the output folder::
 
     scene/        scene.json, scene.glb, map.png (ground truth: generated, or copied from a scene folder)
-    dataset/      the RGB-D dataset (DESIGN.md format)
+    dataset/      the RGB-D dataset (docs/formats.md)
     graph/        graph.json, mesh.ply, objects/ (the pipeline's scene graph), timing.json
     cache/        LLM answers (a rerun asks nothing twice)
     metrics.json  every layer's scores (`simharness.evaluation.scoring`)

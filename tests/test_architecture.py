@@ -1,6 +1,7 @@
-"""Imports point down DESIGN.md's package list only; the checker is shown to catch a bad import."""
+"""Imports point down the package list of docs/architecture.md only; the checker is shown to catch a bad import."""
 
 import ast
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,7 +46,7 @@ def test_checker_catches_an_upward_import():
     assert violations("sg_pipeline", "from sensors import x") == []
 
 
-#: The design card's top level (DESIGN.md "Packages"), plus README, scripts, benchmarks, CI and docs.
+#: The design card's top level (docs/architecture.md "Packages"), plus README, scripts, benchmarks, CI and docs.
 TOP_LEVEL = {"pyproject.toml", "simharness", "scenes", "sensors", "sg_pipeline", "prompts", "tests",
              "README.md", "scripts", "benchmarks", ".ci", "docs", ".gitignore"}
 
@@ -70,7 +71,7 @@ def test_the_top_level_check_catches_a_stray_folder():
 
 #: What the function length check reads: every package, the tests, benchmarks and scripts.
 LENGTH_CHECKED = ("scenes", "sensors", "prompts", "sg_pipeline", "simharness", "tests", "benchmarks", "scripts")
-#: Issue 11: no function (or method) over this many lines, from its ``def`` to its last line.
+#: No function (or method) over this many lines, from its ``def`` to its last line.
 MAX_FUNCTION_LINES = 80
 
 
@@ -255,3 +256,31 @@ def test_order_and_circle_checks_catch_a_planted_import(tmp_path):
                                        "above 'llm'"]
     assert circles(graph) == [["simharness.evaluation.scoring", "simharness.llm.mock"]]
     assert circles(graph, depth=1) == [["simharness.evaluation", "simharness.llm"]]
+
+
+# -- Docs that stand alone ----------------------------------------------------------------------------
+
+#: What a clone does not have: files outside the repository and the tracker's issue numbers.
+STRAY = re.compile(r"\.\./shared|DESIGN\.md|\bissue #?\d+", re.IGNORECASE)
+README_MAX_LINES = 200
+
+
+def stray_references(text: str) -> list[str]:
+    return [m.group(0) for m in STRAY.finditer(text)]
+
+
+def test_docs_and_docstrings_stand_alone():
+    paths = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    paths += [p for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*")) if p.suffix in (".py", ".md", ".txt")]
+    found = [f"{p.relative_to(ROOT)}: {ref}" for p in paths for ref in stray_references(p.read_text())]
+    assert found == []
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) < README_MAX_LINES
+    # Every page the front page points to is there.
+    links = re.findall(r"\]\((docs/[^)#]+)", readme)
+    assert len(links) >= 10 and [link for link in links if not (ROOT / link).is_file()] == []
+
+
+def test_the_stray_check_catches_a_path_outside_and_an_issue_number():
+    assert stray_references("as ../shared/DESIGN.md says (Issue 12)") == ["../shared", "DESIGN.md", "Issue 12"]
+    assert stray_references("the Stanford data, 12 issues") == []

@@ -1,4 +1,4 @@
-"""`render`: a scene rendered along the robot's tours into a dataset folder (DESIGN.md format).
+"""`render`: a scene rendered along the robot's tours into a dataset folder (docs/formats.md).
 
 One tour per floor, frames numbered on across floors (the robot is carried between floors; the
 `segments` of render.json say which frames belong to which floor). Clean ground truth is always

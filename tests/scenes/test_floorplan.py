@@ -149,7 +149,7 @@ def _floor_graphs(floors):
 
 def test_floors_of_one_room_count_rarely_share_a_door_graph():
     # Seeds 1-60 of the default spec: the door graphs of floors of each room count fall into many
-    # isomorphism classes (issue 10: >= 60 classes per 100 floors over all sizes, seeds 1-200).
+    # isomorphism classes (the realism target: >= 60 classes per 100 floors over all sizes, seeds 1-200).
     by_size = {}
     for seed in range(1, 61):
         _, plan = _layout(seed)
@@ -194,7 +194,7 @@ def _corridor(fl):
 
 
 def test_corridors_may_end_short_of_the_floor_with_rooms_across_the_strip_beyond():
-    # Issue 10: not every corridor runs the full width. Beyond its end one band's rooms take the
+    # Not every corridor runs the full width. Beyond its end one band's rooms take the
     # strip's depth (a room across the hall's end); the other band's rooms there open off them or
     # off their neighbours, never onto the corridor (they meet it at a corner at most).
     corridor_floors = short = 0

@@ -1,4 +1,4 @@
-"""Layouts like real homes (issue 10): footprints and rooms that are not rectangles, open plan,
+"""Layouts like real homes: footprints and rooms that are not rectangles, open plan,
 loops, en-suites, an entrance, windows, proportions; and containment on L-shaped rooms."""
 
 import dataclasses

@@ -1,4 +1,4 @@
-"""Property-based tests (issue 12): random corruptions of every input a user hands the commands.
+"""Property-based tests: random corruptions of every input a user hands the commands.
 
 graph.json (to score and export), metrics.json (to check, as the metrics or the baseline),
 apartment specs (to generate) and dataset files (to score --dataset) are corrupted at random,

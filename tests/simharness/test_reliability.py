@@ -1,4 +1,4 @@
-"""Issue 12: no stale or mixed outputs, no silently wrong scores, exit codes CI can trust.
+"""No stale or mixed outputs, no silently wrong scores, exit codes CI can trust.
 
 Each test reproduces one defect of the issue on a tiny seeded run (3 rooms, 96x72) and asserts the
 documented outcome: exit 0 success, 1 a regression or failed quality gate, 2 bad input with a

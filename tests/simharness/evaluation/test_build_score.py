@@ -68,7 +68,7 @@ def _walled_rooms(scene) -> int:
 
 def test_objects_from_ground_truth_masks(clean):
     o = clean[1]["objects"]
-    # Homes like real ones (issue 10): furniture in tight groups and runs, pictures hung side by side; on this
+    # Homes like real ones: furniture in tight groups and runs, pictures hung side by side; on this
     # apartment recall 0.957, precision 0.904 (0.98 / 0.96 on the old rectangular flats).
     assert o["recall"] >= 0.95 and o["precision"] >= 0.88, o
     assert o["split_rate"] <= 0.08  # 0.072: appliances in a run and pictures side by side split
@@ -79,7 +79,7 @@ def test_objects_from_ground_truth_masks(clean):
 def test_mesh_and_places(clean):
     m, p = clean[1]["mesh"], clean[1]["places"]
     # 0.875 / 0.890 here: radiators, coat racks and shoe racks on the walls are finer than the TSDF's voxels
-    # (0.888 / 0.893 before them, 0.90+ on the rectangular flats before issue 10).
+    # (0.888 / 0.893 before them, 0.90+ on the rectangular flats of earlier versions).
     assert m["accuracy"] >= 0.86 and m["completeness"] >= 0.88, m
     assert p["in_free_space"] >= 0.99 and p["min_clearance"] > 0 and p["connected_per_floor"], p
 
@@ -131,7 +131,7 @@ def test_rooms_floors_and_object_parents_on_clean_data(clean, scene):
     r, f = clean[1]["rooms"], clean[1]["floors"]
     assert r["precision"] >= 0.9 and r["recall"] >= 0.9, r
     # Ten walled spaces hold the twelve rooms (a hall and a kitchen-living pair open onto each other without a
-    # wall): one space to the clearance filtration, split by what stands in it (issue 13) into all twelve.
+    # wall): one space to the clearance filtration, split by what stands in it into all twelve.
     assert _walled_rooms(scene) == 10
     assert r["ground_truth"] == r["predicted"] == 12
     # 0.976 (0.726 when the open-plan spaces stayed whole: the objects of the second room of a pair counted wrong).

@@ -30,7 +30,7 @@ def test_the_bake_reads_the_thread_cap(monkeypatch, value, expected):
 
 
 def test_ray_items_run_at_the_niceness_of_local_pool_items():
-    # Ray's default worker niceness, 15, let anything else on the machine starve its items (issue 16's
+    # Ray's default worker niceness, 15, let anything else on the machine starve its items (the benchmark's
     # scaling: 2 Ray workers ran fewer than twice the items of 1 where the local pool ran 1.7 times).
     ray = pytest.importorskip("ray")
     from simharness.suites.executors import RayExecutor
