@@ -335,7 +335,7 @@ def test_clearance_is_zero_against_the_grid_edge():
 
 
 def test_the_plateau_rule_skips_one_component_runs_where_the_floor_splits():
-    from sg_pipeline.rooms import _plateau
+    from sg_pipeline.rooms.segmentation import _plateau
 
     levels = np.round(np.arange(10, 0, -1) * 0.1, 9)  # 1.0 .. 0.1
     counts = np.array([0, 2, 2, 1, 1, 1, 1, 1, 1, 1])
