@@ -29,10 +29,11 @@ import numpy as np
 
 from sensors.camera import Intrinsics
 from sensors.dataset import (Categories, DatasetReader, _read_detector_classes, depth_from_units, depth_to_units,
-                             parse_tum, read_categories, tum_bytes)
+                             read_categories)
 from sensors.detector import Detection, detections_from_files, detections_to_files
 from sensors.errors import DatasetError
 from sensors.frame import Frame, LabelImages
+from sensors.tum import parse_tum, tum_bytes
 
 #: Frames put but not yet passed by the consumer: about 40 MB at 320x240, a few seconds of rendering.
 MAX_PENDING = 48

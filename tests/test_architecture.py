@@ -5,6 +5,7 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("scenes", "sensors", "prompts", "sg_pipeline", "simharness")
 ALLOWED = {
     "scenes": set(),
     "sensors": set(),
@@ -103,13 +104,13 @@ def test_length_check_catches_an_81_line_function():
     assert long_functions(method) == [("<string>", "long", 81)]
 
 
-#: What the module and class size check reads, for now; the other packages join it as they are split.
-SIZE_CHECKED = ("scenes", "sensors")
+#: What the module and class size check reads: every package.
+SIZE_CHECKED = PACKAGES
 #: No module over this many lines, and no class over this many, from its ``class`` line to its last.
 MAX_MODULE_LINES = 600
 MAX_CLASS_LINES = 300
 #: Modules still over the limit, waiting for their split; each must still be over it (a stale entry fails).
-SPLIT_PENDING = {"sensors/dataset.py"}
+SPLIT_PENDING: set[str] = set()
 
 
 def oversized(source: str, filename: str = "<string>") -> list[tuple[str, str, int]]:
@@ -162,7 +163,6 @@ SIMHARNESS_LEVELS = (
     {"interop"},  # exports and imports for other pipelines
     {"cli", "pytest_plugin"},  # the entry points
 )
-PACKAGES = ("scenes", "sensors", "prompts", "sg_pipeline", "simharness")
 
 
 def module_name(path: Path, root: Path = ROOT) -> str:

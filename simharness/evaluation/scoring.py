@@ -23,51 +23,20 @@ import os
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import networkx as nx
 import numpy as np
-import shapely
 import trimesh
-from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from scenes.model import Scene
 from sensors.threads import capped
 from sg_pipeline.graph import Layer, SceneGraph
 from simharness.errors import HarnessError, UsageError
-
-
-@dataclass(frozen=True)
-class ScoreConfig:
-    """How predictions are matched to ground truth.
-
-    Attributes
-    ----------
-    match_radius : float
-        A node matches a ground-truth object of its class whose centre is within this (m).
-    surface_tolerance : float
-        Distance under which a mesh point counts as on the true surface, and back (m).
-    min_frames : int
-        A ground-truth object counts as seen when it is in at least this many frames ...
-    min_pixels : int
-        ... with at least this many pixels each.
-    samples_per_m2 : float
-        Density of the points sampled on true and predicted surfaces.
-    room_cell : float
-        Edge in metres of the grid cells rooms are compared on.
-    floor_tolerance : float
-        A predicted floor matches a true one whose elevation is within this many metres.
-    """
-
-    match_radius: float = 0.3
-    surface_tolerance: float = 0.05
-    min_frames: int = 2
-    min_pixels: int = 50
-    samples_per_m2: float = 4000.0
-    room_cell: float = 0.05
-    floor_tolerance: float = 0.5
+from simharness.evaluation.matching import ObjectMatch, match_floors, match_objects, room_floor, room_overlap
+from simharness.evaluation.score_config import ScoreConfig
 
 
 def seen_objects(dataset, config: ScoreConfig) -> set[int]:
@@ -78,33 +47,6 @@ def seen_objects(dataset, config: ScoreConfig) -> set[int]:
         ids, counts = np.unique(inst, return_counts=True)
         frames.update(int(k) for k, n in zip(ids, counts) if k > 0 and n >= config.min_pixels)
     return {k for k, n in frames.items() if n >= config.min_frames}
-
-
-@dataclass
-class ObjectMatch:
-    """Predicted object nodes against the ground-truth objects they are scored against."""
-
-    gt: list  # scenes.model.SceneObject
-    nodes: list[dict]
-    dist: np.ndarray  # (nodes, gt) metres between centres
-    same: np.ndarray  # (nodes, gt) bool, same class
-    pairs: list[tuple[int, int]]  # (node index, gt index), one to one
-
-
-def match_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig) -> ObjectMatch:
-    gt = [o for o in scene.objects if seen is None or o.instance_id in seen]
-    nodes = graph.nodes(Layer.OBJECTS)
-    gt_pos = np.array([o.T_world_object[:3, 3] for o in gt]).reshape(-1, 3)
-    pr_pos = np.array([n["position"] for n in nodes]).reshape(-1, 3)
-    dist = np.linalg.norm(pr_pos[:, None, :] - gt_pos[None, :, :], axis=-1) if len(gt) and len(nodes) else \
-        np.zeros((len(nodes), len(gt)))
-    same = np.array([[n["label"] == o.category for o in gt] for n in nodes], dtype=bool).reshape(len(nodes), len(gt))
-    ok = (dist <= config.match_radius) & same
-    pairs = []
-    if len(nodes) and len(gt):
-        rows, cols = linear_sum_assignment(np.where(ok, dist, 1e6))
-        pairs = [(int(r), int(c)) for r, c in zip(rows, cols) if ok[r, c]]
-    return ObjectMatch(gt, nodes, dist, same, pairs)
 
 
 def score_objects(scene: Scene, graph: SceneGraph, seen: set[int] | None, config: ScoreConfig,
@@ -230,113 +172,6 @@ def score_places(scene: Scene, graph: SceneGraph) -> dict | None:
             "min_clearance": float(min(known)) if known else None, "connected_per_floor": connected}
 
 
-def match_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict[str, str]:
-    """Predicted floor id -> true floor id, one to one by elevation within `floor_tolerance`.
-
-    Without floor nodes, the graph's ``floor_heights`` (the places' floors) stand in, as ``F<i>``.
-    """
-    pred = [(f["id"], float(f.get("elevation", f["position"][2]))) for f in graph.nodes(Layer.FLOORS)]
-    if not pred:
-        pred = [(f"F{i}", float(h)) for i, h in enumerate(graph.g.graph.get("floor_heights", []))]
-    if not pred or not scene.floors:
-        return {}
-    cost = np.abs(np.array([h for _, h in pred])[:, None] - np.array([f.elevation for f in scene.floors])[None, :])
-    rows, cols = linear_sum_assignment(cost)
-    return {pred[r][0]: scene.floors[c].id for r, c in zip(rows, cols) if cost[r, c] <= config.floor_tolerance}
-
-
-@dataclass
-class RoomOverlap:
-    """Predicted rooms against true rooms on the scoring grid.
-
-    Attributes
-    ----------
-    gt : list of scenes.model.Room
-    pred : list of dict
-        Room nodes of the graph.
-    overlap : (len(gt), len(pred)) int64
-        Shared cells.
-    gt_cells, pred_cells : (len(gt),), (len(pred),) int64
-        Cells of each room.
-    """
-
-    gt: list
-    pred: list[dict]
-    overlap: np.ndarray
-    gt_cells: np.ndarray
-    pred_cells: np.ndarray
-
-    def best_gt(self) -> dict[str, str | None]:
-        """Predicted room id -> id of the true room it overlaps most (None: none)."""
-        out = {}
-        for j, r in enumerate(self.pred):
-            col = self.overlap[:, j] if len(self.gt) else np.zeros(0)
-            out[r["id"]] = self.gt[int(np.argmax(col))].id if len(col) and col.max() > 0 else None
-        return out
-
-
-def room_overlap(scene: Scene, graph: SceneGraph, config: ScoreConfig = ScoreConfig()) -> RoomOverlap:
-    """Cell overlaps of every predicted room with every true room on the same floor."""
-    floor_map = match_floors(scene, graph, config)
-    pred = graph.nodes(Layer.ROOMS)
-    pred_floor = [_room_floor(graph, r, floor_map) for r in pred]
-    gt = list(scene.rooms)
-    overlap = np.zeros((len(gt), len(pred)), np.int64)
-    gt_cells = np.zeros(len(gt), np.int64)
-    pred_cells = np.zeros(len(pred), np.int64)
-    places = graph.nodes(Layer.PLACES)
-    for floor in scene.floors:
-        g_idx = [i for i, r in enumerate(gt) if r.floor == floor.id]
-        p_idx = [j for j, f in enumerate(pred_floor) if f == floor.id]
-        if not g_idx:
-            continue
-        xmin, ymin, xmax, ymax = shapely.union_all([shapely.Polygon(gt[i].polygon) for i in g_idx]).bounds
-        pad = 2.0  # predicted rooms may spill past the true ones: they count against precision
-        xs = np.arange(xmin - pad, xmax + pad, config.room_cell) + config.room_cell / 2
-        ys = np.arange(ymin - pad, ymax + pad, config.room_cell) + config.room_cell / 2
-        X, Y = np.meshgrid(xs, ys, indexing="ij")
-        X, Y = X.ravel(), Y.ravel()
-        # Stair flights rising from this floor are structure, and the stairwell opening above one is
-        # a hole in this floor: neither is room, on either side.
-        flight = np.zeros(len(X), bool)
-        for st in scene.stairs:
-            lo, hi = np.asarray(st.aabb[0]), np.asarray(st.aabb[1])
-            if lo[2] <= floor.elevation + 0.5 <= hi[2]:
-                flight |= (X >= lo[0]) & (X <= hi[0]) & (Y >= lo[1]) & (Y <= hi[1])
-            if scene.room(st.rooms[1]).floor == floor.id:
-                (ox0, oy0), (ox1, oy1) = st.opening
-                flight |= (X >= ox0) & (X <= ox1) & (Y >= oy0) & (Y <= oy1)
-        g_masks = np.array([shapely.contains_xy(shapely.Polygon(gt[i].polygon), X, Y) & ~flight for i in g_idx])
-        gt_cells[g_idx] = g_masks.sum(axis=1)
-        if not p_idx:
-            continue
-        p_masks = np.array([_pred_room_mask(pred[j], places, X, Y) & ~flight for j in p_idx])
-        pred_cells[p_idx] = p_masks.sum(axis=1)
-        overlap[np.ix_(g_idx, p_idx)] = g_masks.astype(np.int64) @ p_masks.T.astype(np.int64)
-    return RoomOverlap(gt, pred, overlap, gt_cells, pred_cells)
-
-
-def _room_floor(graph: SceneGraph, room: dict, floor_map: dict[str, str]) -> str | None:
-    """The true floor a predicted room's floor stands for."""
-    parents = [n for n in graph.g.neighbors(room["id"]) if graph.g.nodes[n]["layer"] == Layer.FLOORS]
-    if parents:
-        return floor_map.get(parents[0])
-    return floor_map.get(f"F{room.get('floor', 0)}")
-
-
-def _pred_room_mask(room: dict, places: list[dict], X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    poly = room.get("polygon")
-    if poly and len(poly) >= 3:
-        return shapely.contains_xy(shapely.Polygon(poly), X, Y)
-    # A graph without room polygons: the discs of clearance around the room's places.
-    mask = np.zeros(len(X), bool)
-    for p in places:
-        if p.get("room") == room["id"]:
-            x, y, _ = p["position"]
-            mask |= (X - x) ** 2 + (Y - y) ** 2 <= p.get("clearance", 0.5) ** 2
-    return mask
-
-
 def score_rooms(scene: Scene, graph: SceneGraph, config: ScoreConfig, match: ObjectMatch | None = None) -> dict | None:
     """Room segmentation (Hydra's precision and recall), count, labels and object parents."""
     pred = graph.nodes(Layer.ROOMS)
@@ -412,7 +247,7 @@ def score_floors(scene: Scene, graph: SceneGraph, config: ScoreConfig) -> dict |
     best = ov.best_gt()
     gt_floor = {r.id: r.floor for r in scene.rooms}
     rooms = [r for r in ov.pred if best[r["id"]] is not None]
-    right = sum(_room_floor(graph, r, fmap) == gt_floor[best[r["id"]]] for r in rooms)
+    right = sum(room_floor(graph, r, fmap) == gt_floor[best[r["id"]]] for r in rooms)
     return {"predicted": len(floors), "ground_truth": len(scene.floors), "matched": len(fmap),
             "accuracy": len(fmap) / max(len(floors), len(scene.floors)),
             "room_floor_accuracy": right / len(rooms) if rooms else None,

@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from sensors.dataset import DatasetReader, matrix_to_quaternion
+from sensors.dataset import DatasetReader
+from sensors.tum import matrix_to_quaternion
 from sensors.detector import png_bytes
 from simharness.errors import UsageError
 from simharness.interop.dataset_common import ExportSummary, text, write

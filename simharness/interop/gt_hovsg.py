@@ -31,7 +31,7 @@ import trimesh
 
 from scenes.io import atomic_write
 from scenes.model import Scene
-from sensors.dataset import matrix_to_quaternion
+from sensors.tum import matrix_to_quaternion
 from simharness.interop.room_boxes import rectangles
 
 #: Nominal spacing (m) of the top-down region points.
