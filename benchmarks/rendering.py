@@ -39,7 +39,7 @@ import numpy as np
 from scenes import ApartmentSpec, generate
 from sensors.camera import Intrinsics
 from sensors.dataset import DatasetWriter, atomic_write, depth_to_units, frame_name
-from sensors.detector import png_bytes
+from sensors.png import png_bytes
 from sensors.frame import Frame
 from sensors.png import CODECS, Deflate, encode_png
 from sensors.render.lighting import bake

@@ -41,10 +41,10 @@ from pathlib import Path
 import numpy as np
 
 from sensors.camera import Intrinsics
-from sensors.detector import MODES_16BIT, Detection, decode_png, detections_from_files, detections_to_files
+from sensors.detector import Detection, detections_from_files, detections_to_files
 from sensors.errors import CameraError, DatasetError
 from sensors.frame import Frame, LabelImages
-from sensors.png import CODECS, Deflate, FilteredImage, filter_up
+from sensors.png import CODECS, MODES_16BIT, Deflate, FilteredImage, decode_png, filter_up
 from sensors.tum import check_poses, read_tum, tum_bytes
 
 #: Keys intrinsics.json must have.

@@ -9,7 +9,6 @@ hold no ground-truth instance ids, because pipelines read them.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 from collections.abc import Collection, Mapping, Sequence
@@ -17,10 +16,10 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 import numpy as np
-from PIL import Image
 from scipy import ndimage
 
 from sensors.errors import DatasetError, SensorsError, unknown_name_error
+from sensors.png import MODES_16BIT, decode_png, png_bytes
 
 
 class NoiseError(SensorsError, ValueError):
@@ -343,25 +342,3 @@ def detections_from_files(json_bytes: bytes, png_data: bytes, *, name: str = "de
     return out
 
 
-def png_bytes(image: np.ndarray) -> bytes:
-    """Deterministic PNG bytes (fixed compression, no metadata) of an (H, W) uint16 or (H, W, 3) uint8 image."""
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image)).save(buf, format="PNG", compress_level=6)
-    return buf.getvalue()
-
-
-def decode_png(data: bytes, what: str) -> tuple[str, np.ndarray]:
-    """(Pillow mode, pixel array) of PNG bytes; `DatasetError` naming `what` if they are not a readable PNG.
-
-    Pillow reads 16-bit grayscale as mode "I;16" (older releases: "I", int32 holding 0..65535).
-    """
-    try:
-        with Image.open(io.BytesIO(data), formats=["PNG"]) as im:
-            im.load()
-            return im.mode, np.array(im)
-    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as e:
-        raise DatasetError(f"{what} is not a readable PNG ({e})") from None
-
-
-#: Pillow modes of a 16-bit grayscale PNG.
-MODES_16BIT = ("I;16", "I;16B", "I")

@@ -22,15 +22,22 @@ benchmark apartment, CPU time, best of 3 on the busy 2-core development machine
 
 A full frame (rgb, depth, semantic, instance) encodes in about 4 ms instead of 21, for 76 KiB
 instead of 60.
+
+Where speed does not matter (detection masks, exports for other pipelines, the crops an LLM is
+shown), `png_bytes` writes through Pillow at its level 6, and `decode_png` reads any PNG back.
 """
 
 from __future__ import annotations
 
+import io
 import struct
 import zlib
 from dataclasses import dataclass
 
 import numpy as np
+from PIL import Image
+
+from sensors.errors import DatasetError
 
 #: The eight bytes every PNG file starts with.
 SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -122,3 +129,27 @@ def filter_up(image: np.ndarray) -> FilteredImage:
 def encode_png(image: np.ndarray, codec: Deflate) -> bytes:
     """The PNG bytes of an (H, W, 3) uint8 RGB or (H, W) uint16 grayscale image (`filter_up`, then deflate)."""
     return filter_up(image).encode(codec)
+
+
+#: Pillow modes of a 16-bit grayscale PNG.
+MODES_16BIT = ("I;16", "I;16B", "I")
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """Deterministic PNG bytes (fixed compression, no metadata) of an (H, W) uint16 or (H, W, 3) uint8 image."""
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image)).save(buf, format="PNG", compress_level=6)
+    return buf.getvalue()
+
+
+def decode_png(data: bytes, what: str) -> tuple[str, np.ndarray]:
+    """(Pillow mode, pixel array) of PNG bytes; `DatasetError` naming `what` if they are not a readable PNG.
+
+    Pillow reads 16-bit grayscale as mode "I;16" (older releases: "I", int32 holding 0..65535).
+    """
+    try:
+        with Image.open(io.BytesIO(data), formats=["PNG"]) as im:
+            im.load()
+            return im.mode, np.array(im)
+    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as e:
+        raise DatasetError(f"{what} is not a readable PNG ({e})") from None

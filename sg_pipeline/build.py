@@ -14,7 +14,6 @@ the ``gt`` oracle, the label images it asks for): never scene.json.
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import time
@@ -27,10 +26,11 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from PIL import Image
 
-from sensors.dataset import DatasetReader, atomic_write, read_tum, tum_bytes
+from sensors.dataset import DatasetReader, atomic_write
+from sensors.png import png_bytes
 from sensors.stream import DatasetStream
+from sensors.tum import read_tum, tum_bytes
 from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
@@ -436,7 +436,7 @@ def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode]) -> Calla
     def cut(frame: int) -> list[tuple[str, int, bytes]]:
         # The LLM sees the colour the pipeline saw: noisy where the build reads noisy frames.
         rgb = reader.rgb(frame, noisy=noisy)
-        return [(node_id, k, _png(rgb[y0:y1, x0:x1])) for node_id, k, (x0, y0, x1, y1) in views[frame]]
+        return [(node_id, k, png_bytes(rgb[y0:y1, x0:x1])) for node_id, k, (x0, y0, x1, y1) in views[frame]]
 
     def crops(node: ObjectNode) -> list[bytes]:
         if not done:
@@ -447,12 +447,6 @@ def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode]) -> Calla
         return [done[node.id][k] for k in range(len(node.best_views))]
 
     return crops
-
-
-def _png(rgb: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    Image.fromarray(rgb).save(buf, format="PNG")
-    return buf.getvalue()
 
 
 def _write_json(path: Path, doc: dict) -> None:

@@ -31,7 +31,7 @@ from PIL import Image
 
 from sensors.dataset import DatasetReader
 from sensors.tum import matrix_to_quaternion
-from sensors.detector import png_bytes
+from sensors.png import png_bytes
 from simharness.errors import UsageError
 from simharness.interop.dataset_common import ExportSummary, text, write
 
@@ -93,6 +93,4 @@ def _write_linked(out: Path, folder: str, name: str, data: bytes) -> None:
 
 
 def _gray8(image: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8), mode="L").save(buf, format="PNG", compress_level=6)
-    return buf.getvalue()
+    return png_bytes(np.asarray(image, dtype=np.uint8))  # an (H, W) uint8 image: 8-bit grayscale

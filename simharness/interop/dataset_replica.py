@@ -23,7 +23,7 @@ import json
 from pathlib import Path
 
 from sensors.dataset import DatasetReader
-from sensors.detector import png_bytes
+from sensors.png import png_bytes
 from simharness.interop.dataset_common import ExportSummary, conceptgraphs_config, jpeg_bytes, scaled_depth, text, write
 
 #: Depth units per metre of Replica's depth PNGs.

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from sensors.dataset import DatasetReader
-from sensors.detector import png_bytes
+from sensors.png import png_bytes
 from simharness.interop.dataset_common import (ExportSummary, conceptgraphs_config, jpeg_bytes, matrix_rows,
                                                scaled_depth, text, write)
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from sensors.dataset import DatasetReader, tum_bytes
-from sensors.detector import png_bytes
+from sensors.png import png_bytes
 from simharness.interop.dataset_common import ExportSummary, scaled_depth, text, write
 
 #: Depth units per metre of TUM's depth PNGs.

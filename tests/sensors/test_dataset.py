@@ -14,7 +14,8 @@ from PIL import Image
 
 from sensors.camera import Intrinsics
 from sensors.dataset import DatasetReader, DatasetWriter, depth_to_units, read_categories
-from sensors.detector import Detection, detect, detector_preset, png_bytes
+from sensors.detector import Detection, detect, detector_preset
+from sensors.png import png_bytes
 from sensors.tum import matrix_to_quaternion, quaternion_to_matrix
 from sensors.errors import DatasetError
 from sensors.frame import Frame
