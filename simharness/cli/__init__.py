@@ -30,8 +30,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from simharness.cli import commands_export, commands_llm, commands_pipeline, commands_scene, commands_tasks
-    from simharness.suites import benchmark, sweep_cli
+    from simharness.cli import (commands_benchmark, commands_export, commands_llm, commands_pipeline, commands_scene,
+                                commands_sweep, commands_tasks)
 
     parser = _Parser(prog="simharness", description="A simulation-in-the-loop test harness for "
                                      "hierarchical 3D scene graph pipelines: generate apartments, render RGB-D "
@@ -41,8 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands_scene.add_parsers(sub)
     commands_pipeline.add_parsers(sub)
-    benchmark.add_parser(sub)
-    sweep_cli.add_parser(sub)
+    commands_benchmark.add_parser(sub)
+    commands_sweep.add_parser(sub)
     commands_export.add_parsers(sub)
     commands_llm.add_parsers(sub)
     commands_tasks.add_parsers(sub)

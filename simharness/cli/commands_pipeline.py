@@ -210,7 +210,7 @@ def _add_run(sub) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from simharness.cli.progress import stage
-    from simharness.run import RunConfig, run
+    from simharness.run import run
 
     config = run_config_from(args, base_config(args))
     rrd = rerun_path(args)

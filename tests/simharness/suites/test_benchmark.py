@@ -138,7 +138,8 @@ def test_ray_gives_the_same_bytes_as_the_local_pool(killed_and_resumed, tmp_path
 
 def test_a_suite_is_built_again_from_its_suite_json(killed_and_resumed, tmp_path, capsys):
     from simharness.cli import build_parser
-    from simharness.suites.benchmark import SuiteConfig, suite_config_from
+    from simharness.cli.commands_benchmark import suite_config_from
+    from simharness.suites.benchmark import SuiteConfig
 
     local = killed_and_resumed[0]
     recorded = json.loads((local / "suite.json").read_text())

@@ -95,7 +95,7 @@ def test_a_sweep_runs_again_from_what_it_recorded(tmp_path, capsys):
         assert (again / name).read_bytes() == (first / name).read_bytes(), name
     # Its results.json records the same sweep; options given apply on top (a second seed here).
     from simharness.cli import build_parser
-    from simharness.suites.sweep_cli import sweep_config_from
+    from simharness.cli.commands_sweep import sweep_config_from
 
     args = build_parser().parse_args(["sweep", "--config", str(first / "results.json"), "--seeds", "1,2",
                                       "--out", "unused"])
@@ -181,7 +181,7 @@ def test_every_axis_changes_its_setting_of_the_base_run():
     from simharness.run import RunConfig
     from simharness.suites.sweep import SweepConfig
     from simharness.suites.sweep_axes import AXES
-    from simharness.suites.sweep_cli import parse_vary
+    from simharness.cli.commands_sweep import parse_vary
 
     samples = {"depth_sigma": "0.01", "drift": "0.04", "miss_rate": "0.2", "confusion_rate": "0.1", "detector": "poor",
                "size": "80x60", "fps": "0.5", "poses": "corrected"}

@@ -6,6 +6,8 @@ import argparse
 import sys
 import time
 
+from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_run_options, base_config, out_parent,
+                                   parse_seeds, run_config_from, sensor_parent)
 from simharness.errors import UsageError
 from simharness.suites.executors import EXECUTORS, make_executor
 from simharness.suites.sweep import CONFIG_SCHEMA, GRIDS, RESULTS_SCHEMA, Axis, SweepConfig, sweep
@@ -25,7 +27,6 @@ def parse_vary(text: str) -> Axis:
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """The `sweep` subcommand, on the subparsers of the `simharness` parser."""
-    from simharness.cli.common import QUIET, RUN_READS, add_config_file_option, add_run_options, out_parent, sensor_parent
     from simharness.run import RunConfig
 
     base = RunConfig()
@@ -64,9 +65,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def sweep_config_from(args: argparse.Namespace) -> SweepConfig:
     """The sweep of the command line: a run's defaults as the base, then ``--config FILE`` (a sweep's record,
     or a run config for the base), then the options given (``--vary`` replaces the recorded axes)."""
-    from simharness.evaluation.check import SUMMARY_SCHEMA
-    from simharness.cli.common import base_config, parse_seeds, run_config_from
     from simharness.configs import read_config_file
+    from simharness.evaluation.check import SUMMARY_SCHEMA
 
     doc = read_config_file(args.config) if args.config else None
     if doc is not None and doc.get("schema") in (CONFIG_SCHEMA, RESULTS_SCHEMA, SUMMARY_SCHEMA):
