@@ -533,7 +533,7 @@ def _score(stages: _Stages, scene: Scene, llm_info: dict, truth) -> dict:
         metrics["queries"] = study_for_run(out / "scene", out / "graph" / "graph.json", config.llm,
                                            config.llm_options, out / "cache")
     if config.tasks:
-        from simharness.evaluation.tasks.study import tasks_for_run
+        from simharness.evaluation.tasks.for_run import tasks_for_run
 
         metrics["tasks"] = tasks_for_run(out / "scene", out / "graph", config.llm, config.llm_options, out / "cache")
     atomic_write(out / "metrics.json", (json.dumps(metrics, indent=1) + "\n").encode())
