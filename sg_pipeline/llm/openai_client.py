@@ -225,6 +225,8 @@ class OpenAIChatClient:
         Replaces httpx's network transport (tests use `httpx.MockTransport`).
     sleep : callable
         Waits between attempts; tests pass a recorder to check the waits without waiting.
+    now : callable
+        The current time, UTC, for a ``Retry-After`` given as an HTTP date; tests pass a fixed clock.
 
     Raises
     ------
@@ -233,8 +235,10 @@ class OpenAIChatClient:
     """
 
     def __init__(self, config: OpenAIConfig, *, transport: httpx.BaseTransport | None = None,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+                 sleep: Callable[[float], None] = time.sleep,
+                 now: Callable[[], datetime] = lambda: datetime.now(timezone.utc)) -> None:
         self.config = config
+        self._now = now
         self._base = config.base_url.rstrip("/")
         self._url = f"{self._base}/chat/completions"
         self._sleep = sleep
@@ -353,7 +357,7 @@ class OpenAIChatClient:
                 raise error
             retry_after = None
             if r.status_code in RETRY_AFTER_STATUSES:
-                retry_after = parse_retry_after(r.headers.get("Retry-After"))
+                retry_after = parse_retry_after(r.headers.get("Retry-After"), self._now())
             raise _Retryable(error, retry_after)
         try:
             return self._parse(r.json())
@@ -386,8 +390,9 @@ class OpenAIChatClient:
         return flat if len(flat) <= BODY_SNIPPET_CHARS else flat[:BODY_SNIPPET_CHARS] + "..."
 
 
-def parse_retry_after(value: str | None) -> float | None:
-    """Seconds to wait from a ``Retry-After`` header (delay seconds or an HTTP-date); None if absent or bad."""
+def parse_retry_after(value: str | None, now: datetime | None = None) -> float | None:
+    """Seconds to wait from a ``Retry-After`` header (delay seconds, or an HTTP-date counted from `now`,
+    UTC, the current time where None); None if absent or bad."""
     if value is None or not value.strip():
         return None
     try:
@@ -399,5 +404,5 @@ def parse_retry_after(value: str | None) -> float | None:
             return None
         if when.tzinfo is None:
             when = when.replace(tzinfo=timezone.utc)
-        seconds = (when - datetime.now(timezone.utc)).total_seconds()
+        seconds = (when - (now or datetime.now(timezone.utc))).total_seconds()
     return max(0.0, seconds) if math.isfinite(seconds) else None

@@ -141,16 +141,18 @@ def test_retry_after_is_capped_by_max_backoff():
 
 def test_retry_after_as_an_http_date_is_honoured():
     sleep = SleepRecorder()
+    now = datetime(2026, 12, 25, 6, 0, 0, tzinfo=timezone.utc)  # the client's clock, fixed: no wall-clock race
     answers = iter([
-        httpx.Response(503, headers={"Retry-After": format_datetime(datetime.now(timezone.utc) + timedelta(seconds=3),
-                                                                    usegmt=True)}, text="busy"),
+        httpx.Response(503, headers={"Retry-After": format_datetime(now + timedelta(seconds=3), usegmt=True)},
+                       text="busy"),
         httpx.Response(200, json={"model": "m", "choices": [{"message": {"content": "ok"}}]}),
     ])
     cfg = OpenAIConfig("http://llm.invalid/v1", "m", api_key_env=None, backoff_s=0.01)
-    with OpenAIChatClient(cfg, transport=httpx.MockTransport(lambda req: next(answers)), sleep=sleep) as client:
+    with OpenAIChatClient(cfg, transport=httpx.MockTransport(lambda req: next(answers)), sleep=sleep,
+                          now=lambda: now) as client:
         answer = client.chat(ask("hall?"))
     assert answer == ChatResponse("ok", Usage(0, 0), "m")  # absent usage counts 0
-    assert len(sleep.calls) == 1 and 1.0 < sleep.calls[0] <= 3.0
+    assert sleep.calls == [3.0]
 
 
 def test_500_is_retried_with_doubling_backoff_then_given_up():
@@ -177,15 +179,17 @@ def test_a_backend_that_raises_becomes_a_500_with_its_message():
 
 
 def test_stalls_longer_than_the_timeout_raise_llm_timeout():
-    faults = FaultConfig(p_timeout=1.0, timeout_s=2.0)
+    faults = FaultConfig(p_timeout=1.0, timeout_s=30.0)
     start = time.monotonic()
     with served(faults) as (server, _), OpenAIChatClient(config(server, timeout_s=0.3, max_retries=1)) as client:
         with pytest.raises(LLMTimeout):
             client.chat(ask("office?"))
     assert client.stats.requests_sent == 2 and client.stats.timeouts == 2
     assert server.stats.faults["timeout"] == 2
-    # Waiting out the 2 s stalls would take >= 2 s; the client gives up after 2 x 0.3 s plus backoff.
-    assert time.monotonic() - start < 1.9
+    # The server answers after its stall, so a client that waited would have had an answer, not a
+    # timeout; and waiting out the 30 s stalls would take a minute, where the client gives up after
+    # 2 x 0.3 s plus backoff (a bound far from both, however busy the machine).
+    assert time.monotonic() - start < 10.0
 
 
 def test_garbage_answers_raise_llm_response_error_after_retries():
