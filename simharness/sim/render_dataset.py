@@ -164,11 +164,11 @@ def _schedule(tours, robot: RobotConfig, noise, seed: int) -> _Schedule:
         t0 = stamps[-1] + 1.0 / robot.fps if stamps else t0
     poses_arr = np.array(poses).reshape(-1, 4, 4)
     # Drift is one stream over the whole trajectory, independent of the frames' own noise.
-    noisy = noise.odometry.apply(poses_arr, _rng(seed, 4, 0)) if noise.odometry is not None else None
+    noisy = noise.odometry.apply(poses_arr, odometry_rng(seed)) if noise.odometry is not None else None
     return _Schedule(poses_arr, np.array(stamps, np.float64), segments, noisy)
 
 
-def _stream_parts(noise) -> tuple[str, ...]:
+def stream_parts(noise) -> tuple[str, ...]:
     """The folders beyond rgb/ and depth/ a dataset rendered with `noise` has."""
     return ("semantic", "instance", *(("depth_noisy",) if noise.depth is not None else ()),
             *(("rgb_noisy",) if noise.rgb is not None else ()), *(("detections",) if noise.detector is not None else ()))
@@ -179,62 +179,123 @@ def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfi
     with World(scene) as world:
         tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
     plan = _schedule(tours, config.robot, noise, config.seed)
-    # The label map of the semantic images: ground truth, for scoring and the gt oracle (first, so
-    # that a stream's reader has it with the first frame).
-    labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
-    atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
-    renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene))
-    structure_ids = [c.id for c in scene.categories if c.kind == "structure"]
-    object_ids = [c.id for c in scene.categories if c.kind == "object"]
+    shooter = FrameShooter(scene, out, intrinsics, config, writer_threads)
     tick = progress("render", len(plan.poses)) if progress else None
     try:
         # The writer's threads end with the block: on a failure the frames queued are dropped, the
         # ones being written finish (atomically), and the failure is raised, not one of theirs.
-        with DatasetWriter(out, intrinsics, threads=writer_threads) as writer:
-            if noise.detector is not None:
-                # The detector's own vocabulary, for pipelines: categories.json is ground truth.
-                writer.write_detector_classes({c.id: c.name for c in scene.categories if c.kind == "object"})
+        with shooter.writer:
             if stream is not None:
                 stream.open(out, intrinsics, plan.stamps, plan.poses, noisy_poses=plan.noisy_poses,
-                            parts=_stream_parts(noise), depth_scale=writer.depth_scale)
+                            parts=stream_parts(noise), depth_scale=shooter.writer.depth_scale)
             for index, (T, stamp) in enumerate(zip(plan.poses, plan.stamps)):
-                _frame(renderer, writer, stream, intrinsics, config, noise, object_ids, structure_ids, index,
-                       float(stamp), T)
+                shot = shooter.shoot(index, float(stamp), T)
+                if stream is not None:
+                    stream.put(shot.frame, rgb_noisy=shot.rgb_noisy, depth_noisy=shot.depth_noisy,
+                               detections=shot.detections)
                 if tick:
                     tick(1)
-            writer.close(plan.poses, plan.stamps, noisy_poses=plan.noisy_poses)
+            shooter.writer.close(plan.poses, plan.stamps, noisy_poses=plan.noisy_poses)
     finally:
-        renderer.close()
+        shooter.close()
+    write_render_record(scene, out, intrinsics, config, settings, shooter.renderer_name, len(plan.poses),
+                        plan.segments)
+    return RenderSummary(out, shooter.renderer_name, len(plan.poses), plan.segments)
+
+
+def write_render_record(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig, settings: dict,
+                        renderer: str, frames: int, segments: list[dict]) -> None:
+    """The files a finished render writes last: scene.json and scene.glb (for scoring, never for a
+    pipeline) and render.json (its settings, `render_settings`, and floor segments)."""
     atomic_write(out / "scene.json", dumps(scene))
     atomic_write(out / "scene.glb", glb_bytes(scene))
-    meta = {"schema": "simharness.render/1", "renderer": renderer.name, "camera": intrinsics.name,
+    meta = {"schema": "simharness.render/1", "renderer": renderer, "camera": intrinsics.name,
             "size": [intrinsics.width, intrinsics.height], "noise": config.noise, "seed": config.seed,
-            "robot": asdict(config.robot), "frames": len(plan.poses), "segments": plan.segments,
+            "robot": asdict(config.robot), "frames": frames, "segments": segments,
             "scene_sha256": settings["scene_sha256"], "settings": settings}
     atomic_write(out / "render.json", (json.dumps(meta, indent=1) + "\n").encode())
-    return RenderSummary(out, renderer.name, len(plan.poses), plan.segments)
 
 
-def _frame(renderer, writer: DatasetWriter, stream: DatasetStream | None, intrinsics: Intrinsics,
-           config: RenderConfig, noise, object_ids: list, structure_ids: list, index: int, timestamp: float,
-           T: np.ndarray) -> None:
-    """Render frame `index` at pose `T` and hand its images (clean, noisy, detections) to `writer` and `stream`."""
-    out_img = renderer.render(T)
-    frame = Frame(index, timestamp, out_img.rgb, out_img.depth, out_img.semantic, out_img.instance, T, intrinsics.K)
-    writer.write(frame)
-    # Noise streams are per frame and per model, so a frame's noise never depends on others.
-    depth = noise.depth.apply(out_img.depth, intrinsics, _rng(config.seed, 1, index)) \
-        if noise.depth is not None else None
-    rgb = noise.rgb.apply(out_img.rgb, _rng(config.seed, 2, index)) if noise.rgb is not None else None
-    if depth is not None or rgb is not None:
-        writer.write_noisy(index, depth=depth, rgb=rgb)
-    dets = None
-    if noise.detector is not None:
-        dets = detect(out_img.semantic, out_img.instance, noise.detector, _rng(config.seed, 3, index),
-                      categories=object_ids, ignore=structure_ids)
-        writer.write_detections(index, dets)
-    if stream is not None:
-        stream.put(frame, rgb_noisy=rgb, depth_noisy=depth, detections=dets)
+@dataclass(frozen=True)
+class Shot:
+    """One rendered frame as a dataset holds it and a pipeline reads it.
+
+    Attributes
+    ----------
+    frame : Frame
+        The clean images, the label images (ground truth), the true pose and K.
+    rgb_noisy : (H, W, 3) uint8 or None
+        With the noise's colour noise.
+    depth_noisy : (H, W) float32 or None
+        With its depth noise, metres.
+    detections : list of Detection or None
+        The simulated detector's, where the noise has one.
+    """
+
+    frame: Frame
+    rgb_noisy: np.ndarray | None
+    depth_noisy: np.ndarray | None
+    detections: list | None
+
+
+class FrameShooter:
+    """Frames of `scene` rendered one at a time at any pose and written into the dataset folder `out`.
+
+    The render command shoots its tours' poses with it, and an exploring robot the poses it chooses,
+    so both write the same files for the same pose and frame index: categories.json and the
+    detector's classes first (ground truth and the detector's vocabulary), then per frame the clean
+    images and labels, the noisy images from the frame's own noise streams (depth ``[seed, 1, i]``,
+    colour ``[seed, 2, i]``, detector ``[seed, 3, i]``) and the detections. `writer` is the folder's
+    `DatasetWriter` (poses.txt is written by its `close`); `close` frees the renderer. With
+    ``frames=False`` only the label map and the detector's classes are written, and the frames are
+    only handed back (a pass that measures what a robot sees and keeps nothing of it).
+    """
+
+    def __init__(self, scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig,
+                 writer_threads: int = WRITER_THREADS, *, frames: bool = True) -> None:
+        self.intrinsics, self.config, self.noise = intrinsics, config, noise_preset(config.noise)
+        self.frames = frames
+        # The label map of the semantic images: ground truth, for scoring and the gt oracle (first, so
+        # that a stream's reader has it with the first frame).
+        labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}
+        atomic_write(out / "categories.json", (json.dumps(labels, indent=1) + "\n").encode())
+        self._structure = [c.id for c in scene.categories if c.kind == "structure"]
+        self._objects = [c.id for c in scene.categories if c.kind == "object"]
+        self.writer = DatasetWriter(out, intrinsics, threads=writer_threads)
+        if self.noise.detector is not None:
+            # The detector's own vocabulary, for pipelines: categories.json is ground truth.
+            self.writer.write_detector_classes({c.id: c.name for c in scene.categories if c.kind == "object"})
+        self._renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene))
+        self.renderer_name = self._renderer.name
+
+    def shoot(self, index: int, timestamp: float, T: np.ndarray) -> Shot:
+        """Render frame `index` at pose `T` ((4, 4) `T_world_camera`) and hand its files to the writer."""
+        noise, seed, intrinsics = self.noise, self.config.seed, self.intrinsics
+        out_img = self._renderer.render(T)
+        frame = Frame(index, timestamp, out_img.rgb, out_img.depth, out_img.semantic, out_img.instance, T,
+                      intrinsics.K)
+        if self.frames:
+            self.writer.write(frame)
+        # Noise streams are per frame and per model, so a frame's noise never depends on others.
+        depth = noise.depth.apply(out_img.depth, intrinsics, _rng(seed, 1, index)) if noise.depth is not None else None
+        rgb = noise.rgb.apply(out_img.rgb, _rng(seed, 2, index)) if noise.rgb is not None else None
+        if self.frames and (depth is not None or rgb is not None):
+            self.writer.write_noisy(index, depth=depth, rgb=rgb)
+        dets = None
+        if noise.detector is not None:
+            dets = detect(out_img.semantic, out_img.instance, noise.detector, _rng(seed, 3, index),
+                          categories=self._objects, ignore=self._structure)
+            if self.frames:
+                self.writer.write_detections(index, dets)
+        return Shot(frame, rgb, depth, dets)
+
+    def close(self) -> None:
+        self._renderer.close()
+
+
+def odometry_rng(seed: int) -> np.random.Generator:
+    """The generator of a render's odometry drift: one stream over every frame of every floor."""
+    return _rng(seed, 4, 0)
 
 
 def _rng(seed: int, stream: int, index: int) -> np.random.Generator:

@@ -153,7 +153,7 @@ def plan_tour(scene: Scene, world: World, robot: RobotConfig = RobotConfig(), *,
         cells.append(c)
     dist, pred = csgraph.dijkstra(graph, directed=False, indices=cells, return_predecessors=True)
 
-    motion = _Motion(*grid.xy(start), float(rng.uniform(-math.pi, math.pi)), robot)
+    motion = Motion(*grid.xy(start), float(rng.uniform(-math.pi, math.pi)), robot)
     motion.turn(float(rng.choice([-1.0, 1.0])) * 2 * math.pi)
     visited, here = [0], 0
     while len(visited) < len(order):
@@ -302,8 +302,13 @@ def _scan_cell(room: Room, grid: _Grid, clearance: np.ndarray, doors, view: _Vie
     return None
 
 
-class _Motion:
-    """Base poses sampled at the robot's fps; turns in place and straight drives, never both."""
+class Motion:
+    """Base poses sampled at the robot's fps; turns in place and straight drives, never both.
+
+    `rows` holds every (x, y, yaw) so far (metres, radians, world), the first the start. Tours are
+    made of its `turn` and `drive_to`, and so are an exploring robot's moves, with the same
+    arithmetic: a replay of a tour's moves gives its poses bit for bit.
+    """
 
     def __init__(self, x: float, y: float, yaw: float, robot: RobotConfig) -> None:
         self.robot = robot

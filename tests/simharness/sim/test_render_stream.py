@@ -91,14 +91,14 @@ def test_after_close_frames_passed_are_read_from_the_folder(streamed):
 
 
 def test_a_failed_render_ends_its_readers_wait(tmp_path, monkeypatch):
-    real = rd._frame
+    real = rd.FrameShooter.shoot
 
-    def failing(*args):
-        if args[8] == 2:  # the frame index
+    def failing(self, index, *args):
+        if index == 2:
             raise OSError("disk full (simulated)")
-        return real(*args)
+        return real(self, index, *args)
 
-    monkeypatch.setattr(rd, "_frame", failing)
+    monkeypatch.setattr(rd.FrameShooter, "shoot", failing)
     stream, got = DatasetStream(), {}
     reader = threading.Thread(target=_consume, args=(stream, got))
     reader.start()
