@@ -266,3 +266,88 @@ class DatasetStream:
 
 def _copy(image: np.ndarray | None) -> np.ndarray | None:
     return None if image is None else np.array(image)
+
+
+class LiveStream(DatasetStream):
+    """A `DatasetStream` whose poses come with its frames, for a robot that chooses where to go from
+    what it has seen: no pose is known before its frame is made.
+
+    `open` takes no poses; `put` takes each frame's pose (``frame.T_world_camera``), its timestamp
+    (``frame.timestamp``) and, where the dataset has drifted odometry, that pose. Frame i is read
+    as soon as it is put, with the pose and timestamp poses.txt and poses_noisy.txt will hold (each
+    TUM line stands on its own, so the line made for one frame is that frame's line of the whole
+    file). Its length is the number of frames put so far.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._stamp_rows: list[float] = []
+        self._pose_rows: list[np.ndarray] = []
+        self._noisy_rows: list[np.ndarray] | None = None
+
+    def open(self, root: str | Path, intrinsics: Intrinsics, timestamps: np.ndarray | None = None,
+             poses: np.ndarray | None = None, *, noisy_poses: np.ndarray | None = None, parts: Sequence[str] = (),
+             depth_scale: float = 1000.0, odometry: bool = False) -> None:
+        """Say what the dataset will be before its first frame: `parts` as `DatasetStream.open`;
+        `odometry`: every frame comes with a drifted pose (poses_noisy.txt). Poses come with the frames."""
+        if timestamps is not None or poses is not None or noisy_poses is not None:
+            raise DatasetError("a LiveStream's poses come with its frames (put), not at open")
+        with self._cond:
+            self._root, self._intrinsics, self._depth_scale = Path(root), intrinsics, float(depth_scale)
+            self._noisy_rows = [] if odometry else None
+            self._parts = frozenset(parts) | ({"poses_noisy.txt"} if odometry else frozenset())
+            self._opened = True
+            self._cond.notify_all()
+
+    def put(self, frame: Frame, *, noisy_pose: np.ndarray | None = None, rgb_noisy: np.ndarray | None = None,
+            depth_noisy: np.ndarray | None = None, detections: Sequence[Detection] | None = None) -> None:
+        """Hand over frame `frame.index` (the next one) with its pose, timestamp and (with `odometry`)
+        drifted pose `noisy_pose` ((4, 4) float64), and its noisy images and detections."""
+        self._wait_open()
+        if (noisy_pose is None) != (self._noisy_rows is None):
+            raise DatasetError(f"frame {frame.index}: the stream was opened {'with' if self._noisy_rows is not None else 'without'}"
+                               f" odometry, so a frame comes {'with' if self._noisy_rows is not None else 'without'} a "
+                               f"drifted pose")
+        stamp, pose = _tum_row(frame.timestamp, frame.T_world_camera, "poses.txt")
+        noisy = None if noisy_pose is None else _tum_row(frame.timestamp, noisy_pose, "poses_noisy.txt")[1]
+        with self._cond:
+            if frame.index != self._next:
+                raise DatasetError(f"frame {frame.index} put into the stream after frame {self._next - 1}; "
+                                   f"frames come in order")
+            self._stamp_rows.append(stamp)
+            self._pose_rows.append(pose)
+            if noisy is not None:
+                self._noisy_rows.append(noisy)
+        super().put(frame, rgb_noisy=rgb_noisy, depth_noisy=depth_noisy, detections=detections)
+
+    def __len__(self) -> int:
+        self._wait_open()
+        with self._cond:
+            return len(self._pose_rows)
+
+    @property
+    def timestamps(self) -> np.ndarray:
+        """(n,) float64 seconds of the frames put so far, as poses.txt will hold them."""
+        self._wait_open()
+        with self._cond:
+            return np.array(self._stamp_rows, np.float64)
+
+    @property
+    def poses(self) -> np.ndarray:
+        """(n, 4, 4) float64 `T_world_camera` of the frames put so far, as poses.txt will hold them."""
+        self._wait_open()
+        with self._cond:
+            return np.array(self._pose_rows, np.float64).reshape(-1, 4, 4)
+
+    def noisy_poses(self) -> np.ndarray:
+        self._wait_open()
+        with self._cond:
+            if self._noisy_rows is None:
+                raise DatasetError(f"missing poses_noisy.txt in {self._root}")
+            return np.array(self._noisy_rows, np.float64).reshape(-1, 4, 4)
+
+
+def _tum_row(timestamp: float, pose: np.ndarray, name: str) -> tuple[float, np.ndarray]:
+    """(timestamp, (4, 4) pose) as one line of a TUM file written and read back gives them."""
+    stamps, poses = parse_tum(tum_bytes(np.array([timestamp]), np.asarray(pose, np.float64)[None]).decode(), name)
+    return float(stamps[0]), poses[0]
