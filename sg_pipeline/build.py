@@ -22,7 +22,7 @@ from collections import defaultdict
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -35,13 +35,13 @@ from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.floors import FloorsConfig
-from sg_pipeline.free_map import FILE_NAME as FREE_MAP_FILE, floor_grids, write_free_map
+from sg_pipeline.free_map import FILE_NAME as FREE_MAP_FILE, FloorGrid, floor_grids, write_free_map
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
-from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
+from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, VoxelGrid, write_ply
 from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig
-from sg_pipeline.places import PlacesConfig, build_places
+from sg_pipeline.places import PlacesConfig, build_places, estimate_floors
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.relations import is_operable, relations
@@ -201,6 +201,40 @@ class Pipeline:
                     rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
                            "thresholds": [f.threshold for f in seg.floors]})
         return Segmented(graph, out, nodes, meta)
+
+    def free_map(self, free: VoxelGrid | None = None, camera_height: float | None = None) -> tuple[FloorGrid, ...]:
+        """The free/occupied/unknown grid of every floor the frames so far show (what `segment` saves
+        as ``free_space.npz``); `free` is the TSDF's `free_space` where the caller has it already.
+
+        Floors are found as `segment` finds them, from the occupied surface below the cameras, or,
+        with `camera_height` (metres above the floor: a robot knows its own mount), from the
+        cameras' heights alone, which holds from the first frame on (a camera looking ahead does
+        not see the floor under itself)."""
+        if free is None and camera_height is not None:
+            # Floors from the cameras alone: each floor's grid needs only its band's slab of voxels.
+            lo, hi = self.config.places.band
+            grids = []
+            for k, h in enumerate(np.sort(estimate_floors(self.tsdf.camera_poses, camera_height))):
+                slab = self.tsdf.free_space(z_range=(h + lo, h + hi))
+                grids.append(replace(floor_grids(slab, [h], self.config.places)[0], index=k))
+            return tuple(grids)
+        free = self.tsdf.free_space() if free is None else free
+        heights = estimate_floors(free.camera_poses, camera_height, free_space=free)
+        return floor_grids(free, heights, self.config.places)
+
+    def snapshot(self, free: VoxelGrid | None = None, camera_height: float | None = None) -> SceneGraph:
+        """The graph of the frames so far as `segment` would make it (layers 1 to 5, no annotation),
+        the pipeline left as it is: nothing is written, and the objects are merged and pruned on
+        copies, so later frames and the final graph are the same with or without snapshots. Floors
+        as `free_map` finds them."""
+        nodes = self.objects.snapshot()
+        free = self.tsdf.free_space() if free is None else free
+        heights = estimate_floors(free.camera_poses, camera_height, free_space=free)
+        places = build_places(free, heights, self.config.places)
+        seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
+        graph = _graph(nodes, places, None)
+        add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
+        return graph
 
     def annotate(self, segmented: Segmented, llm: LLM | None = None,
                  crops: Callable[[ObjectNode], list[bytes]] | None = None, *,
@@ -375,7 +409,9 @@ def _poses(reader: DatasetReader, frames: list[int], config: BuildConfig, second
     return read_tum(path, path.name)[1], {"mode": config.poses.mode, "used": "corrected", **est.stats}
 
 
-def _graph(nodes: list[ObjectNode], places, out: Path) -> SceneGraph:
+def _graph(nodes: list[ObjectNode], places, out: Path | None) -> SceneGraph:
+    """The graph of layers 1 and 2 (and the objects' relations); each object's point cloud is written
+    into `out` (None: a snapshot, nothing is written)."""
     g = SceneGraph()
     for i, (p, c, f) in enumerate(zip(places.positions, places.clearance, places.floor)):
         g.add_node(SceneGraph.node_id(Layer.PLACES, i), Layer.PLACES, "place", p, clearance=float(c), floor=int(f))
@@ -384,7 +420,8 @@ def _graph(nodes: list[ObjectNode], places, out: Path) -> SceneGraph:
                    clearance=float(c))
     for n in nodes:
         rel = f"objects/{n.id}.ply"
-        trimesh.PointCloud(n.points, colors=n.colors).export(out / rel)
+        if out is not None:
+            trimesh.PointCloud(n.points, colors=n.colors).export(out / rel)
         center = (n.aabb[0] + n.aabb[1]) / 2
         g.add_node(n.id, Layer.OBJECTS, "object", center, label=n.label,
                    class_distribution=dict(sorted(n.class_distribution.items())),

@@ -249,6 +249,11 @@ class SemanticTSDF:
         self._queued: deque[Future] = deque()
 
     @property
+    def camera_poses(self) -> np.ndarray:
+        """(N, 4, 4) float64 `T_world_camera` of the frames fused so far (skipped ones excluded)."""
+        return np.array(self._poses).reshape(-1, 4, 4)
+
+    @property
     def frames_integrated(self) -> int:
         """How many frames were fused (skipped ones excluded)."""
         return len(self._poses)
@@ -410,19 +415,31 @@ class SemanticTSDF:
             lv = vox - occ.lo
             occ.count(occ.hits, (lv[:, 0] * ny + lv[:, 1]) * nz + lv[:, 2], frames)
 
-    def free_space(self) -> VoxelGrid:
-        """The occupancy grid of the frames integrated so far (`VoxelGrid`)."""
+    def free_space(self, z_range: tuple[float, float] | None = None) -> VoxelGrid:
+        """The occupancy grid of the frames integrated so far (`VoxelGrid`).
+
+        `z_range` (world z, metres) keeps only the voxel layers whose centres lie in it, give or
+        take a layer (the grid's full extent in x and y): a floor's band of heights costs a slab, not
+        the whole grid."""
         self.wait()
         occ = self._occ
+        vs = self.config.voxel_size
+        k0, k1 = 0, occ.hits.shape[2]
+        if z_range is not None and occ.hits.size:
+            zc = (occ.lo[2] + np.arange(k1) + 0.5) * vs
+            inside = np.flatnonzero((zc >= z_range[0] - vs) & (zc <= z_range[1] + vs))
+            k0, k1 = (int(inside[0]), int(inside[-1]) + 1) if len(inside) else (0, 0)
+        hits_grid = occ.hits if (k0, k1) == (0, occ.hits.shape[2]) else np.ascontiguousarray(occ.hits[:, :, k0:k1])
+        miss_grid = occ.misses if hits_grid is occ.hits else np.ascontiguousarray(occ.misses[:, :, k0:k1])
         # FREE is 1 and UNKNOWN 0, so the crossed voxels' mask is the state array itself; the ratio
         # test runs on the few hit voxels only (fresh whole-grid temporaries cost more than the
         # arithmetic). Counts compare in float32, as they always have: the same states bit for bit.
-        states = (occ.misses > 0).view(np.int8)
-        hit = np.flatnonzero(occ.hits)
-        hits, misses = occ.hits.reshape(-1)[hit].astype(np.float32), occ.misses.reshape(-1)[hit].astype(np.float32)
+        states = (miss_grid > 0).view(np.int8)
+        hit = np.flatnonzero(hits_grid)
+        hits, misses = hits_grid.reshape(-1)[hit].astype(np.float32), miss_grid.reshape(-1)[hit].astype(np.float32)
         states.reshape(-1)[hit[hits >= self.config.occupied_min_ratio * (hits + misses)]] = OCCUPIED
         poses = np.array(self._poses).reshape(-1, 4, 4)
-        return VoxelGrid(occ.lo * self.config.voxel_size, self.config.voxel_size, states, poses)
+        return VoxelGrid((occ.lo + np.array([0, 0, k0])) * vs, vs, states, poses)
 
     def voxel_labels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The label table, one row per voxel with votes.

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -705,6 +705,17 @@ class ObjectMap:
             if overlap >= c.merge_overlap:
                 out.append((-overlap, int(i), int(j)))
         return sorted(out)
+
+    def snapshot(self) -> list[ObjectNode]:
+        """The nodes `finalize` would return now, the map left as it is: copies of the nodes are
+        merged and pruned, so later frames and the final nodes are the same with or without it."""
+        other = ObjectMap.__new__(ObjectMap)
+        other.__dict__.update(self.__dict__)
+        other._pool = None
+        # Merging grows a node's sets, dicts and lists in place; its arrays it only replaces.
+        other._nodes = [replace(n, evidence=dict(n.evidence), frames=set(n.frames), views=list(n.views))
+                        for n in self._nodes]
+        return other.finalize()
 
     def finalize(self) -> list[ObjectNode]:
         """Merge duplicates, prune nodes seen too rarely (`min_observations`, `min_detection_rate`)
