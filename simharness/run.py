@@ -40,6 +40,7 @@ from sensors.noise import noise_preset
 from sensors.stream import DatasetStream, StreamError
 from sg_pipeline.build import BuildConfig
 from simharness.errors import UsageError, unknown_name_error
+from simharness.evaluation.exploration.loop import ExploreConfig
 from simharness.llm.backends import LLMOptions
 from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.robot import RobotConfig
@@ -50,6 +51,8 @@ _NO_OPTIONS = (None, "oracle")
 #: The build segmenter of a run that names none: the detector where the noise simulates detections,
 #: else the `gt` oracle (`RunConfig.pipeline`).
 AUTO_SEGMENTER = "auto"
+#: `RunConfig.frames` of an exploration: ``explore:POLICY``.
+EXPLORE_PREFIX = "explore:"
 
 
 def _run_render() -> RenderConfig:
@@ -94,6 +97,13 @@ class RunConfig:
         Also run the query study (`simharness.evaluation.queries`) on the built graph beside the ground-truth
         graph, searched by the `llm` backend's search model: metrics.json ``queries``, a section of
         report.md.
+    frames : str
+        How the frames are made: ``tour`` (the render's tours, planned on the ground-truth map) or
+        ``explore:POLICY`` (a policy explores on the pipeline's own map as it is built:
+        frontier, frontier-places, random, tour (the ground-truth tours replayed, an oracle) or
+        MODULE:CLASS); an exploration also writes curves.json and exploration.json.
+    explore : ExploreConfig
+        The exploration's budget, sampling and reference (with ``frames`` explore:POLICY).
     """
 
     seed: int = 1
@@ -106,6 +116,8 @@ class RunConfig:
     llm_options: LLMOptions = field(default_factory=LLMOptions)
     max_llm_failures: float = 0.1
     queries: bool = False
+    frames: str = "tour"
+    explore: ExploreConfig = field(default_factory=ExploreConfig)
 
     #: Paths set from other fields, never on their own: the render's seed is the run's, and the
     #: build reads the noisy variants exactly when the noise writes them.
@@ -130,6 +142,11 @@ class RunConfig:
         from sensors.camera import camera
 
         return camera(self.camera, self.size)
+
+    @property
+    def policy(self) -> str | None:
+        """The exploration policy of ``frames`` explore:POLICY; None for the render's tours."""
+        return self.frames.split(":", 1)[1] if self.frames.startswith(EXPLORE_PREFIX) else None
 
     def pipeline(self) -> BuildConfig:
         """The build stage's config: `build` with an ``auto`` segmenter chosen by the noise."""
@@ -169,6 +186,15 @@ def _check_run(c: RunConfig) -> None:
     share = c.max_llm_failures
     if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
         raise UsageError(f"max_llm_failures = {share!r}: must be a share in [0, 1]")
+    if not isinstance(c.explore, ExploreConfig):
+        raise UsageError(f"explore = {c.explore!r}: must be an ExploreConfig")
+    if c.frames != "tour":
+        from simharness.evaluation.exploration.loop import POLICY_NAMES, check_policy
+
+        if not isinstance(c.frames, str) or not c.frames.startswith(EXPLORE_PREFIX) or c.frames == EXPLORE_PREFIX:
+            raise UsageError(f"frames = {c.frames!r}: must be tour or explore:POLICY, a policy of "
+                             f"{', '.join(POLICY_NAMES)}")
+        check_policy(c.frames[len(EXPLORE_PREFIX):])
 
 
 @dataclass
@@ -214,7 +240,9 @@ def stage_inputs(config: RunConfig) -> dict[str, dict]:
     llm = {"name": config.llm,
            "options": None if config.llm in _NO_OPTIONS else asdict(config.llm_options)}
     inputs = {"generate": {"spec": asdict(config.spec())},
-              "render": {"intrinsics": asdict(config.intrinsics()), "render": asdict(config.render)},
+              "render": {"intrinsics": asdict(config.intrinsics()), "render": asdict(config.render),
+                         # Only where frames are explored: the keys of tour runs stay as they were.
+                         **({"frames": config.frames, "explore": asdict(config.explore)} if config.policy else {})},
               "build": {"build": asdict(config.pipeline()), "llm": llm},
               "score": {"score": asdict(ScoreConfig()), **({"queries": True} if config.queries else {})},
               "report": {"max_llm_failures": config.max_llm_failures}}
@@ -261,6 +289,10 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
         build_seconds, llm_info = _render_and_build(stages, scene, backend, progress)
         metrics = _score(stages, scene, llm_info, truth)
         gate = _report(stages, scene, metrics, build_seconds, llm_info)
+        if config.policy is not None and not config.explore.keep_dataset:
+            from simharness.outdir import clear
+
+            clear(folder / "dataset")  # scored; not kept (a resumed run explores again)
     return RunResult(folder, metrics, stages.seconds, tuple(stages.skipped), build_seconds, llm_info, gate,
                      stages.total())
 
@@ -367,6 +399,8 @@ def _render_and_build(stages: _Stages, scene: Scene, backend, progress) -> tuple
     pipeline = config.pipeline()
     odometry = pipeline.noisy and noise_preset(config.render.noise).odometry is not None
     data_dir = stages.out / "dataset"
+    if config.policy is not None:
+        return _explore_and_build(stages, scene, backend, progress, corrects=pipeline.poses.corrects(odometry))
     if pipeline.poses.corrects(odometry) or stages.done_before("render", *(data_dir / f for f in _RENDERED)):
         _render(stages, scene, progress)
         return _build(stages, scene, backend, progress)
@@ -386,6 +420,36 @@ def _render_and_build(stages: _Stages, scene: Scene, backend, progress) -> tuple
     # The render began after the build's thread did (which waited for it), and ended before the build.
     overlap = min(stages.seconds["render"], time.perf_counter() - t0)
     return _annotate(stages, scene, backend, state, t0, progress, overlap=overlap)
+
+
+def _explore_and_build(stages: _Stages, scene: Scene, backend, progress, *, corrects: bool
+                       ) -> tuple[dict[str, float], dict]:
+    """The exploration makes the frames, its pipeline fusing each as it is shot, then the build ends
+    on that pipeline; where the build corrects the poses (it needs every frame first) the robot's
+    map is built on its odometry as it goes, and the graph by a build of the finished dataset."""
+    from simharness.evaluation.exploration.stage import CURVES_FILE, RECORD_FILE, explore_run
+    from simharness.outdir import clear
+    from sensors.render.lighting import THREADS_ENV
+
+    config, out = stages.config, stages.out
+    if stages.fresh("render", *(out / "dataset" / f for f in _RENDERED), out / CURVES_FILE, out / RECORD_FILE):
+        return _build(stages, scene, backend, progress)
+    t0 = time.perf_counter()
+    for folder in ("dataset", "graph"):
+        clear(out / folder)
+    pipeline = config.pipeline()
+    live = replace(pipeline, poses=replace(pipeline.poses, mode="given")) if corrects else pipeline
+    cap = os.environ.get(THREADS_ENV, "")
+    tick = progress("explore", config.explore.max_frames) if progress else None
+    done = explore_run(scene, out, config.intrinsics(), config.render, live, config.policy, config.explore,
+                       graph=not corrects, writer_threads=0 if cap.isdigit() and int(cap) == 1 else 2, progress=tick)
+    stages.finish("render", t0, frames=done.frames, policy=config.policy)
+    changes = ", ".join(f"{c['how']} to floor {c['to']}" for c in done.floor_changes) or "no floor change"
+    stages.say(f"explore: {config.policy}, {done.frames} frames, {done.metres:.1f} m, {done.collisions} collisions, "
+               f"{changes}; stopped: {done.stopped} ({stages.seconds['render']:.1f} s)")
+    if corrects:
+        return _build(stages, scene, backend, progress)
+    return _annotate(stages, scene, backend, done.build, t0, progress, overlap=stages.seconds["render"])
 
 
 def _render(stages: _Stages, scene: Scene, progress, stream=None) -> None:

@@ -24,7 +24,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from simharness.cli import commands_export, commands_llm, commands_pipeline, commands_scene
+    from simharness.cli import commands_explore, commands_export, commands_llm, commands_pipeline, commands_scene
     from simharness.suites import benchmark, sweep_cli
 
     parser = _Parser(prog="simharness", description="A simulation-in-the-loop test harness for "
@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands_scene.add_parsers(sub)
     commands_pipeline.add_parsers(sub)
+    commands_explore.add_parsers(sub)
     benchmark.add_parser(sub)
     sweep_cli.add_parser(sub)
     commands_export.add_parsers(sub)

@@ -94,14 +94,16 @@ def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) 
 
     return Naming(
         prefixes={"": "", "render": "", "render.robot": "robot-", "build": "", "llm_options": "llm-"},
-        flags={"render.robot.fps": "--fps", "build.rooms.rule": "--rooms-rule",
+        flags={"render.robot.fps": "--fps", "build.rooms.rule": "--rooms-rule", "explore.max_frames": "--max-frames",
+               "explore.reference": "--reference", "explore.keep_dataset": "--keep-dataset",
                "build.annotation.method": "--room-method", "build.poses.mode": "--poses",
                "llm_options.hallucination_rate": "--hallucination-rate",
                "llm_options.malformed_rate": "--malformed-rate"},
         skip=(*SENSOR_PATHS, "render.seed", *skip),
         types={"preset": choice(sorted(PRESETS)), "llm": _llm_name, "build.rooms.rule": choice(RULES),
                "build.annotation.method": choice(METHODS), "build.poses.mode": choice(POSE_MODES)},
-        metavars={"llm": "NAME", "build.segmenter": "NAME", "build.descriptor": "NAME", "max_llm_failures": "SHARE"},
+        metavars={"llm": "NAME", "build.segmenter": "NAME", "build.descriptor": "NAME", "max_llm_failures": "SHARE",
+                  "frames": "tour|explore:POLICY"},
         helps=helps or {})
 
 

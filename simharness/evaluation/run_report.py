@@ -202,6 +202,10 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         from simharness.evaluation.queries.report import run_section
 
         lines += run_section(metrics["queries"])
+    if getattr(config, "policy", None) and (out / "curves.json").exists():
+        from simharness.evaluation.exploration.report import run_section as exploration_section
+
+        lines += exploration_section(out)
     lines += ["## Time per stage", "", "| stage | seconds |", "|---|---:|"]
     for stage, s in seconds.items():
         lines.append(f"| {stage}{' (from an earlier run)' if stage in skipped else ''} | {s:.1f} |")
