@@ -31,6 +31,7 @@ from sg_pipeline.graph import Layer
 from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_trace
 from simharness.agents.maps import FREE, UNKNOWN, FloorGrid
 from simharness.agents.planner import Planner, PlannerConfig
+from simharness.agents.viewpoints import unknown_in_view
 from simharness.errors import UsageError
 from simharness.sim.motion import BLOCKED, Carry, DriveTo, Stop, Turn
 
@@ -46,7 +47,9 @@ class FrontierConfig:
     ----------
     clearance : float
         Metres the robot's edge keeps from what its map holds as obstacles, beyond its radius and
-        the world's collision margin.
+        the world's collision margin (it drives straight lines exactly, so this is room for what
+        the map does not show, not for steering; a door's frame, fattened by a voxel on each side,
+        leaves little more).
     min_cells : int
         Frontiers of fewer cells are left alone (specks at the edge of what the camera saw).
     reach : float
@@ -61,6 +64,11 @@ class FrontierConfig:
         Degrees the robot turns at a goal it reached, to look around.
     place_reach : float
         ``frontier-places``: metres from a place to a frontier cell for the place to be a goal.
+    view_step : float
+        Goals are looked for on a lattice of this many metres (each is scored by what it sees).
+    min_view : int
+        A goal must see at least this many samples of unknown space (`viewpoints.unknown_in_view`);
+        a frontier no goal sees into is blacklisted without a visit.
     blind_radius : float
         Metres around the path it drove within which unknown cells count as free on its map
         (`simharness.agents.exploration.with_trace`: the floor its camera cannot see around itself).
@@ -74,7 +82,7 @@ class FrontierConfig:
         before; elsewhere it turns to face the frontier.
     """
 
-    clearance: float = 0.06
+    clearance: float = 0.03
     min_cells: int = 8
     reach: float = 0.4
     shrink: float = 0.5
@@ -82,6 +90,8 @@ class FrontierConfig:
     max_blocked: int = 6
     scan_deg: float = 360.0
     place_reach: float = 2.0
+    view_step: float = 0.15
+    min_view: int = 10
     blind_radius: float = 0.6
     piece: float = 1.0
     min_gap: float = 0.15
@@ -242,20 +252,32 @@ class FrontierExplorer:
         if dist is None or not len(sizes):
             return None
         res = grid.resolution
-        # Every cell goes to its nearest frontier cell's frontier: one distance transform for all of them.
-        d, (ir, ic) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-        owner = labels[ir, ic]
-        near = (d * res <= planner.keep_off + res / 2 + self.config.reach) & ~planner.blocked & np.isfinite(dist)
-        owner = np.where(near, owner, 0)
-        cost = np.full(len(sizes) + 1, np.inf)
-        np.minimum.at(cost, owner[near], dist[near])
-        cost[0] = np.inf
-        if not np.isfinite(cost).any():
+        # Goals of a piece: the cells it reaches through free cells (never through a wall), each
+        # taken by one piece; of those on a coarse lattice, the one that sees the most unknown.
+        steps = int(math.ceil((planner.keep_off + res / 2 + self.config.reach) / res))
+        owner = _grow(labels, grid.states == FREE, steps)
+        lattice = max(1, int(round(self.config.view_step / res)))
+        rows, cols = np.nonzero((owner > 0) & ~planner.blocked & np.isfinite(dist))
+        on = (rows % lattice == 0) & (cols % lattice == 0)
+        rows, cols = rows[on], cols[on]
+        if not len(rows):
             return None
-        # argmin keeps the first of equal costs: frontiers are labelled in raster order.
-        best = int(np.argmin(cost))
-        rows, cols = np.nonzero(labels == best)
-        return grid.centres(rows, cols), owner == best
+        gain = unknown_in_view(grid, rows, cols)
+        piece = owner[rows, cols]
+        # Per piece its best view: the most unknown, then the nearest, then raster order.
+        order = np.lexsort((dist[rows, cols], -gain, piece))
+        first = order[np.r_[True, piece[order][1:] != piece[order][:-1]]]
+        hidden = first[gain[first] < self.config.min_view]
+        for k in hidden:
+            # Nothing unknown in view from anywhere near it: no visit would shrink it.
+            self._blacklist(here, grid.centres(*np.nonzero(labels == piece[k])))
+        first = first[gain[first] >= self.config.min_view]
+        if not len(first):
+            return None
+        k = int(first[np.lexsort((piece[first], dist[rows[first], cols[first]]))[0]])
+        goal = np.zeros(grid.shape, bool)
+        goal[rows[k], cols[k]] = True
+        return grid.centres(*np.nonzero(labels == piece[k])), goal
 
     def _frontiers(self, grid: FloorGrid, here: _Floor) -> tuple[np.ndarray, np.ndarray]:
         """(labels (ny, nx) int of the frontier pieces, 0 elsewhere; their sizes (n,)).
@@ -341,6 +363,19 @@ class _Scan:
     angle: float
 
 
+def _grow(labels: np.ndarray, passable: np.ndarray, steps: int) -> np.ndarray:
+    """`labels` ((ny, nx) int, 0 unlabelled) grown `steps` cells (8-connected) through `passable`
+    cells; where two labels meet, the larger takes the cell."""
+    out = labels.copy()
+    for _ in range(steps):
+        grown = ndimage.grey_dilation(out, size=(3, 3))
+        take = (out == 0) & passable & (grown > 0)
+        if not take.any():
+            break
+        out[take] = grown[take]
+    return out
+
+
 def _near(grid: FloorGrid, xy: np.ndarray, radius: float) -> np.ndarray:
     """(ny, nx) bool: cells whose centre lies within `radius` metres of a point of `xy` ((k, 2))."""
     mask = np.zeros(grid.shape, bool)
@@ -367,12 +402,13 @@ class PlacesFrontierExplorer(FrontierExplorer):
             ok = grid.inside(rows, cols)
             rows, cols, places = rows[ok], cols[ok], places[ok]
             free = ~planner.blocked[rows, cols] & np.isfinite(dist[rows, cols])
-            d, (ir, ic) = ndimage.distance_transform_edt(~big, return_indices=True)
-            seen = free & (d[rows, cols] * grid.resolution <= self.config.place_reach)
+            steps = int(math.ceil(self.config.place_reach / grid.resolution))
+            owner = _grow(np.where(big, labels, 0), grid.states == FREE, steps)
+            seen = free & (owner[rows, cols] > 0)
             if seen.any():
                 cost = np.where(seen, dist[rows, cols], np.inf)
                 k = int(np.argmin(cost))
-                best = labels[ir[rows[k], cols[k]], ic[rows[k], cols[k]]]
+                best = owner[rows[k], cols[k]]
                 goal = np.zeros(grid.shape, bool)
                 goal[rows[k], cols[k]] = True
                 r, c = np.nonzero(labels == best)
