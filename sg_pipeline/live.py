@@ -25,6 +25,8 @@ import os
 import time
 from pathlib import Path
 
+import numpy as np
+
 from sensors.dataset import atomic_write, tum_bytes
 from sensors.stream import LiveStream
 from sg_pipeline.build import BuildConfig, Pipeline, SegmentedBuild
@@ -83,6 +85,11 @@ class LiveBuild:
         """Every floor's free map of the frames fused so far (`Pipeline.free_map`: floors from the
         camera's `camera_height` above them, where given)."""
         return self.pipeline.free_map(camera_height=camera_height)
+
+    def objects(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """(label, lower corner, upper corner) of every object node so far (`ObjectMap.boxes`: not
+        merged or pruned yet), at no cost: where things are that the free map may not show."""
+        return self.pipeline.objects.boxes()
 
     def snapshot(self, camera_height: float | None = None) -> SceneGraph:
         """The graph of the frames fused so far, not annotated (`Pipeline.snapshot`)."""

@@ -706,6 +706,11 @@ class ObjectMap:
                 out.append((-overlap, int(i), int(j)))
         return sorted(out)
 
+    def boxes(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """(label, (3,) lower and (3,) upper corner in metres, world) of every node as it is now:
+        not merged or pruned yet, so duplicates and nodes a finished map would drop are in it."""
+        return [(n.label, *(np.asarray(b, np.float64) for b in n.bounds())) for n in self._nodes]
+
     def snapshot(self) -> list[ObjectNode]:
         """The nodes `finalize` would return now, the map left as it is: copies of the nodes are
         merged and pruned, so later frames and the final nodes are the same with or without it."""

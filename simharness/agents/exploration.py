@@ -25,7 +25,7 @@ from scipy import ndimage
 
 from sensors.camera import Intrinsics
 from sg_pipeline.graph import SceneGraph
-from simharness.agents.maps import FREE, UNKNOWN, AgentMap, FloorGrid
+from simharness.agents.maps import FREE, OCCUPIED, UNKNOWN, AgentMap, FloorGrid
 from simharness.sim.robot import RobotConfig
 
 
@@ -83,6 +83,7 @@ class Observation:
     floor_change: str | None = None
     _map: Callable[[], AgentMap] | None = field(default=None, repr=False)
     _graph: Callable[[], SceneGraph] | None = field(default=None, repr=False)
+    _objects: Callable[[], list] | None = field(default=None, repr=False)
 
     def map(self) -> AgentMap:
         """The free/occupied/unknown grid of every floor of the frames so far (source ``built``)."""
@@ -94,12 +95,37 @@ class Observation:
         """The grid of the floor the robot stands on: the one its camera's height above it matches."""
         return self.map().floor_at(float(self.camera_pose[2, 3]) - robot.camera_height)
 
+    def objects(self) -> list[SeenObject]:
+        """The pipeline's object nodes as they are now (not merged or pruned yet: duplicates and
+        spurious ones among them), with their boxes: where things are that the free map may not
+        show, such as a mat on the floor below its band of heights."""
+        if self._objects is None:
+            return []
+        return [SeenObject(label, lo, hi) for label, lo, hi in self._objects()]
+
     def graph(self) -> SceneGraph:
         """The pipeline's latest graph snapshot (layers 1 to 5, not annotated): taken every few
         frames by the harness, so it may lag the map by some frames."""
         if self._graph is None:
             raise RuntimeError("this observation carries no graph")
         return self._graph()
+
+
+@dataclass(frozen=True, eq=False)
+class SeenObject:
+    """An object node of the pipeline as it is now.
+
+    Attributes
+    ----------
+    label : str
+        Its class (the segmenter's vocabulary).
+    lo, hi : (3,) float64
+        Lower and upper corners of its points' box, metres, world (odometry) frame.
+    """
+
+    label: str
+    lo: np.ndarray
+    hi: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -154,4 +180,19 @@ def with_trace(grid: FloorGrid, path: np.ndarray, radius: float) -> FloorGrid:
         return grid
     near = ndimage.distance_transform_edt(~mask) * grid.resolution <= radius
     states = np.where(near & (grid.states == UNKNOWN), np.int8(FREE), grid.states).astype(np.int8)
+    return FloorGrid(grid.index, grid.elevation, grid.origin, grid.resolution, states, grid.band)
+
+
+def with_flat_objects(grid: FloorGrid, objects: list[SeenObject]) -> FloorGrid:
+    """`grid` with the boxes of `objects` that stand on its floor and stay below its band of heights
+    (a mat: the map's band begins above it, so its cells look free) marked occupied."""
+    floor = grid.elevation
+    flat = [o for o in objects if o.lo[2] <= floor + grid.band[0] and o.hi[2] <= floor + grid.band[0] + grid.resolution]
+    if not flat:
+        return grid
+    states = grid.states.copy()
+    for o in flat:
+        (r0, r1), (c0, c1) = (grid.cells(np.array([o.lo[:2], o.hi[:2]])))
+        r0, c0 = max(int(r0), 0), max(int(c0), 0)
+        states[r0:max(int(r1) + 1, r0), c0:max(int(c1) + 1, c0)] = OCCUPIED
     return FloorGrid(grid.index, grid.elevation, grid.origin, grid.resolution, states, grid.band)

@@ -28,15 +28,18 @@ import numpy as np
 from scipy import ndimage
 
 from sg_pipeline.graph import Layer
-from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_trace
+from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_flat_objects, with_trace
 from simharness.agents.maps import FREE, UNKNOWN, FloorGrid
+from simharness.agents.costmap import SoftPlanner
 from simharness.agents.planner import Planner, PlannerConfig
 from simharness.agents.viewpoints import unknown_in_view
 from simharness.errors import UsageError
-from simharness.sim.motion import BLOCKED, Carry, DriveTo, Stop, Turn
+from simharness.sim.commands import BLOCKED, Carry, DriveTo, Stop, Turn
 
 #: A step blocked this far ahead of the robot's centre (m) teaches an obstacle of this radius there.
 _BUMP_AHEAD, _BUMP_RADIUS = 0.3, 0.08
+#: Metres around the robot a leg is not re-checked in (it may stand nearer an obstacle than its keep-off).
+_OWN_SPOT = 0.3
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,9 @@ class FrontierConfig:
         the world's collision margin (it drives straight lines exactly, so this is room for what
         the map does not show, not for steering; a door's frame, fattened by a voxel on each side,
         leaves little more).
+    soft_clearance : float
+        Metres beyond `clearance` its paths keep from obstacles where the room allows
+        (`simharness.agents.costmap.SoftPlanner`), and its goals stand at least half of.
     min_cells : int
         Frontiers of fewer cells are left alone (specks at the edge of what the camera saw).
     reach : float
@@ -83,6 +89,7 @@ class FrontierConfig:
     """
 
     clearance: float = 0.03
+    soft_clearance: float = 0.1
     min_cells: int = 8
     reach: float = 0.4
     shrink: float = 0.5
@@ -98,7 +105,7 @@ class FrontierConfig:
     scan_spacing: float = 1.5
 
     def __post_init__(self) -> None:
-        if min(self.clearance, self.reach, self.blacklist_radius, self.place_reach, self.blind_radius, self.min_gap,
+        if min(self.clearance, self.soft_clearance, self.reach, self.blacklist_radius, self.place_reach, self.blind_radius, self.min_gap,
                self.scan_spacing) < 0 or not self.piece > 0:
             raise UsageError(f"frontier config {self}: its distances (clearance, reach, blacklist_radius, place_reach, "
                              "blind_radius, min_gap, scan_spacing) must be >= 0, piece > 0")
@@ -179,7 +186,7 @@ class FrontierExplorer:
             self._queue.clear()
             self._goal = None
         if self._queue:
-            if isinstance(self._queue[0], DriveTo) and self._goal is not None and not self._alive(obs, here):
+            if isinstance(self._queue[0], DriveTo) and self._goal is not None and not self._still_good(obs, here):
                 self.counts["replans"] += 1
                 self._queue.clear()
                 self._goal = None
@@ -257,7 +264,7 @@ class FrontierExplorer:
         steps = int(math.ceil((planner.keep_off + res / 2 + self.config.reach) / res))
         owner = _grow(labels, grid.states == FREE, steps)
         lattice = max(1, int(round(self.config.view_step / res)))
-        rows, cols = np.nonzero((owner > 0) & ~planner.blocked & np.isfinite(dist))
+        rows, cols = np.nonzero((owner > 0) & ~planner.blocked & np.isfinite(dist) & (planner.penalty <= 0.5))
         on = (rows % lattice == 0) & (cols % lattice == 0)
         rows, cols = rows[on], cols[on]
         if not len(rows):
@@ -301,23 +308,34 @@ class FrontierExplorer:
         return out, np.bincount(out.ravel(), minlength=int(out.max()) + 1)[1:]
 
     def _grid(self, obs: Observation, here: _Floor) -> FloorGrid:
-        """The map of the floor it stands on, the ground around its own path taken as free."""
-        return with_trace(obs.floor_map(self.setup.robot), np.array(here.trace), self.config.blind_radius)
+        """The map of the floor it stands on, the ground around its own path taken as free, and the
+        boxes of the objects too flat for the map's band (a mat on the floor) as obstacles."""
+        grid = with_trace(obs.floor_map(self.setup.robot), np.array(here.trace), self.config.blind_radius)
+        return with_flat_objects(grid, obs.objects())
 
     def _gap_cells(self, grid: FloorGrid) -> int:
         return int(round(self.config.min_gap / grid.resolution))
 
-    def _planner(self, grid: FloorGrid, here: _Floor) -> Planner:
-        planner = Planner(grid, self.radius, PlannerConfig(self.config.clearance))
+    def _planner(self, grid: FloorGrid, here: _Floor) -> SoftPlanner:
+        planner = SoftPlanner(grid, self.radius, PlannerConfig(self.config.clearance), soft=self.config.soft_clearance)
         for xy in here.learned:
             planner.block(xy, _BUMP_RADIUS)
         return planner
 
     # -- checking, blacklisting, floors -------------------------------------------------------------
 
-    def _alive(self, obs: Observation, here: _Floor) -> bool:
-        """Whether the goal's frontier is still mostly there on the map as it is now."""
-        return self._remaining(self._grid(obs, here), self._goal.cells) > 1 - self.config.shrink
+    def _still_good(self, obs: Observation, here: _Floor) -> bool:
+        """Whether the goal's frontier is still mostly there on the map as it is now, and the next
+        leg still clear of what the map shows now (beyond the robot's own spot)."""
+        grid = self._grid(obs, here)
+        if self._remaining(grid, self._goal.cells) <= 1 - self.config.shrink:
+            return False
+        a, leg = obs.pose[:2], self._queue[0]
+        b = np.array([leg.x, leg.y])
+        n = max(2, int(math.ceil(np.hypot(*(b - a)) / (grid.resolution / 3))) + 1)
+        points = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        points = points[np.hypot(*(points - a).T) > _OWN_SPOT]
+        return bool(self._planner(grid, here).free(points).all()) if len(points) else True
 
     def _remaining(self, grid: FloorGrid, cells: np.ndarray) -> float:
         """Share of `cells` (world xy) that still lie on or next to a frontier cell of `grid`."""

@@ -16,7 +16,7 @@ import numpy as np
 from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation
 from simharness.agents.planner import Planner, PlannerConfig
 from simharness.errors import UsageError
-from simharness.sim.motion import BLOCKED, Carry, DriveTo, Stop, Turn
+from simharness.sim.commands import BLOCKED, Carry, DriveTo, Stop, Turn
 
 #: The policy's stream of `numpy.random.default_rng([seed, _STREAM])`.
 _STREAM = 23

@@ -1,14 +1,11 @@
-"""How an exploring robot moves: the commands a policy gives, and the poses the world lets it take.
+"""How an exploring robot moves: the poses the world lets it take for each command of its policy.
 
-A policy moves the robot with commands: `Turn` in place, `DriveTo` a point (turning the short
-way to face it first), `Follow` a list of base poses, `Stairs` (take the flight of the staircase
-room it stands in), `Carry` (the harness carries it to the floor above or below) and `Stop`.
-`Mover` turns each command into base poses sampled at the robot's fps as tours are
-(`simharness.sim.trajectory.Motion`: at most ``speed / fps`` driven or ``turn_rate / fps`` turned
-between two frames, never both), and checks every pose with the world's exact collision test,
-with the sweep between two poses sampled every `SWEEP_STEP` metres. A move stops before the first
-pose that collides (`BLOCKED`: the robot stays at the last free pose), and a `Follow` before the
-first pose beyond the step limits (`INVALID`).
+`Mover` turns each command (`simharness.sim.commands`) into base poses sampled at the robot's fps
+as tours are (`simharness.sim.trajectory.Motion`: at most ``speed / fps`` driven or ``turn_rate /
+fps`` turned between two frames, never both), and checks every pose with the world's exact
+collision test, with the sweep between two poses sampled every `SWEEP_STEP` metres. A move stops
+before the first pose that collides (`BLOCKED`: the robot stays at the last free pose), and a
+`Follow` before the first pose beyond the step limits (`INVALID`).
 
 Frames: a policy knows where it is only from its odometry, so `Turn`, `DriveTo` and `Follow` are
 given in its odometry frame and carried out relative to where it truly is (the odometry's error at
@@ -36,6 +33,7 @@ from shapely.geometry import Polygon
 from scenes.model import Scene
 from simharness.errors import UsageError
 from simharness.sim.actions import FLOOR_DOWN, FLOOR_UP
+from simharness.sim.commands import BLOCKED, COMMANDS, DONE, INVALID, NO_FLOOR, Carry, DriveTo, Follow, Stairs, Turn
 from simharness.sim.robot import RobotConfig, wrap_angle
 from simharness.sim.stairs import free_cells, landings
 from simharness.sim.trajectory import Motion
@@ -47,58 +45,6 @@ from simharness.sim.world import World
 SWEEP_STEP = 0.1
 #: Slack on the step limits of `Follow` (m, rad): poses planned at the limits pass.
 LIMIT_SLACK = 1e-6
-#: What became of a command (`Moved.status`).
-DONE, BLOCKED, INVALID, NO_FLOOR = "done", "blocked", "invalid", "no_floor"
-
-
-@dataclass(frozen=True)
-class Turn:
-    """Turn in place by `angle` radians (positive counter-clockwise), any size."""
-
-    angle: float
-
-
-@dataclass(frozen=True)
-class DriveTo:
-    """Turn the short way to face (`x`, `y`) (metres, odometry frame; world with `world`), then drive there."""
-
-    x: float
-    y: float
-    world: bool = False
-
-
-@dataclass(frozen=True, eq=False)
-class Follow:
-    """Take `poses` ((k, 3) rows of x, y, yaw: metres, radians) one after another, each within the
-    step limits of the one before (the first of the robot's pose); odometry frame, or world with `world`."""
-
-    poses: np.ndarray
-    world: bool = False
-
-
-@dataclass(frozen=True)
-class Stairs:
-    """Take the flight of the staircase room the robot stands in: up, or down."""
-
-    up: bool = True
-
-
-@dataclass(frozen=True)
-class Carry:
-    """Be carried by the harness one floor up or down: to the stairs' landing there, or to `to`
-    ((x, y, yaw) in the world frame: an oracle's, which knows where it wants to be)."""
-
-    up: bool = True
-    to: tuple[float, float, float] | None = None
-
-
-@dataclass(frozen=True)
-class Stop:
-    """End the exploration."""
-
-
-#: Every command a policy may give.
-COMMANDS = (Turn, DriveTo, Follow, Stairs, Carry, Stop)
 
 
 @dataclass(frozen=True)

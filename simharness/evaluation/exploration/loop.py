@@ -34,7 +34,8 @@ from simharness.evaluation.exploration.curves import CurveRecorder, CurvesConfig
 from simharness.evaluation.exploration.tour_oracle import TourOracle
 from simharness.evaluation.exploration.truth import ExploreTruth
 from simharness.sim.live import LiveCamera
-from simharness.sim.motion import BLOCKED, Follow, Mover, Stop
+from simharness.sim.commands import BLOCKED, Follow, Stop
+from simharness.sim.motion import Mover
 from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.trajectory import Trajectory
 from simharness.sim.world import World
@@ -242,7 +243,7 @@ class _Loop:
         odo = self.camera.odometry()
         pose = np.array(odo if odo is not None else self.mover.pose[1:], np.float64)
         return Observation(pose, T, self._floor_count, self.camera.frames, status, change, self.agent_map,
-                           self.latest_graph)
+                           self.latest_graph, self.live.objects)
 
     def run(self, agent) -> str:
         """Ask `agent` for commands until it stops or the budget is spent; why it ended."""

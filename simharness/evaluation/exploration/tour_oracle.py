@@ -10,7 +10,7 @@ graph as `render` (and `run`) on the same seed and settings.
 from __future__ import annotations
 
 from simharness.agents.exploration import ExplorerReport
-from simharness.sim.motion import Carry, Follow, Stop
+from simharness.sim.commands import Carry, Follow, Stop
 from simharness.sim.trajectory import Trajectory
 
 
