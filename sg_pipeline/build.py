@@ -19,7 +19,7 @@ import json
 import os
 import time
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
@@ -174,8 +174,11 @@ class Pipeline:
         self.seconds["objects"] += t4 - t3
         self.frames += 1
 
-    def segment(self, out_dir: str | os.PathLike) -> Segmented:
-        """Phase one of the end: layers 1 to 5 without annotation; writes mesh.ply and objects/ to `out_dir`."""
+    def segment(self, out_dir: str | os.PathLike, floor_heights: Sequence[float] | None = None) -> Segmented:
+        """Phase one of the end: layers 1 to 5 without annotation; writes mesh.ply and objects/ to `out_dir`.
+
+        `floor_heights` (metres) are the floors' elevations where the caller knows them; by default
+        they are found from the surface below the cameras (`sg_pipeline.places.estimate_floors`)."""
         out = Path(out_dir)
         (out / "objects").mkdir(parents=True, exist_ok=True)
         with _timed(self.seconds, "objects"):
@@ -186,7 +189,7 @@ class Pipeline:
             meshing = pool.submit(self._write_mesh, out / "mesh.ply")
             with _timed(self.seconds, "places"):
                 free = self.tsdf.free_space()
-                places = build_places(free, None, self.config.places)
+                places = build_places(free, floor_heights, self.config.places)
                 # Where the robot can drive, for acting on the graph later (an extra output: graph.json
                 # does not change).
                 write_free_map(out / FREE_MAP_FILE, floor_grids(free, places.floor_heights, self.config.places))

@@ -30,9 +30,10 @@ import numpy as np
 from sensors.dataset import atomic_write, tum_bytes
 from sensors.stream import LiveStream
 from sg_pipeline.build import BuildConfig, Pipeline, SegmentedBuild
-from sg_pipeline.errors import ConfigError
+from sg_pipeline.errors import ConfigError, PipelineError
 from sg_pipeline.free_map import FloorGrid
 from sg_pipeline.graph import SceneGraph
+from sg_pipeline.places import estimate_floors
 from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
 
 
@@ -95,8 +96,12 @@ class LiveBuild:
         """The graph of the frames fused so far, not annotated (`Pipeline.snapshot`)."""
         return self.pipeline.snapshot(camera_height=camera_height)
 
-    def finish(self) -> SegmentedBuild:
-        """Layers 1 to 5 of every frame fused, written into `out_dir` as `segment_dataset` writes them."""
+    def finish(self, camera_height: float | None = None) -> SegmentedBuild:
+        """Layers 1 to 5 of every frame fused, written into `out_dir` as `segment_dataset` writes them.
+
+        Floors are found as a build finds them, from the surface the voxels show below the cameras;
+        where no camera stands over one (a short exploration with sparse depth), from `camera_height`
+        (metres above the floor: the robot's mount) where it is given."""
         if not self._used:
             raise ConfigError("a live build was handed no frame to build on")
         stream = self.stream
@@ -105,4 +110,10 @@ class LiveBuild:
         atomic_write(self.out / "trajectory.txt", tum_bytes(stream.timestamps[self._used], given[self._used]))
         meta = {"dataset": Path(os.path.relpath(stream.root, self.out)).as_posix(),
                 "poses": {"mode": self.config.poses.mode, "used": "given"}}
-        return SegmentedBuild(self.pipeline, self.pipeline.segment(self.out), stream, len(self._used), meta)
+        heights = None
+        if camera_height is not None:
+            try:
+                estimate_floors(self.pipeline.tsdf.camera_poses, free_space=self.pipeline.tsdf.free_space())
+            except PipelineError:
+                heights = estimate_floors(self.pipeline.tsdf.camera_poses, camera_height)
+        return SegmentedBuild(self.pipeline, self.pipeline.segment(self.out, heights), stream, len(self._used), meta)

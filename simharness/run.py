@@ -40,7 +40,7 @@ from sensors.noise import noise_preset
 from sensors.stream import DatasetStream, StreamError
 from sg_pipeline.build import BuildConfig
 from simharness.errors import UsageError, unknown_name_error
-from simharness.evaluation.exploration.loop import ExploreConfig
+from simharness.evaluation.exploration.loop import EXPLORE_PREFIX, ExploreConfig, check_frames
 from simharness.llm.backends import LLMOptions
 from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.robot import RobotConfig
@@ -51,8 +51,6 @@ _NO_OPTIONS = (None, "oracle")
 #: The build segmenter of a run that names none: the detector where the noise simulates detections,
 #: else the `gt` oracle (`RunConfig.pipeline`).
 AUTO_SEGMENTER = "auto"
-#: `RunConfig.frames` of an exploration: ``explore:POLICY``.
-EXPLORE_PREFIX = "explore:"
 
 
 def _run_render() -> RenderConfig:
@@ -188,13 +186,7 @@ def _check_run(c: RunConfig) -> None:
         raise UsageError(f"max_llm_failures = {share!r}: must be a share in [0, 1]")
     if not isinstance(c.explore, ExploreConfig):
         raise UsageError(f"explore = {c.explore!r}: must be an ExploreConfig")
-    if c.frames != "tour":
-        from simharness.evaluation.exploration.loop import POLICY_NAMES, check_policy
-
-        if not isinstance(c.frames, str) or not c.frames.startswith(EXPLORE_PREFIX) or c.frames == EXPLORE_PREFIX:
-            raise UsageError(f"frames = {c.frames!r}: must be tour or explore:POLICY, a policy of "
-                             f"{', '.join(POLICY_NAMES)}")
-        check_policy(c.frames[len(EXPLORE_PREFIX):])
+    check_frames(c.frames)
 
 
 @dataclass

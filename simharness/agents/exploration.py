@@ -186,8 +186,8 @@ def with_trace(grid: FloorGrid, path: np.ndarray, radius: float) -> FloorGrid:
 def with_flat_objects(grid: FloorGrid, objects: list[SeenObject]) -> FloorGrid:
     """`grid` with the boxes of `objects` that stand on its floor and stay below its band of heights
     (a mat: the map's band begins above it, so its cells look free) marked occupied."""
-    floor = grid.elevation
-    flat = [o for o in objects if o.lo[2] <= floor + grid.band[0] and o.hi[2] <= floor + grid.band[0] + grid.resolution]
+    floor, low = grid.elevation, grid.band[0]
+    flat = [o for o in objects if floor - low <= o.lo[2] <= floor + low and o.hi[2] <= floor + low + grid.resolution]
     if not flat:
         return grid
     states = grid.states.copy()

@@ -132,6 +132,22 @@ class Exploration:
                 "commands": self.commands}
 
 
+#: A frames setting that explores: ``explore:POLICY`` (the other is ``tour``, the render's tours).
+EXPLORE_PREFIX = "explore:"
+
+
+def check_frames(frames: str) -> str | None:
+    """The policy of a frames setting (None for ``tour``); `UsageError` unless it is ``tour`` or
+    ``explore:POLICY`` with POLICY a policy (`check_policy`)."""
+    if frames == "tour":
+        return None
+    if not isinstance(frames, str) or not frames.startswith(EXPLORE_PREFIX) or frames == EXPLORE_PREFIX:
+        raise UsageError(f"frames {frames!r}: must be tour or explore:POLICY, a policy of {', '.join(POLICY_NAMES)}")
+    policy = frames[len(EXPLORE_PREFIX):]
+    check_policy(policy)
+    return policy
+
+
 def check_policy(name: str) -> None:
     """`UsageError` unless `name` is a policy (a registered one, an oracle, or ``module:Class`` importing one)."""
     from simharness.agents.explorers import explorer_factory
@@ -164,7 +180,7 @@ def explore(scene: Scene, world: World, tours: list[Trajectory], dataset: str | 
     except BaseException as e:
         camera.abort(e)
         raise
-    segmented = loop.live.finish() if graph_dir is not None else None
+    segmented = loop.live.finish(render.robot.camera_height) if graph_dir is not None else None
     return Exploration(policy, camera.frames, loop.metres, loop.seconds, loop.collisions, loop.floor_changes,
                        loop.commands, stopped, agent.report(), loop.curves.doc(), segmented)
 
