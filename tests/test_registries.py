@@ -33,6 +33,8 @@ from sg_pipeline.descriptors.registry import DESCRIPTORS, make_descriptor
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Message
 from sg_pipeline.segmentation.base import Mask, Segmenter
 from sg_pipeline.segmentation.registry import SEGMENTERS, make_segmenter
+from simharness.agents.exploration import ExplorationPolicy, ExploreSetup, Observation
+from simharness.agents.explorers import EXPLORERS, make_explorer
 from simharness.interop.dataset_common import DatasetFormat, ExportSummary
 from simharness.interop.datasets import DATASET_FORMATS
 from simharness.interop.ground_truth import GT_FORMATS, GroundTruthFormat
@@ -48,7 +50,7 @@ REGISTRIES: dict[str, Any] = {
     "renderer": RENDERERS, "noise preset": NOISE_PRESETS, "depth model": DEPTH_MODELS,
     "detector preset": DETECTOR_PRESETS, "segmenter": SEGMENTERS, "descriptor": DESCRIPTORS,
     "LLM backend": BACKENDS, "executor": EXECUTORS, "dataset format": DATASET_FORMATS,
-    "ground-truth format": GT_FORMATS, "prediction format": PRED_FORMATS,
+    "ground-truth format": GT_FORMATS, "prediction format": PRED_FORMATS, "exploration policy": EXPLORERS,
 }
 ENTRIES = [(kind, name) for kind, registry in REGISTRIES.items() for name in registry]
 
@@ -343,11 +345,35 @@ def check_prediction_format(name: str, tiny: dict) -> None:
              lambda f: f.graph_json(pred, work / "import", {}), expect)
 
 
+def check_exploration_policy(name: str, tiny: dict) -> None:
+    from sg_pipeline.free_map import FloorGrid
+    from sg_pipeline.graph import SceneGraph
+    from simharness.agents.maps import FREE, OCCUPIED, UNKNOWN, AgentMap
+    from simharness.sim.commands import COMMANDS
+    from simharness.sim.robot import RobotConfig, T_world_camera
+
+    # A 4 x 3 m room seen free, walled on three sides, unknown through the fourth.
+    states = np.full((80, 120), UNKNOWN, np.int8)
+    states[10:70, 10:90] = FREE
+    states[8:10, 8:92] = states[70:72, 8:92] = states[8:72, 8:10] = OCCUPIED
+    grid = FloorGrid(0, 0.0, np.zeros(2), 0.05, states, (0.1, 1.4))
+    robot = RobotConfig(fps=1.0)
+    pose = np.array([2.5, 2.0, 0.0])
+    obs = Observation(pose, T_world_camera(*pose, 0.0, robot), 0, 1, "start", None,
+                      lambda: AgentMap((grid,), "built"), SceneGraph, lambda: [])
+    setup = ExploreSetup(robot, SMALL, seed=1)
+    expect = (lambda cmds: None if all(isinstance(c, COMMANDS) for c in cmds)
+              else f"act gave {cmds!r:.160}; expected commands of simharness.sim.commands")
+    conforms("exploration policy", name, make_explorer(name, setup), ExplorationPolicy,
+             lambda p: [p.act(obs) for _ in range(3)], expect)
+
+
 CHECKS: dict[str, Callable[[str, dict], None]] = {
     "renderer": check_renderer, "noise preset": check_noise_preset, "depth model": check_depth_model,
     "detector preset": check_detector_preset, "segmenter": check_segmenter, "descriptor": check_descriptor,
     "LLM backend": check_llm, "executor": check_executor, "dataset format": check_dataset_format,
     "ground-truth format": check_gt_format, "prediction format": check_prediction_format,
+    "exploration policy": check_exploration_policy,
 }
 
 
@@ -416,6 +442,7 @@ TYPOS = [
     (["export-dataset", "DATASET", "--format", "scanet"], "Did you mean 'scannet'?"),
     (["export-gt", "SCENE", "--format", "hydra-room"], "Did you mean 'hydra-rooms'?"),
     (["score", "--gt", "SCENE", "--pred", "GRAPH", "--pred-format", "sprak"], "Did you mean 'spark'?"),
+    (["explore", "--seed", "1", "--policy", "frontlier"], "Did you mean 'frontier'?"),
 ]
 
 

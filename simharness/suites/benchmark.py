@@ -63,17 +63,23 @@ class SuiteConfig:
         The camera every dataset is rendered with.
     render : RenderConfig
         Renderer, noise preset and robot; its seed is replaced by each item's.
+    frames : str
+        How each dataset's frames are made: ``tour`` (the render's tours) or ``explore:POLICY`` (a
+        policy explores on the map the pipeline builds as it goes; the item also holds its
+        curves.json and exploration.json).
     """
 
     spec: ApartmentSpec
     seeds: tuple[int, ...]
     intrinsics: Intrinsics
     render: RenderConfig
+    frames: str = "tour"
 
     def settings(self) -> dict[str, Any]:
         """The render settings every item shares (the manifest's ``settings``)."""
+        explored = {"frames": self.frames} if self.frames != "tour" else {}
         return {"camera": _json(self.intrinsics), "renderer": self.render.renderer, "noise": self.render.noise,
-                "robot": _json(self.render.robot)}
+                "robot": _json(self.render.robot), **explored}
 
     def suite_json(self) -> dict[str, Any]:
         """``suite.json``: what a resumed suite must share with the one in the folder (seeds may differ)."""
@@ -83,7 +89,7 @@ class SuiteConfig:
 
     def item(self, seed: int, out: Path) -> SuiteItem:
         return SuiteItem(seed, replace(self.spec, seed=seed), self.intrinsics, replace(self.render, seed=seed),
-                         str((out / item_name(seed)).absolute()))
+                         str((out / item_name(seed)).absolute()), self.frames)
 
 
 @dataclass(frozen=True)
@@ -102,6 +108,8 @@ class SuiteItem:
         How to render it (seeded with the item's seed).
     folder : str
         Absolute path of the item's folder.
+    frames : str
+        ``tour`` or ``explore:POLICY`` (`SuiteConfig.frames`).
     """
 
     seed: int
@@ -109,6 +117,7 @@ class SuiteItem:
     intrinsics: Intrinsics
     render: RenderConfig
     folder: str
+    frames: str = "tour"
 
 
 @dataclass(frozen=True)
@@ -135,13 +144,34 @@ def build_item(item: SuiteItem) -> ItemResult:
         write_scene(scene, partial / "scene")
         # A suite is parallel across items, one CPU each (as Ray is told): writer threads beside the
         # render loop would only contend with the other workers. The bytes are the same either way.
-        render_dataset(scene, partial / "dataset", item.intrinsics, item.render, writer_threads=0)
+        if item.frames == "tour":
+            render_dataset(scene, partial / "dataset", item.intrinsics, item.render, writer_threads=0)
+        else:
+            _explore_item(scene, partial, item)
         digest = seal(partial)
         publish_folder(partial, final)
     except BaseException:
         shutil.rmtree(partial, ignore_errors=True)
         raise
     return ItemResult(digest, time.perf_counter() - t0)
+
+
+def _explore_item(scene, folder: Path, item: SuiteItem) -> None:
+    """The item's dataset made by its policy exploring on the pipeline's live map (the pipeline a run
+    would build with: the detector where the noise simulates one, else the gt oracle; its poses as
+    given), with curves.json and exploration.json beside it."""
+    from sensors.noise import noise_preset
+    from sg_pipeline.build import BuildConfig
+    from sg_pipeline.poses import PosesConfig
+    from simharness.evaluation.exploration.loop import ExploreConfig
+    from simharness.evaluation.exploration.stage import explore_run
+
+    noise = noise_preset(item.render.noise)
+    build = BuildConfig(segmenter="detector" if noise.detector is not None else "gt",
+                        noisy=any(x is not None for x in (noise.depth, noise.rgb, noise.odometry)),
+                        poses=PosesConfig(mode="given"))
+    explore_run(scene, folder, item.intrinsics, item.render, build, item.frames.split(":", 1)[1], ExploreConfig(),
+                graph=False, writer_threads=0)
 
 
 @dataclass
@@ -274,6 +304,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--address", metavar="ADDR", help="ray: the cluster to join (e.g. auto or ray://HOST:10001); its "
                                                      "nodes must see DIR and have simharness installed")
     p.add_argument("--retries", type=int, default=1, help="tries more for an item that failed (default 1)")
+    p.add_argument("--frames", default="tour", metavar="tour|explore:POLICY",
+                   help="how each dataset's frames are made: tour (the render's tours, the default) or explore:POLICY "
+                        "(a policy explores on the map the pipeline builds as it goes: frontier, frontier-places, "
+                        "random, tour, MODULE:CLASS; the item holds its curves.json and exploration.json too)")
     p.add_argument("--resume", action="store_true", help="finish a suite in DIR: skip items done and unaltered")
     p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
     add_render_options(p)
@@ -290,7 +324,10 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     seeds = tuple(sorted(set(parse_seeds(args.seeds))))
     executor = make_executor(args.executor, workers=args.workers, address=args.address)
     intrinsics, render = render_inputs(args, 0)  # each item's seed replaces the 0 (`SuiteConfig.item`)
-    config = SuiteConfig(spec_from(args, seeds[0]), seeds, intrinsics, render)
+    from simharness.evaluation.exploration.loop import check_frames
+
+    check_frames(args.frames)
+    config = SuiteConfig(spec_from(args, seeds[0]), seeds, intrinsics, render, args.frames)
     t0 = time.perf_counter()
     summary = run_benchmark(config, args.out, executor, resume=args.resume, force=args.force, retries=args.retries,
                             progress=None if args.quiet else stage)

@@ -202,13 +202,25 @@ def flat_metrics(metrics: dict) -> dict[str, float | int | bool | None]:
     return out
 
 
+def exploration_metrics(out: Path) -> dict[str, float | int | None]:
+    """An explored run's own measures by dotted key (``exploration.coverage``, ``exploration.metres``,
+    ...: every final curve and the record's counts); none for a run of tours."""
+    try:
+        final = json.loads((out / "curves.json").read_text())["explored"]["final"]
+        record = json.loads((out / "exploration.json").read_text())
+    except (OSError, ValueError, KeyError):
+        return {}
+    counts = {k: record[k] for k in ("frames", "metres", "collisions") if k in record}
+    return {f"exploration.{k}": v for k, v in {**final, **counts}.items()}
+
+
 def run_cell(item: CellRun) -> dict:
     """Run (or resume) one cell's run; its flat metrics and quality gate. The executors' item function."""
     out = Path(item.out)
     resume = (out / "run.json").exists()
     # A folder without run.json is a run of ours killed before its first stage finished: start it over.
     result = run(item.config, out, resume=resume, force=not resume)
-    return {"metrics": flat_metrics(result.metrics), "gate": result.gate}
+    return {"metrics": {**flat_metrics(result.metrics), **exploration_metrics(out)}, "gate": result.gate}
 
 
 def finished(item: CellRun) -> dict | None:
@@ -222,7 +234,8 @@ def finished(item: CellRun) -> dict | None:
     same = state.get("config") == json.loads(json.dumps(asdict(item.config)))
     if not same or set(state.get("stages", {})) != set(STAGES):
         return None
-    return {"metrics": flat_metrics(metrics), "gate": llm_gate(metrics.get("llm"), item.config.max_llm_failures)}
+    return {"metrics": {**flat_metrics(metrics), **exploration_metrics(out)},
+            "gate": llm_gate(metrics.get("llm"), item.config.max_llm_failures)}
 
 
 @dataclass(frozen=True)

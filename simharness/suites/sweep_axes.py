@@ -104,6 +104,16 @@ def _size_change(v: Value, base_has_depth: bool) -> Change:
     return Change(run=(("size", (int(w), int(h))),))
 
 
+def _frames(text: str) -> str:
+    from simharness.evaluation.exploration.loop import check_frames
+
+    try:
+        check_frames(text)
+    except UsageError as e:
+        raise ValueError(f"is no frames setting ({e})") from None
+    return text
+
+
 _KINDS = (
     AxisKind("depth_sigma", "a depth noise level in metres (time of flight: sigma_z = v + v/2 per metre of depth, "
              "on the base noise's depth model, or a plain Gaussian one where it has none; femto-bolt is 0.002)",
@@ -119,6 +129,9 @@ _KINDS = (
     AxisKind("size", "the image size WIDTHxHEIGHT in pixels (e.g. 160x120)", _size, _size_change),
     AxisKind("fps", "frames per second along the tours, > 0", _number(0.0, math.inf, lo_open=True),
              lambda v, _: Change(run=(("render.robot.fps", v),))),
+    AxisKind("frames", "how the frames are made: tour (the render's ground-truth tours) or explore:POLICY (a policy "
+             "exploring on the pipeline's own map: frontier, frontier-places, random, tour, MODULE:CLASS)",
+             _frames, lambda v, _: Change(run=(("frames", v),))),
     AxisKind("poses", f"how the build takes its poses: {', '.join(POSE_MODES)} (pose correction off, on, or on "
              "for noisy runs)", _name_of(list(POSE_MODES)), lambda v, _: Change(run=(("build.poses.mode", v),))),
 )

@@ -12,19 +12,22 @@ from pathlib import Path
 from scenes.io import atomic_write
 from simharness.suites.sweep_axes import label
 
-#: The plotted metric groups: (title, dotted keys). Trajectory error only where the runs scored one.
+#: The plotted metric groups: (title, dotted keys). Trajectory error only where the runs scored one,
+#: exploration only where frames were explored.
 GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("rooms", ("rooms.precision", "rooms.recall")),
     ("objects", ("objects.precision", "objects.recall")),
     ("mesh", ("mesh.accuracy", "mesh.completeness")),
     ("trajectory ATE (m)", ("trajectory.used.ate_rmse_m", "trajectory.odometry.ate_rmse_m")),
+    ("exploration", ("exploration.coverage", "exploration.objects_seen")),
 )
 #: The columns of the report's table, with their headers.
 TABLE: tuple[tuple[str, str], ...] = (
     ("rooms.precision", "rooms P"), ("rooms.recall", "rooms R"), ("rooms.count_error", "room count err"),
     ("objects.precision", "objects P"), ("objects.recall", "objects R"), ("mesh.accuracy", "mesh acc"),
     ("mesh.completeness", "mesh compl"), ("places.in_free_space", "places free"),
-    ("trajectory.used.ate_rmse_m", "ATE (m)"),
+    ("trajectory.used.ate_rmse_m", "ATE (m)"), ("exploration.coverage", "coverage"),
+    ("exploration.objects_seen", "objects seen"), ("exploration.metres", "path (m)"),
 )
 
 
