@@ -40,7 +40,7 @@ from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
 from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, VoxelGrid, write_ply
-from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig
+from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig, snapshot_nodes
 from sg_pipeline.places import PlacesConfig, build_places, estimate_floors
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.estimate import correct_poses
@@ -230,7 +230,7 @@ class Pipeline:
         the pipeline left as it is: nothing is written, and the objects are merged and pruned on
         copies, so later frames and the final graph are the same with or without snapshots. Floors
         as `free_map` finds them."""
-        nodes = self.objects.snapshot()
+        nodes = snapshot_nodes(self.objects)
         free = self.tsdf.free_space() if free is None else free
         heights = estimate_floors(free.camera_poses, camera_height, free_space=free)
         places = build_places(free, heights, self.config.places)

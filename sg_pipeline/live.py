@@ -33,6 +33,7 @@ from sg_pipeline.build import BuildConfig, Pipeline, SegmentedBuild
 from sg_pipeline.errors import ConfigError, PipelineError
 from sg_pipeline.free_map import FloorGrid
 from sg_pipeline.graph import SceneGraph
+from sg_pipeline.objects import node_boxes
 from sg_pipeline.places import estimate_floors
 from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
 
@@ -88,9 +89,9 @@ class LiveBuild:
         return self.pipeline.free_map(camera_height=camera_height)
 
     def objects(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """(label, lower corner, upper corner) of every object node so far (`ObjectMap.boxes`: not
+        """(label, lower corner, upper corner) of every object node so far (`sg_pipeline.objects.node_boxes`: not
         merged or pruned yet), at no cost: where things are that the free map may not show."""
-        return self.pipeline.objects.boxes()
+        return node_boxes(self.pipeline.objects)
 
     def snapshot(self, camera_height: float | None = None) -> SceneGraph:
         """The graph of the frames fused so far, not annotated (`Pipeline.snapshot`)."""

@@ -416,30 +416,18 @@ class SemanticTSDF:
             occ.count(occ.hits, (lv[:, 0] * ny + lv[:, 1]) * nz + lv[:, 2], frames)
 
     def free_space(self, z_range: tuple[float, float] | None = None) -> VoxelGrid:
-        """The occupancy grid of the frames integrated so far (`VoxelGrid`).
-
-        `z_range` (world z, metres) keeps only the voxel layers whose centres lie in it, give or
-        take a layer (the grid's full extent in x and y): a floor's band of heights costs a slab, not
-        the whole grid."""
+        """The occupancy grid of the frames integrated so far (`VoxelGrid`); with `z_range` (world z,
+        metres) only its layers in that range, give or take one (a floor's band costs a slab)."""
         self.wait()
-        occ = self._occ
-        vs = self.config.voxel_size
-        k0, k1 = 0, occ.hits.shape[2]
-        if z_range is not None and occ.hits.size:
-            zc = (occ.lo[2] + np.arange(k1) + 0.5) * vs
-            inside = np.flatnonzero((zc >= z_range[0] - vs) & (zc <= z_range[1] + vs))
-            k0, k1 = (int(inside[0]), int(inside[-1]) + 1) if len(inside) else (0, 0)
-        hits_grid = occ.hits if (k0, k1) == (0, occ.hits.shape[2]) else np.ascontiguousarray(occ.hits[:, :, k0:k1])
-        miss_grid = occ.misses if hits_grid is occ.hits else np.ascontiguousarray(occ.misses[:, :, k0:k1])
-        # FREE is 1 and UNKNOWN 0, so the crossed voxels' mask is the state array itself; the ratio
-        # test runs on the few hit voxels only (fresh whole-grid temporaries cost more than the
-        # arithmetic). Counts compare in float32, as they always have: the same states bit for bit.
+        occ, vs = self._occ, self.config.voxel_size
+        hits_grid, miss_grid, k0 = _slab(occ, vs, z_range)
+        # FREE is 1 and UNKNOWN 0, so the crossed voxels' mask is the state array itself; the ratio test runs on
+        # the few hit voxels only (fresh whole-grid temporaries cost more). Counts compare in float32, as ever.
         states = (miss_grid > 0).view(np.int8)
         hit = np.flatnonzero(hits_grid)
         hits, misses = hits_grid.reshape(-1)[hit].astype(np.float32), miss_grid.reshape(-1)[hit].astype(np.float32)
         states.reshape(-1)[hit[hits >= self.config.occupied_min_ratio * (hits + misses)]] = OCCUPIED
-        poses = np.array(self._poses).reshape(-1, 4, 4)
-        return VoxelGrid((occ.lo + np.array([0, 0, k0])) * vs, vs, states, poses)
+        return VoxelGrid((occ.lo + np.array([0, 0, k0])) * vs, vs, states, self.camera_poses)
 
     def voxel_labels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The label table, one row per voxel with votes.
@@ -516,6 +504,18 @@ class SemanticTSDF:
         has = pick >= 0
         labels[has], conf[has] = lab[pick[has]], cf[pick[has]]
         return labels, conf
+
+
+def _slab(occ: _Occupancy, vs: float, z_range: tuple[float, float] | None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(hits, misses, k0): the counts of the voxel layers of `occ` whose centres lie in `z_range`
+    (metres) give or take one layer, the first of them k0; every layer (the arrays themselves) without a range."""
+    k0, k1 = 0, occ.hits.shape[2]
+    if z_range is None or not occ.hits.size:
+        return occ.hits, occ.misses, 0
+    zc = (occ.lo[2] + np.arange(k1) + 0.5) * vs
+    inside = np.flatnonzero((zc >= z_range[0] - vs) & (zc <= z_range[1] + vs))
+    k0, k1 = (int(inside[0]), int(inside[-1]) + 1) if len(inside) else (0, 0)
+    return np.ascontiguousarray(occ.hits[:, :, k0:k1]), np.ascontiguousarray(occ.misses[:, :, k0:k1]), k0
 
 
 def _pack(idx: np.ndarray) -> np.ndarray:

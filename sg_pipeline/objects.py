@@ -706,22 +706,6 @@ class ObjectMap:
                 out.append((-overlap, int(i), int(j)))
         return sorted(out)
 
-    def boxes(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """(label, (3,) lower and (3,) upper corner in metres, world) of every node as it is now:
-        not merged or pruned yet, so duplicates and nodes a finished map would drop are in it."""
-        return [(n.label, *(np.asarray(b, np.float64) for b in n.bounds())) for n in self._nodes]
-
-    def snapshot(self) -> list[ObjectNode]:
-        """The nodes `finalize` would return now, the map left as it is: copies of the nodes are
-        merged and pruned, so later frames and the final nodes are the same with or without it."""
-        other = ObjectMap.__new__(ObjectMap)
-        other.__dict__.update(self.__dict__)
-        other._pool = None
-        # Merging grows a node's sets, dicts and lists in place; its arrays it only replaces.
-        other._nodes = [replace(n, evidence=dict(n.evidence), frames=set(n.frames), views=list(n.views))
-                        for n in self._nodes]
-        return other.finalize()
-
     def finalize(self) -> list[ObjectNode]:
         """Merge duplicates, prune nodes seen too rarely (`min_observations`, `min_detection_rate`)
         or with too little confidence (`min_mean_score`), and return the nodes (the map keeps the
@@ -736,6 +720,24 @@ class ObjectMap:
                        and len(n.frames) >= c.min_detection_rate * n.in_view
                        and n.score_sum / max(n.observations, 1) >= c.min_mean_score]
         return [_finish(f"O{k}", n) for k, n in enumerate(self._nodes)]
+
+
+def node_boxes(objects: ObjectMap) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(label, (3,) lower and (3,) upper corner in metres, world) of every node of `objects` as it is
+    now: not merged or pruned yet, so duplicates and nodes a finished map would drop are in it."""
+    return [(n.label, *(np.asarray(b, np.float64) for b in n.bounds())) for n in objects._nodes]
+
+
+def snapshot_nodes(objects: ObjectMap) -> list[ObjectNode]:
+    """The nodes `ObjectMap.finalize` would return now, the map left as it is: copies of the nodes are
+    merged and pruned, so later frames and the final nodes are the same with or without it."""
+    other = ObjectMap.__new__(ObjectMap)
+    other.__dict__.update(objects.__dict__)
+    other._pool = None
+    # Merging grows a node's sets, dicts and lists in place; its arrays it only replaces.
+    other._nodes = [replace(n, evidence=dict(n.evidence), frames=set(n.frames), views=list(n.views))
+                    for n in objects._nodes]
+    return other.finalize()
 
 
 def _vote(view: View) -> float:
