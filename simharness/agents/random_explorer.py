@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation
-from simharness.agents.planner import Planner, PlannerConfig
+from simharness.agents.costmap import SoftPlanner
+from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_flat_objects, with_trace
+from simharness.agents.planner import PlannerConfig
 from simharness.errors import UsageError
 from simharness.sim.commands import BLOCKED, Carry, DriveTo, Stop, Turn
 
@@ -32,17 +33,24 @@ class RandomConfig:
         Random goals per floor.
     clearance : float
         Metres the robot's edge keeps from what its map holds as obstacles, beyond radius and margin.
+    soft_clearance : float
+        Metres more its paths keep where the room allows (`simharness.agents.costmap.SoftPlanner`).
+    blind_radius : float
+        Metres around its own path within which unknown cells count as free
+        (`simharness.agents.exploration.with_trace`).
     scan_deg : float
         Degrees it turns at each goal to look around.
     """
 
     goals: int = 12
-    clearance: float = 0.06
+    clearance: float = 0.03
+    soft_clearance: float = 0.1
+    blind_radius: float = 0.6
     scan_deg: float = 360.0
 
     def __post_init__(self) -> None:
-        if self.goals < 0 or self.clearance < 0 or self.scan_deg < 0:
-            raise UsageError(f"random config {self}: goals, clearance and scan_deg must be >= 0")
+        if min(self.goals, self.clearance, self.soft_clearance, self.blind_radius, self.scan_deg) < 0:
+            raise UsageError(f"random config {self}: goals, clearances, blind_radius and scan_deg must be >= 0")
 
 
 class RandomExplorer:
@@ -52,6 +60,7 @@ class RandomExplorer:
         self.setup, self.config = setup, config
         self.rng = np.random.default_rng([setup.seed, _STREAM])
         self._goals: dict[int, int] = {}
+        self._trace: dict[int, list[np.ndarray]] = {}
         self._queue: list = []
         self._tried: set[tuple[int, bool]] = set()
         self._stopped = "running"
@@ -61,6 +70,9 @@ class RandomExplorer:
         return ExplorerReport(self._stopped, dict(self.counts))
 
     def act(self, obs: Observation):
+        trace = self._trace.setdefault(obs.floor, [])
+        if not trace or not np.array_equal(trace[-1], obs.pose[:2]):
+            trace.append(obs.pose[:2].copy())
         if obs.status == BLOCKED:
             self.counts["blocked"] += 1
             self._queue.clear()
@@ -94,12 +106,15 @@ class RandomExplorer:
 
     def _random_path(self, obs: Observation) -> np.ndarray | None:
         """Waypoints ((k, 2) odometry xy) to a reachable free cell drawn at random, or None."""
-        grid = obs.floor_map(self.setup.robot)
-        planner = Planner(grid, self.setup.robot.radius + self.setup.margin, PlannerConfig(self.config.clearance))
+        # As the frontier policy sees its map: the ground around its own path free, flat objects occupied.
+        grid = with_flat_objects(with_trace(obs.floor_map(self.setup.robot), np.array(self._trace[obs.floor]),
+                                            self.config.blind_radius), obs.objects())
+        planner = SoftPlanner(grid, self.setup.robot.radius + self.setup.margin, PlannerConfig(self.config.clearance),
+                              soft=self.config.soft_clearance)
         dist = planner.distances(obs.pose[:2])
         if dist is None:
             return None
-        cells = np.flatnonzero(np.isfinite(dist.ravel()) & ~planner.blocked.ravel())
+        cells = np.flatnonzero(np.isfinite(dist.ravel()) & ~planner.blocked.ravel() & (planner.penalty.ravel() <= 0.5))
         if not len(cells):
             return None
         goal = np.zeros(grid.shape, bool)
