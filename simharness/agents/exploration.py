@@ -183,16 +183,26 @@ def with_trace(grid: FloorGrid, path: np.ndarray, radius: float) -> FloorGrid:
     return FloorGrid(grid.index, grid.elevation, grid.origin, grid.resolution, states, grid.band)
 
 
-def with_flat_objects(grid: FloorGrid, objects: list[SeenObject]) -> FloorGrid:
-    """`grid` with the boxes of `objects` that stand on its floor and stay below its band of heights
-    (a mat: the map's band begins above it, so its cells look free) marked occupied."""
-    floor, low = grid.elevation, grid.band[0]
-    flat = [o for o in objects if floor - low <= o.lo[2] <= floor + low and o.hi[2] <= floor + low + grid.resolution]
-    if not flat:
-        return grid
-    states = grid.states.copy()
-    for o in flat:
-        (r0, r1), (c0, c1) = (grid.cells(np.array([o.lo[:2], o.hi[:2]])))
+def with_objects(grid: FloorGrid, objects: list[SeenObject], *, margin: float = 0.1, small: float = 0.8) -> FloorGrid:
+    """`grid` with the boxes of `objects` marked occupied where the map may not show what the robot
+    would hit: an object on its floor below the map's band of heights (a mat: the band begins above
+    it, so its cells look free), and a small one in the band (footprint at most `small` metres a side),
+    grown by `margin` metres: a pot or a bin is round, and the box the world's collision test checks
+    sticks out past what the camera saw of it."""
+    floor, (low, high) = grid.elevation, grid.band
+    states = grid.states
+    for o in objects:
+        flat = floor - low <= o.lo[2] and o.hi[2] <= floor + low + grid.resolution
+        size = float(max(o.hi[0] - o.lo[0], o.hi[1] - o.lo[1]))
+        # Small: seen anywhere in the band (often only its top: the pot below is hidden).
+        if not flat and not (size <= small and o.lo[2] <= floor + high and o.hi[2] >= floor + low):
+            continue
+        grow = 0.0 if flat else margin
+        (r0, r1), (c0, c1) = grid.cells(np.array([o.lo[:2] - grow, o.hi[:2] + grow]))
         r0, c0 = max(int(r0), 0), max(int(c0), 0)
+        if states is grid.states:
+            states = grid.states.copy()
         states[r0:max(int(r1) + 1, r0), c0:max(int(c1) + 1, c0)] = OCCUPIED
+    if states is grid.states:
+        return grid
     return FloorGrid(grid.index, grid.elevation, grid.origin, grid.resolution, states, grid.band)

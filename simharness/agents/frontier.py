@@ -28,7 +28,7 @@ import numpy as np
 from scipy import ndimage
 
 from sg_pipeline.graph import Layer
-from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_flat_objects, with_trace
+from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_objects, with_trace
 from simharness.agents.maps import FREE, UNKNOWN, FloorGrid
 from simharness.agents.costmap import SoftPlanner
 from simharness.agents.planner import Planner, PlannerConfig
@@ -309,9 +309,9 @@ class FrontierExplorer:
 
     def _grid(self, obs: Observation, here: _Floor) -> FloorGrid:
         """The map of the floor it stands on, the ground around its own path taken as free, and the
-        boxes of the objects too flat for the map's band (a mat on the floor) as obstacles."""
+        boxes of objects the map may not show whole (a mat on the floor, a round pot) as obstacles."""
         grid = with_trace(obs.floor_map(self.setup.robot), np.array(here.trace), self.config.blind_radius)
-        return with_flat_objects(grid, obs.objects())
+        return with_objects(grid, obs.objects())
 
     def _gap_cells(self, grid: FloorGrid) -> int:
         return int(round(self.config.min_gap / grid.resolution))

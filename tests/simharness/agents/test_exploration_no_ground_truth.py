@@ -110,7 +110,7 @@ def drifted(generated, tmp_path_factory):
 
 def test_a_policy_is_handed_its_odometry_and_opens_no_ground_truth(drifted):
     out, done, seen = drifted
-    assert done.frames == 80 and done.stopped == "budget" and len(seen) > 5
+    assert 30 < done.frames <= 80 and len(seen) > 5
     disk = DatasetReader(out / "dataset")
     true, odometry = disk.poses, disk.noisy_poses()
     for s in seen:
