@@ -1,17 +1,15 @@
-"""No ground truth reaches an exploration policy: the agents import none of it, and a policy plugged
-in by its import path is handed its odometry (drifted, not the true pose), the pipeline's map, its
-graph and its objects, and opens no ground-truth file while it decides (every file open traced, as
-in tests/sg_pipeline/test_no_ground_truth.py)."""
+"""No ground truth reaches an exploration policy: a policy plugged in by its import path is handed its
+odometry (drifted, not the true pose), the pipeline's map, its graph and its objects, and opens no
+ground-truth file while it decides (every file open traced: tests/audit.py). That no agent module
+imports ground truth is tests/simharness/agents/test_agents.py's audit, which covers these too."""
 
 from __future__ import annotations
 
-import ast
 import os
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from audit import traced_opens
 
 from scenes.spec import preset
 from sensors.camera import camera
@@ -27,51 +25,9 @@ from simharness.evaluation.exploration.stage import explore_run
 from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.robot import RobotConfig
 
-ROOT = Path(__file__).resolve().parents[3]
-#: What an agent may import of the simulator: the actions and commands it gives, and its own body.
-SIM_ALLOWED = {"simharness.sim.actions", "simharness.sim.commands", "simharness.sim.robot"}
 GROUND_TRUTH_FILES = ("categories.json", "scene.json", "scene.glb")
-
-
-def truth_imports(path: str, source: str) -> list[str]:
-    """``path:line module`` of every import in `source` that reaches ground truth."""
-    out = []
-    for node in ast.walk(ast.parse(source)):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [node.module]
-        for name in names:
-            bad = (name.split(".")[0] == "scenes" or name.startswith("simharness.evaluation")
-                   or name == "sg_pipeline.segmentation.gt"
-                   or (name.startswith("simharness.sim") and name not in SIM_ALLOWED))
-            if bad:
-                out.append(f"{path}:{node.lineno} {name}")
-    return out
-
-
-def test_no_agent_module_imports_ground_truth():
-    found = []
-    for path in sorted((ROOT / "simharness" / "agents").rglob("*.py")):
-        found += truth_imports(path.relative_to(ROOT).as_posix(), path.read_text())
-    assert found == []
-
-
-def test_the_import_audit_catches_the_world_and_the_scene():
-    source = "import numpy\nfrom simharness.sim.world import World\nfrom simharness.sim.commands import Turn\n" \
-             "import scenes.model\nfrom simharness.evaluation.scoring import score\n"
-    assert truth_imports("x.py", source) == ["x.py:2 simharness.sim.world", "x.py:4 scenes.model",
-                                             "x.py:5 simharness.evaluation.scoring"]
-
-
+#: What the recording policy was handed, observation by observation.
 _seen: list[dict] = []
-_opened: list[str] | None = None
-
-
-def _record_open(event: str, args: tuple) -> None:
-    if event == "open" and _opened is not None and isinstance(args[0], (str, bytes, os.PathLike)):
-        _opened.append(os.path.abspath(os.fsdecode(args[0])))
 
 
 class RecordingPolicy:
@@ -81,14 +37,10 @@ class RecordingPolicy:
         self.inner = FrontierExplorer(setup)
 
     def act(self, observation: Observation):
-        global _opened
-        _opened = []
-        try:
+        with traced_opens() as opened:
             command = self.inner.act(observation)
-        finally:
-            opened, _opened = _opened, None
         _seen.append({"pose": observation.pose.copy(), "T": observation.camera_pose.copy(),
-                      "frames": observation.frames, "opened": opened, "fields": dict(vars(observation))})
+                      "frames": observation.frames, "opened": list(opened), "fields": dict(vars(observation))})
         return command
 
     def report(self):
@@ -97,7 +49,6 @@ class RecordingPolicy:
 
 @pytest.fixture(scope="module")
 def drifted(generated, tmp_path_factory):
-    sys.addaudithook(_record_open)  # switched on only inside a policy's act()
     scene = generated.one(preset("tiny", seed=1))
     out = tmp_path_factory.mktemp("audit")
     render = RenderConfig(renderer="tiny", noise="drift", seed=1, robot=RobotConfig(fps=1.0))
@@ -139,12 +90,8 @@ def truth_opened(opened: list[str]) -> list[str]:
 
 
 def test_the_trace_catches_a_policy_reading_the_truth(drifted):
-    global _opened
     out = drifted[0]
-    _opened = []
-    try:
+    with traced_opens() as opened:
         (out / "dataset" / "categories.json").read_bytes()
         (out / "dataset" / "instance" / "000003.png").read_bytes()
-    finally:
-        opened, _opened = _opened, None
     assert [os.path.basename(p) for p in truth_opened(opened)] == ["categories.json", "000003.png"]
