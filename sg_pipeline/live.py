@@ -88,9 +88,10 @@ class LiveBuild:
         camera's `camera_height` above them, where given)."""
         return self.pipeline.free_map(camera_height=camera_height)
 
-    def objects(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """(label, lower corner, upper corner) of every object node so far (`sg_pipeline.objects.node_boxes`: not
-        merged or pruned yet), at no cost: where things are that the free map may not show."""
+    def objects(self) -> list[tuple[str, np.ndarray, np.ndarray, int]]:
+        """(label, lower corner, upper corner, frames seen in) of every object node so far
+        (`sg_pipeline.objects.node_boxes`: not merged or pruned yet), at no cost: where things are
+        that the free map may not show."""
         return node_boxes(self.pipeline.objects)
 
     def snapshot(self, camera_height: float | None = None) -> SceneGraph:

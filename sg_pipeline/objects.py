@@ -722,10 +722,11 @@ class ObjectMap:
         return [_finish(f"O{k}", n) for k, n in enumerate(self._nodes)]
 
 
-def node_boxes(objects: ObjectMap) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """(label, (3,) lower and (3,) upper corner in metres, world) of every node of `objects` as it is
-    now: not merged or pruned yet, so duplicates and nodes a finished map would drop are in it."""
-    return [(n.label, *(np.asarray(b, np.float64) for b in n.bounds())) for n in objects._nodes]
+def node_boxes(objects: ObjectMap) -> list[tuple[str, np.ndarray, np.ndarray, int]]:
+    """(label, (3,) lower and (3,) upper corner in metres, world, frames it was seen in) of every node
+    of `objects` as it is now: not merged or pruned yet, so duplicates and nodes a finished map would
+    drop are in it."""
+    return [(n.label, *(np.asarray(b, np.float64) for b in n.bounds()), len(n.frames)) for n in objects._nodes]
 
 
 def snapshot_nodes(objects: ObjectMap) -> list[ObjectNode]:

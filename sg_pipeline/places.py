@@ -170,7 +170,9 @@ def estimate_floors(poses: np.ndarray, camera_height: float | None = None,
     Camera heights are clustered into floors by 1D gap clustering (a gap over `_FLOOR_GAP_M`
     starts a new floor). A floor is the cluster's median camera z minus `camera_height` when that
     is given; otherwise the occupied surface below the cameras in `free_space`: per camera, the
-    top of the highest occupied voxel below it in its column, the median over the cluster.
+    top of the highest occupied voxel below it in its column, the median over the cluster. A
+    cluster none of whose cameras stands over such a voxel (a floor visited too briefly) takes the
+    camera height above the floor that the other clusters show; `PipelineError` when none does.
 
     Parameters
     ----------
@@ -204,14 +206,20 @@ def estimate_floors(poses: np.ndarray, camera_height: float | None = None,
         below = np.flatnonzero(states[cell[i, 0], cell[i, 1], :cell[i, 2]] == OCCUPIED)
         if len(below):
             tops[i] = free_space.origin[2] + (below[-1] + 0.5) * vs
-    out = []
+    out, heights = [], []
     for g in groups:
         sel = (cam[:, 2] >= g[0]) & (cam[:, 2] <= g[-1]) & np.isfinite(tops)
-        if not sel.any():
-            raise PipelineError(f"no occupied voxel below the cameras at z {g[0]:.2f}..{g[-1]:.2f} m: "
-                                f"pass floor_heights or camera_height")
-        out.append(float(np.median(tops[sel])))
-    return np.array(out)
+        out.append(float(np.median(tops[sel])) if sel.any() else None)
+        if sel.any():
+            heights.append(float(np.median(cam[sel, 2] - tops[sel])))
+    if not heights:
+        g = groups[0]
+        raise PipelineError(f"no occupied voxel below the cameras at z {g[0]:.2f}..{g[-1]:.2f} m: "
+                            f"pass floor_heights or camera_height")
+    # A floor seen too briefly to show a surface under its cameras (a short visit) takes the camera
+    # height the other floors show.
+    height = float(np.median(heights))
+    return np.array([f if f is not None else float(np.median(g)) - height for f, g in zip(out, groups)])
 
 
 def floor_map(free_space: VoxelGrid, floor_height: float, config: PlacesConfig = PlacesConfig()) -> FloorMap:

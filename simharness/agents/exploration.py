@@ -101,7 +101,7 @@ class Observation:
         show, such as a mat on the floor below its band of heights."""
         if self._objects is None:
             return []
-        return [SeenObject(label, lo, hi) for label, lo, hi in self._objects()]
+        return [SeenObject(label, lo, hi, frames) for label, lo, hi, frames in self._objects()]
 
     def graph(self) -> SceneGraph:
         """The pipeline's latest graph snapshot (layers 1 to 5, not annotated): taken every few
@@ -121,11 +121,14 @@ class SeenObject:
         Its class (the segmenter's vocabulary).
     lo, hi : (3,) float64
         Lower and upper corners of its points' box, metres, world (odometry) frame.
+    frames : int
+        Frames it was seen in (a detector's spurious detection is seen in few).
     """
 
     label: str
     lo: np.ndarray
     hi: np.ndarray
+    frames: int = 1
 
 
 @dataclass(frozen=True)
@@ -183,19 +186,54 @@ def with_trace(grid: FloorGrid, path: np.ndarray, radius: float) -> FloorGrid:
     return FloorGrid(grid.index, grid.elevation, grid.origin, grid.resolution, states, grid.band)
 
 
-def with_objects(grid: FloorGrid, objects: list[SeenObject], *, margin: float = 0.1, small: float = 0.8) -> FloorGrid:
+#: Metres above its floor an object's lowest point seen may be for it to count as standing there.
+_STANDING = 0.6
+
+
+def despeckle(grid: FloorGrid, cells: int = 2) -> FloorGrid:
+    """`grid` with occupied specks of at most `cells` cells amid free space (every cell around them
+    free) taken as free: depth noise leaves such specks where nothing stands, and a speck in a
+    doorway would close it."""
+    occupied = grid.states == OCCUPIED
+    labels, n = ndimage.label(occupied, structure=np.ones((3, 3), bool))
+    if not n:
+        return grid
+    size = np.bincount(labels.ravel(), minlength=n + 1)
+    small = np.where(occupied & (size[labels] <= cells), labels, 0)
+    # A speck touching anything but free space (a wall it belongs to, unknown space) is kept.
+    touched = ndimage.grey_dilation(small, size=(3, 3))
+    kept = np.unique(touched[(touched > 0) & (small == 0) & (grid.states != FREE)])
+    speck = (small > 0) & ~np.isin(small, kept)
+    if not speck.any():
+        return grid
+    states = np.where(speck, np.int8(FREE), grid.states).astype(np.int8)
+    return FloorGrid(grid.index, grid.elevation, grid.origin, grid.resolution, states, grid.band)
+
+
+def with_objects(grid: FloorGrid, objects: list[SeenObject], *, margin: float = 0.1, small: float = 0.8,
+                 min_frames: int = 2, min_occupied: float = 0.25) -> FloorGrid:
     """`grid` with the boxes of `objects` marked occupied where the map may not show what the robot
     would hit: an object on its floor below the map's band of heights (a mat: the band begins above
     it, so its cells look free), and a small one in the band (footprint at most `small` metres a side),
     grown by `margin` metres: a pot or a bin is round, and the box the world's collision test checks
-    sticks out past what the camera saw of it."""
+    sticks out past what the camera saw of it. Only objects seen in `min_frames` frames count (a
+    detector's spurious detections are seen in few), and a small one only where the map shows at
+    least `min_occupied` of its box as occupied."""
     floor, (low, high) = grid.elevation, grid.band
     states = grid.states
-    for o in objects:
+    for o in (o for o in objects if o.frames >= min_frames):
         flat = floor - low <= o.lo[2] and o.hi[2] <= floor + low + grid.resolution
         size = float(max(o.hi[0] - o.lo[0], o.hi[1] - o.lo[1]))
-        # Small: seen anywhere in the band (often only its top: the pot below is hidden).
-        if not flat and not (size <= small and o.lo[2] <= floor + high and o.hi[2] >= floor + low):
+        # Small and standing on the floor, though often seen only by its top (the pot below hidden);
+        # not a picture on a wall, whose box lies on the wall beside a door.
+        if not flat and not (size <= small and o.lo[2] <= floor + _STANDING and o.hi[2] >= floor + low):
+            continue
+        (r0, r1), (c0, c1) = grid.cells(np.array([o.lo[:2], o.hi[:2]]))
+        box = (slice(max(int(r0), 0), max(int(r1) + 1, 0)), slice(max(int(c0), 0), max(int(c1) + 1, 0)))
+        # A small object's box must hold what the map shows as occupied: a detector's spurious mask on
+        # the far side of a doorway makes a box of cells the map has seen free.
+        held = grid.states[box] == OCCUPIED
+        if not flat and not (held.size and held.mean() >= min_occupied):
             continue
         grow = 0.0 if flat else margin
         (r0, r1), (c0, c1) = grid.cells(np.array([o.lo[:2] - grow, o.hi[:2] + grow]))
@@ -206,3 +244,10 @@ def with_objects(grid: FloorGrid, objects: list[SeenObject], *, margin: float = 
     if states is grid.states:
         return grid
     return FloorGrid(grid.index, grid.elevation, grid.origin, grid.resolution, states, grid.band)
+
+
+def own_map(obs: Observation, robot: RobotConfig, path: np.ndarray, blind_radius: float) -> FloorGrid:
+    """The map of the floor the robot stands on as the built-in policies plan on it: specks of depth
+    noise taken as free (`despeckle`), the ground within `blind_radius` of its own `path` too
+    (`with_trace`), and the objects the map may not show whole as obstacles (`with_objects`)."""
+    return with_objects(with_trace(despeckle(obs.floor_map(robot)), path, blind_radius), obs.objects())

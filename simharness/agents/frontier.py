@@ -1,11 +1,13 @@
 """Frontier exploration (Yamauchi, 1997) on the pipeline's own map, and its places variant.
 
 A frontier is a connected set of free cells next to unknown space on the robot's map of the floor
-it stands on. The robot drives to the frontier it reaches soonest along its map (inflated by its
-radius, the world's margin and a clearance: `simharness.agents.planner`), from a free cell within
-`FrontierConfig.reach` of it, and turns a full circle there to look around. On the way it checks
-after each leg whether the frontier is still there (the camera often clears it from afar) and
-chooses again when it is not. A frontier that does not shrink once visited (a doorway onto space
+it stands on, cut into pieces. The robot drives to the piece it reaches soonest along its map
+(inflated by its radius, the world's margin and a clearance, with a soft margin beyond:
+`simharness.agents.costmap`), to the free cell near it that would see the most unknown space
+(`simharness.agents.viewpoints`), and turns a full circle there to look around (or, near a spot
+it looked around from, turns to face the piece). Before each leg it checks that the piece is
+still there (the camera often clears it from afar) and the leg still clear, and chooses again when
+not. A piece that does not shrink once visited (a doorway onto space
 the camera cannot see into, a gap under furniture), that no path reaches, or toward which the robot
 is blocked over and over is blacklisted, so such frontiers never trap it; a blocked step also
 teaches the planner an obstacle where the step was refused. Once a floor has no frontier left it
@@ -28,7 +30,7 @@ import numpy as np
 from scipy import ndimage
 
 from sg_pipeline.graph import Layer
-from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_objects, with_trace
+from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, own_map
 from simharness.agents.maps import FREE, UNKNOWN, FloorGrid
 from simharness.agents.costmap import SoftPlanner
 from simharness.agents.planner import Planner, PlannerConfig
@@ -40,6 +42,8 @@ from simharness.sim.commands import BLOCKED, Carry, DriveTo, Stop, Turn
 _BUMP_AHEAD, _BUMP_RADIUS = 0.3, 0.08
 #: Metres around the robot a leg is not re-checked in (it may stand nearer an obstacle than its keep-off).
 _OWN_SPOT = 0.3
+#: Metres of path a frontier no spot sees into counts as farther than one seen into.
+_NO_VIEW = 100.0
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,8 @@ class FrontierConfig:
         Frontiers of fewer cells are left alone (specks at the edge of what the camera saw).
     reach : float
         A goal is a free cell within this many metres of a frontier cell, beyond the robot's keep-off.
+    far_reach : float
+        The same, for frontiers no goal within `reach` is found for.
     shrink : float
         A visited frontier that keeps more than this share of its cells is blacklisted.
     blacklist_radius : float
@@ -73,8 +79,8 @@ class FrontierConfig:
     view_step : float
         Goals are looked for on a lattice of this many metres (each is scored by what it sees).
     min_view : int
-        A goal must see at least this many samples of unknown space (`viewpoints.unknown_in_view`);
-        a frontier no goal sees into is blacklisted without a visit.
+        Samples of unknown space a goal sees (`viewpoints.unknown_in_view`) for it to count as a
+        view; frontiers that no goal views are visited after all the others.
     blind_radius : float
         Metres around the path it drove within which unknown cells count as free on its map
         (`simharness.agents.exploration.with_trace`: the floor its camera cannot see around itself).
@@ -92,6 +98,7 @@ class FrontierConfig:
     soft_clearance: float = 0.1
     min_cells: int = 8
     reach: float = 0.4
+    far_reach: float = 2.0
     shrink: float = 0.5
     blacklist_radius: float = 0.3
     max_blocked: int = 6
@@ -105,10 +112,12 @@ class FrontierConfig:
     scan_spacing: float = 1.5
 
     def __post_init__(self) -> None:
-        if min(self.clearance, self.soft_clearance, self.reach, self.blacklist_radius, self.place_reach, self.blind_radius, self.min_gap,
-               self.scan_spacing) < 0 or not self.piece > 0:
-            raise UsageError(f"frontier config {self}: its distances (clearance, reach, blacklist_radius, place_reach, "
-                             "blind_radius, min_gap, scan_spacing) must be >= 0, piece > 0")
+        distances = (self.clearance, self.soft_clearance, self.reach, self.far_reach, self.blacklist_radius,
+                     self.place_reach, self.blind_radius, self.min_gap, self.scan_spacing)
+        if min(distances) < 0 or not self.piece > 0:
+            raise UsageError(f"frontier config {self}: its distances (clearance, soft_clearance, reach, far_reach, "
+                             "blacklist_radius, place_reach, blind_radius, min_gap, scan_spacing) must be >= 0, "
+                             "piece > 0")
         if not (self.min_cells >= 1 and self.max_blocked >= 1 and 0 <= self.shrink <= 1 and self.scan_deg >= 0):
             raise UsageError(f"frontier config {self}: min_cells and max_blocked >= 1, shrink in [0, 1], scan_deg >= 0")
 
@@ -217,7 +226,10 @@ class FrontierExplorer:
         self._goal, self._arrived = None, False
         planner = self._planner(grid, here)
         for _ in range(8):
-            choice = self._choose(obs, grid, planner, here)
+            # A frontier no free cell near it reaches (beyond a doorway the map keeps tight) may be
+            # looked at from farther off.
+            choice = self._choose(obs, grid, planner, here) or \
+                self._choose(obs, grid, planner, here, reach=self.config.far_reach)
             if choice is None:
                 return self._next_floor(obs, here)
             cells, goal = choice
@@ -251,9 +263,10 @@ class FrontierExplorer:
             return Turn(float((bearing - obs.pose[2] + math.pi) % (2 * math.pi) - math.pi))
         return command
 
-    def _choose(self, obs: Observation, grid: FloorGrid, planner: Planner,
-                here: _Floor) -> tuple[np.ndarray, np.ndarray] | None:
-        """(the chosen frontier's cells as world xy (k, 2), its goal mask) or None when none is reachable."""
+    def _choose(self, obs: Observation, grid: FloorGrid, planner: Planner, here: _Floor,
+                reach: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+        """(the chosen frontier's cells as world xy (k, 2), its goal mask) or None when none is
+        reachable from within `reach` metres of it (default `FrontierConfig.reach`)."""
         labels, sizes = self._frontiers(grid, here)
         dist = planner.distances(obs.pose[:2])
         if dist is None or not len(sizes):
@@ -261,7 +274,8 @@ class FrontierExplorer:
         res = grid.resolution
         # Goals of a piece: the cells it reaches through free cells (never through a wall), each
         # taken by one piece; of those on a coarse lattice, the one that sees the most unknown.
-        steps = int(math.ceil((planner.keep_off + res / 2 + self.config.reach) / res))
+        reach = self.config.reach if reach is None else reach
+        steps = int(math.ceil((planner.keep_off + res / 2 + reach) / res))
         owner = _grow(labels, grid.states == FREE, steps)
         lattice = max(1, int(round(self.config.view_step / res)))
         rows, cols = np.nonzero((owner > 0) & ~planner.blocked & np.isfinite(dist) & (planner.penalty <= 0.5))
@@ -274,14 +288,10 @@ class FrontierExplorer:
         # Per piece its best view: the most unknown, then the nearest, then raster order.
         order = np.lexsort((dist[rows, cols], -gain, piece))
         first = order[np.r_[True, piece[order][1:] != piece[order][:-1]]]
-        hidden = first[gain[first] < self.config.min_view]
-        for k in hidden:
-            # Nothing unknown in view from anywhere near it: no visit would shrink it.
-            self._blacklist(here, grid.centres(*np.nonzero(labels == piece[k])))
-        first = first[gain[first] >= self.config.min_view]
-        if not len(first):
-            return None
-        k = int(first[np.lexsort((piece[first], dist[rows[first], cols[first]]))[0]])
+        # A piece no spot near it sees into (by the map's walls: they may be gaps seen as walls) waits
+        # until every one with a view is done; a visit that does not shrink it blacklists it then.
+        cost = dist[rows[first], cols[first]] + np.where(gain[first] < self.config.min_view, _NO_VIEW, 0.0)
+        k = int(first[np.lexsort((piece[first], cost))[0]])
         goal = np.zeros(grid.shape, bool)
         goal[rows[k], cols[k]] = True
         return grid.centres(*np.nonzero(labels == piece[k])), goal
@@ -308,10 +318,10 @@ class FrontierExplorer:
         return out, np.bincount(out.ravel(), minlength=int(out.max()) + 1)[1:]
 
     def _grid(self, obs: Observation, here: _Floor) -> FloorGrid:
-        """The map of the floor it stands on, the ground around its own path taken as free, and the
-        boxes of objects the map may not show whole (a mat on the floor, a round pot) as obstacles."""
-        grid = with_trace(obs.floor_map(self.setup.robot), np.array(here.trace), self.config.blind_radius)
-        return with_objects(grid, obs.objects())
+        """The map of the floor it stands on, specks of depth noise and the ground around its own path
+        taken as free, and the boxes of objects the map may not show whole (a mat on the floor, a
+        round pot) as obstacles."""
+        return own_map(obs, self.setup.robot, np.array(here.trace), self.config.blind_radius)
 
     def _gap_cells(self, grid: FloorGrid) -> int:
         return int(round(self.config.min_gap / grid.resolution))
@@ -408,8 +418,8 @@ def _near(grid: FloorGrid, xy: np.ndarray, radius: float) -> np.ndarray:
 class PlacesFrontierExplorer(FrontierExplorer):
     """The ``frontier-places`` policy: goals on the places of the latest graph snapshot (see the module docstring)."""
 
-    def _choose(self, obs: Observation, grid: FloorGrid, planner: Planner,
-                here: _Floor) -> tuple[np.ndarray, np.ndarray] | None:
+    def _choose(self, obs: Observation, grid: FloorGrid, planner: Planner, here: _Floor,
+                reach: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
         labels, sizes = self._frontiers(grid, here)
         big = np.isin(labels, np.flatnonzero(sizes >= self.config.min_cells) + 1)
         dist = planner.distances(obs.pose[:2])
@@ -431,4 +441,4 @@ class PlacesFrontierExplorer(FrontierExplorer):
                 goal[rows[k], cols[k]] = True
                 r, c = np.nonzero(labels == best)
                 return grid.centres(r, c), goal
-        return super()._choose(obs, grid, planner, here)
+        return super()._choose(obs, grid, planner, here, reach)

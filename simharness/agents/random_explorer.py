@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from simharness.agents.costmap import SoftPlanner
-from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, with_objects, with_trace
+from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation, own_map
 from simharness.agents.planner import PlannerConfig
 from simharness.errors import UsageError
 from simharness.sim.commands import BLOCKED, Carry, DriveTo, Stop, Turn
@@ -106,9 +106,7 @@ class RandomExplorer:
 
     def _random_path(self, obs: Observation) -> np.ndarray | None:
         """Waypoints ((k, 2) odometry xy) to a reachable free cell drawn at random, or None."""
-        # As the frontier policy sees its map: the ground around its own path free, objects it may not show occupied.
-        grid = with_objects(with_trace(obs.floor_map(self.setup.robot), np.array(self._trace[obs.floor]),
-                                            self.config.blind_radius), obs.objects())
+        grid = own_map(obs, self.setup.robot, np.array(self._trace[obs.floor]), self.config.blind_radius)
         planner = SoftPlanner(grid, self.setup.robot.radius + self.setup.margin, PlannerConfig(self.config.clearance),
                               soft=self.config.soft_clearance)
         dist = planner.distances(obs.pose[:2])

@@ -107,6 +107,19 @@ def test_estimate_floors():
         estimate_floors(np.eye(4))
 
 
+def test_a_floor_seen_too_briefly_takes_the_camera_height_the_others_show():
+    grid = two_rooms(door=True)  # 2 m of layers: a floor 3 m up has no surface in it at all
+    poses = np.repeat(np.eye(4)[None], 4, axis=0)
+    poses[:, :2, 3] = [[2.0, 2.0], [5.0, 2.0], [2.0, 2.0], [5.0, 3.0]]
+    poses[:, 2, 3] = [1.2, 1.2, 4.2, 4.3]
+    floor, upper = estimate_floors(poses, free_space=grid)
+    assert floor == pytest.approx(-VS / 2) and upper == pytest.approx(4.25 - (1.2 + VS / 2))
+    # With no floor seen anywhere there is no camera height to take: as before, an error naming them.
+    grid.states[:, :, 0] = FREE
+    with pytest.raises(PipelineError, match=r"no occupied voxel below the cameras at z 1\.20\.\.1\.20 m"):
+        estimate_floors(poses, free_space=grid)
+
+
 def test_guards():
     grid = two_rooms(door=True)
     with pytest.raises(PipelineError, match="band"):

@@ -246,11 +246,13 @@ class _Loop:
         return self._graph
 
     def finish_curves(self) -> None:
-        """The last sample and snapshot, at the last frame (unless taken there already)."""
+        """The last snapshot and sample, at the last frame (a sample taken there already is taken again,
+        after the snapshot)."""
         if self._snapped != self.camera.frames:
             self._snapshot()
-        if not self.curves.rows or self.curves.rows[-1]["actions"] != self.camera.frames - 1:
-            self._sample()
+        if self.curves.rows and self.curves.rows[-1]["actions"] == self.camera.frames - 1:
+            self.curves.rows.pop()
+        self._sample()
 
     # -- the policy ---------------------------------------------------------------------------
 

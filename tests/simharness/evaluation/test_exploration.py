@@ -81,6 +81,8 @@ def test_frontier_stops_by_itself_without_a_collision_and_covers_the_flat(explor
     assert record["commands"][0] == {"command": "Turn", "angle": 6.283185, "status": "done", "frames": 12}
     final = curves["explored"]["final"]
     assert final["coverage"] > 0.85 and final["objects_seen"] > 0.8 and final["rooms_discovered"] == 1.0
+    # The last point holds the final snapshot too (taken after the last sample, it was once left out: 0.52).
+    assert final["objects_mapped"] > 0.85 and final["rooms_segmented"] == 1.0
     assert curves["totals"]["rooms"] == 3 and curves["reference"]["final"]["coverage"] > 0.8
     for part in ("explored", "reference"):
         assert never_decrease(curves[part]) == [] and len(curves[part]["axes"]["actions"]) > 5
