@@ -67,3 +67,38 @@ def test_a_spot_sees_the_unknown_its_walls_do_not_hide():
     assert unknown_in_view(shut, rows, cols).tolist() == [0, 0]
     near_west, near_east = unknown_in_view(open_, rows, cols).tolist()
     assert near_east > near_west > 0  # by the open side it sees more of what lies beyond
+
+
+def test_a_frontier_seen_through_a_window_does_not_trap_the_robot():
+    """A walled room seen whole, and beyond its north wall a patch of free cells seen through a window
+    (floor outside, unknown around it): the only frontier, and out of reach. The frontier policy
+    looks around, finds nothing to drive to, asks for the floors above and below, and stops."""
+    from sensors.camera import camera
+    from simharness.agents.exploration import ExploreSetup, Observation
+    from simharness.agents.frontier import FrontierExplorer
+    from simharness.agents.maps import AgentMap
+    from simharness.sim.commands import NO_FLOOR, Carry, DriveTo, Stop, Turn
+    from simharness.sim.robot import RobotConfig, T_world_camera
+
+    g = room()
+    states = g.states.copy()
+    states[67:69, 30:60] = FREE  # outside, beyond the north wall
+    grid = FloorGrid(0, 0.0, np.zeros(2), 0.05, states, g.band)
+    robot = RobotConfig(fps=1.0)
+    pose = np.array([2.0, 1.5, 0.0])
+    policy = FrontierExplorer(ExploreSetup(robot, camera("femto-bolt", (160, 120))))
+
+    def observe(status: str) -> Observation:
+        return Observation(pose, T_world_camera(*pose, 0.0, robot), 0, 1, status, None,
+                           lambda: AgentMap((grid,), "built"), None, lambda: [])
+
+    commands = [policy.act(observe("start")), policy.act(observe("done")), policy.act(observe(NO_FLOOR)),
+                policy.act(observe(NO_FLOOR))]
+    assert [type(c) for c in commands] == [Turn, Carry, Carry, Stop]
+    assert [c.up for c in commands[1:3]] == [True, False]
+    assert policy.report().stopped == "no frontier left on any floor it reached"
+    # The same room open to the east: that frontier is reached, so the robot drives.
+    grid = room(unknown_east=True)
+    policy = FrontierExplorer(ExploreSetup(robot, camera("femto-bolt", (160, 120))))
+    first, second = policy.act(observe("start")), policy.act(observe("done"))
+    assert isinstance(first, Turn) and isinstance(second, (DriveTo, Turn)) and policy.counts["goals"] == 1

@@ -29,6 +29,9 @@ def test_the_tour_through_the_live_loop_is_runs_bytes(tmp_path, monkeypatch):
     for name in SAME:
         assert (a.out / name).read_bytes() == (b.out / name).read_bytes(), name
     assert a.metrics["objects"]["nodes"] > 5 and b.skipped == ()
+    # The folder follows run's rules: resumed, every stage done with these settings is skipped.
+    again = run(RunConfig(**TINY, frames="explore:tour"), tmp_path / "live", resume=True)
+    assert again.skipped == ("generate", "render", "build", "score")
     record = json.loads((b.out / "exploration.json").read_text())
     frames = len((a.out / "dataset" / "poses.txt").read_text().splitlines())
     assert record["policy"] == "tour" and record["collisions"] == 0 and record["frames"] == frames > 10
