@@ -106,7 +106,7 @@ def test_check_on_the_summary_fails_when_a_cell_regresses(swept, tmp_path, capsy
 
 @pytest.mark.parametrize("vary, message", [
     ("deph_sigma=0,0.01", "unknown sweep axis 'deph_sigma'. Did you mean 'depth_sigma'? Valid axes: depth_sigma, "
-                          "drift, miss_rate, confusion_rate, detector, size, fps, poses"),
+                          "drift, miss_rate, confusion_rate, detector, size, fps, frames, poses"),
     ("depth_sigma=0,x", "sweep axis depth_sigma: value 'x' is not a number; depth_sigma takes a depth noise level"),
     ("drift=-0.5", "sweep axis drift: value '-0.5' must be a number in [0, 1]; drift takes odometry drift"),
     ("miss_rate=1.5", "sweep axis miss_rate: value '1.5' must be a number in [0, 1]"),
@@ -116,6 +116,8 @@ def test_check_on_the_summary_fails_when_a_cell_regresses(swept, tmp_path, capsy
     ("fps=0", "sweep axis fps: value '0' must be a number in (0, inf]"),
     ("drift=0.1,0.1", "sweep axis drift: values [0.1, 0.1] must be one or more, none repeated"),
     ("poses=given,corect", "sweep axis poses: value 'corect' is unknown. Did you mean 'corrected'? poses takes"),
+    ("frames=tour,explore:frontlier", "sweep axis frames: value 'explore:frontlier' is no frames setting (unknown "
+                                      "exploration policy 'frontlier'. Did you mean 'frontier'?"),
     ("drift", "--vary 'drift': give NAME=V1,V2,..."),
 ])
 def test_bad_axes_are_named_with_what_is_valid(tmp_path, capsys, vary, message):
