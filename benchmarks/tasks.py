@@ -22,7 +22,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from simharness.evaluation.tasks import report  # noqa: E402
 from simharness.evaluation.tasks.study import (ARMS, TaskStudyConfig, case_from_graph_dir, run_task_study,  # noqa: E402
                                               search_llms)
+from scenes.spec import PRESETS  # noqa: E402
 from simharness.run import RunConfig, run  # noqa: E402
+from simharness.scene_source import SceneSource  # noqa: E402
 from simharness.text_table import text_table  # noqa: E402
 
 
@@ -40,7 +42,7 @@ def main() -> None:
     args = p.parse_args()
     out = Path(args.out)
     run_dir = Path(args.run) if args.run else out / f"run-seed{args.seed}"
-    run(RunConfig(seed=args.seed, preset="two-floor", size=(160, 120), llm="prior"), run_dir, resume=True)
+    run(RunConfig(seed=args.seed, scene=SceneSource(PRESETS["two-floor"]), size=(160, 120), llm="prior"), run_dir, resume=True)
     rows = []
     c0, w0 = cpu(), time.perf_counter()
     case = case_from_graph_dir(run_dir / "graph", run_dir / "scene")

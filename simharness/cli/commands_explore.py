@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from simharness.cli.common import QUIET, add_run_options, out_parent, run_config_from, sensor_parent
+from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_run_options, base_config, out_parent,
+                                   run_config_from, sensor_parent)
 
 
 def add_parsers(sub) -> None:
@@ -32,6 +33,7 @@ def add_parsers(sub) -> None:
     ex.add_argument("--resume", action="store_true",
                     help="go on with the earlier exploration in OUT: skip the stages it finished with these settings")
     ex.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
+    add_config_file_option(ex, RUN_READS)
     add_run_options(ex, base, skip=("frames",))
     ex.set_defaults(func=cmd_explore)
 
@@ -46,7 +48,8 @@ def cmd_explore(args: argparse.Namespace) -> int:
     from simharness.evaluation.exploration.stage import CURVES_FILE
     from simharness.run import RunConfig, run
 
-    base = RunConfig(frames="explore:frontier", explore=ExploreConfig(reference=True))
+    # The tour's curves beside the policy's unless a config file says otherwise.
+    base = base_config(args) if args.config else RunConfig(explore=ExploreConfig(reference=True))
     config = replace(run_config_from(args, base), frames=f"explore:{args.policy}")
     result = run(config, args.out, resume=args.resume, force=args.force, progress=None if args.quiet else stage,
                  log=print)

@@ -35,6 +35,12 @@ HEADLINE = (
     ("rooms.label_coverage", "rooms: label coverage", "{:.3f}"),
     ("rooms.direct_label_accuracy", "rooms: direct classification accuracy", "{:.3f}"),
     ("rooms.direct_label_coverage", "rooms: direct classification coverage", "{:.3f}"),
+    ("rooms.by_cues.objects.label_accuracy", "rooms, objects-only prompt: polling accuracy", "{:.3f}"),
+    ("rooms.by_cues.objects.label_coverage", "rooms, objects-only prompt: polling coverage", "{:.3f}"),
+    ("rooms.by_cues.objects.direct_label_accuracy", "rooms, objects-only prompt: direct accuracy", "{:.3f}"),
+    ("rooms.by_cues.structure.label_accuracy", "rooms, objects + structure prompt: polling accuracy", "{:.3f}"),
+    ("rooms.by_cues.structure.label_coverage", "rooms, objects + structure prompt: polling coverage", "{:.3f}"),
+    ("rooms.by_cues.structure.direct_label_accuracy", "rooms, objects + structure prompt: direct accuracy", "{:.3f}"),
     ("rooms.object_parent_accuracy", "objects: parent room accuracy", "{:.3f}"),
     ("floors.accuracy", "floors: accuracy", "{:.3f}"),
     ("floors.room_floor_accuracy", "rooms: on the right floor", "{:.3f}"),
@@ -155,6 +161,39 @@ def segmenter_line(graph: SceneGraph) -> str:
                                     if oracle else ".")
 
 
+def _rooms_section(out: Path, scene: Scene, graph: SceneGraph, metrics: dict) -> list[str]:
+    """The rooms table and plots (rooms.png, confusion.png written into `out`); none where no room was built."""
+    from simharness.evaluation.scoring import room_overlap
+
+    if not graph.nodes(Layer.ROOMS):
+        return []
+    best = room_overlap(scene, graph).best_gt()
+    atomic_write(out / "rooms.png", plot_rooms(scene, graph, best))
+    lines = ["## Rooms: ground truth and predicted", "", "![rooms](rooms.png)", ""]
+    per = {r["id"]: r for r in (metrics.get("rooms") or {}).get("per_room", [])}
+    lines += [f"Labels from the `{graph.nodes(Layer.ROOMS)[0].get('cues') or 'objects'}` prompt; the objects-only "
+              "prompt's beside them where both ran (polling / direct).", "",
+              "| room | floor | stands for | precision | stairs | label (polling) | votes | direct | "
+              "objects only | description |", "|---|---:|---|---:|:-:|---|---|---|---|---|"]
+    gt = {r.id: r for r in scene.rooms}
+    for r in graph.nodes(Layer.ROOMS):
+        g = best.get(r["id"])
+        votes = ", ".join(f"{k} {v}" for k, v in sorted((r.get("votes") or {}).items())) or "-"
+        p = per.get(r["id"], {}).get("precision")
+        objects = (r.get("by_cues") or {}).get("objects") if r.get("cues") != "objects" else None
+        alone = f"{objects.get('polled_label') or '-'} / {objects.get('direct_label') or '-'}" if objects else "-"
+        lines.append(f"| {r['id']} | {r.get('floor')} | {f'{g} ({gt[g].label})' if g else '-'} | "
+                     f"{'-' if p is None else f'{p:.3f}'} | {'yes' if r.get('stairs') else ''} | "
+                     f"{r.get('label') or '-'} | {votes} | {r.get('direct_label') or '-'} | {alone} | "
+                     f"{(r.get('description') or '').replace('|', '/')} |")
+    lines.append("")
+    conf = (metrics.get("rooms") or {}).get("confusion") or {}
+    if conf:
+        atomic_write(out / "confusion.png", plot_confusion(conf))
+        lines += ["## Confusion matrix of room labels (polling)", "", "![confusion](confusion.png)", ""]
+    return lines
+
+
 def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics: dict, config, seconds: dict,
                  build_seconds: dict, llm: dict, skipped: tuple[str, ...] = (), gate: str | None = None,
                  total: float | None = None) -> Path:
@@ -163,11 +202,9 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
     LLM calls and failures come from ``metrics["llm"]`` (the run's one count); `gate` says why the
     run failed its quality gate, if it did. `total` is the stages' time with each moment counted
     once (stages that ran side by side overlap); by default the sum of `seconds`."""
-    from simharness.evaluation.scoring import room_overlap
-
     out = Path(out)
     graph = SceneGraph.read(graph_path)
-    lines = [f"# simharness run: seed {config.seed}, preset {config.preset}", "",
+    lines = [f"# simharness run: seed {config.seed}, {config.scene.describe()}", "",
              f"{len(scene.floors)} floors, {len(scene.rooms)} rooms, {len(scene.objects)} objects; "
              f"{config.size[0]}x{config.size[1]} {config.camera} at {config.render.robot.fps:g} frames/s, noise "
              f"`{config.render.noise}`, LLM `{config.llm or 'none'}`, rooms by `{config.build.rooms.rule}`, labels by "
@@ -178,26 +215,7 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         lines.append(f"| {name} | {'-' if v is None else fmt.format(v)} |")
     lines += ["", "Hydra reports room precision/recall of about 0.86/0.78 on real scans, HOV-SG about 0.84/0.84.", ""]
     lines += trajectory_section(metrics.get("trajectory"), graph.g.graph.get("poses"))
-    if graph.nodes(Layer.ROOMS):
-        best = room_overlap(scene, graph).best_gt()
-        atomic_write(out / "rooms.png", plot_rooms(scene, graph, best))
-        lines += ["## Rooms: ground truth and predicted", "", "![rooms](rooms.png)", ""]
-        per = {r["id"]: r for r in (metrics.get("rooms") or {}).get("per_room", [])}
-        lines += ["| room | floor | stands for | precision | label (polling) | votes | direct | description |",
-                  "|---|---:|---|---:|---|---|---|---|"]
-        gt = {r.id: r for r in scene.rooms}
-        for r in graph.nodes(Layer.ROOMS):
-            g = best.get(r["id"])
-            votes = ", ".join(f"{k} {v}" for k, v in sorted((r.get("votes") or {}).items())) or "-"
-            p = per.get(r["id"], {}).get("precision")
-            lines.append(f"| {r['id']} | {r.get('floor')} | {f'{g} ({gt[g].label})' if g else '-'} | "
-                         f"{'-' if p is None else f'{p:.3f}'} | {r.get('label') or '-'} | {votes} | "
-                         f"{r.get('direct_label') or '-'} | {(r.get('description') or '').replace('|', '/')} |")
-        lines.append("")
-        conf = (metrics.get("rooms") or {}).get("confusion") or {}
-        if conf:
-            atomic_write(out / "confusion.png", plot_confusion(conf))
-            lines += ["## Confusion matrix of room labels (polling)", "", "![confusion](confusion.png)", ""]
+    lines += _rooms_section(out, scene, graph, metrics)
     if metrics.get("queries"):
         from simharness.evaluation.queries.report import run_section
 

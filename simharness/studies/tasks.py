@@ -16,12 +16,15 @@ from simharness.evaluation.tasks.study import TaskCase, case_from_graph_dir, cas
 def built_cases(seeds: Sequence[int], out: str | os.PathLike, *, preset: str, size: tuple[int, int],
                 build_llm: str | None, log: Callable[[str], None] | None = None) -> list[TaskCase]:
     """A case per seed with the graph and free-space map a run builds of its apartment."""
+    from scenes.spec import PRESETS
     from simharness.run import RunConfig, run
+    from simharness.scene_source import SceneSource
 
     cases = []
     for s in seeds:
         run_dir = Path(out) / "built" / f"seed-{s}"
-        run(RunConfig(seed=s, preset=preset, size=tuple(size), llm=build_llm), run_dir, resume=True, log=log)
+        config = RunConfig(seed=s, scene=SceneSource(PRESETS[preset]), size=tuple(size), llm=build_llm)
+        run(config, run_dir, resume=True, log=log)
         cases.append(case_from_graph_dir(run_dir / "graph", run_dir / "scene"))
     return cases
 

@@ -15,11 +15,13 @@ from simharness.cli import main
 from simharness.evaluation.exploration.curves import AMOUNTS, CurveRecorder, CurvesConfig
 from simharness.evaluation.exploration.truth import ExploreTruth
 from simharness.run import RunConfig, run
+from simharness.scene_source import SceneSource
 from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.robot import RobotConfig
 from simharness.sim.world import World
 
-TINY = dict(seed=2, preset="tiny", size=(64, 48), llm="prior", render=RenderConfig(robot=RobotConfig(fps=0.5)))
+TINY = dict(seed=2, scene=SceneSource(preset("tiny")), size=(64, 48), llm="prior",
+            render=RenderConfig(robot=RobotConfig(fps=0.5)))
 SAME = ("graph/graph.json", "graph/mesh.ply", "metrics.json", "graph/free_space.npz", "dataset/poses.txt")
 
 
