@@ -58,9 +58,11 @@ def _row(seed: int, noise: str, t: dict) -> str:
     ref = rec.get("reference")
     ratio = f"{rec['metres'] / ref['metres']:5.2f}" if ref and ref["metres"] else "    -"
     how = ",".join(c["how"] for c in rec["floor_changes"]) or "-"
+    # Why it ended: by itself (the policy's Stop), the frame budget, or stuck.
+    end = "self" if rec["stopped"] not in ("budget", "stuck") else rec["stopped"]
     return (f"{seed:>4} {noise:<10} {t['cpu']:>6.1f} {t['wall']:>6.1f} {t['stages'].get('render', 0):>7.1f} "
             f"{t['stages'].get('build', 0):>6.1f} | {rec['frames']:>5} {rec['metres']:>6.1f} {ratio} "
-            f"{rec['collisions']:>4} {how:<8} | " + " ".join(f"{final[c]:.3f}" if final[c] is not None else "  -  "
+            f"{rec['collisions']:>4} {how:<8} {end:<6} | " + " ".join(f"{final[c]:.3f}" if final[c] is not None else "  -  "
                                                               for c in CURVES))
 
 
@@ -82,7 +84,7 @@ def main() -> None:
           f"{args.integrate_stride}, LLM {args.llm}, reference {'on' if args.reference else 'off'}; "
           f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} before")
     print(f"{'seed':>4} {'noise':<10} {'cpu':>6} {'wall':>6} {'explore':>7} {'build':>6} | {'frames':>5} "
-          f"{'metres':>6} {'x tour':>5} {'coll':>4} {'floors':<8} | " + " ".join(c[:5] for c in CURVES))
+          f"{'metres':>6} {'x tour':>5} {'coll':>4} {'floors':<8} {'ended':<6} | " + " ".join(c[:5] for c in CURVES))
     sums: dict[str, list[dict]] = {}
     for seed in parse_seeds(args.seeds):
         for noise in args.noise.split(","):
