@@ -223,6 +223,11 @@ class SemanticTSDF:
         self._queued: deque[Future] = deque()
 
     @property
+    def camera_poses(self) -> np.ndarray:
+        """(N, 4, 4) float64 `T_world_camera` of the frames fused so far (skipped ones excluded)."""
+        return np.array(self._poses).reshape(-1, 4, 4)
+
+    @property
     def frames_integrated(self) -> int:
         """How many frames were fused (skipped ones excluded)."""
         return len(self._poses)
@@ -384,19 +389,19 @@ class SemanticTSDF:
             lv = vox - occ.lo
             occ.count(occ.hits, (lv[:, 0] * ny + lv[:, 1]) * nz + lv[:, 2], frames)
 
-    def free_space(self) -> VoxelGrid:
-        """The occupancy grid of the frames integrated so far (`VoxelGrid`)."""
+    def free_space(self, z_range: tuple[float, float] | None = None) -> VoxelGrid:
+        """The occupancy grid of the frames integrated so far (`VoxelGrid`); with `z_range` (world z,
+        metres) only its layers in that range, give or take one (a floor's band costs a slab)."""
         self.wait()
-        occ = self._occ
-        # FREE is 1 and UNKNOWN 0, so the crossed voxels' mask is the state array itself; the ratio
-        # test runs on the few hit voxels only (fresh whole-grid temporaries cost more than the
-        # arithmetic). Counts compare in float32, as they always have: the same states bit for bit.
-        states = (occ.misses > 0).view(np.int8)
-        hit = np.flatnonzero(occ.hits)
-        hits, misses = occ.hits.reshape(-1)[hit].astype(np.float32), occ.misses.reshape(-1)[hit].astype(np.float32)
+        occ, vs = self._occ, self.config.voxel_size
+        hits_grid, miss_grid, k0 = _slab(occ, vs, z_range)
+        # FREE is 1 and UNKNOWN 0, so the crossed voxels' mask is the state array itself; the ratio test runs on
+        # the few hit voxels only (fresh whole-grid temporaries cost more). Counts compare in float32, as ever.
+        states = (miss_grid > 0).view(np.int8)
+        hit = np.flatnonzero(hits_grid)
+        hits, misses = hits_grid.reshape(-1)[hit].astype(np.float32), miss_grid.reshape(-1)[hit].astype(np.float32)
         states.reshape(-1)[hit[hits >= self.config.occupied_min_ratio * (hits + misses)]] = OCCUPIED
-        poses = np.array(self._poses).reshape(-1, 4, 4)
-        return VoxelGrid(occ.lo * self.config.voxel_size, self.config.voxel_size, states, poses)
+        return VoxelGrid((occ.lo + np.array([0, 0, k0])) * vs, vs, states, self.camera_poses)
 
     def voxel_labels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The label table, one row per voxel with votes.
@@ -473,6 +478,18 @@ class SemanticTSDF:
         has = pick >= 0
         labels[has], conf[has] = lab[pick[has]], cf[pick[has]]
         return labels, conf
+
+
+def _slab(occ: _Occupancy, vs: float, z_range: tuple[float, float] | None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(hits, misses, k0): the counts of the voxel layers of `occ` whose centres lie in `z_range`
+    (metres) give or take one layer, the first of them k0; every layer (the arrays themselves) without a range."""
+    k0, k1 = 0, occ.hits.shape[2]
+    if z_range is None or not occ.hits.size:
+        return occ.hits, occ.misses, 0
+    zc = (occ.lo[2] + np.arange(k1) + 0.5) * vs
+    inside = np.flatnonzero((zc >= z_range[0] - vs) & (zc <= z_range[1] + vs))
+    k0, k1 = (int(inside[0]), int(inside[-1]) + 1) if len(inside) else (0, 0)
+    return np.ascontiguousarray(occ.hits[:, :, k0:k1]), np.ascontiguousarray(occ.misses[:, :, k0:k1]), k0
 
 
 def _pack(idx: np.ndarray) -> np.ndarray:

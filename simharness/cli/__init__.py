@@ -30,8 +30,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from simharness.cli import (commands_benchmark, commands_export, commands_llm, commands_pipeline, commands_scene,
-                                commands_sweep, commands_tasks)
+    from simharness.cli import (commands_benchmark, commands_explore, commands_export, commands_llm, commands_pipeline,
+                                commands_scene, commands_sweep, commands_tasks)
 
     parser = _Parser(prog="simharness", description="A simulation-in-the-loop test harness for "
                                      "hierarchical 3D scene graph pipelines: generate apartments, render RGB-D "
@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands_scene.add_parsers(sub)
     commands_pipeline.add_parsers(sub)
+    commands_explore.add_parsers(sub)
     commands_benchmark.add_parser(sub)
     commands_sweep.add_parser(sub)
     commands_export.add_parsers(sub)

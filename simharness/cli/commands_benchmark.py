@@ -45,6 +45,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--address", metavar="ADDR", help="ray: the cluster to join (e.g. auto or ray://HOST:10001); its "
                                                      "nodes must see DIR and have simharness installed")
     p.add_argument("--retries", type=int, default=1, help="tries more for an item that failed (default 1)")
+    p.add_argument("--frames", metavar="tour|explore:POLICY",
+                   help="how each dataset's frames are made: tour (the render's tours, the default; or what --config "
+                        "records) or explore:POLICY "
+                        "(a policy explores on the map the pipeline builds as it goes: frontier, frontier-places, "
+                        "random, tour, MODULE:CLASS; the item holds its curves.json and exploration.json too)")
     p.add_argument("--resume", action="store_true", help="finish a suite in DIR: skip items done and unaltered")
     p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
     add_config_file_option(p, "a suite.json (its spec, settings and seeds), or " + RUN_READS)
@@ -57,13 +62,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def suite_config_from(args: argparse.Namespace) -> SuiteConfig:
     """The suite of the command line: a run's defaults, then ``--config FILE`` (a suite.json, or what
     `simharness.cli.common.base_config` reads), then the options given."""
+    from simharness.evaluation.exploration.loop import check_frames
     from simharness.run import RunConfig
     from simharness.suites.benchmark import SCHEMA, SuiteConfig
 
     doc = read_config_file(args.config) if args.config else None
-    seeds, intrinsics = None, None
+    seeds, intrinsics, frames = None, None, None
     if doc is not None and doc.get("schema") == SCHEMA:
         settings = doc.get("settings") if isinstance(doc.get("settings"), dict) else {}
+        frames = settings.get("frames", "tour")
         cam = settings.get("camera") if isinstance(settings.get("camera"), dict) else {}
         size = [cam.get("width"), cam.get("height")]
         base = RunConfig.from_dict({"scene": {"spec": doc.get("spec", {})}, "camera": cam.get("name"), "size": size,
@@ -82,8 +89,10 @@ def suite_config_from(args: argparse.Namespace) -> SuiteConfig:
         raise UsageError("--seeds RANGE is required (or a --config suite.json that records them)")
     if intrinsics is None or {"camera", "size"} & set(given(args)):
         intrinsics = config.intrinsics()
+    frames = args.frames or frames or config.frames
+    check_frames(frames)
     # Each item's seed replaces the spec's and the render's (`SuiteConfig.item`).
-    return SuiteConfig(config.spec(), tuple(sorted(set(seeds))), intrinsics, config.render)
+    return SuiteConfig(config.spec(), tuple(sorted(set(seeds))), intrinsics, config.render, frames)
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:

@@ -161,6 +161,39 @@ def segmenter_line(graph: SceneGraph) -> str:
                                     if oracle else ".")
 
 
+def _rooms_section(out: Path, scene: Scene, graph: SceneGraph, metrics: dict) -> list[str]:
+    """The rooms table and plots (rooms.png, confusion.png written into `out`); none where no room was built."""
+    from simharness.evaluation.scoring import room_overlap
+
+    if not graph.nodes(Layer.ROOMS):
+        return []
+    best = room_overlap(scene, graph).best_gt()
+    atomic_write(out / "rooms.png", plot_rooms(scene, graph, best))
+    lines = ["## Rooms: ground truth and predicted", "", "![rooms](rooms.png)", ""]
+    per = {r["id"]: r for r in (metrics.get("rooms") or {}).get("per_room", [])}
+    lines += [f"Labels from the `{graph.nodes(Layer.ROOMS)[0].get('cues') or 'objects'}` prompt; the objects-only "
+              "prompt's beside them where both ran (polling / direct).", "",
+              "| room | floor | stands for | precision | stairs | label (polling) | votes | direct | "
+              "objects only | description |", "|---|---:|---|---:|:-:|---|---|---|---|---|"]
+    gt = {r.id: r for r in scene.rooms}
+    for r in graph.nodes(Layer.ROOMS):
+        g = best.get(r["id"])
+        votes = ", ".join(f"{k} {v}" for k, v in sorted((r.get("votes") or {}).items())) or "-"
+        p = per.get(r["id"], {}).get("precision")
+        objects = (r.get("by_cues") or {}).get("objects") if r.get("cues") != "objects" else None
+        alone = f"{objects.get('polled_label') or '-'} / {objects.get('direct_label') or '-'}" if objects else "-"
+        lines.append(f"| {r['id']} | {r.get('floor')} | {f'{g} ({gt[g].label})' if g else '-'} | "
+                     f"{'-' if p is None else f'{p:.3f}'} | {'yes' if r.get('stairs') else ''} | "
+                     f"{r.get('label') or '-'} | {votes} | {r.get('direct_label') or '-'} | {alone} | "
+                     f"{(r.get('description') or '').replace('|', '/')} |")
+    lines.append("")
+    conf = (metrics.get("rooms") or {}).get("confusion") or {}
+    if conf:
+        atomic_write(out / "confusion.png", plot_confusion(conf))
+        lines += ["## Confusion matrix of room labels (polling)", "", "![confusion](confusion.png)", ""]
+    return lines
+
+
 def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics: dict, config, seconds: dict,
                  build_seconds: dict, llm: dict, skipped: tuple[str, ...] = (), gate: str | None = None,
                  total: float | None = None) -> Path:
@@ -169,8 +202,6 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
     LLM calls and failures come from ``metrics["llm"]`` (the run's one count); `gate` says why the
     run failed its quality gate, if it did. `total` is the stages' time with each moment counted
     once (stages that ran side by side overlap); by default the sum of `seconds`."""
-    from simharness.evaluation.scoring import room_overlap
-
     out = Path(out)
     graph = SceneGraph.read(graph_path)
     lines = [f"# simharness run: seed {config.seed}, {config.scene.describe()}", "",
@@ -184,31 +215,7 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         lines.append(f"| {name} | {'-' if v is None else fmt.format(v)} |")
     lines += ["", "Hydra reports room precision/recall of about 0.86/0.78 on real scans, HOV-SG about 0.84/0.84.", ""]
     lines += trajectory_section(metrics.get("trajectory"), graph.g.graph.get("poses"))
-    if graph.nodes(Layer.ROOMS):
-        best = room_overlap(scene, graph).best_gt()
-        atomic_write(out / "rooms.png", plot_rooms(scene, graph, best))
-        lines += ["## Rooms: ground truth and predicted", "", "![rooms](rooms.png)", ""]
-        per = {r["id"]: r for r in (metrics.get("rooms") or {}).get("per_room", [])}
-        lines += [f"Labels from the `{graph.nodes(Layer.ROOMS)[0].get('cues') or 'objects'}` prompt; the objects-only "
-                  "prompt's beside them where both ran (polling / direct).", "",
-                  "| room | floor | stands for | precision | stairs | label (polling) | votes | direct | "
-                  "objects only | description |", "|---|---:|---|---:|:-:|---|---|---|---|---|"]
-        gt = {r.id: r for r in scene.rooms}
-        for r in graph.nodes(Layer.ROOMS):
-            g = best.get(r["id"])
-            votes = ", ".join(f"{k} {v}" for k, v in sorted((r.get("votes") or {}).items())) or "-"
-            p = per.get(r["id"], {}).get("precision")
-            objects = (r.get("by_cues") or {}).get("objects") if r.get("cues") != "objects" else None
-            alone = f"{objects.get('polled_label') or '-'} / {objects.get('direct_label') or '-'}" if objects else "-"
-            lines.append(f"| {r['id']} | {r.get('floor')} | {f'{g} ({gt[g].label})' if g else '-'} | "
-                         f"{'-' if p is None else f'{p:.3f}'} | {'yes' if r.get('stairs') else ''} | "
-                         f"{r.get('label') or '-'} | {votes} | {r.get('direct_label') or '-'} | {alone} | "
-                         f"{(r.get('description') or '').replace('|', '/')} |")
-        lines.append("")
-        conf = (metrics.get("rooms") or {}).get("confusion") or {}
-        if conf:
-            atomic_write(out / "confusion.png", plot_confusion(conf))
-            lines += ["## Confusion matrix of room labels (polling)", "", "![confusion](confusion.png)", ""]
+    lines += _rooms_section(out, scene, graph, metrics)
     if metrics.get("queries"):
         from simharness.evaluation.queries.report import run_section
 
@@ -217,6 +224,10 @@ def write_report(out: str | os.PathLike, scene: Scene, graph_path: Path, metrics
         from simharness.evaluation.tasks.report import run_section as task_section
 
         lines += task_section(metrics["tasks"])
+    if getattr(config, "policy", None) and (out / "curves.json").exists():
+        from simharness.evaluation.exploration.report import run_section as exploration_section
+
+        lines += exploration_section(out)
     lines += ["## Time per stage", "", "| stage | seconds |", "|---|---:|"]
     for stage, s in seconds.items():
         lines.append(f"| {stage}{' (from an earlier run)' if stage in skipped else ''} | {s:.1f} |")

@@ -11,6 +11,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+from dataclasses import replace
 
 import pytest
 
@@ -61,7 +62,7 @@ def error_of(capsys) -> str:
 #: placed here.
 FIRST_STAGE = {"seed": "generate", "scene": "generate", "camera": "render", "size": "render", "render": "render",
                "build": "build", "llm": "build", "llm_options": "build", "max_llm_failures": "report",
-               "queries": "score", "tasks": "score"}
+               "queries": "score", "tasks": "score", "frames": "render", "explore": "render"}
 #: A valid value other than the default, by path, where the type's rule (`_other`) does not give one.
 OTHER = {"seed": 4, "scene.spec.floors": 2, "scene.spec.rooms": 8, "scene.spec.program": ("kitchen", "bedroom"),
          "scene.spec.footprint": (12.0, 9.0), "scene.spec.floor_height": 3.0, "scene.spec.door_width": 1.0,
@@ -73,7 +74,7 @@ OTHER = {"seed": 4, "scene.spec.floors": 2, "scene.spec.rooms": 8, "scene.spec.p
          "llm_options.base_url": "http://127.0.0.1:8000/v1", "llm_options.model": "other-model",
          "llm_options.api_key_env": "OTHER_KEY", "build.annotation.cues": "objects",
          "build.annotation.typical_structure": ("bathroom", "kitchen"), "llm_options.hallucination_rate": 0.1,
-         "llm_options.malformed_rate": 0.1, "llm_options.hedge_rate": 0.5}
+         "llm_options.malformed_rate": 0.1, "llm_options.hedge_rate": 0.5, "frames": "explore:random"}
 
 
 def _other(name: str, value):
@@ -103,9 +104,17 @@ def test_every_setting_reruns_exactly_the_stages_it_affects(base):
     keys = _stage_keys(base)
     leaves = [(p, v) for p, v in configs.leaves(base) if p not in RunConfig.DERIVED]
     assert len(leaves) > 100  # every field of the composed configs, nested ones walked
+    explored = replace(base, frames="explore:frontier")
+    explored_keys = _stage_keys(explored)
     for path, value in leaves:
-        changed = configs.replace_at(base, path, scene_folder if path == "scene.folder" else _other(path, value))
-        redone = [s for s, k in _stage_keys(changed).items() if k != keys[s]]
+        other = scene_folder if path == "scene.folder" else _other(path, value)
+        if path.startswith("explore."):
+            # The exploration's settings key the render where frames are explored, and nothing of a tour run.
+            assert _stage_keys(configs.replace_at(base, path, other)) == keys, path
+            changed, before = configs.replace_at(explored, path, other), explored_keys
+        else:
+            changed, before = configs.replace_at(base, path, other), keys
+        redone = [s for s, k in _stage_keys(changed).items() if k != before[s]]
         assert redone == list(STAGES[STAGES.index(_first_stage(path)):]), path
     # A value that does not change what a stage is handed changes no key: "gt" is what the auto
     # segmenter means without a detector preset.

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 from scenes.model import Scene
 from sg_pipeline.errors import LLMError
-from sg_pipeline.graph import SceneGraph
 from sg_pipeline.llm.port import ChatRequest, ChatResponse
 from simharness.llm.mocks.reading import read, respond
 

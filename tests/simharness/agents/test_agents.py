@@ -28,8 +28,9 @@ from simharness.llm.mocks.search_oracle import SearchOracleLLM
 
 ROOT = Path(__file__).resolve().parents[3]
 SPEC = ApartmentSpec(seed=1, floors=1, rooms=3)  # the session's flat (tests/conftest.py)
-#: What agents may import of simharness's world: the robot, the actions, the grid graph (none reads a scene).
-SIM_ALLOWED = {"simharness.sim.robot", "simharness.sim.actions", "simharness.sim.grid"}
+#: What agents may import of simharness's world: the robot, the actions and an exploring robot's commands,
+#: the grid graph (none reads a scene).
+SIM_ALLOWED = {"simharness.sim.robot", "simharness.sim.actions", "simharness.sim.commands", "simharness.sim.grid"}
 FORBIDDEN = ("scenes", "simharness.evaluation", "simharness.sim", "simharness.interop", "simharness.run")
 SMALL = EpisodeConfig(per_type=2)
 
