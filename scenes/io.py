@@ -7,8 +7,10 @@ gives the same bytes.
 
 from __future__ import annotations
 
+import io
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -19,8 +21,8 @@ import trimesh
 from scenes.catalog import Category
 from scenes.errors import SceneFormatError
 from scenes.model import Building, Door, Floor, Room, Scene, SceneObject, Stair, Wall, Window
+from scenes.validate import SCHEMA, validate_meshes, validate_scene
 
-SCHEMA = "simharness.scene/1"
 DECIMALS = 6
 
 
@@ -105,19 +107,72 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
         raise
 
 
-def read_scene(path: str | os.PathLike, *, meshes: bool = True) -> Scene:
-    """Read a scene folder (or its scene.json); with `meshes`, also its scene.glb."""
-    path = Path(path)
-    json_path = path / "scene.json" if path.is_dir() else path
+#: The largest scene.json and scene.glb read, in bytes: a large apartment's are a few megabytes, and
+#: a bound keeps a wrong path (a device, a disk image) from being read until memory runs out.
+MAX_JSON_BYTES = 256 << 20
+MAX_GLB_BYTES = 2 << 30
+#: The first bytes of a binary glTF (scene.glb).
+GLB_MAGIC = b"glTF"
+
+
+def read_bounded(path: Path, limit: int, what: str = "file") -> bytes:
+    """The bytes of the regular file `path`, at most `limit`; `SceneFormatError` naming it otherwise."""
     try:
-        doc = json.loads(json_path.read_text())
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            kind = "folder" if stat.S_ISDIR(info.st_mode) else "device, pipe or socket"
+            raise SceneFormatError(f"{path} is a {kind}, not a {what}")
+        if info.st_size > limit:
+            raise SceneFormatError(f"{path} holds {info.st_size} bytes, more than a {what} may ({limit} bytes)")
+        with open(path, "rb") as f:
+            data = f.read(limit + 1)
     except FileNotFoundError:
-        raise SceneFormatError(f"no scene file at {json_path}") from None
-    except json.JSONDecodeError as e:
+        raise SceneFormatError(f"no {what} at {path}") from None
+    except OSError as e:
+        raise SceneFormatError(f"cannot read {path}: {e.strerror or e}") from None
+    if len(data) > limit:
+        raise SceneFormatError(f"{path} grew past {limit} bytes while it was read")
+    return data
+
+
+def scene_json_path(path: str | os.PathLike) -> Path:
+    """The scene.json a scene path names: the path itself, or the scene.json of a folder."""
+    path = Path(path)
+    return path / "scene.json" if path.is_dir() else path
+
+
+def read_scene_doc(path: str | os.PathLike) -> dict:
+    """The scene.json of `path` (the file or its folder) as a document, checked (`scenes.validate`).
+
+    The one reader of scene.json: `read_scene` makes its records from this document, and readers
+    that want the document itself (the ground-truth graph) take it from here.
+    """
+    json_path = scene_json_path(path)
+    data = read_bounded(json_path, MAX_JSON_BYTES, "scene file")
+    if data.startswith(GLB_MAGIC):
+        raise SceneFormatError(f"{json_path} is a scene.glb (binary glTF, the meshes); give the scene.json beside "
+                               f"it, or their folder")
+    try:
+        doc = json.loads(data)
+    except ValueError as e:  # JSONDecodeError, or UnicodeDecodeError for bytes that are not text
         raise SceneFormatError(f"{json_path} is not JSON: {e}") from None
-    if doc.get("schema") != SCHEMA:
-        raise SceneFormatError(f"{json_path}: schema {doc.get('schema')!r} is not {SCHEMA!r}")
-    scene = Scene(
+    validate_scene(doc, str(json_path))
+    return doc
+
+
+def read_scene(path: str | os.PathLike, *, meshes: bool = True) -> Scene:
+    """Read a scene folder (or its scene.json), checked (`scenes.validate`); with `meshes`, also its
+    scene.glb, which must be there."""
+    json_path = scene_json_path(path)
+    scene = scene_from_doc(read_scene_doc(json_path))
+    if meshes:
+        _read_meshes(scene, json_path.parent / "scene.glb")
+    return scene
+
+
+def scene_from_doc(doc: dict) -> Scene:
+    """The records of a scene.json document that `read_scene_doc` checked (no meshes)."""
+    return Scene(
         seed=doc["seed"], spec=doc["spec"], plan=doc.get("plan", {}),
         categories=tuple(Category(c["id"], c["name"], c["kind"]) for c in doc["categories"]),
         building=Building(doc["building"]["id"], doc["building"]["label"]),
@@ -140,19 +195,28 @@ def read_scene(path: str | os.PathLike, *, meshes: bool = True) -> Scene:
             state=o["state"], placement=o.get("placement", ""), material=o.get("material", "plastic"))
             for o in doc["objects"]),
     )
-    glb = json_path.parent / "scene.glb"
-    if meshes and glb.exists():
-        loaded = trimesh.load(glb, force="scene")
-        for node in loaded.graph.nodes_geometry:
-            T, geom = loaded.graph[node]
-            mesh = loaded.geometry[geom]
-            if node in {o.id for o in scene.objects}:
-                scene.object_meshes[node] = mesh  # in its object frame; T is its pose
-            else:
-                m = mesh.copy()
-                m.apply_transform(T)
-                scene.structure_meshes[node] = m
-    return scene
+
+
+def _read_meshes(scene: Scene, glb: Path) -> None:
+    """scene.glb's meshes into `scene`: objects in their own frames, structure in the world's."""
+    data = read_bounded(glb, MAX_GLB_BYTES, "scene.glb (the scene's meshes, beside its scene.json)")
+    try:
+        loaded = trimesh.load(io.BytesIO(data), file_type="glb", force="scene")
+        nodes = [(node, *loaded.graph[node]) for node in loaded.graph.nodes_geometry]
+    except Exception as e:  # noqa: BLE001 - the glTF loader raises whatever the damaged bytes lead it to
+        raise SceneFormatError(f"{glb} is not a readable binary glTF ({type(e).__name__}: {e})") from None
+    objects = {o.id for o in scene.objects}
+    for node, T, geom in nodes:
+        mesh = loaded.geometry.get(geom)
+        if not isinstance(mesh, trimesh.Trimesh):
+            raise SceneFormatError(f"{glb}: node {node!r} holds a {type(mesh).__name__}, not a triangle mesh")
+        if node in objects:
+            scene.object_meshes[node] = mesh  # in its object frame; T is its pose
+        else:
+            m = mesh.copy()
+            m.apply_transform(T)
+            scene.structure_meshes[node] = m
+    validate_meshes([o.id for o in scene.objects], scene.object_meshes, scene.structure_meshes, str(glb))
 
 
 def _clean(x: Any) -> Any:

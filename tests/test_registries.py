@@ -321,7 +321,8 @@ def check_gt_format(name: str, tiny: dict) -> None:
 
 def check_prediction_format(name: str, tiny: dict) -> None:
     from sg_pipeline.spark_export import export_spark
-    from simharness.evaluation.gt_graph import gt_graph, read_scene_doc
+    from scenes.io import read_scene_doc
+    from simharness.evaluation.gt_graph import gt_graph
 
     graph = gt_graph(read_scene_doc(tiny["scene"] / "scene.json"))
     work = tiny["root"] / f"pred-{name}"

@@ -8,38 +8,19 @@ object that is on or in the other, since graph.json's edges are undirected) and 
 between rooms joined by a door, an opening or a flight of stairs (``via`` names it). Node ids are
 the scene's own (``O17``, ``R3``, ``F0``, ``B0``), so an answer on this graph is a ground-truth id.
 
-It reads ground truth, so it lives in the harness; it reads scene.json as a document and ignores
-fields it does not know, so it follows the generator as it grows.
+It reads ground truth, so it lives in the harness; it takes scene.json as the document
+`scenes.io.read_scene_doc` reads and checks, and ignores fields it does not know, so it follows the
+generator as it grows.
 """
 
 from __future__ import annotations
 
-import json
-import os
-from pathlib import Path
-
 import numpy as np
 
 from sg_pipeline.graph import Layer, SceneGraph
-from simharness.errors import UsageError
 
 #: Door kinds whose two rooms a person can walk between (an entrance leads outside).
 WALKABLE_DOORS = ("door", "opening")
-
-
-def read_scene_doc(path: str | os.PathLike) -> dict:
-    """scene.json (or the folder holding it) as a document."""
-    p = Path(path)
-    p = p / "scene.json" if p.is_dir() else p
-    try:
-        doc = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise UsageError(f"no scene file at {p}") from None
-    except json.JSONDecodeError as e:
-        raise UsageError(f"{p} is not JSON: {e}") from None
-    if not str(doc.get("schema", "")).startswith("simharness.scene/"):
-        raise UsageError(f"{p}: schema {doc.get('schema')!r} is not a simharness scene ('simharness.scene/1')")
-    return doc
 
 
 def human(label: str) -> str:

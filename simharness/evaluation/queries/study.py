@@ -338,14 +338,13 @@ def cases_from_seeds(seeds: Sequence[int], config: QueryStudyConfig, base=None) 
 def case_from_files(scene_path: str | os.PathLike, graph_path: str | os.PathLike | None,
                     config: QueryStudyConfig) -> SceneCase:
     """A case from a scene.json (or its folder) and, if given, a graph.json built from that scene."""
-    from scenes import read_scene
-    from simharness.evaluation.gt_graph import read_scene_doc
+    from scenes.io import read_scene_doc, scene_from_doc
 
     doc = read_scene_doc(scene_path)
-    key = f"seed{doc.get('seed')}"
+    key = f"seed{doc['seed']}"
     if graph_path is None:
         return case_from_doc(key, doc, config)
-    return case_from_doc(key, doc, config, SceneGraph.read(graph_path), read_scene(scene_path, meshes=False))
+    return case_from_doc(key, doc, config, SceneGraph.read(graph_path), scene_from_doc(doc))
 
 
 def built_cases(seeds: Sequence[int], out: str | os.PathLike, config: QueryStudyConfig, *, preset: str,
