@@ -200,22 +200,24 @@ def scene_from_doc(doc: dict) -> Scene:
 def _read_meshes(scene: Scene, glb: Path) -> None:
     """scene.glb's meshes into `scene`: objects in their own frames, structure in the world's."""
     data = read_bounded(glb, MAX_GLB_BYTES, "scene.glb (the scene's meshes, beside its scene.json)")
+    objects = {o.id for o in scene.objects}
     try:
         loaded = trimesh.load(io.BytesIO(data), file_type="glb", force="scene")
-        nodes = [(node, *loaded.graph[node]) for node in loaded.graph.nodes_geometry]
-    except Exception as e:  # noqa: BLE001 - the glTF loader raises whatever the damaged bytes lead it to
+        for node in loaded.graph.nodes_geometry:
+            T, geom = loaded.graph[node]
+            mesh = loaded.geometry.get(geom)
+            if not isinstance(mesh, trimesh.Trimesh):
+                raise SceneFormatError(f"{glb}: node {node!r} holds a {type(mesh).__name__}, not a triangle mesh")
+            if node in objects:
+                scene.object_meshes[node] = mesh  # in its object frame; T is its pose
+            else:
+                m = mesh.copy()
+                m.apply_transform(T)
+                scene.structure_meshes[node] = m
+    except SceneFormatError:
+        raise
+    except Exception as e:  # noqa: BLE001 - the glTF loader raises whatever damaged bytes lead it to
         raise SceneFormatError(f"{glb} is not a readable binary glTF ({type(e).__name__}: {e})") from None
-    objects = {o.id for o in scene.objects}
-    for node, T, geom in nodes:
-        mesh = loaded.geometry.get(geom)
-        if not isinstance(mesh, trimesh.Trimesh):
-            raise SceneFormatError(f"{glb}: node {node!r} holds a {type(mesh).__name__}, not a triangle mesh")
-        if node in objects:
-            scene.object_meshes[node] = mesh  # in its object frame; T is its pose
-        else:
-            m = mesh.copy()
-            m.apply_transform(T)
-            scene.structure_meshes[node] = m
     validate_meshes([o.id for o in scene.objects], scene.object_meshes, scene.structure_meshes, str(glb))
 
 

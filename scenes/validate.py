@@ -135,7 +135,7 @@ def _unique(items: list[dict], key: str, field: str = "id") -> set:
 
 
 def _ref(v: Any, known: set, at: str, what: str) -> None:
-    if v not in known:
+    if not isinstance(v, str) or v not in known:
         raise _Fault(at, f"{_shown(v)} is no {what} of the scene")
 
 
@@ -325,6 +325,9 @@ def validate_meshes(object_ids: Iterable[str], object_meshes: dict, structure_me
         v = np.asarray(mesh.vertices)
         if not len(v) or not len(mesh.faces):
             raise SceneFormatError(f"{where}: mesh {name!r} has no triangles")
+        faces = np.asarray(mesh.faces)
+        if faces.min() < 0 or faces.max() >= len(v):
+            raise SceneFormatError(f"{where}: mesh {name!r} has faces naming vertices it does not have")
         if not np.isfinite(v).all() or np.abs(v).max() > MAX_METRES:
             raise SceneFormatError(f"{where}: mesh {name!r} has vertices that are not finite numbers within "
                                    f"+-{MAX_METRES:g} m")

@@ -289,3 +289,70 @@ def test_a_corrupted_dataset_is_scored_or_refused(tiny, data):
     assert_clean(rc, out, err)
     if what.startswith(("delete poses.txt", "delete intrinsics.json", "extra frame rgb/", "extra frame depth/")):
         assert rc == 2, what
+
+
+def _scene_folder(tmp: str, tiny, json_bytes: bytes | None = None, glb_bytes: bytes | None = None) -> Path:
+    """A scene folder in `tmp`: the tiny run's scene.json and scene.glb, or the bytes given for either."""
+    folder = Path(tmp) / "scene"
+    folder.mkdir()
+    source = tiny["scene"].parent
+    (folder / "scene.json").write_bytes(json_bytes if json_bytes is not None else (source / "scene.json").read_bytes())
+    (folder / "scene.glb").write_bytes(glb_bytes if glb_bytes is not None else (source / "scene.glb").read_bytes())
+    return folder
+
+
+def _read_scene_clean(folder: Path) -> bool:
+    """Whether `scenes.read_scene` reads `folder`; a refusal is a `ScenesError` naming the file, never another."""
+    from scenes import ScenesError, read_scene
+
+    try:
+        scene = read_scene(folder)
+    except ScenesError as e:
+        assert "scene.json" in str(e) or "scene.glb" in str(e), str(e)
+        event("read_scene refused")
+        return False
+    assert scene.rooms and scene.floors and len(scene.object_meshes) == len(scene.objects)
+    event("read_scene read")
+    return True
+
+
+@SETTINGS
+@given(data=st.data())
+def test_a_corrupted_scene_json_is_read_and_scored_or_refused(tiny, data):
+    doc = json.loads(tiny["scene"].read_text())
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = _scene_folder(tmp, tiny, json_bytes=data.draw(corrupted_json(doc)))
+        read = _read_scene_clean(folder)
+        rc, out, err = command(["score", "--gt", str(folder), "--pred", str(tiny["good"]), *SAMPLING])
+    assert_clean(rc, out, err)
+    assert (rc == 0) == read, err[-500:]  # score --gt reads the scene as read_scene does
+
+
+@st.composite
+def corrupted_glb(draw, data: bytes) -> bytes:
+    """scene.glb bytes cut, overwritten (its JSON chunk or its binary buffer) or emptied."""
+    how = draw(st.sampled_from(["truncate", "overwrite json", "overwrite buffer", "overwrite header", "empty"]))
+    json_end = 20 + int.from_bytes(data[12:16], "little")  # glTF: 12-byte header, then the JSON chunk
+    if how == "truncate":
+        return data[:draw(st.integers(0, len(data) - 1))]
+    if how == "empty":
+        return b""
+    lo, hi = {"overwrite json": (20, json_end), "overwrite buffer": (json_end, len(data)),
+              "overwrite header": (0, 20)}[how]
+    # A position spread over the whole range (drawn integers crowd at its ends), so that overwritten
+    # vertices, indices and accessors all occur.
+    at = lo + draw(st.integers(0, 2**31)) * 7919 % (hi - lo)
+    new = draw(st.binary(min_size=1, max_size=8))
+    return data[:at] + new + data[at + len(new):]  # the same length: offsets and chunk sizes still hold
+
+
+@SETTINGS
+@given(data=st.data())
+def test_a_corrupted_scene_glb_is_read_and_scored_or_refused(tiny, data):
+    glb = data.draw(corrupted_glb((tiny["scene"].parent / "scene.glb").read_bytes()))
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = _scene_folder(tmp, tiny, glb_bytes=glb)
+        read = _read_scene_clean(folder)
+        rc, out, err = command(["score", "--gt", str(folder), "--pred", str(tiny["good"]), *SAMPLING])
+    assert_clean(rc, out, err)
+    assert (rc == 0) == read, err[-500:]
