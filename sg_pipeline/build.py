@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 import os
 import time
 from collections import defaultdict
@@ -29,6 +30,7 @@ import trimesh
 from PIL import Image
 
 from sensors.dataset import DatasetReader, atomic_write, read_tum, tum_bytes
+from sensors.errors import DatasetError
 from sensors.stream import DatasetStream
 from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
@@ -47,6 +49,10 @@ from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomsConfig, segment_rooms
 from sg_pipeline.segmentation.base import Segmenter
 from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
+
+log = logging.getLogger(__name__)
+#: Frames without depth a build warns of one by one; the others are only counted.
+_SKIPS_WARNED = 5
 
 
 @dataclass(frozen=True)
@@ -100,6 +106,9 @@ class BuildConfig:
 
 @dataclass
 class BuildResult:
+    """What a build wrote: graph.json, the frames read (`skipped`: the indices of those without depth,
+    `Pipeline.add`), the nodes per layer and the seconds per step."""
+
     graph_path: Path
     frames: int
     objects: int
@@ -107,6 +116,7 @@ class BuildResult:
     rooms: int
     floors: int
     seconds: dict[str, float]
+    skipped: tuple[int, ...] = ()
 
 
 @dataclass
@@ -123,7 +133,8 @@ class Segmented:
     nodes : list of ObjectNode
         The object nodes the graph's objects come from (their best views are what an LLM sees).
     meta : dict
-        The graph attributes graph.json gets (mesh, labels, config, frames, floor_heights, rooms).
+        The graph attributes graph.json gets (mesh, labels, config, frames: fused, skipped_frames:
+        the indices of those without depth, floor_heights, rooms).
     """
 
     graph: SceneGraph
@@ -154,9 +165,21 @@ class Pipeline:
         self.objects = ObjectMap(objects_config, make_descriptor(config.descriptor))
         self.seconds: dict[str, float] = defaultdict(float)
         self.frames = 0
+        #: Indices of the frames skipped for want of depth (`add`).
+        self.skipped: list[int] = []
 
-    def add(self, frame) -> None:
-        """Segment one `sensors.frame.Frame` and fuse it into both layers."""
+    def add(self, frame) -> bool:
+        """Segment one `sensors.frame.Frame` and fuse it into both layers; False where it has no depth
+        within the mesh's range (a sensor dropout: all zeros, or all beyond it), which adds nothing to
+        any layer: it is skipped, with a warning, and counted in `skipped`."""
+        if not self.tsdf.has_surface(frame.depth):
+            self.skipped.append(int(frame.index))
+            if len(self.skipped) <= _SKIPS_WARNED:
+                log.warning("frame %d: no depth within [%g, %g] m (a sensor dropout?): skipped%s", frame.index,
+                            self.config.mesh.depth_min, self.config.mesh.depth_max,
+                            "; further ones are skipped quietly (graph.json skipped_frames lists every one)"
+                            if len(self.skipped) == _SKIPS_WARNED else "")
+            return False
         t1 = time.perf_counter()
         masks = self.segmenter.segment(frame)
         t2 = time.perf_counter()
@@ -171,6 +194,7 @@ class Pipeline:
         self.seconds["tsdf"] += t3 - t2
         self.seconds["objects"] += t4 - t3
         self.frames += 1
+        return True
 
     def segment(self, out_dir: str | os.PathLike) -> Segmented:
         """Phase one of the end: layers 1 to 5 without annotation; writes mesh.ply and objects/ to `out_dir`."""
@@ -192,7 +216,8 @@ class Pipeline:
                 summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
             meshing.result()
         meta = dict(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
-                    frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
+                    frames=self.frames, skipped_frames=list(self.skipped),
+                    floor_heights=[float(h) for h in places.floor_heights],
                     rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
                            "thresholds": [f.threshold for f in seg.floors]})
         return Segmented(graph, out, nodes, meta)
@@ -318,6 +343,11 @@ def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | o
         pipe.add(frame)
         if tick:
             tick(1)
+    if not pipe.frames:
+        mesh = config.mesh
+        raise DatasetError(f"{reader.root}: none of its {len(frames)} frames has depth within [{mesh.depth_min:g}, "
+                           f"{mesh.depth_max:g}] m (mesh.depth_min, mesh.depth_max), so there is nothing to build; "
+                           f"check its depth images and the depth_scale of intrinsics.json")
     # The dataset is named relative to graph.json's folder: the bytes do not depend on where a run
     # lives, and a run folder moved whole still points at its dataset.
     meta = {"dataset": Path(os.path.relpath(reader.root, out_dir)).as_posix(), "poses": pose_info}
@@ -333,7 +363,7 @@ def annotate_dataset(state: SegmentedBuild, llm: LLM | None = None, *,
                                     progress=progress, **state.meta)
     return BuildResult(state.segmented.out / "graph.json", state.frames, len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
-                       dict(state.pipeline.seconds))
+                       dict(state.pipeline.seconds), tuple(state.pipeline.skipped))
 
 
 def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig, llm: LLM | None = None,

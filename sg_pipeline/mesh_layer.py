@@ -253,8 +253,15 @@ class SemanticTSDF:
         """How many frames were fused (skipped ones excluded)."""
         return len(self._poses)
 
+    def has_surface(self, depth: np.ndarray) -> bool:
+        """Whether a (H, W) depth image (metres, 0 invalid) has a pixel within [depth_min, depth_max]:
+        what a frame needs to add a surface (a sensor dropout gives none: all zeros, or all beyond range)."""
+        d = np.asarray(depth)
+        return bool(((d >= self.config.depth_min) & (d <= self.config.depth_max) & (d > 0)).any())
+
     def integrate(self, frame: Frame, labels: np.ndarray | None = None) -> bool:
-        """Fuse one frame; returns False where `integrate_stride` skips it.
+        """Fuse one frame; returns False where `integrate_stride` skips it or it has no surface
+        (`has_surface`: there is nothing to fuse, and Open3D refuses a frame that touches no voxel).
 
         Parameters
         ----------
@@ -287,6 +294,8 @@ class SemanticTSDF:
         depth = np.asarray(frame.depth, dtype=np.float32)
         valid = np.isfinite(depth) & (depth >= cfg.depth_min) & (depth > 0)
         surface = valid & (depth <= cfg.depth_max)
+        if not surface.any():
+            return False
         # Everything the fusing thread reads is copied here, so the caller may reuse the frame's arrays.
         d_img = o3d.t.geometry.Image(o3c.Tensor(np.where(surface, depth, np.float32(0))))
         rgb = frame.rgb.astype(np.float32)

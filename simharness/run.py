@@ -458,10 +458,11 @@ def _annotate(stages: _Stages, scene: Scene, backend, state, t0: float, progress
     pipeline = config.pipeline()
     segmenter = pipeline.segmenter + (" (oracle)" if is_oracle(pipeline.segmenter) else "")
     extra = {} if overlap is None else {"alongside": "render", "overlap": round(overlap, 3)}
-    stages.finish("build", t0, llm=llm_info, segmenter=segmenter, **extra)
+    stages.finish("build", t0, llm=llm_info, segmenter=segmenter, skipped_frames=len(result.skipped), **extra)
     after = "" if overlap is None else f", {stages.seconds['build'] - overlap:.1f} s after the render it ran alongside"
+    skipped = f", {len(result.skipped)} skipped without depth" if result.skipped else ""
     stages.say(f"build: {result.objects} objects, {result.places} places, {result.rooms} rooms, {result.floors} "
-               f"floors from {result.frames} frames ({stages.seconds['build']:.1f} s{after})")
+               f"floors from {result.frames} frames{skipped} ({stages.seconds['build']:.1f} s{after})")
     return {k: round(v, 3) for k, v in result.seconds.items()}, llm_info
 
 

@@ -69,6 +69,9 @@ def cmd_build(args: argparse.Namespace) -> int:
     print(f"built {result.objects} objects, {result.places} places, {result.rooms} rooms and {result.floors} floors "
           f"from {result.frames} frames; "
           + ", ".join(f"{k} {v:.1f} ms/frame" for k, v in per.items() if k in ("segmentation", "tsdf", "objects")))
+    if result.skipped:
+        print(f"skipped {len(result.skipped)} of {result.frames} frames without depth in range: "
+              f"{', '.join(map(str, result.skipped[:10]))}{' ...' if len(result.skipped) > 10 else ''}")
     print(f"wrote {result.graph_path}")
     record(rrd, dataset=args.dataset, graph=result.graph_path)
     return 0
