@@ -63,10 +63,11 @@ def entries(folder: Path) -> list[Path]:
     return sorted(p for p in folder.iterdir() if p.name != LOCK_NAME)
 
 
-def clear(folder: Path, what: str = "--out") -> None:
-    """Remove everything in `folder` (its lock aside), refusing folders whose loss no flag should risk."""
+def clear(folder: Path, what: str = "--out", keep: tuple[str, ...] = ()) -> None:
+    """Remove everything in `folder` (its lock and the entries named in `keep` aside), refusing folders
+    whose loss no flag should risk."""
     folder = Path(folder)
-    if not entries(folder):
+    if not [p for p in entries(folder) if p.name not in keep]:
         return
     resolved = folder.resolve()
     here = Path.cwd().resolve()
@@ -75,7 +76,7 @@ def clear(folder: Path, what: str = "--out") -> None:
                          f"it); give a folder of its own")
     if (resolved / ".git").exists():
         raise UsageError(f"{what} {folder}: refusing to clear a git checkout; give a folder of its own")
-    for p in entries(folder):
+    for p in (p for p in entries(folder) if p.name not in keep):
         try:
             if p.is_dir() and not p.is_symlink():
                 shutil.rmtree(p)

@@ -504,14 +504,11 @@ def _report(stages: _Stages, scene: Scene, metrics: dict, build_seconds: dict[st
 
 
 def llm_gate(llm: dict | None, max_failures: float) -> str | None:
-    """Why a run with these LLM counts (metrics.json ``llm``) fails the gate, None when it passes."""
-    if not llm or not llm.get("calls"):
-        return None
-    failed, calls = int(llm.get("failed", 0)), int(llm["calls"])
-    if failed / calls <= max_failures:
-        return None
-    return (f"{failed} of {calls} LLM calls failed after retries ({failed / calls:.0%}), more than "
-            f"max_llm_failures {max_failures:g}")
+    """Why a run (or a build) with these LLM counts (metrics.json ``llm``, `CountingLLM.counts`) fails the
+    gate, None when it passes (`sg_pipeline.llm.counting.failure_gate`)."""
+    from sg_pipeline.llm.counting import failure_gate
+
+    return failure_gate(int((llm or {}).get("calls") or 0), int((llm or {}).get("failed") or 0), max_failures)
 
 
 def _read_state(path: Path) -> dict:

@@ -12,6 +12,16 @@ from sg_pipeline.errors import LLMError
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse
 
 
+def failure_gate(calls: int, failed: int, max_failures: float) -> str | None:
+    """Why `failed` of `calls` LLM calls fail a quality gate that allows a share `max_failures` of
+    failed calls, in [0, 1]; None when they pass (and when there were no calls). The one rule of
+    every command that gates on its LLM (run, build, eval-polling, eval-queries)."""
+    if not calls or failed / calls <= max_failures:
+        return None
+    return (f"{failed} of {calls} LLM calls failed after retries ({failed / calls:.0%}), more than "
+            f"max_llm_failures {max_failures:g}")
+
+
 class CountingLLM:
     """Wraps `inner`; counts every `chat` call and every one that raised `LLMError`.
 

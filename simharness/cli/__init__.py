@@ -10,7 +10,7 @@ import sys
 from simharness import __version__
 from simharness.cli.common import parse_seeds
 from simharness.cli.options import field_help
-from simharness.errors import ERRORS
+from simharness.errors import ERRORS, UsageError
 
 __all__ = ["build_parser", "field_help", "main", "parse_seeds"]
 
@@ -46,6 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if getattr(args, "resume", False) and getattr(args, "force", False):
+            raise UsageError("--resume and --force contradict each other: --resume goes on with the output folder, "
+                             "--force clears it first; give one")
         return args.func(args)
     except ERRORS as e:
         print(f"simharness {args.command}: error: {e}", file=sys.stderr)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from simharness.cli.common import out_parent
-from simharness.cli.options import choice
+from simharness.cli.options import choice, path
 
 
 def add_parsers(sub) -> None:
@@ -16,7 +16,7 @@ def add_parsers(sub) -> None:
                         description="Export graph.json to Spark-DSG JSON (needs the spark-dsg package). Floors, "
                                     "which Spark-DSG has no layer for, go into room and building metadata.")
     ex.add_argument("graph", metavar="GRAPH", help="graph.json")
-    ex.add_argument("--spark", required=True, metavar="FILE.json", help="the Spark-DSG file to write")
+    ex.add_argument("--spark", type=path, required=True, metavar="FILE.json", help="the Spark-DSG file to write")
     ex.set_defaults(func=cmd_export)
 
     ed = sub.add_parser("export-dataset", help="a dataset folder in the layout another pipeline reads",

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from scenes.spec import PRESETS
 from simharness.cli.common import QUIET, add_llm_options, llm_options_from, out_parent, parse_seeds
-from simharness.cli.options import Naming, add_config_options, choice, config_from, size
+from simharness.cli.options import Naming, add_config_options, choice, config_from, path, size
 from simharness.errors import UsageError
 
 def add_parsers(sub) -> None:
@@ -19,9 +19,9 @@ def add_parsers(sub) -> None:
 
 
 def _add_cache_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
+    p.add_argument("--cache", type=path, metavar="DIR", help="response cache folder (default OUT/cache)")
     p.add_argument("--no-cache", action="store_true", help="send every request, store nothing")
-    p.add_argument("--record", metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
+    p.add_argument("--record", type=path, metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
 
 
 def _add_room_source(p: argparse.ArgumentParser) -> None:
@@ -190,9 +190,13 @@ def cmd_eval_queries(args: argparse.Namespace) -> int:
     if doc["gap"]:
         print(f"built vs ground-truth graph: gap {doc['gap']['gap']:+.3f}")
     print(f"{doc['queries']} queries in {len(cases)} scenes, {time.perf_counter() - t0:.1f} s; LLM calls: "
-          f"{result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
+          f"{result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}, failed after "
+          f"retries: {result.llm['failed']}")
     for path in paths.values():
         print(f"wrote {path}")
+    if result.gate():
+        print(f"simharness eval-queries: quality gate failed: {result.gate()}", file=sys.stderr)
+        return 1
     return 0
 
 

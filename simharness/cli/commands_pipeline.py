@@ -10,7 +10,7 @@ from pathlib import Path
 from simharness.cli.common import (QUIET, add_llm_options, add_rerun_option, add_run_options, build_config_from,
                                    llm_options_from, out_parent, record, rerun_path, run_config_from, run_naming,
                                    segmenter_help, sensor_parent)
-from simharness.cli.options import Naming, add_config_options, choice, config_from
+from simharness.cli.options import Naming, add_config_options, choice, config_from, share
 from simharness.errors import UsageError
 
 
@@ -29,8 +29,9 @@ def _add_build(sub) -> None:
                        parents=[out_parent("output folder"), QUIET],
                        description="Run the pipeline over a dataset folder: semantic TSDF mesh, places, objects, "
                                    "rooms, floors and the building (with object attributes, room labels by polling "
-                                   "and floor descriptions when --llm is given); writes graph.json, mesh.ply and "
-                                   "objects/*.ply. Every field of the pipeline's config is an option: the mesh, "
+                                   "and floor descriptions when --llm is given); writes graph.json, mesh.ply, "
+                                   "objects/*.ply and build.json (its settings) into a new or empty OUT (--resume, "
+                                   "--force for an earlier build there). Every field of the pipeline's config is an option: the mesh, "
                                    "places, objects, rooms, floors, annotation and poses configs as dotted "
                                    "options (--objects.min-detection-rate 0.2).")
     b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
@@ -39,6 +40,13 @@ def _add_build(sub) -> None:
                    help="LLM for object attributes, room labels and floor descriptions: "
                         + ", ".join(n for n in LLM_NAMES if n != "oracle") + " (the oracle needs the ground truth "
                         "of a run)")
+    b.add_argument("--resume", action="store_true",
+                   help="build the earlier build in OUT again (same settings only: its build.json), its LLM answers "
+                        "taken from OUT/cache")
+    b.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
+    b.add_argument("--max-llm-failures", type=share, default=0.1, metavar="SHARE",
+                   help="the quality gate: exit 1 when more than this share of the LLM calls failed after retries "
+                        "(the graph is still written; default 0.1)")
     add_rerun_option(b, "mesh, objects, rooms and graph edges")
     add_config_options(b, BuildConfig, None, run_naming(helps={"build.segmenter": "required: " + segmenter_help()}),
                        "pipeline", "build.")
@@ -48,23 +56,24 @@ def _add_build(sub) -> None:
 
 def cmd_build(args: argparse.Namespace) -> int:
     from sg_pipeline.build import build
+    from simharness.cli.build_folder import build_folder, build_settings
     from simharness.cli.progress import stage
     from simharness.llm.backends import make_llm
-    from simharness.outdir import writable_dir
+    from simharness.run import llm_gate
 
     config = build_config_from(args)
-    llm = None
+    backend = None
     if args.llm:
         if args.llm == "oracle":
             raise UsageError("the oracle mock needs the ground truth, which build never reads: use it with "
                              "`simharness run --llm oracle`, or --llm prior (or a real backend) here")
-        from sg_pipeline.llm.cache import CachedLLM
-
-        llm = CachedLLM(make_llm(args.llm, llm_options_from(args)), Path(args.out) / "cache")
+        backend = make_llm(args.llm, llm_options_from(args))
     classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
     rrd = rerun_path(args)
-    writable_dir(args.out)
-    result = build(args.dataset, args.out, config, llm, progress=None if args.quiet else stage, class_names=classes)
+    settings = build_settings(args.dataset, config, args.llm, llm_options_from(args), classes)
+    with build_folder(args.out, settings, resume=args.resume, force=args.force) as out:
+        llm = _counted(backend, out / "cache")
+        result = build(args.dataset, out, config, llm, progress=None if args.quiet else stage, class_names=classes)
     per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
     print(f"built {result.objects} objects, {result.places} places, {result.rooms} rooms and {result.floors} floors "
           f"from {result.frames} frames; "
@@ -72,9 +81,26 @@ def cmd_build(args: argparse.Namespace) -> int:
     if result.skipped:
         print(f"skipped {len(result.skipped)} of {result.frames} frames without depth in range: "
               f"{', '.join(map(str, result.skipped[:10]))}{' ...' if len(result.skipped) > 10 else ''}")
+    counts = llm.counts() if llm is not None else None
+    if counts and counts["calls"]:
+        print(f"LLM: {counts['calls']} calls, {counts['failed']} failed after retries")
     print(f"wrote {result.graph_path}")
     record(rrd, dataset=args.dataset, graph=result.graph_path)
+    gate = llm_gate(counts, args.max_llm_failures)
+    if gate:
+        print(f"simharness build: quality gate failed: {gate}", file=sys.stderr)
+        return 1
     return 0
+
+
+def _counted(backend, cache: Path):
+    """`backend` behind the build folder's answer cache, its calls and failures counted; None without one."""
+    if backend is None:
+        return None
+    from sg_pipeline.llm.cache import CachedLLM
+    from sg_pipeline.llm.counting import CountingLLM
+
+    return CountingLLM(CachedLLM(backend, cache))
 
 
 def _add_score(sub) -> None:

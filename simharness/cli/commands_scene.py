@@ -11,7 +11,7 @@ from pathlib import Path
 
 from simharness.cli.common import (QUIET, add_rerun_option, add_spec_options, out_parent, parse_seeds, record,
                                    rerun_path, sensor_parent, spec_from)
-from simharness.cli.options import Naming, add_config_options, config_from, given
+from simharness.cli.options import Naming, add_config_options, config_from, given, path
 from simharness.errors import UsageError
 
 
@@ -31,7 +31,7 @@ def _add_generate(sub) -> None:
                    help="instead: generate --seeds (unverified) and print their statistics and the realism table "
                         "against the Stanford 3D Scene Graph homes, each figure beside its target")
     g.add_argument("--seeds", metavar="RANGE", help="seeds for --stats: N, N-M or a comma list (default 1-100)")
-    g.add_argument("--stats-json", metavar="FILE", help="with --stats: also write the realism table as JSON")
+    g.add_argument("--stats-json", type=path, metavar="FILE", help="with --stats: also write the realism table as JSON")
     g.add_argument("--jobs", type=int, default=1, help="with --stats: worker processes (default 1)")
     add_spec_options(g)
     g.set_defaults(func=cmd_generate)

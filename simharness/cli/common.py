@@ -10,7 +10,7 @@ import re
 from typing import Any
 
 from scenes.spec import PRESETS, ApartmentSpec
-from simharness.cli.options import Naming, add_config_options, choice, config_from, given, size
+from simharness.cli.options import Naming, add_config_options, choice, config_from, given, path, size
 from simharness.configs import replace_at
 from simharness.errors import UsageError
 
@@ -32,7 +32,7 @@ def parse_seeds(text: str) -> list[int]:
 def out_parent(what: str, *, required: bool = True, metavar: str = "DIR") -> argparse.ArgumentParser:
     """A parent parser holding ``--out`` (what the command writes there: `what`)."""
     p = argparse.ArgumentParser(add_help=False)
-    p.add_argument("--out", required=required, metavar=metavar, help=what)
+    p.add_argument("--out", type=path, required=required, metavar=metavar, help=what)
     return p
 
 
@@ -199,7 +199,7 @@ def spec_from(args: argparse.Namespace, seed: int) -> ApartmentSpec:
 
 
 def add_rerun_option(p: argparse.ArgumentParser, what: str) -> None:
-    p.add_argument("--rerun", metavar="FILE.rrd",
+    p.add_argument("--rerun", type=path, metavar="FILE.rrd",
                    help=f"also write a rerun recording of the frames, depth, poses, camera path and {what}; "
                         "view it with `rerun FILE.rrd` (needs the [rerun] extra)")
 

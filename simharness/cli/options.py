@@ -56,6 +56,22 @@ def number(text: str) -> float:
     return v
 
 
+def path(text: str) -> str:
+    """A path option's value: never empty (an empty path would be the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is an empty path; give a file or folder name ('.' for the "
+                                         f"current folder)")
+    return text
+
+
+def share(text: str) -> float:
+    """A share's value: a number in [0, 1]."""
+    v = number(text)
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a share in [0, 1]")
+    return v
+
+
 def names(text: str) -> tuple[str, ...]:
     """A ``tuple[str, ...]`` option's value: ``a,b,c``."""
     return tuple(p.strip() for p in text.split(","))

@@ -108,11 +108,10 @@ class EvalResult:
 
     def gate(self) -> str | None:
         """Why the study fails its quality gate (too many failed LLM calls), None when it passes."""
-        calls, failed = int(self.llm.get("calls") or 0), self.failures()["failed_calls"]
-        if not calls or failed / calls <= self.config.max_llm_failures:
-            return None
-        return (f"{failed} of {calls} LLM calls failed after retries ({failed / calls:.0%}), more than "
-                f"max_llm_failures {self.config.max_llm_failures:g}")
+        from sg_pipeline.llm.counting import failure_gate
+
+        return failure_gate(int(self.llm.get("calls") or 0), self.failures()["failed_calls"],
+                            self.config.max_llm_failures)
 
     def table(self) -> list[dict]:
         """Table I: one row per method."""

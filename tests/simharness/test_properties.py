@@ -142,13 +142,11 @@ class Inputs(dict):
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    """A run of a 3-room apartment at 64x48 without an LLM; its dataset cut to 3 frames."""
+def tiny(tmp_path_factory, run64):
+    """A run of a 3-room apartment at 64x48 without an LLM (the session's); its dataset cut to 3 frames."""
     root = tmp_path_factory.mktemp("properties")
     run = root / "run"
-    rc, _, err = command(["run", "--seed", "3", "--preset", "tiny", "--size", "64x48", "--fps", "0.5", "--llm", "none",
-                          "--quiet", "--out", str(run)])
-    assert rc == 0, err
+    shutil.copytree(run64, run)
     dataset = root / "dataset"
     shutil.copytree(run / "dataset", dataset)
     (dataset / "poses.txt").write_text("".join((dataset / "poses.txt").read_text().splitlines(True)[:3]))

@@ -57,6 +57,9 @@ class QueryStudyConfig:
         Seed of the query sampling and of the first repeat.
     concurrency : int
         LLM requests in flight at once.
+    max_llm_failures : float
+        The quality gate: a study whose share of LLM calls that failed after retries is above
+        this, in [0, 1], exits 1 (its report is still written).
     """
 
     variants: tuple[str, ...] = tuple(VARIANTS)
@@ -67,6 +70,7 @@ class QueryStudyConfig:
     temperature: float = 0.1
     seed: int = 0
     concurrency: int = 8
+    max_llm_failures: float = 0.1
 
     def __post_init__(self) -> None:
         bad = [v for v in self.variants if v not in VARIANTS]
@@ -209,6 +213,13 @@ class QueryStudyResult:
     def graphs(self) -> list[str]:
         return [g for g in ("gt", "built") if any(r["graph"] == g for r in self.rows)]
 
+    def gate(self) -> str | None:
+        """Why the study fails its quality gate (too many failed LLM calls), None when it passes."""
+        from sg_pipeline.llm.counting import failure_gate
+
+        return failure_gate(int(self.llm.get("calls") or 0), int(self.llm.get("failed") or 0),
+                            self.config.max_llm_failures)
+
     def summary(self, graph: str, variant: str) -> dict:
         rows = [r for r in self.rows if r["graph"] == graph and r["variant"] == variant]
         return _summary(rows, self.config.repeats)
@@ -302,7 +313,7 @@ def run_study(cases: Sequence[SceneCase], backend: SearchBackend, config: QueryS
     total = sum(len(c.queries.queries) * len(c.graphs) for c in cases) * len(config.variants) * config.repeats
     tick = progress("queries", total) if progress else None
     rows = []
-    calls = 0
+    calls = failed = 0
     for case in cases:
         truth = Truth(case.doc)
         tasks = [SearchTask(q.id, q.text, q.form) for q in case.queries.queries]
@@ -317,9 +328,13 @@ def run_study(cases: Sequence[SceneCase], backend: SearchBackend, config: QueryS
                     results = search_many(llm, view, tasks, sc, progress=tick)
                     for q, res in zip(case.queries.queries, results):
                         calls += res.calls
+                        # A search stops at its first call that failed for good: one failure, one call.
+                        failed += bool(res.failure and res.failure.startswith("llm_error"))
                         rows.append({"scene": case.key, "graph": graph_name, "variant": variant, "repeat": r,
                                      **score_result(q, res, resolver, truth)})
-    return QueryStudyResult(config, list(cases), rows, backend.stats(calls))
+    llm = backend.stats(calls)
+    llm.update(failed=failed, failed_share=failed / calls if calls else 0.0)
+    return QueryStudyResult(config, list(cases), rows, llm)
 
 
 def cases_from_seeds(seeds: Sequence[int], config: QueryStudyConfig, base=None) -> list[SceneCase]:
