@@ -51,6 +51,10 @@ INTRINSICS_KEYS = ("width", "height", "fx", "fy", "cx", "cy", "depth_scale")
 #: A depth image whose valid values all lie below this many metres stores metres, not depth_scale units:
 #: no depth camera measures closer than a few centimetres.
 METRES_SUSPECT_M = 0.03
+#: A depth image with more than this share of its valid pixels nearer than the camera's minimum range
+#: (intrinsics.json depth_min) stores other units than its depth_scale says: centimetres read as
+#: millimetres put every depth under 2.5 m below a 0.25 m range (44 to 100% of the pixels of a render).
+NEAR_SUSPECT_SHARE = 0.1
 #: Tolerance on the norm of a TUM quaternion and on the orthonormality of a written rotation.
 QUATERNION_TOL = 1e-3
 ROTATION_TOL = 1e-6
@@ -647,7 +651,14 @@ class DatasetReader:
             want = "millimetres" if self.depth_scale == 1000 else f"units of 1/{self.depth_scale:g} m"
             raise DatasetError(f"{rel}: every valid depth is below {limit:g} (at most {int(units.max())}), which "
                                f"looks like metres; expected {want} (depth_scale {self.depth_scale:g})")
-        return depth_from_units(units, self.depth_scale)
+        depth = depth_from_units(units, self.depth_scale)
+        near = depth[valid] < self.intrinsics.depth_min
+        if near.size and near.mean() > NEAR_SUSPECT_SHARE:
+            raise DatasetError(f"{rel}: {near.mean():.0%} of its valid depths lie nearer than the camera's minimum range "
+                               f"{self.intrinsics.depth_min:g} m (intrinsics.json depth_min), which no camera measures: "
+                               f"it looks like other units than depth_scale {self.depth_scale:g} says (centimetres "
+                               f"where millimetres go?)")
+        return depth
 
     def noisy_poses(self) -> np.ndarray:
         """(N, 4, 4) float64 drifted `T_world_camera` from poses_noisy.txt (read once, then a copy)."""

@@ -41,7 +41,7 @@ from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
 from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
 from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig
-from sg_pipeline.places import PlacesConfig, build_places
+from sg_pipeline.places import PlacesConfig, build_places, check_resolution
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.relations import is_operable, relations
@@ -102,6 +102,14 @@ class BuildConfig:
     structure_labels: tuple[str, ...] = ("wall", "floor", "ceiling", "door", "stairs", "window")
     noisy: bool = False
     poses: PosesConfig = field(default_factory=PosesConfig)
+
+    def check(self) -> None:
+        """The checks across fields and of the names given, which a complete config passes (each field is
+        checked where it is made): `ConfigError` before any frame is read."""
+        if self.frame_stride < 1:
+            raise ConfigError(f"frame_stride = {self.frame_stride!r}: must be >= 1")
+        segmenter_entry(self.segmenter)  # no segmenter named, or a typo
+        check_resolution(self.places.resolution, self.mesh.voxel_size)
 
 
 @dataclass
@@ -322,9 +330,7 @@ def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | o
     known before the frames, so a stream cannot be built with corrected poses (`ConfigError`).
     Where `config.poses` corrects the poses, a pose pass over every frame comes first (a loop
     closure moves earlier poses, so no frame can be fused before all are seen)."""
-    if config.frame_stride < 1:
-        raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
-    segmenter_entry(config.segmenter)  # no segmenter named, or a typo: said before the dataset is read
+    config.check()  # said before the dataset is read
     reader = dataset if isinstance(dataset, DatasetStream) else DatasetReader(dataset)
     pipe = Pipeline(reader.intrinsics, make_segmenter(config.segmenter, reader, class_names=class_names), config)
     frames = list(range(0, len(reader), config.frame_stride))

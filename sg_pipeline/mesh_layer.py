@@ -51,6 +51,8 @@ _BLOCK_COUNT = 20_000
 _MESH_MIN_WEIGHT = 1.0
 #: Metres of margin added around the occupancy grid whenever it grows, so it rarely grows again.
 _GROW_MARGIN_M = 2.0
+#: Smallest and largest voxel edge in metres a `MeshConfig` takes.
+MIN_VOXEL_M, MAX_VOXEL_M = 0.01, 1.0
 #: Frames handed to the fusing thread and not yet fused, at most: the caller waits beyond it, so a
 #: slow fusion holds the caller back instead of piling frames up in memory.
 _QUEUED_FRAMES = 3
@@ -100,6 +102,10 @@ class MeshConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"MeshConfig.{name} = {v!r}: must be a positive number")
+        if not MIN_VOXEL_M <= self.voxel_size <= MAX_VOXEL_M:
+            # The occupancy grid is dense: 5 mm voxels over a 10 m flat are already 4 GB.
+            raise ConfigError(f"MeshConfig.voxel_size = {self.voxel_size!r}: must be in [{MIN_VOXEL_M:g}, "
+                              f"{MAX_VOXEL_M:g}] m")
         if not 0 <= self.depth_min < self.depth_max:
             raise ConfigError(f"MeshConfig depth range [{self.depth_min!r}, {self.depth_max!r}]: need 0 <= min < max")
         for name in ("integrate_stride", "label_pixel_stride", "free_pixel_stride"):

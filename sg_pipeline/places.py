@@ -82,8 +82,9 @@ class PlacesConfig:
     reachable_only: bool = True
 
     def __post_init__(self) -> None:
-        if self.resolution is not None and not (math.isfinite(self.resolution) and self.resolution > 0):
-            raise ConfigError(f"PlacesConfig.resolution = {self.resolution!r}: must be None or a positive number")
+        if self.resolution is not None and not (math.isfinite(self.resolution) and 0 < self.resolution <= 1.0):
+            raise ConfigError(f"PlacesConfig.resolution = {self.resolution!r}: must be None or a number of metres "
+                              f"in (0, 1]")
         if not (math.isfinite(self.min_clearance) and self.min_clearance >= 0):
             raise ConfigError(f"PlacesConfig.min_clearance = {self.min_clearance!r}: must be >= 0 metres")
         if not (math.isfinite(self.node_spacing) and self.node_spacing > 0):
@@ -230,11 +231,8 @@ def floor_map(free_space: VoxelGrid, floor_height: float, config: PlacesConfig =
                                       border_value=1) & ~blocked
     res, origin = vs, free_space.origin[:2].astype(np.float64)
     if config.resolution is not None:
-        k = config.resolution / vs
-        if abs(k - round(k)) > 1e-6 or round(k) < 1:
-            raise ConfigError(f"PlacesConfig.resolution = {config.resolution!r}: must be an integer multiple of the "
-                              f"voxel size {vs!r}")
-        k = int(round(k))
+        check_resolution(config.resolution, vs)
+        k = int(round(config.resolution / vs))
         nx_, ny_ = free.shape[0] // k, free.shape[1] // k
         free = free[:nx_ * k, :ny_ * k].reshape(nx_, k, ny_, k).all(axis=(1, 3))
         res = vs * k
@@ -242,6 +240,17 @@ def floor_map(free_space: VoxelGrid, floor_height: float, config: PlacesConfig =
     distance = ndimage.distance_transform_edt(np.pad(free, 1), sampling=res)[1:-1, 1:-1] if free.any() \
         else np.zeros(free.shape)
     return FloorMap(origin, res, free, distance)
+
+
+def check_resolution(resolution: float | None, voxel_size: float) -> None:
+    """`ConfigError` unless `resolution` (`PlacesConfig.resolution`) is None or an integer multiple of
+    the voxel size (m) of the free space the places are built on."""
+    if resolution is None:
+        return
+    k = resolution / voxel_size
+    if abs(k - round(k)) > 1e-6 or round(k) < 1:
+        raise ConfigError(f"PlacesConfig.resolution = {resolution!r}: must be an integer multiple of the voxel size "
+                          f"{voxel_size!r}")
 
 
 def build_places(free_space: VoxelGrid, floor_heights: Sequence[float] | None = None,

@@ -36,6 +36,10 @@ class RoomQuery:
     objects: tuple[str, ...]
 
 
+#: Most LLM requests any study or build keeps in flight at once.
+MAX_CONCURRENCY = 256
+
+
 @dataclass(frozen=True)
 class PollingConfig:
     """How rooms are polled.
@@ -68,6 +72,12 @@ class PollingConfig:
             raise ConfigError(f"polling rounds = {self.rounds!r}: must be in [1, 100]")
         if self.agreement is not None and not 1 <= self.agreement <= self.rounds:
             raise ConfigError(f"polling agreement = {self.agreement!r}: must be in [1, rounds={self.rounds}]")
+        if not 0.0 <= self.temperature <= 2.0:
+            raise ConfigError(f"polling temperature = {self.temperature!r}: must be in [0, 2]")
+        if not 1 <= self.concurrency <= MAX_CONCURRENCY:
+            raise ConfigError(f"polling concurrency = {self.concurrency!r}: must be in [1, {MAX_CONCURRENCY}]")
+        if self.seed < 0:
+            raise ConfigError(f"polling seed = {self.seed!r}: must be >= 0")
 
     @property
     def k(self) -> int:

@@ -174,10 +174,9 @@ class RoomsConfig:
         if not isinstance(m, (int, np.integer)) or isinstance(m, bool) or m < 0:
             raise ConfigError(f"RoomsConfig.object_margin_voxels = {self.object_margin_voxels!r}: "
                               f"must be an integer >= 0")
-        for name in ("level_step",):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"RoomsConfig.{name} = {v!r}: must be > 0 metres")
+        # A filtration of a threshold per nanometre, or an opening as wide as a city, never ends.
+        if not (math.isfinite(self.level_step) and 0.005 <= self.level_step <= 1.0):
+            raise ConfigError(f"RoomsConfig.level_step = {self.level_step!r}: must be in [0.005, 1] metres")
         n = self.min_function_objects
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
             raise ConfigError(f"RoomsConfig.min_function_objects = {n!r}: must be an integer >= 1")
@@ -186,6 +185,8 @@ class RoomsConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"RoomsConfig.{name} = {v!r}: must be >= 0")
+        if self.sliver_width > 2.0:
+            raise ConfigError(f"RoomsConfig.sliver_width = {self.sliver_width!r}: must be at most 2 metres")
         a, b = self.plateau_range
         if not 0 < a < b:
             raise ConfigError(f"RoomsConfig.plateau_range = {self.plateau_range!r}: need 0 < low < high metres")

@@ -245,6 +245,7 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
     from simharness.outdir import locked
 
     keys = _stage_keys(config)
+    config.pipeline().check()  # across the pipeline's parts (a places resolution off the voxel grid)
     # Made before anything is written, so a bad backend name or a missing key fails at once.
     backend = make_llm(config.llm, config.llm_options) if config.llm not in _NO_OPTIONS else None
     with locked(out) as folder:

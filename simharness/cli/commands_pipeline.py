@@ -62,6 +62,7 @@ def cmd_build(args: argparse.Namespace) -> int:
     from simharness.run import llm_gate
 
     config = build_config_from(args)
+    config.check()  # before the folder is touched: a places resolution off the voxel grid, a typo
     backend = None
     if args.llm:
         if args.llm == "oracle":

@@ -72,6 +72,11 @@ CHECKED: dict[str, Direction] = {
     "queries.success_gt": "higher",
 }
 
+#: The values a checked metric can take: a rate or share in [0, 1] unless named here (metres, a count).
+RANGES: dict[str, tuple[float, float]] = {"objects.pointcloud_mean_error": (0.0, math.inf),
+                                         "floors.elevation_error": (0.0, math.inf),
+                                         "rooms.count_error": (-math.inf, math.inf)}
+
 # Two points of a rate or fraction: about two objects in a hundred-object apartment flipping, which is
 # the run-to-run wobble of LLM-backed stages and float differences between machines. On a dozen rooms
 # one room is already 0.08, so any room whose outcome changes is caught.
@@ -268,6 +273,10 @@ def _value(doc: dict, key: str, side: str) -> tuple[float | int | bool | None, s
     # everything, so it would pass any check. The scorer writes neither: the file is damaged.
     if isinstance(value, float) and not math.isfinite(value):
         raise UsageError(f"{side} {key} = {value!r}: not a finite number, so the file is damaged; "
+                         f"{'regenerate the baseline' if side == 'baseline' else 'score the graph again'}")
+    lo, hi = RANGES.get(key, (0.0, 1.0))
+    if not lo <= value <= hi:
+        raise UsageError(f"{side} {key} = {value!r}: out of its range [{lo:g}, {hi:g}], so the file is damaged; "
                          f"{'regenerate the baseline' if side == 'baseline' else 'score the graph again'}")
     return value, None
 

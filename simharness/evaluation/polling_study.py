@@ -18,8 +18,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from sg_pipeline.llm.port import LLM
-from sg_pipeline.room_classification import PollingConfig, RoomLabel, RoomQuery, classify_direct, classify_polling
-from simharness.errors import UsageError
+from sg_pipeline.room_classification import (MAX_CONCURRENCY, PollingConfig, RoomLabel, RoomQuery, classify_direct,
+                                             classify_polling)
+from simharness.errors import UsageError, check_range
 from simharness.llm.mocks.oracle import RoomTruth
 
 
@@ -90,6 +91,10 @@ class EvalConfig:
             raise UsageError(f"max_llm_failures = {self.max_llm_failures!r}: must be a share in [0, 1]")
         if self.min_rooms < 1:
             raise UsageError(f"min_rooms = {self.min_rooms!r}: must be >= 1")
+        check_range("rounds", self.rounds, 1, 100, integer=True)
+        check_range("temperature", self.temperature, 0.0, 2.0)
+        check_range("seed", self.seed, 0, float("inf"), integer=True)
+        check_range("concurrency", self.concurrency, 1, MAX_CONCURRENCY, integer=True)
 
 
 @dataclass

@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 from scenes.model import Scene
 from sensors.render.lighting import THREADS_ENV
 from sg_pipeline.graph import Layer, SceneGraph
-from simharness.errors import HarnessError, UsageError
+from simharness.errors import HarnessError, UsageError, check_range
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,15 @@ class ScoreConfig:
     samples_per_m2: float = 4000.0
     room_cell: float = 0.05
     floor_tolerance: float = 0.5
+
+    def __post_init__(self) -> None:
+        # A room cell of a micrometre would be 1e12 cells a floor.
+        check_range("score room_cell", self.room_cell, 0.01, 1.0, unit="m")
+        for name, hi, unit in (("match_radius", 10.0, "m"), ("surface_tolerance", 1.0, "m"),
+                               ("samples_per_m2", 1e6, "points per m^2"), ("floor_tolerance", 10.0, "m")):
+            check_range(f"score {name}", getattr(self, name), 0.0, hi, above=True, unit=unit)
+        for name in ("min_frames", "min_pixels"):
+            check_range(f"score {name}", getattr(self, name), 1, 10**6, integer=True)
 
 
 def seen_objects(dataset, config: ScoreConfig) -> set[int]:
@@ -428,9 +437,15 @@ def check_dataset_scene(scene: Scene, dataset_root: str | os.PathLike) -> None:
         doc = json.loads(path.read_bytes())
     except (OSError, ValueError) as e:
         raise UsageError(f"{path} is not readable JSON ({e}): the dataset is damaged; render it again") from None
-    recorded = doc.get("scene_sha256") if isinstance(doc, dict) else None
+    if not isinstance(doc, dict):
+        raise UsageError(f"{path} holds a JSON {type(doc).__name__}, not the render record (an object): the dataset "
+                         f"is damaged; render it again")
+    recorded = doc.get("scene_sha256")
     if recorded is None:
         return
+    if not (isinstance(recorded, str) and len(recorded) == 64):
+        raise UsageError(f"{path}: scene_sha256 {recorded!r} is not a sha256 (64 hex digits): the dataset is damaged; "
+                         f"render it again")
     if recorded != scene_sha256(scene):
         raise UsageError(f"dataset {dataset_root} was rendered from another scene (render.json scene_sha256 "
                          f"{str(recorded)[:12]}..., seed {doc.get('seed')!r}) than --gt (sha256 "

@@ -12,7 +12,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from sg_pipeline.llm.port import LLM
-from simharness.errors import UsageError, did_you_mean
+from simharness.errors import UsageError, check_range, did_you_mean
 from simharness.llm.mocks import OracleLLM, PriorConfig, PriorLLM, ReplayLLM, RoomTruth
 
 
@@ -48,6 +48,13 @@ class LLMOptions:
     max_backoff_s: float = 20.0
     hallucination_rate: float = 0.02
     malformed_rate: float = 0.02
+
+    def __post_init__(self) -> None:
+        check_range("llm timeout_s", self.timeout_s, 0.0, 3600.0, above=True, unit="seconds")
+        check_range("llm max_retries", self.max_retries, 0, 20, integer=True)
+        check_range("llm max_backoff_s", self.max_backoff_s, 0.0, 3600.0, unit="seconds")
+        for name in ("hallucination_rate", "malformed_rate"):
+            check_range(f"llm {name}", getattr(self, name), 0.0, 1.0)
 
 
 def _oracle(name: str, o: LLMOptions, truth: Mapping[str, RoomTruth] | None) -> LLM:

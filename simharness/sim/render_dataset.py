@@ -95,6 +95,8 @@ def _recorded_settings(out: Path) -> dict | None:
     return None
 
 
+#: Most frames a dataset holds (its file names have six digits).
+MAX_FRAMES = 999_999
 #: Threads that compress and write the PNGs beside the render loop (`sensors.dataset.DatasetWriter`):
 #: two keep up with the renderer on a 2-core machine (benchmarks/rendering.py --write).
 WRITER_THREADS = 2
@@ -179,6 +181,10 @@ def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfi
     with World(scene) as world:
         tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
     plan = _schedule(tours, config.robot, noise, config.seed)
+    if len(plan.poses) > MAX_FRAMES:
+        raise UsageError(f"the tours of this scene at robot speed {config.robot.speed:g} m/s and {config.robot.fps:g} "
+                         f"frames per second give {len(plan.poses)} frames, more than a dataset holds "
+                         f"({MAX_FRAMES}); lower the fps or raise the speed")
     # The label map of the semantic images: ground truth, for scoring and the gt oracle (first, so
     # that a stream's reader has it with the first frame).
     labels = {"categories": [{"id": c.id, "name": c.name, "kind": c.kind} for c in scene.categories]}

@@ -16,6 +16,13 @@ import numpy as np
 
 from simharness.errors import UsageError
 
+#: Fewest and most frames per second a tour takes (a depth camera gives 30 to 60).
+MIN_FPS, MAX_FPS = 0.01, 60.0
+#: Least distance (m) and turn (degrees) between two frames of a tour: below them a tour's frames grow
+#: without bound (a speed of 1e-9 m/s or 1e9 frames per second filled memory before).
+MIN_STEP_M = 1e-3
+MIN_TURN_DEG = 0.1
+
 
 @dataclass(frozen=True)
 class RobotConfig:
@@ -36,7 +43,8 @@ class RobotConfig:
     turn_rate_deg : float
         Turning rate in place in degrees per second.
     fps : float
-        Frames (poses) per second along a trajectory.
+        Frames (poses) per second along a trajectory, in [0.01, 60]; the robot moves at least 1 mm
+        (and turns at least 0.1 degrees) between frames.
     """
 
     radius: float = 0.22
@@ -60,6 +68,16 @@ class RobotConfig:
                              f"height {self.height!r} (the camera is mounted on it)")
         if not -90.0 <= self.camera_pitch_deg <= 90.0:
             raise UsageError(f"robot camera_pitch_deg = {self.camera_pitch_deg!r}: must be in [-90, 90]")
+        # Bounds on the frames a tour makes: a frame every millimetre or tenth of a degree at most.
+        if not MIN_FPS <= self.fps <= MAX_FPS:
+            raise UsageError(f"robot fps = {self.fps!r}: must be in [{MIN_FPS:g}, {MAX_FPS:g}] frames per second")
+        if self.step_length < MIN_STEP_M:
+            raise UsageError(f"robot speed / fps = {self.speed!r} / {self.fps!r}: the robot must move at least "
+                             f"{MIN_STEP_M * 1000:g} mm between frames; raise the speed or lower the fps")
+        if math.degrees(self.step_angle) < MIN_TURN_DEG:
+            raise UsageError(f"robot turn_rate_deg / fps = {self.turn_rate_deg!r} / {self.fps!r}: the robot must "
+                             f"turn at least {MIN_TURN_DEG:g} degrees between frames; raise the turn rate or lower "
+                             f"the fps")
 
     @property
     def step_length(self) -> float:

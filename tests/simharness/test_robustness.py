@@ -10,7 +10,9 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
+from PIL import Image
 
 from simharness.cli import main
 from simharness.llm.mock_server import MockLLMServer
@@ -120,3 +122,67 @@ def test_resume_with_force_is_refused(tmp_path, capsys):
     assert main(["run", "--seed", "3", "--out", str(tmp_path / "r"), "--resume", "--force"]) == 2
     assert "--resume and --force contradict each other" in error_of(capsys)
     assert not (tmp_path / "r").exists()
+
+
+# Bounds: every option that scales work is checked before any work, the valid range in the message.
+
+GRAPH, SCENE, DATASET = "RUN/graph/graph.json", "RUN/scene", "RUN/dataset"
+BOUNDS = [
+    (["score", "--gt", SCENE, "--pred", GRAPH, "--room-cell", "0"], "score room_cell = 0.0: must be a number in [0.01, 1] m"),
+    (["score", "--gt", SCENE, "--pred", GRAPH, "--room-cell", "1e-5"], "score room_cell = 1e-05: must be a number in [0.01, 1]"),
+    (["score", "--gt", SCENE, "--pred", GRAPH, "--match-radius", "-1"], "score match_radius = -1.0: must be a number in (0, 10] m"),
+    (["score", "--gt", SCENE, "--pred", GRAPH, "--min-frames", "-1", "--dataset", DATASET],
+     "score min_frames = -1: must be an integer in [1, 1000000]"),
+    (["render", "--scene", SCENE, "--quiet", "--robot-fps", "1e9", "--out", "OUT"],
+     "robot fps = 1000000000.0: must be in [0.01, 60] frames per second"),
+    (["render", "--scene", SCENE, "--quiet", "--robot-speed", "1e-9", "--out", "OUT"],
+     "the robot must move at least 1 mm between frames"),
+    (["eval-polling", "--seeds", "1", "--llm", "prior", "--concurrency", "0", "--out", "OUT"],
+     "concurrency = 0: must be an integer in [1, 256]"),
+    (["eval-polling", "--seeds", "1", "--llm", "prior", "--temperature", "-1", "--out", "OUT"],
+     "temperature = -1.0: must be a number in [0, 2]"),
+    (["eval-polling", "--seeds", "1", "--llm", "prior", "--llm-timeout-s", "-1", "--out", "OUT"],
+     "llm timeout_s = -1.0: must be a number in (0, 3600] seconds"),
+    (["eval-queries", "--scene", SCENE, "--llm", "prior", "--max-steps", "0", "--out", "OUT"],
+     "max_steps = 0: must be an integer in [1, 100]"),
+    (["build", DATASET, "--segmenter", "gt", "--annotation.polling.concurrency", "0", "--out", "OUT"],
+     "polling concurrency = 0: must be in [1, 256]"),
+    (["build", DATASET, "--segmenter", "gt", "--rooms.level-step", "1e-9", "--out", "OUT"],
+     "RoomsConfig.level_step = 1e-09: must be in [0.005, 1] metres"),
+    (["build", DATASET, "--segmenter", "gt", "--places.resolution", "1e9", "--out", "OUT"],
+     "PlacesConfig.resolution = 1000000000.0: must be None or a number of metres in (0, 1]"),
+    (["build", DATASET, "--segmenter", "gt", "--mesh.voxel-size", "1e-4", "--out", "OUT"],
+     "MeshConfig.voxel_size = 0.0001: must be in [0.01, 1] m"),
+    # A check across two configs runs before the TSDF stage, not after it.
+    (["build", DATASET, "--segmenter", "gt", "--places.resolution", "0.07", "--out", "OUT"],
+     "PlacesConfig.resolution = 0.07: must be an integer multiple of the voxel size 0.05"),
+    (["run", "--seed", "3", "--preset", "tiny", "--places.resolution", "0.07", "--out", "OUT"],
+     "PlacesConfig.resolution = 0.07: must be an integer multiple of the voxel size 0.05"),
+]
+
+
+@pytest.mark.parametrize("argv, message", BOUNDS, ids=[f"{a[0]} {m.split(':')[0]}" for a, m in BOUNDS])
+def test_an_option_out_of_bounds_is_refused_before_any_work(run64, tmp_path, capsys, argv, message):
+    argv = [a.replace("RUN", str(run64)).replace("OUT", str(tmp_path / "out")) for a in argv]
+    assert main(argv) == 2
+    assert message in error_of(capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_damaged_metrics_file_a_render_record_and_depth_in_other_units_are_refused(run64, tmp_path, capsys):
+    doc = json.loads((run64 / "metrics.json").read_text())
+    doc["objects"]["recall"] = 5.0
+    (tmp_path / "m.json").write_text(json.dumps(doc))
+    assert main(["check", str(tmp_path / "m.json"), "--baseline", str(run64 / "metrics.json")]) == 2
+    assert "metrics objects.recall = 5.0: out of its range [0, 1], so the file is damaged" in error_of(capsys)
+    data = tmp_path / "dataset"
+    shutil.copytree(run64 / "dataset", data)
+    (data / "render.json").write_text("[1, 2]")
+    score = ["score", "--gt", str(run64 / "scene"), "--pred", str(run64 / "graph" / "graph.json"), "--dataset", str(data)]
+    assert main(score) == 2
+    assert "render.json holds a JSON list, not the render record" in error_of(capsys)
+    shutil.copy(run64 / "dataset" / "render.json", data / "render.json")
+    for path in (data / "depth").iterdir():  # millimetres written as centimetres
+        Image.fromarray((np.asarray(Image.open(path)) // 10).astype(np.uint16)).save(path)
+    assert main(["build", str(data), "--segmenter", "gt", "--quiet", "--out", str(tmp_path / "g")]) == 2
+    assert "of its valid depths lie nearer than the camera's minimum range 0.25 m" in error_of(capsys)

@@ -18,8 +18,9 @@ from pathlib import Path
 
 from sg_pipeline.graph import SceneGraph
 from sg_pipeline.llm.port import LLM
+from sg_pipeline.room_classification import MAX_CONCURRENCY
 from sg_pipeline.search import GraphView, SearchConfig, SearchTask, search_many
-from simharness.errors import UsageError, did_you_mean
+from simharness.errors import UsageError, check_range, did_you_mean
 from simharness.evaluation.gt_graph import gt_graph
 from simharness.llm.backends import LLMOptions, make_llm
 from simharness.evaluation.queries.generate import QUERY_TYPES, QuerySet, generate_queries, shortest_path
@@ -79,6 +80,11 @@ class QueryStudyConfig:
                              f"{did_you_mean(bad[0], VARIANTS) if bad else ''} Known: {', '.join(VARIANTS)}")
         if not 1 <= self.repeats <= 20:
             raise UsageError(f"repeats = {self.repeats!r}: must be in [1, 20]")
+        for name, lo, hi in (("per_type", 1, 1000), ("max_steps", 1, 100), ("max_tokens", 1, 10**7),
+                             ("concurrency", 1, MAX_CONCURRENCY), ("seed", 0, float("inf"))):
+            check_range(name, getattr(self, name), lo, hi, integer=True)
+        check_range("temperature", self.temperature, 0.0, 2.0)
+        check_range("max_llm_failures", self.max_llm_failures, 0.0, 1.0)
 
     def search(self, variant: str, repeat: int) -> SearchConfig:
         objects, rooms = VARIANTS[variant]
