@@ -10,9 +10,9 @@ Layout of the output folder::
     report.md     metrics, room maps, confusion matrix, time per stage
     run.json      the settings, and the time and settings key of each finished stage
 
-Every file is written atomically and each stage records itself in run.json when it is done. The
-folder is fresh (absent or empty), resumed (``resume``: it holds run.json), or refused with a
-message (``force`` clears it); a lock keeps a second writer out. With ``resume`` a rerun skips
+Every file is written atomically; run.json is written before the first stage and each stage records
+itself in it when it is done. The folder is fresh (absent or empty), resumed (``resume``: it holds
+run.json), or refused with a message (``force`` clears it); a lock keeps a second writer out. With ``resume`` a rerun skips
 the finished stages whose settings key is unchanged and redoes the others from an emptied folder
 (an interrupted render is rendered again, not continued: its frames are cheap next to a wrong
 dataset). A stage's key is made of the configs the stage is handed (`stage_inputs`), each taken
@@ -325,6 +325,10 @@ def _open_run(out: Path, config: RunConfig, keys: dict[str, str], *, resume: boo
         raise UsageError(f"--out {out}: the folder is not empty and holds no run.json, so it is no earlier run; "
                          f"choose an empty or new folder, or give --force to clear it")
     done = _read_state(state_path).get("stages", {}) if resume else {}
+    if not state_path.exists():
+        # Before the first stage writes anything: a run stopped at any moment, even in its first
+        # stage, leaves a folder that --resume knows as a run.
+        _write_state(state_path, config, done)
     return _Stages(out, config, keys, resume, done, say)
 
 
@@ -374,16 +378,22 @@ def _render_and_build(stages: _Stages, scene: Scene, backend, progress) -> tuple
     stream = DatasetStream()
     # One worker thread: the render's draw calls and PNG writers hold the GIL little, so the build's
     # numpy and Open3D work takes the time the render leaves.
-    with ThreadPoolExecutor(1, thread_name_prefix="build") as pool:
+    pool, wait = ThreadPoolExecutor(1, thread_name_prefix="build"), True
+    try:
         segmenting = pool.submit(_segment, stages, stream)
         try:
             _render(stages, scene, progress, stream=stream)
-        except BaseException:
+        except Exception:
             failure = segmenting.exception()  # the stream was failed: the build ends at its next frame
             if failure is not None and not isinstance(failure, StreamError):
                 raise failure from None  # the build failed first, and so stopped the render
             raise
         state, t0 = segmenting.result()
+    except KeyboardInterrupt:
+        wait = False  # stopped (Ctrl-C): the build is redone on resume, so its thread is not waited for
+        raise
+    finally:
+        pool.shutdown(wait=wait)
     # The render began after the build's thread did (which waited for it), and ended before the build.
     overlap = min(stages.seconds["render"], time.perf_counter() - t0)
     return _annotate(stages, scene, backend, state, t0, progress, overlap=overlap)

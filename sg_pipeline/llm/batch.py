@@ -26,5 +26,10 @@ def chat_many(llm: LLM, requests: Sequence[ChatRequest], *, concurrency: int = 4
 
     if concurrency <= 1 or len(requests) <= 1:
         return [one(r) for r in requests]
-    with ThreadPoolExecutor(max_workers=concurrency) as pool:
+    pool = ThreadPoolExecutor(max_workers=concurrency)
+    try:
         return list(pool.map(one, requests))
+    finally:
+        # Not `with`: a caller interrupted (Ctrl-C) must not wait for every request still queued to be
+        # sent, or for the ones in flight (each up to its timeout); they are dropped.
+        pool.shutdown(wait=False, cancel_futures=True)
