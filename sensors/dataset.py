@@ -43,6 +43,7 @@ import numpy as np
 from sensors.camera import Intrinsics
 from sensors.detector import MODES_16BIT, Detection, decode_png, detections_from_files, detections_to_files
 from sensors.errors import CameraError, DatasetError
+from sensors.files import read_bounded
 from sensors.frame import Frame, LabelImages
 from sensors.png import CODECS, Deflate, FilteredImage, filter_up
 
@@ -116,7 +117,8 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
     """Write `data` to `path` through a temporary file in the same folder and a rename.
 
     The file gets the mode a plain ``open`` would give (0666 less the umask), not mkstemp's 0600,
-    so datasets are as readable by others as any file the user writes.
+    so datasets are as readable by others as any file the user writes. A failure (a full disk, a
+    folder in the way) is an `OSError` naming `path`, not the temporary file.
     """
     path = Path(path)
     for _ in range(100):
@@ -126,14 +128,18 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
             break
         except FileExistsError:
             continue
+        except OSError as e:
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from None
     else:
         raise FileExistsError(f"no free temporary name beside {path}")
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         tmp.unlink(missing_ok=True)
+        if isinstance(e, OSError):
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from None
         raise
 
 
@@ -398,10 +404,12 @@ def read_tum(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
     whose norm is off 1 by more than `QUATERNION_TOL` (not an orthonormal rotation).
     """
     try:
-        text = path.read_text()
+        text = read_bounded(path).decode()
     except FileNotFoundError:
         raise DatasetError(f"missing {name} in {path.parent}") from None
-    except (OSError, UnicodeDecodeError) as e:
+    except OSError as e:
+        raise DatasetError(f"{name} is unreadable: {path} {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
         raise DatasetError(f"{name} is unreadable ({e})") from None
     return parse_tum(text, name)
 
@@ -462,9 +470,11 @@ def read_categories(root: str | os.PathLike) -> Categories:
     vocabulary of a pipeline."""
     path = Path(root) / "categories.json"
     try:
-        doc = json.loads(path.read_text())
+        doc = json.loads(read_bounded(path))
     except FileNotFoundError:
         raise DatasetError(f"missing {path}: the label map of the semantic ids (simharness render writes it)") from None
+    except OSError as e:
+        raise DatasetError(f"cannot read {path}: {e.strerror or e}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise DatasetError(f"{path} is not JSON: {e}") from None
     items = doc.get("categories") if isinstance(doc, dict) else None
@@ -486,10 +496,12 @@ def read_categories(root: str | os.PathLike) -> Categories:
 
 def _read_detector_classes(path: Path) -> dict[int, str]:
     try:
-        doc = json.loads(path.read_text())
+        doc = json.loads(read_bounded(path))
     except FileNotFoundError:
         raise DatasetError(f"missing {path}: the detector's class names (simharness render writes it beside the "
                            f"detections; render the dataset again)") from None
+    except OSError as e:
+        raise DatasetError(f"cannot read {path}: {e.strerror or e}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise DatasetError(f"{path} is not JSON: {e}") from None
     items = doc.get("classes") if isinstance(doc, dict) else None
@@ -542,9 +554,11 @@ class DatasetReader:
     def _read_intrinsics(self) -> tuple[Intrinsics, float]:
         path = self.root / "intrinsics.json"
         try:
-            doc = json.loads(path.read_text())
+            doc = json.loads(read_bounded(path))
         except FileNotFoundError:
             raise DatasetError(f"missing intrinsics.json in {self.root}") from None
+        except OSError as e:
+            raise DatasetError(f"cannot read {path}: {e.strerror or e}") from None
         except (json.JSONDecodeError, UnicodeDecodeError) as e:
             raise DatasetError(f"intrinsics.json is not JSON: {e}") from None
         if not isinstance(doc, dict):
@@ -673,9 +687,11 @@ class DatasetReader:
         """The simulated detections of frame `i` (detections/NNNNNN.json + .png)."""
         stem = f"detections/{i:06d}"
         try:
-            json_bytes, index_png = (self.root / f"{stem}.json").read_bytes(), (self.root / f"{stem}.png").read_bytes()
+            json_bytes, index_png = read_bounded(self.root / f"{stem}.json"), read_bounded(self.root / f"{stem}.png")
         except FileNotFoundError as e:
             raise DatasetError(f"missing detections file {Path(e.filename).relative_to(self.root)}") from None
+        except OSError as e:
+            raise DatasetError(f"cannot read {e.filename}: {e.strerror or e}") from None
         dets = detections_from_files(json_bytes, index_png, name=stem)
         if dets and dets[0].mask.shape != (self.intrinsics.height, self.intrinsics.width):
             raise DatasetError(f"{stem}.png is {_size_text(dets[0].mask.shape)}; intrinsics.json says "
@@ -685,9 +701,11 @@ class DatasetReader:
     def _image(self, rel: str, kind: str) -> np.ndarray:
         """An image file checked for mode and size: rgb (H, W, 3) uint8, else (H, W) uint16 raw values."""
         try:
-            data = (self.root / rel).read_bytes()
+            data = read_bounded(self.root / rel)
         except FileNotFoundError:
             raise DatasetError(f"missing frame file {rel}") from None
+        except OSError as e:
+            raise DatasetError(f"frame file {rel}: {e.strerror or e}") from None
         mode, array = decode_png(data, rel)
         if kind == "rgb":
             if mode != "RGB":

@@ -20,6 +20,7 @@ import networkx as nx
 import numpy as np
 
 from sensors.dataset import atomic_write
+from sensors.files import read_bounded
 from sg_pipeline.errors import PipelineError
 
 SCHEMA = "sg_pipeline.graph/1"
@@ -86,7 +87,7 @@ class SceneGraph:
         """Read and check a graph.json (`validate`); `GraphError` names the file and what is wrong."""
         path = Path(path)
         try:
-            doc = json.loads(path.read_bytes())
+            doc = json.loads(read_bounded(path))
         except FileNotFoundError:
             raise GraphError(f"no graph file at {path}") from None
         except IsADirectoryError:
@@ -102,8 +103,13 @@ class SceneGraph:
         return cls(g)
 
 
+#: Largest coordinate or distance (m) a graph.json may hold: far beyond any building, and small enough
+#: that every sum and square a reader makes of them stays finite (1e308 overflowed in scoring).
+MAX_METRES = 1e6
+
+
 def _finite(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and abs(v) <= MAX_METRES
 
 
 def _point(v: Any, n: int) -> bool:
@@ -123,7 +129,7 @@ def validate(doc: Any, path: str | os.PathLike = "graph.json") -> None:
 
     The one check of graph.json that scoring, export and every reader go through: the schema;
     an undirected simple graph; ``nodes`` and ``edges`` lists; unique string ids whose prefix says their layer; layers 1-5;
-    a kind; positions of 3 finite numbers; an object's label (a string) and bbox.aabb (min <= max);
+    a kind; positions of 3 finite numbers (every coordinate and distance within +-`MAX_METRES`); an object's label (a string) and bbox.aabb (min <= max);
     a room's label (a string or null) and polygon (3 or more finite [x, y] points); finite place
     clearances and floor elevations; edges between existing nodes of the same or adjacent layers;
     and files (``graph.mesh``, an object's ``pointcloud``) named relative to the graph's folder,
@@ -150,6 +156,9 @@ def validate(doc: Any, path: str | os.PathLike = "graph.json") -> None:
     if "mesh" in meta and meta["mesh"] is not None and not _file_inside(meta["mesh"], folder):
         raise GraphError(f"{where}: graph.mesh {meta['mesh']!r} must be a path relative to the graph's folder, "
                          f"inside it")
+    labels = meta.get("labels", [])
+    if not (isinstance(labels, list) and all(isinstance(v, str) for v in labels)):
+        raise GraphError(f"{where}: graph.labels {labels!r} must be a list of class names (the mesh's label map)")
     heights = meta.get("floor_heights", [])
     if not (isinstance(heights, list) and all(_finite(h) for h in heights)):
         raise GraphError(f"{where}: graph.floor_heights {heights!r} must be a list of finite numbers (m)")
@@ -193,7 +202,7 @@ def _check_node(n: Any, i: int, where: str, folder: Path, layers: dict[str, int]
         raise GraphError(f"{where}: node {node_id!r} has kind {n.get('kind')!r}; expected a string")
     if not _point(n.get("position"), 3):
         raise GraphError(f"{where}: node {node_id!r} has position {n.get('position')!r}; expected 3 finite numbers "
-                         f"[x, y, z] (m)")
+                         f"[x, y, z] (m, within +-{MAX_METRES:g})")
     if layer == Layer.OBJECTS:
         if not isinstance(n.get("label"), str):
             raise GraphError(f"{where}: object {node_id!r} has label {n.get('label')!r}; expected a class name")
@@ -224,6 +233,8 @@ def _check_node(n: Any, i: int, where: str, folder: Path, layers: dict[str, int]
         f = n.get("floor")
         if f is not None and (isinstance(f, bool) or not isinstance(f, int)):
             raise GraphError(f"{where}: place {node_id!r} has floor {f!r}; expected a floor index (an integer)")
+        if n.get("room") is not None and not isinstance(n["room"], str):
+            raise GraphError(f"{where}: place {node_id!r} has room {n['room']!r}; expected a room's id or null")
     elif layer == Layer.FLOORS:
         e = n.get("elevation")
         if e is not None and not _finite(e):

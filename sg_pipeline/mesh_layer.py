@@ -32,6 +32,7 @@ import open3d.core as o3c
 
 from sensors.camera import Intrinsics
 from sensors.dataset import atomic_write, drain
+from sensors.files import read_bounded
 from sensors.frame import Frame
 from sg_pipeline.errors import ConfigError, PipelineError
 
@@ -584,7 +585,7 @@ def read_ply(path: str | os.PathLike) -> LabelledMesh:
     """Read a binary little-endian PLY with x y z, red green blue and label vertex properties and
     triangle faces (`write_ply`'s files); a missing confidence property reads as 1 where labelled."""
     path = Path(path)
-    data = path.read_bytes()
+    data = read_bounded(path)
     end = data.find(b"end_header\n")
     if not data.startswith(b"ply\n") or end < 0:
         raise PipelineError(f"{path} is not a PLY file (no 'ply' magic or no end_header)")

@@ -30,6 +30,7 @@ import numpy as np
 
 from sensors.camera import Intrinsics
 from sensors.errors import RendererUnavailable, SensorsError
+from sensors.quiet import import_pybullet
 from sensors.render.base import Light, RenderMesh, RenderOutput
 from sensors.render.lighting import bake
 from sensors.render.pyrender_backend import CV_TO_GL, check_pose, check_setup, label_tables
@@ -126,7 +127,7 @@ class TinyRenderer:
                  znear: float = 0.05, zfar: float = 30.0) -> None:
         check_setup(intrinsics, znear, zfar)
         try:
-            import pybullet
+            pybullet = import_pybullet()
         except ImportError as exc:
             raise RendererUnavailable(f"TinyRenderer is unavailable: pybullet is not installed ({exc}); "
                                       "pip install pybullet") from exc

@@ -2,7 +2,8 @@
 
 One JSON file per request, named by `ChatRequest.key` and sharded by its first two hex digits.
 Files hold the answer and the template name only: no headers, no credentials. Writes are atomic,
-so a run killed half-way leaves a cache that the next run resumes from.
+so a run killed half-way leaves a cache that the next run resumes from; an entry that is not whole
+(cut short, overwritten, not a regular file) is a miss: the request is sent again and stored anew.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sensors.dataset import atomic_write
+from sensors.files import read_bounded
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Usage
 
 
@@ -42,16 +44,11 @@ class CachedLLM:
 
     def chat(self, request: ChatRequest) -> ChatResponse:
         path = self.path(request)
-        try:
-            doc = json.loads(path.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
-            doc = None
-        if doc is not None:
+        cached = _entry(path)
+        if cached is not None:
             with self._lock:
                 self.stats.hits += 1
-            u = doc.get("usage", {})
-            return ChatResponse(doc["text"], Usage(u.get("prompt_tokens", 0), u.get("completion_tokens", 0)),
-                                doc.get("model", ""), cached=True)
+            return cached
         with self._lock:
             self.stats.misses += 1  # a request sent to the backend, answered or not
         response = self.inner.chat(request)  # failures are not cached: a rerun retries them
@@ -62,3 +59,26 @@ class CachedLLM:
                           "completion_tokens": response.usage.completion_tokens}}
         atomic_write(path, json.dumps(body, sort_keys=True).encode())
         return response
+
+
+#: The largest cache entry read: an answer and its template name, a few kilobytes.
+MAX_ENTRY_BYTES = 16 << 20
+
+
+def _entry(path: Path) -> ChatResponse | None:
+    """The answer stored at `path`; None where there is none or it is not a whole entry (cut short,
+    overwritten, a device or a folder there): a miss, so the request is sent again and stored anew."""
+    try:
+        doc = json.loads(read_bounded(path, MAX_ENTRY_BYTES))
+    except (OSError, ValueError):  # ValueError: JSONDecodeError, or bytes that are not UTF-8
+        return None
+    if not isinstance(doc, dict) or not isinstance(doc.get("text"), str):
+        return None
+    usage = doc.get("usage", {})
+    if not isinstance(usage, dict):
+        return None
+    tokens = [usage.get(k, 0) for k in ("prompt_tokens", "completion_tokens")]
+    if not all(isinstance(t, int) and not isinstance(t, bool) and t >= 0 for t in tokens):
+        return None
+    model = doc.get("model", "")
+    return ChatResponse(doc["text"], Usage(*tokens), model if isinstance(model, str) else "", cached=True)

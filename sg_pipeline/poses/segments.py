@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sensors.files import read_bounded
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.poses.config import PosesConfig
 
@@ -21,7 +22,7 @@ def frame_segments(root: str | Path, given: np.ndarray, config: PosesConfig = Po
     path = Path(root) / "render.json"
     if path.exists():
         try:
-            parts = json.loads(path.read_text()).get("segments")
+            parts = json.loads(read_bounded(path)).get("segments")
         except (OSError, ValueError, AttributeError) as e:
             raise ConfigError(f"{path} is not readable JSON ({e}); its 'segments' say which frames form a floor") \
                 from None

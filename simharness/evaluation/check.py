@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Literal
 
 from scenes.io import atomic_write
+from sensors.files import read_bounded
 from simharness.errors import UsageError, did_you_mean
 from simharness.text_table import text_table
 
@@ -363,7 +364,7 @@ def load_metrics(path: str | os.PathLike) -> dict:
     missing, not JSON or neither."""
     path = Path(path)
     try:
-        text = path.read_bytes()
+        text = read_bounded(path)
     except FileNotFoundError:
         raise UsageError(f"no metrics file at {path}") from None
     except OSError as e:

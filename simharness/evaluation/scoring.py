@@ -428,13 +428,14 @@ def check_dataset_scene(scene: Scene, dataset_root: str | os.PathLike) -> None:
     """
     import json
 
+    from sensors.files import read_bounded
     from simharness.sim.scene_hash import scene_sha256
 
     path = Path(dataset_root) / "render.json"
     if not path.exists():
         return
     try:
-        doc = json.loads(path.read_bytes())
+        doc = json.loads(read_bounded(path))
     except (OSError, ValueError) as e:
         raise UsageError(f"{path} is not readable JSON ({e}): the dataset is damaged; render it again") from None
     if not isinstance(doc, dict):
@@ -602,7 +603,7 @@ def _read_points(path: Path) -> np.ndarray:
 def _load(path: Path, what: str, **kwargs):
     """A mesh or point-cloud file that graph.json names; `UsageError` naming it when it cannot be read."""
     if not path.is_file():
-        raise UsageError(f"{what} {path}: no such file beside graph.json")
+        raise UsageError(f"{what} {path}: " + ("not a regular file" if path.exists() else "no such file beside graph.json"))
     try:
         return trimesh.load(path, process=False, **kwargs)
     except Exception as e:  # trimesh raises whatever its parsers do on a damaged file

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from sensors.files import read_bounded
 from sg_pipeline.graph import Layer, SceneGraph
 from simharness.errors import UsageError
 
@@ -47,7 +48,7 @@ def read_objects(path: str | os.PathLike, workdir: Path, label_map: dict[str, st
     """The objects file at `path` as a graph of object nodes; point clouds go to `workdir`/objects/."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text())
+        doc = json.loads(read_bounded(path))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise UsageError(f"{path}: not a readable JSON objects file ({e})") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("objects"), list):

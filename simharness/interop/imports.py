@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 from scenes.model import Scene
+from sensors.files import read_bounded
 from sg_pipeline.graph import SCHEMA, SceneGraph
 from simharness.errors import UsageError, unknown_name_error
 from simharness.evaluation.scoring import ScoreConfig, match_objects, score, seen_objects
@@ -78,10 +79,22 @@ def sniff(path: str | os.PathLike) -> str:
     """The format of a prediction file from its content: our schema, Spark-DSG's header, or an objects list."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_bytes())
+        data = read_bounded(path)
     except FileNotFoundError:
         raise UsageError(f"--pred {path}: no such file") from None
-    except (OSError, ValueError):
+    except IsADirectoryError:
+        inside = " (it holds graph.json: give that)" if (path / "graph.json").is_file() else ""
+        raise UsageError(f"--pred {path}: is a folder; give the prediction file{inside}") from None
+    except OSError as e:
+        raise UsageError(f"--pred {path}: {e.strerror or e}") from None
+    try:
+        doc = json.loads(data)
+    except ValueError as e:
+        if SCHEMA.encode() in data or path.name == "graph.json":
+            return "graph"  # our graph.json cut short or damaged: its reader says what is wrong
+        if data.lstrip()[:1] in (b"{", b"["):
+            raise UsageError(f"--pred {path}: is not valid JSON ({e}): a JSON prediction cut short or damaged") \
+                from None
         return "spark"  # not JSON: Spark-DSG's binary form is the only one of ours that is not
     if isinstance(doc, dict):
         if isinstance(doc.get("graph"), dict) and doc["graph"].get("schema") == SCHEMA:
@@ -101,7 +114,7 @@ def read_label_map(path: str | os.PathLike | None) -> dict[str, str]:
     if path is None:
         return {}
     try:
-        doc = json.loads(Path(path).read_text())
+        doc = json.loads(read_bounded(path))
     except (OSError, ValueError) as e:
         raise UsageError(f"--label-map {path}: not a readable JSON file ({e})") from None
     if not isinstance(doc, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in doc.items()):

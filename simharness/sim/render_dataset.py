@@ -27,6 +27,7 @@ from scenes.io import atomic_write, dumps, glb_bytes
 from scenes.model import Scene
 from sensors.camera import Intrinsics
 from sensors.dataset import DatasetWriter
+from sensors.files import read_bounded
 from sensors.detector import detect
 from sensors.frame import Frame
 from sensors.noise import noise_preset
@@ -86,7 +87,7 @@ def _recorded_settings(out: Path) -> dict | None:
     """The settings of the dataset in `out` (finished or not), None when it records none."""
     for name, key in (("render.json", "settings"), (PARTIAL_NAME, None)):
         try:
-            doc = json.loads((out / name).read_text())
+            doc = json.loads(read_bounded(out / name))
         except (OSError, ValueError):
             continue
         got = doc.get(key) if key and isinstance(doc, dict) else doc

@@ -23,16 +23,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
 import shapely
 from scipy.spatial.transform import Rotation
 from shapely.geometry import Polygon
 
 from scenes.model import Scene
 from sensors.camera import Intrinsics
+from sensors.quiet import import_pybullet
 from simharness.errors import HarnessError, UsageError
 from simharness.sim.robot import RobotConfig
 from simharness.sim.scene_render import render_meshes
+
+pybullet = import_pybullet()
 
 #: Rays per rayTestBatch call. pybullet refuses more than 16384 and, given exactly 16384, answers
 #: only 16383 of them (3.2.7), so batches stay below that.

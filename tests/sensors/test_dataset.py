@@ -214,7 +214,8 @@ def test_a_failed_file_of_a_writer_thread_is_raised(tmp_path, threads):
             for f in frames[1:]:
                 writer.write(f)
             writer.close(poses, stamps)
-    assert "/ds/depth/.000001.png." in failed.value.filename and not (tmp_path / "ds" / "poses.txt").exists()
+    # The error names the file being written, not its temporary name.
+    assert failed.value.filename.endswith("/ds/depth/000001.png") and not (tmp_path / "ds" / "poses.txt").exists()
     assert not [t for t in threading.enumerate() if t.name.startswith("png-writer")]  # its threads ended
     assert not [p for p in (tmp_path / "ds").rglob(".*")]  # no temporary file left behind
 

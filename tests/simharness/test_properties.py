@@ -117,6 +117,7 @@ def command(argv: list[str]) -> tuple[int, str, str]:
 def assert_clean(rc: int, out: str, err: str, ok: tuple[int, ...] = (0,)) -> None:
     event(f"exit {rc}")  # the share of valid and refused inputs, in --hypothesis-show-statistics
     assert "Traceback" not in err, err[-3000:]
+    assert "Warning" not in err, err[-3000:]  # numpy's overflow and invalid-value warnings among them
     assert rc in ok + (2,), (rc, err[-3000:])
     if rc == 2:
         assert "error:" in err and err.strip(), err[-3000:]
@@ -244,7 +245,7 @@ def corrupted_dataset(draw, root: Path, into: Path) -> str:
     shutil.copytree(root, into)
     rel = draw(st.sampled_from(_dataset_files(root)))
     path = into / rel
-    ops = ["delete", "truncate", "overwrite", "extra frame"]
+    ops = ["delete", "truncate", "overwrite", "extra frame", "device"]
     if path.suffix == ".json":
         ops += ["json"] * 3
     if path.suffix == ".png":
@@ -255,6 +256,9 @@ def corrupted_dataset(draw, root: Path, into: Path) -> str:
     data = path.read_bytes()
     if op == "delete":
         path.unlink()
+    elif op == "device":
+        path.unlink()
+        path.symlink_to("/dev/zero")  # read until memory ran out before
     elif op == "truncate":
         path.write_bytes(data[:draw(st.integers(0, max(len(data) - 1, 0)))])
     elif op == "overwrite":
@@ -285,7 +289,8 @@ def test_a_corrupted_dataset_is_scored_or_refused(tiny, data):
         rc, out, err = command(["score", "--gt", str(tiny["scene"]), "--pred", str(tiny["good"]),
                                 "--dataset", f"{tmp}/dataset", *SAMPLING])
     assert_clean(rc, out, err)
-    if what.startswith(("delete poses.txt", "delete intrinsics.json", "extra frame rgb/", "extra frame depth/")):
+    if what.startswith(("delete poses.txt", "delete intrinsics.json", "extra frame rgb/", "extra frame depth/",
+                         "device poses.txt", "device intrinsics.json", "device depth/", "device instance/")):
         assert rc == 2, what
 
 
@@ -354,3 +359,117 @@ def test_a_corrupted_scene_glb_is_read_and_scored_or_refused(tiny, data):
         rc, out, err = command(["score", "--gt", str(folder), "--pred", str(tiny["good"]), *SAMPLING])
     assert_clean(rc, out, err)
     assert (rc == 0) == read, err[-500:]
+
+
+def _requests() -> list:
+    """Five distinct requests a prior mock answers (one prompt per floor of a made-up home)."""
+    import prompts
+    from sg_pipeline.llm.port import ChatRequest, Message
+
+    out = []
+    for k in range(5):
+        p = prompts.render("floor_annotate", floor=f"F{k}", rooms="kitchen, bedroom"[:8 + k])
+        out.append(ChatRequest((Message("system", p.system), Message("user", p.user)), template=p.template))
+    return out
+
+
+@pytest.fixture(scope="module")
+def answers(tmp_path_factory):
+    """A recording of the prior mock's answers to `_requests`, a cache of them, and the answers."""
+    from sg_pipeline.llm.cache import CachedLLM
+    from simharness.llm.mocks import PriorLLM, RecordingLLM
+
+    root = tmp_path_factory.mktemp("answers")
+    requests = _requests()
+    recorder = RecordingLLM(PriorLLM(), root / "recording.jsonl")
+    cached = CachedLLM(PriorLLM(), root / "cache")
+    texts = [recorder.chat(r).text for r in requests]
+    assert [cached.chat(r).text for r in requests] == texts
+    return Inputs(recording=root / "recording.jsonl", cache=root / "cache", requests=requests, texts=texts)
+
+
+@st.composite
+def damaged_lines(draw, lines: list[str]) -> bytes:
+    """The lines of a JSON-lines file with one of them corrupted (structurally or byte-wise), or the
+    whole file's bytes cut or overwritten."""
+    if draw(st.integers(0, 3)) == 0:
+        data = "".join(line + "\n" for line in lines).encode()
+        at = draw(st.integers(0, len(data) - 1))
+        return data[:at] if draw(st.booleans()) else data[:at] + draw(st.binary(min_size=1, max_size=4)) + data[at + 4:]
+    k = draw(st.integers(0, len(lines) - 1))
+    new = draw(corrupted_json(json.loads(lines[k])))
+    return b"".join((line.encode() if i != k else new.replace(b"\n", b" ")) + b"\n" for i, line in enumerate(lines))
+
+
+@SETTINGS
+@given(data=st.data())
+def test_a_corrupted_replay_file_answers_or_is_refused(answers, data):
+    from sg_pipeline.errors import ReplayMissError
+    from simharness.errors import UsageError
+    from simharness.llm.backends import make_llm
+
+    lines = answers["recording"].read_text().splitlines()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "recording.jsonl"
+        path.write_bytes(data.draw(damaged_lines(lines)))
+        try:
+            llm = make_llm(f"replay:{path}")
+        except UsageError as e:
+            assert str(path) in str(e), str(e)  # the message names the file (and the line where it can)
+            event("refused")
+            return
+    event("read")
+    for request, text in zip(answers["requests"], answers["texts"]):
+        try:
+            assert isinstance(llm.chat(request).text, str)
+        except ReplayMissError:
+            event("a miss")  # the damaged line's key no longer matches its request
+
+
+def _whole_entry(doc) -> bool:
+    """Whether a cache entry's document is whole: an object with a text, and token counts where it has usage."""
+    if not isinstance(doc, dict) or not isinstance(doc.get("text"), str) or not isinstance(doc.get("usage", {}), dict):
+        return False
+    tokens = [doc.get("usage", {}).get(k, 0) for k in ("prompt_tokens", "completion_tokens")]
+    return all(isinstance(t, int) and not isinstance(t, bool) and t >= 0 for t in tokens)
+
+
+@SETTINGS
+@given(data=st.data(), how=st.sampled_from(["json", "bytes", "folder", "device", "empty"]))
+def test_a_corrupted_cache_entry_is_a_miss_or_its_answer(answers, data, how):
+    from sg_pipeline.llm.cache import CachedLLM
+    from simharness.llm.mocks import PriorLLM
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = Path(tmp) / "cache"
+        shutil.copytree(answers["cache"], cache)
+        llm = CachedLLM(PriorLLM(), cache)
+        k = data.draw(st.integers(0, len(answers["requests"]) - 1))
+        entry = llm.path(answers["requests"][k])
+        text = entry.read_bytes()
+        entry.unlink()
+        doc = None
+        if how == "json":
+            damaged = data.draw(corrupted_json(json.loads(text)))
+            entry.write_bytes(damaged)
+            with contextlib.suppress(ValueError):
+                doc = json.loads(damaged)
+        elif how == "bytes":
+            at = data.draw(st.integers(0, len(text) - 1))
+            entry.write_bytes(text[:at] + data.draw(st.binary(min_size=1, max_size=4)))
+        elif how == "folder":
+            entry.mkdir()
+        elif how == "device":
+            entry.symlink_to("/dev/zero")  # was read until memory ran out
+        else:
+            entry.write_bytes(b"")
+        try:
+            got = [llm.chat(r).text for r in answers["requests"]]
+        except OSError as e:
+            assert how == "folder" and str(entry) in str(e)  # a miss whose answer cannot be stored there
+            return
+    want = list(answers["texts"])
+    if _whole_entry(doc):
+        want[k] = doc["text"]  # still a whole entry: its (changed) answer is the cache's
+    event("a hit" if llm.stats.misses == 0 else "a miss")
+    assert got == want and llm.stats.hits + llm.stats.misses == len(want)

@@ -186,3 +186,79 @@ def test_a_damaged_metrics_file_a_render_record_and_depth_in_other_units_are_ref
         Image.fromarray((np.asarray(Image.open(path)) // 10).astype(np.uint16)).save(path)
     assert main(["build", str(data), "--segmenter", "gt", "--quiet", "--out", str(tmp_path / "g")]) == 2
     assert "of its valid depths lie nearer than the camera's minimum range 0.25 m" in error_of(capsys)
+
+
+# Faults in files: a corrupt recording is named, a corrupt cache entry is a miss, unbounded reads are refused.
+
+def test_a_corrupt_replay_line_is_named_and_a_corrupt_cache_entry_is_a_miss(tmp_path, capsys):
+    study = ["eval-polling", "--seeds", "1", "--quiet"]
+    assert main([*study, "--llm", "prior", "--record", str(tmp_path / "rec.jsonl"), "--out", str(tmp_path / "e")]) == 0
+    before = json.loads((tmp_path / "e" / "results.json").read_text())
+    lines = (tmp_path / "rec.jsonl").read_text().splitlines()
+    (tmp_path / "bad.jsonl").write_text("\n".join([lines[0], "[1, 2]", *lines[2:]]) + "\n")
+    assert main([*study, "--llm", f"replay:{tmp_path / 'bad.jsonl'}", "--no-cache", "--out", str(tmp_path / "r")]) == 2
+    assert f"{tmp_path / 'bad.jsonl'}:2: not a recorded answer" in error_of(capsys)
+    entries = sorted((tmp_path / "e" / "cache").rglob("*.json"))
+    entries[0].write_text("[1]")
+    entries[1].write_bytes(b"\xff\xfe")
+    entries[2].unlink()
+    entries[2].symlink_to("/dev/zero")
+    capsys.readouterr()
+    assert main([*study, "--llm", "prior", "--out", str(tmp_path / "e")]) == 0
+    assert "sent: 3" in capsys.readouterr().out  # the three damaged entries were asked again
+    after = json.loads((tmp_path / "e" / "results.json").read_text())
+    assert after["table"] == before["table"] and json.loads(entries[0].read_text())["text"]
+
+
+def test_a_file_that_is_a_device_is_refused_without_reading_it(run64, tmp_path, capsys):
+    data = tmp_path / "dataset"
+    shutil.copytree(run64 / "dataset", data)
+    (data / "depth" / "000004.png").unlink()
+    (data / "depth" / "000004.png").symlink_to("/dev/zero")  # read until MemoryError before
+    assert main(["build", str(data), "--segmenter", "gt", "--quiet", "--out", str(tmp_path / "g")]) == 2
+    assert "frame file depth/000004.png: is a device, pipe or socket, not a regular file" in error_of(capsys)
+    (tmp_path / "graph.json").symlink_to("/dev/zero")
+    assert main(["score", "--gt", str(run64 / "scene"), "--pred", str(tmp_path / "graph.json")]) == 2
+    assert "is a device, pipe or socket, not a regular file" in error_of(capsys)
+
+
+# Messages say what is wrong; no banner or warning leaks; a full disk names the file.
+
+def test_messages_name_what_is_wrong(run64, tmp_path, capsys):
+    score = ["score", "--gt", str(run64 / "scene"), "--pred"]
+    assert main([*score, str(run64 / "graph")]) == 2
+    assert "is a folder; give the prediction file (it holds graph.json: give that)" in error_of(capsys)
+    text = (run64 / "graph" / "graph.json").read_bytes()
+    (tmp_path / "cut.json").write_bytes(text[:len(text) // 2])
+    assert main([*score, str(tmp_path / "cut.json")]) == 2
+    err = error_of(capsys)
+    assert "cut.json is not JSON" in err and "Spark-DSG" not in err
+    doc = json.loads(text)
+    next(n for n in doc["nodes"] if n["layer"] == 2)["position"] = [1e308, 1e308, 1e308]
+    (tmp_path / "huge.json").write_text(json.dumps(doc))
+    assert main([*score, str(tmp_path / "huge.json")]) == 2
+    err = error_of(capsys)
+    assert "expected 3 finite numbers [x, y, z] (m, within +-1e+06)" in err and "Warning" not in err
+
+
+def test_a_full_disk_names_the_file_and_no_command_prints_the_pybullet_banner(tmp_path):
+    # A file-size limit makes the kernel fail the write as a full disk does, in a real process.
+    limited = textwrap.dedent("""
+        import resource, signal, sys
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+        from simharness.cli import main
+        sys.exit(main(sys.argv[1:]))
+        """)
+    out = tmp_path / "g"
+    proc = subprocess.run([sys.executable, "-c", limited, "generate", "--seed", "1", "--preset", "tiny", "--out",
+                           str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == f"simharness generate: error: {out / 'scene.glb'}: File too large"
+    assert "pybullet build time" not in proc.stdout + proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "simharness.cli", "render", "--scene", str(tmp_path / "none"),
+                           "--renderer", "tiny", "--out", str(tmp_path / "d")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "pybullet build time" not in proc.stdout + proc.stderr
+    from sensors.quiet import import_pybullet
+
+    assert import_pybullet().__name__ == "pybullet"

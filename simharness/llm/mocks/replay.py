@@ -15,6 +15,7 @@ from pathlib import Path
 
 from sg_pipeline.errors import ReplayMissError
 from sg_pipeline.llm.port import LLM, ChatRequest, ChatResponse, Usage
+from sensors.files import read_bounded
 from simharness.errors import UsageError
 
 
@@ -56,12 +57,9 @@ class ReplayLLM:
             raise UsageError(f"no recording at {self.path}; make one with --record FILE on a real backend")
         self._name = _header(self.path)
         self.answers: dict[str, dict] = {}
-        for i, line in enumerate(self.path.read_text().splitlines()[1:], start=2):
-            try:
-                doc = json.loads(line)
-                self.answers[doc["key"]] = doc
-            except (json.JSONDecodeError, KeyError):
-                raise UsageError(f"{self.path}:{i}: not a recorded answer") from None
+        for i, line in enumerate(_lines(self.path)[1:], start=2):
+            doc = _answer(line, f"{self.path}:{i}")
+            self.answers[doc["key"]] = doc
 
     @property
     def name(self) -> str:
@@ -77,9 +75,40 @@ class ReplayLLM:
                             doc.get("model", ""))
 
 
-def _header(path: Path) -> str:
+def _lines(path: Path) -> list[str]:
+    """The lines of the recording at `path`, read bounded; `UsageError` naming it where it cannot be."""
     try:
-        with path.open() as f:
-            return str(json.loads(f.readline())["backend"])
-    except (json.JSONDecodeError, KeyError, TypeError):
-        raise UsageError(f"{path} is not a recording (its first line must be {{\"backend\": NAME}})") from None
+        return read_bounded(path).decode().splitlines()
+    except OSError as e:
+        raise UsageError(f"recording {path}: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        raise UsageError(f"recording {path} is not text (UTF-8): {e}") from None
+
+
+def _header(path: Path) -> str:
+    lines = _lines(path)
+    try:
+        doc = json.loads(lines[0]) if lines else None
+    except ValueError:
+        doc = None
+    if not isinstance(doc, dict) or not isinstance(doc.get("backend"), str):
+        raise UsageError(f"{path} is not a recording (its first line must be {{\"backend\": NAME}})")
+    return doc["backend"]
+
+
+def _answer(line: str, where: str) -> dict:
+    """One recorded answer, checked: a key and a text (strings), a model (a string) and usage (token
+    counts) where given; `UsageError` naming the line otherwise."""
+    try:
+        doc = json.loads(line)
+    except ValueError as e:
+        raise UsageError(f"{where}: not a recorded answer (not JSON: {e})") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("key"), str) or not isinstance(doc.get("text"), str):
+        raise UsageError(f"{where}: not a recorded answer (an object with a string 'key' and 'text')")
+    usage = doc.get("usage", {})
+    if not isinstance(usage, dict) or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                                              for v in usage.values()):
+        raise UsageError(f"{where}: 'usage' = {usage!r} is not token counts (integers >= 0)")
+    if not isinstance(doc.get("model", ""), str):
+        raise UsageError(f"{where}: 'model' = {doc['model']!r} is not a string")
+    return doc
