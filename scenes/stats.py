@@ -306,7 +306,9 @@ class Figure:
 
 def total_variation(p: dict[str, float], q: dict[str, float]) -> float:
     """Total variation distance of two distributions over names: half the L1 distance."""
-    return 0.5 * sum(abs(p.get(k, 0.0) - q.get(k, 0.0)) for k in set(p) | set(q))
+    # Summed in sorted order: a set's order follows the string hash seed, and float sums in another
+    # order differ in their last digits (the realism JSON differed between identical runs).
+    return 0.5 * sum(abs(p.get(k, 0.0) - q.get(k, 0.0)) for k in sorted(set(p) | set(q)))
 
 
 def top_object_rooms(stats: SceneStats, ref: Reference, n: int = 12) -> list[tuple[str, str | None, frozenset[str]]]:

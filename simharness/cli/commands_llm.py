@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
 
+from scenes.io import atomic_write
 from scenes.spec import PRESETS
 from simharness.cli.common import QUIET, add_llm_options, llm_options_from, out_parent, parse_seeds
 from simharness.cli.options import Naming, add_config_options, choice, config_from, path, size
@@ -64,10 +66,10 @@ def _eval_rooms(args: argparse.Namespace):
     return eval_polling.rooms_from_seeds(parse_seeds(args.seeds)), STANFORD_ROOM_TYPES
 
 
-def _llm_counts(llm, counted, cached, t0: float) -> dict:
+def _llm_counts(llm, counted, cached) -> dict:
     calls = counted.counts()["calls"]
     info = {"backend": llm.name, "calls": calls, "cached": cached.stats.hits if cached else 0,
-            "sent": cached.stats.misses if cached else calls, "seconds": round(time.perf_counter() - t0, 3)}
+            "sent": cached.stats.misses if cached else calls}
     stats = getattr(llm, "stats", None)
     if stats is not None and hasattr(stats, "prompt_tokens"):
         info.update(prompt_tokens=stats.prompt_tokens, completion_tokens=stats.completion_tokens)
@@ -93,8 +95,11 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     counted = CountingLLM(cached or inner)
     result = eval_polling.run(counted, rooms, labels, config, progress=None if args.quiet else stage)
-    result.llm = _llm_counts(llm, counted, cached, t0)
+    result.llm = _llm_counts(llm, counted, cached)
     paths = eval_polling.write_report(result, out)
+    # Seconds in a file of their own: the same study gives the same results.json bytes.
+    paths["timing.json"] = out / "timing.json"
+    atomic_write(paths["timing.json"], (json.dumps({"seconds": round(time.perf_counter() - t0, 3)}) + "\n").encode())
     for row in result.table():
         print(f"{row['method']:<18} accuracy {row['accuracy']:.4f}  rooms annotated {row['rooms_annotated']:>4} / "
               f"{row['rooms']}  coverage {row['coverage']:.1%}")

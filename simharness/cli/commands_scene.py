@@ -52,7 +52,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     scene = generate(spec)
     elapsed = time.perf_counter() - t0
     paths = write_scene(scene, out)
-    if not args.no_map:
+    if args.no_map:
+        (out / "map.png").unlink(missing_ok=True)  # an earlier scene's map must not lie beside this one
+    else:
         from scenes.topdown import write_map
 
         paths["map.png"] = out / "map.png"

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from sensors.dataset import DatasetReader
 from simharness.errors import UsageError, unknown_name_error
+from simharness.outdir import clear, entries, locked
 from simharness.interop.dataset_common import DatasetFormat, ExportSummary
 from simharness.interop.dataset_hydra import HydraFormat
 from simharness.interop.dataset_replica import ReplicaFormat
@@ -30,13 +31,18 @@ def dataset_format(name: str) -> DatasetFormat:
 
 
 def export_dataset(dataset: str | os.PathLike, name: str, out: str | os.PathLike) -> ExportSummary:
-    """Export the dataset folder `dataset` in layout `name` into `out`, which must be empty or absent."""
+    """Export the dataset folder `dataset` in layout `name` into `out`, which must be empty or absent;
+    under `out`'s lock, and emptied again where the export fails (a damaged frame half-way)."""
     fmt = dataset_format(name)
     reader = DatasetReader(dataset)
     out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    if out.exists() and (not out.is_dir() or entries(out)):
         raise UsageError(f"--out {out}: exists and is not an empty folder; give a new folder (exports are "
                          "never merged into other files)")
-    out.mkdir(parents=True, exist_ok=True)
     sequence = Path(dataset).resolve().name or "scene"
-    return fmt.export(reader, out, sequence=sequence)
+    with locked(out) as folder:
+        try:
+            return fmt.export(reader, folder, sequence=sequence)
+        except BaseException:
+            clear(folder)  # a frame that cannot be read half-way: nothing is left to block the rerun
+            raise

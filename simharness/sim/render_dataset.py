@@ -130,8 +130,11 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
         settings = render_settings(scene, intrinsics, config)
         with locked(out) as folder:
             recorded = _recorded_settings(folder)
-            prepare(folder, records="render.json", same=None if recorded is None else recorded == settings,
-                    force=force)
+            # An unfinished render (its marker, no render.json) is rendered again whatever its settings
+            # were: no frame of it is kept either way, and nothing else was in the folder.
+            unfinished = (folder / PARTIAL_NAME).exists() and not (folder / "render.json").exists()
+            prepare(folder, records="render.json", force=force,
+                    same=True if unfinished else None if recorded is None else recorded == settings)
             clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives
             atomic_write(folder / PARTIAL_NAME, (json.dumps(settings, indent=1) + "\n").encode())
             summary = _render(scene, folder, intrinsics, config, noise, settings, progress, writer_threads, stream)

@@ -32,16 +32,11 @@ from simharness.errors import UsageError
 from simharness.outdir import locked, prepare, publish_folder
 from simharness.sim.render_dataset import RenderConfig
 from simharness.suites.executors import EXECUTORS, Executor, make_executor
-from simharness.suites.manifest import (ItemRecord, TreeDigest, read_manifest, read_timings, seal, verify,
+from simharness.suites.manifest import (ItemRecord, TreeDigest, item_name, read_manifest, read_timings, seal, verify,
                                         write_manifest, write_timings)
 
 SUITE_NAME = "suite.json"
 SCHEMA = "simharness.benchmark/1"
-
-
-def item_name(seed: int) -> str:
-    """The folder of a seed's item: ``seed-0007``."""
-    return f"seed-{seed:04d}"
 
 
 def _json(value: Any) -> Any:

@@ -22,6 +22,12 @@ from scenes.io import atomic_write
 from simharness.errors import UsageError
 
 MANIFEST_NAME = "manifest.jsonl"
+
+
+def item_name(seed: int) -> str:
+    """The folder of a seed's item: ``seed-0007``."""
+    return f"seed-{seed:04d}"
+
 TIMINGS_NAME = "timings.json"
 SUMS_NAME = "SHA256SUMS"
 
@@ -138,6 +144,12 @@ def read_manifest(out: Path) -> dict[int, ItemRecord]:
     for n, line in enumerate(path.read_text().splitlines(), 1):
         try:
             record = ItemRecord.from_json(line)
+            if isinstance(record.seed, bool) or not isinstance(record.seed, int) or record.seed < 0:
+                raise ValueError(f"seed {record.seed!r} is not an integer >= 0")
+            if record.item != item_name(record.seed):
+                # An item is the suite's folder of its seed: a name such as ../elsewhere points out of the suite.
+                raise ValueError(f"item {record.item!r} is not the folder of seed {record.seed}, "
+                                 f"{item_name(record.seed)!r}")
         except (ValueError, TypeError, KeyError, AttributeError) as e:
             raise UsageError(f"{path}: line {n} is no manifest record ({e}); give --force to build the suite "
                              f"again from scratch") from None

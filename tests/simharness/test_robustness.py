@@ -5,6 +5,7 @@ traceback). The inputs are the session's tiny run (`run64`: 3 rooms at 64x48) or
 """
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -262,3 +263,70 @@ def test_a_full_disk_names_the_file_and_no_command_prints_the_pybullet_banner(tm
     from sensors.quiet import import_pybullet
 
     assert import_pybullet().__name__ == "pybullet"
+
+
+# Partial and stale outputs: nothing a failed command leaves blocks its corrected rerun.
+
+def test_a_failed_export_or_render_leaves_nothing_that_blocks_the_rerun(run64, tmp_path, capsys, monkeypatch):
+    data = tmp_path / "dataset"
+    shutil.copytree(run64 / "dataset", data)
+    frame = data / "rgb" / "000010.png"
+    frame.write_bytes(frame.read_bytes()[:100])
+    out = tmp_path / "export"
+    assert main(["export-dataset", str(data), "--format", "hydra", "--out", str(out)]) == 2
+    assert "rgb/000010.png is not a readable PNG" in error_of(capsys)
+    assert list(out.iterdir()) == []  # frames 0-9 were written before; they are gone
+    assert main(["export-dataset", str(run64 / "dataset"), "--format", "hydra", "--out", str(out)]) == 0
+    import simharness.sim.render_dataset as render_dataset
+    from sensors.errors import RendererUnavailable
+
+    def no_renderer(*args, **kwargs):
+        raise RendererUnavailable("no GL here")
+
+    render = ["render", "--scene", str(run64 / "scene"), "--size", "64x48", "--robot-fps", "0.5", "--quiet",
+              "--out", str(tmp_path / "render")]
+    with monkeypatch.context() as m:
+        m.setattr(render_dataset, "make_renderer", no_renderer)
+        assert main(render) == 2  # fails before its first frame, its partial marker left
+    assert "no GL here" in error_of(capsys)
+    assert main([*render, "--noise", "drift"]) == 0  # corrected, with other settings: not refused
+    assert json.loads((tmp_path / "render" / "render.json").read_text())["noise"] == "drift"
+
+
+def test_generate_leaves_no_map_of_another_seed(tmp_path):
+    assert main(["generate", "--seed", "1", "--preset", "tiny", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "map.png").exists()
+    assert main(["generate", "--seed", "2", "--preset", "tiny", "--no-map", "--out", str(tmp_path)]) == 0
+    assert not (tmp_path / "map.png").exists()
+    assert json.loads((tmp_path / "scene.json").read_text())["seed"] == 2
+
+
+def test_a_manifest_item_outside_its_suite_is_refused(tmp_path):
+    from simharness.errors import UsageError
+    from simharness.suites.manifest import ItemRecord, TreeDigest, read_manifest, write_manifest
+
+    digest = TreeDigest("0" * 64, 1, 10, {"scene": 10})
+    write_manifest(tmp_path, {7: ItemRecord("seed-0007", 7, "done", {}, {}, digest)})
+    assert read_manifest(tmp_path)[7].item == "seed-0007"
+    write_manifest(tmp_path, {7: ItemRecord("../elsewhere", 7, "done", {}, {}, digest)})
+    with pytest.raises(UsageError, match=r"line 1 is no manifest record \(item '../elsewhere' is not the folder of "
+                                         r"seed 7, 'seed-0007'\)"):
+        read_manifest(tmp_path)
+
+
+# Determinism: the same inputs give the same bytes.
+
+def test_generate_stats_json_does_not_depend_on_the_hash_seed():
+    code = ("from scenes.stats import total_variation; p = {f'type{i}': 1 / (i + 3) for i in range(40)}; "
+            "q = {f'type{i}': 1 / (i + 7) for i in range(10, 45)}; print(repr(total_variation(p, q)))")
+    runs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                           env={**os.environ, "PYTHONHASHSEED": str(h)}).stdout for h in range(4)}
+    assert len(runs) == 1, runs  # a set's order, and so the float sum over it, followed the hash seed
+
+
+def test_eval_polling_results_hold_no_seconds(tmp_path):
+    argv = ["eval-polling", "--seeds", "1", "--llm", "prior", "--no-cache", "--quiet", "--out"]
+    assert main([*argv, str(tmp_path / "a")]) == 0 and main([*argv, str(tmp_path / "b")]) == 0
+    a, b = ((tmp_path / k / "results.json").read_bytes() for k in "ab")
+    assert a == b and b"seconds" not in a
+    assert json.loads((tmp_path / "a" / "timing.json").read_text())["seconds"] > 0

@@ -52,7 +52,7 @@ def test_report_files_and_a_cached_rerun(tmp_path, capsys):
     first = capsys.readouterr().out
     assert "sent: 0" not in first
     assert sorted(p.name for p in tmp_path.iterdir()) == ["accuracy_coverage.png", "cache", "per_object.png",
-                                                          "per_type.png", "report.md", "results.json"]
+                                                          "per_type.png", "report.md", "results.json", "timing.json"]
     doc = json.loads((tmp_path / "results.json").read_text())
     assert [r["method"] for r in doc["table"]] == ["direct", "polling (L=5)"]
     assert "## Table II: rooms left unlabeled" in (tmp_path / "report.md").read_text()
