@@ -133,6 +133,9 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
             # An unfinished render (its marker, no render.json) is rendered again whatever its settings
             # were: no frame of it is kept either way, and nothing else was in the folder.
             unfinished = (folder / PARTIAL_NAME).exists() and not (folder / "render.json").exists()
+            if recorded is None and (folder / "render.json").exists() and not force:
+                raise UsageError(f"--out {folder}: its render.json is damaged (not a render record), so what the "
+                                 f"folder holds is unknown; give --force to clear it and render again")
             prepare(folder, records="render.json", force=force,
                     same=True if unfinished else None if recorded is None else recorded == settings)
             clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives

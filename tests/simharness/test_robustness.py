@@ -182,6 +182,8 @@ def test_a_damaged_metrics_file_a_render_record_and_depth_in_other_units_are_ref
     score = ["score", "--gt", str(run64 / "scene"), "--pred", str(run64 / "graph" / "graph.json"), "--dataset", str(data)]
     assert main(score) == 2
     assert "render.json holds a JSON list, not the render record" in error_of(capsys)
+    assert main(["render", "--scene", str(run64 / "scene"), "--size", "64x48", "--quiet", "--out", str(data)]) == 2
+    assert "its render.json is damaged (not a render record)" in error_of(capsys)
     shutil.copy(run64 / "dataset" / "render.json", data / "render.json")
     for path in (data / "depth").iterdir():  # millimetres written as centimetres
         Image.fromarray((np.asarray(Image.open(path)) // 10).astype(np.uint16)).save(path)
