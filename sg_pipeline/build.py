@@ -3,7 +3,8 @@
 Per frame (`Pipeline.add`): segment, fuse depth and mask labels into the semantic TSDF, associate
 and fuse the masks' point clouds into object nodes. At the end, two phases (`Pipeline.finish` runs
 both): `Pipeline.segment` makes the mesh (PLY), places from the free space, relations between
-objects, rooms from the free space split by structure, floors and the building; `Pipeline.annotate`
+objects, rooms from the free space split by structure, floors and the building, and the free space
+as a 2D map per floor (``free_space.npz``, `sg_pipeline.free_map`); `Pipeline.annotate`
 adds what the LLM says, where one is given (object attributes, room labels by polling, floor
 descriptions) and writes graph.json with the point clouds beside it. Between the phases a harness
 may look at the segmented rooms to build its LLM (the oracle mock answers as the true room a
@@ -36,6 +37,7 @@ from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.floors import FloorsConfig
+from sg_pipeline.free_map import FILE_NAME as FREE_MAP_FILE, floor_grids, write_free_map
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
@@ -47,6 +49,7 @@ from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.relations import is_operable, relations
 from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomsConfig, segment_rooms
+from sg_pipeline.stairs import StairsConfig, find_stairs
 from sg_pipeline.segmentation.base import Segmenter
 from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
 
@@ -77,6 +80,8 @@ class BuildConfig:
         None picks `OBJECTS_PRESETS` by segmenter: ``gt`` masks are exact, detector and model masks
         bleed over edges and include spurious ones.
     rooms : RoomsConfig
+    stairs : StairsConfig
+        How flights of stairs are found in the map (a room holding one is said to have stairs).
     floors : FloorsConfig
     annotation : RoomAnnotationConfig
         How rooms are labelled where an LLM is given.
@@ -97,6 +102,7 @@ class BuildConfig:
     places: PlacesConfig = field(default_factory=PlacesConfig)
     objects: ObjectsConfig | None = None
     rooms: RoomsConfig = field(default_factory=RoomsConfig)
+    stairs: StairsConfig = field(default_factory=StairsConfig)
     floors: FloorsConfig = field(default_factory=FloorsConfig)
     annotation: RoomAnnotationConfig = field(default_factory=RoomAnnotationConfig)
     structure_labels: tuple[str, ...] = ("wall", "floor", "ceiling", "door", "stairs", "window")
@@ -217,11 +223,17 @@ class Pipeline:
             with _timed(self.seconds, "places"):
                 free = self.tsdf.free_space()
                 places = build_places(free, None, self.config.places)
+                # Where the robot can drive, for acting on the graph later (an extra output: graph.json
+                # does not change).
+                write_free_map(out / FREE_MAP_FILE, floor_grids(free, places.floor_heights, self.config.places))
             with _timed(self.seconds, "rooms"):
-                seg = segment_rooms(free, self._object_voxels(), places.floor_heights, self.config.rooms)
+                object_voxels = self._object_voxels()
+                seg = segment_rooms(free, object_voxels, places.floor_heights, self.config.rooms)
+                flights = find_stairs(free, object_voxels, places.floor_heights, self.config.stairs)
             with _timed(self.seconds, "graph"):
                 graph = _graph(nodes, places, out)
-                summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors)
+                summary = add_hierarchy(graph, seg, places.floor_heights, self.config.floors, flights,
+                                        self.config.stairs)
             meshing.result()
         meta = dict(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
                     frames=self.frames, skipped_frames=list(self.skipped),
@@ -249,8 +261,8 @@ class Pipeline:
         if llm is not None:
             rooms = graph.nodes(Layer.ROOMS)
             a = self.config.annotation
-            calls = len(rooms) * ((a.polling.rounds if a.method == "polling" or a.compare else 0)
-                                  + (1 if a.method == "direct" or a.compare else 0))
+            calls = len(rooms) * len(a.variants) * ((a.polling.rounds if a.method == "polling" or a.compare else 0)
+                                                    + (1 if a.method == "direct" or a.compare else 0))
             tick = progress("rooms", calls) if progress else None
             with _timed(self.seconds, "room_labels"):
                 annotate_hierarchy(graph, llm, a, progress=tick)

@@ -34,20 +34,26 @@ def __getattr__(name: str):
 
 class _Parser(argparse.ArgumentParser):
     """argparse with a short usage on errors: the generated options make a usage of a hundred lines,
-    and a bad value is named in two (``--help`` lists every option)."""
+    and a bad value is named in two (``--help`` lists every option). No abbreviations (the subcommands'
+    parsers are of this class too): with hundreds of generated options, ``--floors`` must mean the
+    apartment's floors, never "ambiguous: --floors.gap or --floors.quantile"."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(2, f"usage: {self.prog} [options] (--help lists them)\n{self.prog}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from simharness.cli import commands_export, commands_llm, commands_pipeline, commands_scene
+    from simharness.cli import commands_export, commands_llm, commands_pipeline, commands_scene, commands_tasks
     from simharness.suites import benchmark, sweep_cli
 
     parser = _Parser(prog="simharness", description="A simulation-in-the-loop test harness for "
                                      "hierarchical 3D scene graph pipelines: generate apartments, render RGB-D "
                                      "datasets, build and score scene graphs, run the whole loop and check it "
-                                     "against a baseline, evaluate LLM room polling.")
+                                     "against a baseline, evaluate LLM room polling and tasks executed by the robot.")
     parser.add_argument("--version", action="version", version=f"simharness {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands_scene.add_parsers(sub)
@@ -56,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_cli.add_parser(sub)
     commands_export.add_parsers(sub)
     commands_llm.add_parsers(sub)
+    commands_tasks.add_parsers(sub)
     return parser
 
 

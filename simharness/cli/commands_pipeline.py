@@ -7,9 +7,10 @@ import json
 import sys
 from pathlib import Path
 
-from simharness.cli.common import (QUIET, add_llm_options, add_rerun_option, add_run_options, build_config_from,
-                                   llm_options_from, out_parent, record, rerun_path, run_config_from, run_naming,
-                                   segmenter_help, sensor_parent)
+from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_llm_options, add_rerun_option,
+                                   add_run_options, base_config, build_config_from, llm_name, llm_options_from,
+                                   out_parent, record, rerun_path, run_config_from, run_naming, segmenter_help,
+                                   sensor_parent)
 from simharness.cli.options import Naming, add_config_options, choice, config_from, share
 from simharness.errors import UsageError
 
@@ -24,31 +25,35 @@ def add_parsers(sub) -> None:
 def _add_build(sub) -> None:
     from sg_pipeline.build import BuildConfig
     from simharness.llm.backends import LLM_NAMES
+    from simharness.run import RunConfig
 
     b = sub.add_parser("build", help="build the scene graph (all five layers) of a dataset folder",
                        parents=[out_parent("output folder"), QUIET],
                        description="Run the pipeline over a dataset folder: semantic TSDF mesh, places, objects, "
                                    "rooms, floors and the building (with object attributes, room labels by polling "
-                                   "and floor descriptions when --llm is given); writes graph.json, mesh.ply, "
-                                   "objects/*.ply and build.json (its settings) into a new or empty OUT (--resume, "
-                                   "--force for an earlier build there). Every field of the pipeline's config is an option: the mesh, "
+                                   "and floor descriptions through the LLM, unless --llm none); writes graph.json, "
+                                   "free_space.npz, mesh.ply, objects/*.ply and build.json (its settings) into a new "
+                                   "or empty OUT (--resume, --force for an earlier build there). Every field of the "
+                                   "pipeline's config is an option: the mesh, "
                                    "places, objects, rooms, floors, annotation and poses configs as dotted "
                                    "options (--objects.min-detection-rate 0.2).")
     b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
     b.add_argument("--classes", metavar="NAME,NAME,...", help="class names of an ONNX model without metadata")
-    b.add_argument("--llm", metavar="NAME",
+    b.add_argument("--llm", metavar="NAME", type=llm_name, default=argparse.SUPPRESS,
                    help="LLM for object attributes, room labels and floor descriptions: "
                         + ", ".join(n for n in LLM_NAMES if n != "oracle") + " (the oracle needs the ground truth "
-                        "of a run)")
+                        f"of a run), or none (default {RunConfig().llm}, as a run's)")
     b.add_argument("--resume", action="store_true",
                    help="build the earlier build in OUT again (same settings only: its build.json), its LLM answers "
                         "taken from OUT/cache")
     b.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
-    b.add_argument("--max-llm-failures", type=share, default=0.1, metavar="SHARE",
+    b.add_argument("--max-llm-failures", type=share, default=argparse.SUPPRESS, metavar="SHARE",
                    help="the quality gate: exit 1 when more than this share of the LLM calls failed after retries "
-                        "(the graph is still written; default 0.1)")
+                        f"(the graph is still written; default {RunConfig().max_llm_failures:g}, as a run's)")
+    add_config_file_option(b, "a run.json (the pipeline the run built with, its LLM and LLM options) or a "
+                              "graph.json (the pipeline config it records)")
     add_rerun_option(b, "mesh, objects, rooms and graph edges")
-    add_config_options(b, BuildConfig, None, run_naming(helps={"build.segmenter": "required: " + segmenter_help()}),
+    add_config_options(b, BuildConfig, None, run_naming(helps={"build.segmenter": "required (unless --config names it): " + segmenter_help()}),
                        "pipeline", "build.")
     add_llm_options(b)
     b.set_defaults(func=cmd_build)
@@ -61,19 +66,17 @@ def cmd_build(args: argparse.Namespace) -> int:
     from simharness.llm.backends import make_llm
     from simharness.run import llm_gate
 
-    config = build_config_from(args)
+    config, backend, llm_options, max_failures = _build_inputs(args)
     config.check()  # before the folder is touched: a places resolution off the voxel grid, a typo
-    backend = None
-    if args.llm:
-        if args.llm == "oracle":
-            raise UsageError("the oracle mock needs the ground truth, which build never reads: use it with "
-                             "`simharness run --llm oracle`, or --llm prior (or a real backend) here")
-        backend = make_llm(args.llm, llm_options_from(args))
+    if backend == "oracle":
+        raise UsageError("the oracle mock needs the ground truth, which build never reads: use it with "
+                         "`simharness run --llm oracle`, or --llm prior (or a real backend) here")
+    made = make_llm(backend, llm_options) if backend else None  # a bad name or a missing key before any work
     classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
     rrd = rerun_path(args)
-    settings = build_settings(args.dataset, config, args.llm, llm_options_from(args), classes)
+    settings = build_settings(args.dataset, config, backend, llm_options, classes)
     with build_folder(args.out, settings, resume=args.resume, force=args.force) as out:
-        llm = _counted(backend, out / "cache")
+        llm = _counted(made, out / "cache")
         result = build(args.dataset, out, config, llm, progress=None if args.quiet else stage, class_names=classes)
     per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
     print(f"built {result.objects} objects, {result.places} places, {result.rooms} rooms and {result.floors} floors "
@@ -87,7 +90,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         print(f"LLM: {counts['calls']} calls, {counts['failed']} failed after retries")
     print(f"wrote {result.graph_path}")
     record(rrd, dataset=args.dataset, graph=result.graph_path)
-    gate = llm_gate(counts, args.max_llm_failures)
+    gate = llm_gate(counts, max_failures)
     if gate:
         print(f"simharness build: quality gate failed: {gate}", file=sys.stderr)
         return 1
@@ -102,6 +105,27 @@ def _counted(backend, cache: Path):
     from sg_pipeline.llm.counting import CountingLLM
 
     return CountingLLM(CachedLLM(backend, cache))
+
+
+def _build_inputs(args: argparse.Namespace):
+    """(`BuildConfig`, LLM name, `LLMOptions`, the LLM gate's share): a run's defaults, then --config FILE,
+    then the options given. A run.json gives the pipeline its build used (its ``auto`` segmenter resolved by its noise)."""
+    from sg_pipeline.build import BuildConfig
+    from simharness.configs import merge, read_config_file
+    from simharness.run import RunConfig
+
+    doc = read_config_file(args.config) if args.config else None
+    graph = doc.get("graph") if doc is not None else None  # graph.json is node-link JSON, its own record inside
+    if isinstance(graph, dict) and graph.get("schema") == "sg_pipeline.graph/1":
+        recorded = graph.get("config") or {}
+        base = merge(BuildConfig(segmenter=str(recorded.get("segmenter"))), recorded, args.config, "graph.config.")
+        run = RunConfig()
+    else:
+        run = base_config(args, doc)
+        base = run.pipeline() if doc is not None else None
+    llm = getattr(args, "llm", run.llm)
+    return (build_config_from(args, base), llm, llm_options_from(args, run.llm_options),
+            getattr(args, "max_llm_failures", run.max_llm_failures))
 
 
 def _add_score(sub) -> None:
@@ -182,6 +206,10 @@ def print_rooms(metrics: dict) -> None:
               f"{r['ground_truth']} true); labels: polling accuracy {_fmt(r['label_accuracy'])} coverage "
               f"{_fmt(r['label_coverage'])}, direct accuracy {_fmt(r['direct_label_accuracy'])}; "
               f"object parents {_fmt(r['object_parent_accuracy'])}")
+        for cues, m in (r.get("by_cues") or {}).items():
+            print(f"  {'objects only' if cues == 'objects' else 'objects + structure'} prompt: polling accuracy "
+                  f"{_fmt(m['label_accuracy'])} coverage {_fmt(m['label_coverage'])}, direct accuracy "
+                  f"{_fmt(m['direct_label_accuracy'])}")
     if f:
         print(f"floors: {f['predicted']} predicted, {f['ground_truth']} true, accuracy {f['accuracy']:.3f}, rooms on "
               f"the right floor {_fmt(f['room_floor_accuracy'])}")
@@ -203,6 +231,7 @@ def _add_run(sub) -> None:
                     help="go on with the earlier run in OUT: skip the stages it finished with these settings, redo "
                          "the others")
     rn.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
+    add_config_file_option(rn, RUN_READS)
     add_rerun_option(rn, "mesh, objects, rooms and graph edges")
     add_run_options(rn, base)
     rn.set_defaults(func=cmd_run)
@@ -212,7 +241,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from simharness.cli.progress import stage
     from simharness.run import RunConfig, run
 
-    config = run_config_from(args, RunConfig())
+    config = run_config_from(args, base_config(args))
     rrd = rerun_path(args)
     result = run(config, args.out, resume=args.resume, force=args.force, progress=None if args.quiet else stage,
                  log=print)

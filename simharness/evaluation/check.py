@@ -71,6 +71,9 @@ CHECKED: dict[str, Direction] = {
     "floors.elevation_error": "lower",
     "queries.success": "higher",
     "queries.success_gt": "higher",
+    "tasks.success": "higher",
+    "tasks.spl": "higher",
+    "tasks.success_oracle": "higher",
 }
 
 #: The values a checked metric can take: a rate or share in [0, 1] unless named here (metres, a count).

@@ -42,7 +42,7 @@ def test_a_second_build_into_a_folder_is_refused_resumed_or_cleared(run64, tmp_p
     assert main(build_args(run64, out) + ["--objects.min-detection-rate", "0.9", "--resume"]) == 2
     assert "holds an earlier output with other settings (build.json)" in error_of(capsys)
     (out / "objects" / "O999.ply").write_text("stale")
-    (out / "cache").mkdir()
+    (out / "cache").mkdir(exist_ok=True)  # the prior's answers (a build's LLM is a run's, unless --llm none)
     (out / "cache" / "kept.json").write_text("{}")
     assert main(build_args(run64, out) + ["--resume"]) == 0  # same settings: built again, the answers kept
     assert sorted(p.name for p in (out / "objects").iterdir()) == objects
@@ -51,7 +51,7 @@ def test_a_second_build_into_a_folder_is_refused_resumed_or_cleared(run64, tmp_p
     graph = json.loads((out / "graph.json").read_text())
     nodes = sorted(f"{n['id']}.ply" for n in graph["nodes"] if n["layer"] == 2)
     assert sorted(p.name for p in (out / "objects").iterdir()) == nodes and len(nodes) < len(objects)
-    assert not (out / "cache").exists()
+    assert not (out / "cache" / "kept.json").exists() and (out / "free_space.npz").exists()
     other = tmp_path / "notes"
     other.mkdir()
     (other / "mine.txt").write_text("mine")
@@ -134,7 +134,7 @@ BOUNDS = [
     (["score", "--gt", SCENE, "--pred", GRAPH, "--match-radius", "-1"], "score match_radius = -1.0: must be a number in (0, 10] m"),
     (["score", "--gt", SCENE, "--pred", GRAPH, "--min-frames", "-1", "--dataset", DATASET],
      "score min_frames = -1: must be an integer in [1, 1000000]"),
-    (["render", "--scene", SCENE, "--quiet", "--robot-fps", "1e9", "--out", "OUT"],
+    (["render", "--scene", SCENE, "--quiet", "--fps", "1e9", "--out", "OUT"],
      "robot fps = 1000000000.0: must be in [0.01, 60] frames per second"),
     (["render", "--scene", SCENE, "--quiet", "--robot-speed", "1e-9", "--out", "OUT"],
      "the robot must move at least 1 mm between frames"),
@@ -285,7 +285,7 @@ def test_a_failed_export_or_render_leaves_nothing_that_blocks_the_rerun(run64, t
     def no_renderer(*args, **kwargs):
         raise RendererUnavailable("no GL here")
 
-    render = ["render", "--scene", str(run64 / "scene"), "--size", "64x48", "--robot-fps", "0.5", "--quiet",
+    render = ["render", "--scene", str(run64 / "scene"), "--size", "64x48", "--fps", "0.5", "--quiet",
               "--out", str(tmp_path / "render")]
     with monkeypatch.context() as m:
         m.setattr(render_dataset, "make_renderer", no_renderer)

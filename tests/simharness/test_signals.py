@@ -19,13 +19,18 @@ def start(out, *more):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def wait_for(proc, path, timeout=120.0):
-    """Wait until `path` exists (the run has reached a stage), failing if the run ends first."""
+def wait_for(proc, path, timeout=120.0, done=None):
+    """Wait until `path` exists (the run has reached a stage), and `done(path)` where given, failing if
+    the run ends first."""
     end = time.monotonic() + timeout
-    while not path.exists():
+    while not (path.exists() and (done is None or done(path))):
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < end, f"{path} did not appear"
         time.sleep(0.01)
+
+
+def _stages(run_json) -> dict:
+    return json.loads(run_json.read_text()).get("stages", {})  # written atomically: never read half-way
 
 
 def stopped(proc, sig) -> str:
@@ -68,7 +73,8 @@ def test_a_run_killed_in_generate_then_stopped_in_render_resumes(tmp_path, run64
 def test_a_run_stopped_in_its_build_exits_130_and_resumes(tmp_path, run64):
     out = tmp_path / "r"
     proc = start(out)
-    wait_for(proc, out / "dataset" / "render.json")  # the render is done, the build alongside it goes on
+    # The render is done (recorded in run.json), the build alongside it goes on.
+    wait_for(proc, out / "run.json", done=lambda p: "render" in _stages(p))
     stopped(proc, signal.SIGINT)
-    assert sorted(json.loads((out / "run.json").read_text())["stages"]) == ["generate", "render"]
+    assert sorted(_stages(out / "run.json")) == ["generate", "render"]
     assert_resumes_to(out, run64)

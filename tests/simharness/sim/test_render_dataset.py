@@ -125,7 +125,7 @@ def test_datasets_are_byte_identical(tmp_path):
 def test_render_command(tmp_path, capsys):
     out = tmp_path / "ds"
     assert main(["render", "--seed", "2", "--floors", "1", "--rooms", "3", "--size", "96x72", "--renderer", "egl",
-                 "--robot-fps", "1", "--out", str(out), "--quiet"]) == 0
+                 "--fps", "1", "--out", str(out), "--quiet"]) == 0
     text = capsys.readouterr().out
     assert "with egl at 96x72 (femto-bolt)" in text
     meta = json.loads((out / "render.json").read_text())
@@ -139,11 +139,11 @@ def test_render_command(tmp_path, capsys):
     f = ds.frame(0)
     assert f.rgb.shape == (72, 96, 3) and f.depth.dtype == np.float32 and ds.labels(0).instance.dtype == np.uint16
     assert main(["render", "--out", str(tmp_path / "x")]) == 2
-    assert "exactly one of --seed" in capsys.readouterr().err
+    assert "give --seed N (generate an apartment), --scene DIR (a scene folder) or --config FILE" in capsys.readouterr().err
 
 
 KILLED = ["render", "--seed", "2", "--floors", "1", "--rooms", "3", "--size", "96x72", "--renderer", "egl",
-          "--robot-fps", "2", "--quiet"]
+          "--fps", "2", "--quiet"]
 
 
 def test_a_killed_render_leaves_only_whole_pngs_and_renders_again(tmp_path, capsys):
@@ -172,3 +172,19 @@ def test_a_killed_render_leaves_only_whole_pngs_and_renders_again(tmp_path, caps
     capsys.readouterr()
     assert main([*KILLED, "--out", str(tmp_path / "x"), "--writer-threads", "-1"]) == 2
     assert "writer threads = -1: must be an integer from 0 (write in the render loop) to 64" in capsys.readouterr().err
+
+
+def test_step_by_step_odometry_gives_the_rendered_tours_drift(scene):
+    """The drift a render writes (one stream over the tours of both floors, the carry between them
+    included) is what `OdometryStepper` reports when fed the same poses one at a time."""
+    from sensors.noise import noise_preset
+    from simharness.sim.render_dataset import _rng, _schedule
+    from simharness.sim.trajectory import plan_tours
+
+    noise = noise_preset("drift")
+    tours = plan_tours(scene, robot=ROBOT, rng_or_seed=5)
+    plan = _schedule(tours, ROBOT, noise, 5)
+    assert len(plan.segments) == 2 and len(plan.poses) > 100
+    stepper = noise.odometry.stepper(plan.poses[0], _rng(5, 4, 0))
+    stepped = np.array([stepper.pose] + [stepper.step(T) for T in plan.poses[1:]])
+    assert stepped.tobytes() == plan.noisy_poses.tobytes()
