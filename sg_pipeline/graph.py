@@ -103,6 +103,26 @@ class SceneGraph:
         return cls(g)
 
 
+def _check_by_cues(by_cues: Any, where: str) -> None:
+    """A room's labels per prompt variant: null, or cue name -> {polled_label, direct_label: a room
+    type or null, votes: label -> count, ...}."""
+    if by_cues is None:
+        return
+    if not isinstance(by_cues, dict):
+        raise GraphError(f"{where} has by_cues {by_cues!r}; expected prompt variant -> its labels, or null")
+    for cue, fields in by_cues.items():
+        if not isinstance(fields, dict):
+            raise GraphError(f"{where} has by_cues.{cue} {fields!r}; expected an object of polled_label, "
+                             f"direct_label and votes")
+        for key in ("polled_label", "direct_label"):
+            if fields.get(key) is not None and not isinstance(fields[key], str):
+                raise GraphError(f"{where} has by_cues.{cue}.{key} {fields[key]!r}; expected a room type or null")
+        votes = fields.get("votes")
+        if votes is not None and not (isinstance(votes, dict) and all(
+                isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in votes.values())):
+            raise GraphError(f"{where} has by_cues.{cue}.votes {votes!r}; expected label -> count")
+
+
 #: Largest coordinate or distance (m) a graph.json may hold: far beyond any building, and small enough
 #: that every sum and square a reader makes of them stays finite (1e308 overflowed in scoring).
 MAX_METRES = 1e6
@@ -130,7 +150,8 @@ def validate(doc: Any, path: str | os.PathLike = "graph.json") -> None:
     The one check of graph.json that scoring, export and every reader go through: the schema;
     an undirected simple graph; ``nodes`` and ``edges`` lists; unique string ids whose prefix says their layer; layers 1-5;
     a kind; positions of 3 finite numbers (every coordinate and distance within +-`MAX_METRES`); an object's label (a string) and bbox.aabb (min <= max);
-    a room's label (a string or null) and polygon (3 or more finite [x, y] points); finite place
+    a room's label (a string or null), polygon (3 or more finite [x, y] points), votes and by_cues (each
+    prompt variant's labels and votes); finite place
     clearances and floor elevations; edges between existing nodes of the same or adjacent layers;
     and files (``graph.mesh``, an object's ``pointcloud``) named relative to the graph's folder,
     inside it.
@@ -226,6 +247,7 @@ def _check_node(n: Any, i: int, where: str, folder: Path, layers: dict[str, int]
         if votes is not None and not (isinstance(votes, dict) and all(
                 isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in votes.values())):
             raise GraphError(f"{where}: room {node_id!r} has votes {votes!r}; expected label -> count")
+        _check_by_cues(n.get("by_cues"), f"{where}: room {node_id!r}")
     elif layer == Layer.PLACES:
         c = n.get("clearance")
         if c is not None and not (_finite(c) and c >= 0):

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from scenes.spec import PRESETS
 from simharness.cli.common import QUIET, add_llm_options, llm_options_from, out_parent, parse_seeds
-from simharness.cli.options import Naming, add_config_options, choice, config_from, names, size
+from simharness.cli.options import Naming, add_config_options, choice, config_from, names, path, size
 from simharness.errors import UsageError
 
 #: The record an eval-tasks folder holds of its settings (written first: a rerun with the same goes on).
@@ -54,7 +54,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--llm", default="prior", metavar="NAME",
                    help="the search model: oracle, prior, replay:PATH, openai:MODEL, or an endpoint URL "
                         "(default prior)")
-    p.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
+    p.add_argument("--cache", type=path, metavar="DIR", help="response cache folder (default OUT/cache)")
     p.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
     add_config_options(p, TaskStudyConfig, TaskStudyConfig(),
                        Naming(prefixes={"study": "", "study.episodes": ""},
@@ -136,9 +136,10 @@ def cmd_eval_tasks(args: argparse.Namespace) -> int:
             recorded = None
         prepare(out, records=RECORD, same=None if recorded is None else recorded == settings, force=args.force,
                 resume_hint="the same command goes on with it")
+        # The search model before the record: a bad name or a missing key fails before anything is written.
+        llms, stats = search_llms(args.llm, llm_options_from(args), args.cache or out / "cache", oracle=config.oracle)
         atomic_write(out / RECORD, (json.dumps(settings, indent=1) + "\n").encode())
         cases = _cases(args, config, out)
-        llms, stats = search_llms(args.llm, llm_options_from(args), args.cache or out / "cache", oracle=config.oracle)
         result = run_task_study(cases, llms, config, log=None if args.quiet else print)
         result.llm = stats()
         paths = report.write(result, out)

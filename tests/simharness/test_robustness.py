@@ -108,7 +108,8 @@ def test_build_and_eval_queries_exit_1_when_their_llm_calls_fail(run64, tmp_path
 
 @pytest.mark.parametrize("command", [
     ["build", "DATASET", "--segmenter", "gt"], ["run", "--seed", "3"], ["export-dataset", "DATASET", "--format", "tum"],
-    ["render", "--seed", "3"], ["generate", "--seed", "3"], ["eval-polling", "--seeds", "1", "--llm", "prior"]])
+    ["render", "--seed", "3"], ["generate", "--seed", "3"], ["eval-polling", "--seeds", "1", "--llm", "prior"],
+    ["eval-tasks", "--seeds", "1"]])
 def test_an_empty_output_path_is_refused(run64, tmp_path, monkeypatch, capsys, command):
     monkeypatch.chdir(tmp_path)
     argv = [str(run64 / "dataset") if a == "DATASET" else a for a in command]
@@ -117,6 +118,17 @@ def test_an_empty_output_path_is_refused(run64, tmp_path, monkeypatch, capsys, c
     assert e.value.code == 2
     assert "argument --out: '' is an empty path" in error_of(capsys)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_eval_tasks_refuses_a_bad_search_model_before_its_record(tmp_path, capsys):
+    # A record written first would refuse the corrected rerun as one of other settings.
+    out = tmp_path / "t"
+    assert main(["eval-tasks", "--seeds", "1", "--llm", "bogus", "--out", str(out)]) == 2
+    assert "unknown LLM backend 'bogus'" in error_of(capsys)
+    assert not (out / "eval-tasks.json").exists()
+    with pytest.raises(SystemExit) as e:
+        main(["eval-tasks", "--seeds", "1", "--cache", "", "--out", str(out)])
+    assert e.value.code == 2 and "argument --cache: '' is an empty path" in error_of(capsys)
 
 
 def test_resume_with_force_is_refused(tmp_path, capsys):
@@ -159,6 +171,18 @@ BOUNDS = [
      "PlacesConfig.resolution = 0.07: must be an integer multiple of the voxel size 0.05"),
     (["run", "--seed", "3", "--preset", "tiny", "--places.resolution", "0.07", "--out", "OUT"],
      "PlacesConfig.resolution = 0.07: must be an integer multiple of the voxel size 0.05"),
+    (["eval-tasks", "--seeds", "1", "--size", "100000x100000", "--out", "OUT"],
+     "intrinsics width = 100000: must be an integer in [8, 8192]"),
+    (["eval-tasks", "--seeds", "1", "--max-steps", "1000000000", "--out", "OUT"],
+     "episodes max_steps = 1000000000: must be an integer in [1, 100000]"),
+    (["eval-tasks", "--seeds", "1", "--per-type", "100000000", "--out", "OUT"],
+     "episodes per_type = 100000000: must be an integer in [1, 1000]"),
+    (["eval-tasks", "--seeds", "1", "--success-distance", "-1", "--out", "OUT"],
+     "episodes success_distance = -1.0: must be a number in (0, 100] m"),
+    (["eval-tasks", "--seeds", "1", "--temperature", "-1", "--out", "OUT"],
+     "temperature = -1.0: must be a number in [0, 2]"),
+    (["eval-tasks", "--seeds", "1", "--max-search-steps", "0", "--out", "OUT"],
+     "max_search_steps = 0: must be an integer in [1, 100]"),
 ]
 
 
@@ -242,6 +266,12 @@ def test_messages_name_what_is_wrong(run64, tmp_path, capsys):
     assert main([*score, str(tmp_path / "huge.json")]) == 2
     err = error_of(capsys)
     assert "expected 3 finite numbers [x, y, z] (m, within +-1e+06)" in err and "Warning" not in err
+    doc = json.loads(text)  # a room's labels of one prompt variant that are no object (the fuzz found it)
+    next(n for n in doc["nodes"] if n["layer"] == 3)["by_cues"] = {"objects": None}
+    shutil.copytree(run64 / "graph", tmp_path / "g")  # with its objects/: the scoring gets that far
+    (tmp_path / "g" / "cues.json").write_text(json.dumps(doc))
+    assert main([*score, str(tmp_path / "g" / "cues.json")]) == 2
+    assert "has by_cues.objects None; expected an object of polled_label, direct_label and votes" in error_of(capsys)
 
 
 def test_a_full_disk_names_the_file_and_no_command_prints_the_pybullet_banner(tmp_path):

@@ -40,7 +40,7 @@ from shapely.geometry import Polygon
 
 from scenes.model import Scene
 from sensors.camera import camera as camera_preset
-from simharness.errors import UsageError
+from simharness.errors import UsageError, check_range
 from simharness.evaluation.queries.generate import Query, generate_queries
 from simharness.evaluation.tasks.targets import Visibility, floor_of, object_zone, room_zone
 from simharness.sim.actions import TURN_ANGLE
@@ -102,9 +102,12 @@ class EpisodeConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "size", tuple(self.size))
-        if not (self.success_distance > 0 and self.min_pixels >= 1 and self.max_steps >= 1 and self.per_type >= 1):
-            raise UsageError(f"episode config {self}: success_distance must be > 0, min_pixels, max_steps and "
-                             "per_type >= 1")
+        # Each bound keeps a study's time and memory finite; all are checked before any episode is made.
+        for name, lo, hi in (("seed", 0, float("inf")), ("per_type", 1, 1000), ("max_steps", 1, 100_000)):
+            check_range(f"episodes {name}", getattr(self, name), lo, hi, integer=True)
+        check_range("episodes success_distance", self.success_distance, 0.0, 100.0, above=True, unit="m")
+        camera_preset(self.camera, self.size)  # a camera preset and a size in [8, 8192] pixels
+        check_range("episodes min_pixels", self.min_pixels, 1, self.size[0] * self.size[1], integer=True)
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ from sg_pipeline.search import SearchConfig
 from simharness.agents.maps import AgentMap
 from simharness.agents.protocol import AgentSetup, Task
 from simharness.agents.registry import agent_factory, make_agent
-from simharness.errors import UsageError
+from simharness.errors import UsageError, check_range
 from simharness.evaluation.queries.generate import shortest_path
 from simharness.evaluation.queries.score import Resolver
 from simharness.evaluation.gt_graph import room_adjacency
@@ -96,6 +96,9 @@ class TaskStudyConfig:
                              f"{', '.join(ARMS)}")
         if not 1 <= self.threads <= 64:
             raise UsageError(f"threads = {self.threads!r}: must be in [1, 64]")
+        check_range("max_search_steps", self.max_search_steps, 1, 100, integer=True)
+        check_range("max_tokens", self.max_tokens, 1, 10**7, integer=True)
+        check_range("temperature", self.temperature, 0.0, 2.0)
         agent_factory(self.agent)  # an unknown agent fails here, named, before any work
 
     def search(self) -> SearchConfig:
