@@ -10,9 +10,13 @@ same rule for scene files (`scenes` imports nothing of ours).
 from __future__ import annotations
 
 import errno
+import json
 import os
 import stat
 from pathlib import Path
+from typing import Any
+
+from sensors.errors import DatasetError
 
 #: The largest file read by default: far beyond any frame, pose list, graph or answer these formats hold.
 MAX_READ_BYTES = 1 << 30
@@ -33,3 +37,16 @@ def read_bounded(path: str | os.PathLike, limit: int = MAX_READ_BYTES) -> bytes:
     if len(data) > limit:
         raise OSError(errno.EFBIG, f"grew past {limit} bytes while it was read", str(path))
     return data
+
+
+def read_json(path: Path, missing: str, shown: str | None = None) -> Any:
+    """The JSON document of a dataset file, read bounded; a `DatasetError` saying `missing` where it
+    is absent, else naming it (as `shown`, default its path): unreadable, or not JSON."""
+    try:
+        return json.loads(read_bounded(path))
+    except FileNotFoundError:
+        raise DatasetError(missing) from None
+    except OSError as e:
+        raise DatasetError(f"cannot read {path}: {e.strerror or e}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DatasetError(f"{shown or path} is not JSON: {e}") from None

@@ -14,7 +14,6 @@ the ``gt`` oracle, the label images it asks for): never scene.json.
 
 from __future__ import annotations
 
-import io
 import json
 import logging
 import os
@@ -28,11 +27,12 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from PIL import Image
 
-from sensors.dataset import DatasetReader, atomic_write, read_tum, tum_bytes
+from sensors.dataset import DatasetReader, atomic_write
 from sensors.errors import DatasetError
+from sensors.png import png_bytes
 from sensors.stream import DatasetStream
+from sensors.tum import read_tum, tum_bytes
 from sg_pipeline.attributes import NodeAttributes, annotate as annotate_objects
 from sg_pipeline.descriptors.registry import make_descriptor
 from sg_pipeline.errors import ConfigError
@@ -41,7 +41,7 @@ from sg_pipeline.free_map import FILE_NAME as FREE_MAP_FILE, floor_grids, write_
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
-from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, write_ply
+from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, has_surface, write_ply
 from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig
 from sg_pipeline.places import PlacesConfig, build_places, check_resolution
 from sg_pipeline.poses.config import PosesConfig
@@ -186,7 +186,7 @@ class Pipeline:
         """Segment one `sensors.frame.Frame` and fuse it into both layers; False where it has no depth
         within the mesh's range (a sensor dropout: all zeros, or all beyond it), which adds nothing to
         any layer: it is skipped, with a warning, and counted in `skipped`."""
-        if not self.tsdf.has_surface(frame.depth):
+        if not has_surface(frame.depth, self.config.mesh):
             self.skipped.append(int(frame.index))
             if len(self.skipped) <= _SKIPS_WARNED:
                 log.warning("frame %d: no depth within [%g, %g] m (a sensor dropout?): skipped%s", frame.index,
@@ -472,7 +472,7 @@ def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode]) -> Calla
     def cut(frame: int) -> list[tuple[str, int, bytes]]:
         # The LLM sees the colour the pipeline saw: noisy where the build reads noisy frames.
         rgb = reader.rgb(frame, noisy=noisy)
-        return [(node_id, k, _png(rgb[y0:y1, x0:x1])) for node_id, k, (x0, y0, x1, y1) in views[frame]]
+        return [(node_id, k, png_bytes(rgb[y0:y1, x0:x1])) for node_id, k, (x0, y0, x1, y1) in views[frame]]
 
     def crops(node: ObjectNode) -> list[bytes]:
         if not done:
@@ -483,12 +483,6 @@ def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode]) -> Calla
         return [done[node.id][k] for k in range(len(node.best_views))]
 
     return crops
-
-
-def _png(rgb: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    Image.fromarray(rgb).save(buf, format="PNG")
-    return buf.getvalue()
 
 
 def _write_json(path: Path, doc: dict) -> None:

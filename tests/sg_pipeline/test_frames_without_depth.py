@@ -13,7 +13,7 @@ from sensors.camera import Intrinsics
 from sensors.errors import DatasetError
 from sensors.frame import Frame
 from sg_pipeline.build import BuildConfig, build
-from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF
+from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, has_surface
 from sg_pipeline.poses import PosesConfig
 
 
@@ -43,11 +43,11 @@ def test_integrate_skips_a_frame_with_nothing_to_fuse():
     intr = Intrinsics(width=8, height=8, fx=8.0, fy=8.0, cx=3.5, cy=3.5)
     tsdf = SemanticTSDF(MeshConfig(), intr, 2)
     frame = Frame(0, 0.0, np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.float32), None, None, np.eye(4), intr.K)
-    assert not tsdf.has_surface(frame.depth) and tsdf.integrate(frame) is False
+    assert not has_surface(frame.depth, tsdf.config) and tsdf.integrate(frame) is False
     frame.depth = np.full((8, 8), 60.0, np.float32)  # all beyond depth_max
-    assert not tsdf.has_surface(frame.depth) and tsdf.integrate(frame) is False
+    assert not has_surface(frame.depth, tsdf.config) and tsdf.integrate(frame) is False
     frame.depth[2, 3] = 2.0
-    assert tsdf.has_surface(frame.depth) and tsdf.integrate(frame) is True
+    assert has_surface(frame.depth, tsdf.config) and tsdf.integrate(frame) is True
     assert tsdf.frames_integrated == 1
 
 
