@@ -12,7 +12,7 @@ from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add
                                    base_config, out_parent, parse_seeds, record, rerun_path, run_config_from,
                                    sensor_parent)
 from simharness.cli.options import Naming, add_config_options, given, path, whole
-from simharness.errors import UsageError
+from simharness.errors import UsageError, check_range
 
 
 def add_parsers(sub) -> None:
@@ -85,8 +85,7 @@ def _generate_stats(args: argparse.Namespace) -> int:
     from simharness.cli.progress import stage
 
     seeds = parse_seeds(args.seeds or "1-100")
-    if args.jobs < 1:
-        raise UsageError(f"--jobs {args.jobs}: must be 1 or more")
+    check_range("--jobs", args.jobs, 1, 256, integer=True)  # worker processes
     out = Path(args.stats_json).absolute() if args.stats_json else None
     if out is not None and not out.parent.is_dir():
         raise UsageError(f"--stats-json {args.stats_json}: folder {out.parent} does not exist")

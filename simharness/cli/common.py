@@ -20,8 +20,12 @@ from simharness.configs import merge, nest, read_config_file
 from simharness.errors import ConfigError, UsageError
 
 
+#: Seeds one option may name: each is an apartment generated (and often rendered and built).
+MAX_SEEDS = 100_000
+
+
 def parse_seeds(text: str) -> list[int]:
-    """``"7"``, ``"1-100"`` or ``"1,4,9-12"`` -> list of seeds."""
+    """``"7"``, ``"1-100"`` or ``"1,4,9-12"`` -> list of seeds (at most `MAX_SEEDS`)."""
     seeds: list[int] = []
     for part in text.split(","):
         m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
@@ -30,6 +34,8 @@ def parse_seeds(text: str) -> list[int]:
         lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
         if hi < lo:
             raise UsageError(f"--seeds {text!r}: range {part!r} runs backwards")
+        if len(seeds) + hi - lo + 1 > MAX_SEEDS:
+            raise UsageError(f"--seeds {text!r}: more than {MAX_SEEDS} seeds")
         seeds += range(lo, hi + 1)
     return seeds
 

@@ -27,12 +27,15 @@ from typing import Any
 from scenes.io import atomic_write
 from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
-from simharness.errors import UsageError
+from simharness.errors import UsageError, check_range
 from simharness.outdir import locked, prepare, publish_folder
 from simharness.sim.render_dataset import RenderConfig
 from simharness.suites.executors import Executor
 from simharness.suites.manifest import (ItemRecord, TreeDigest, item_name, read_manifest, read_timings, seal, verify,
                                         write_manifest, write_timings)
+
+#: Tries more for a failing item, at most: each is a whole run.
+MAX_RETRIES = 100
 
 SUITE_NAME = "suite.json"
 SCHEMA = "simharness.benchmark/1"
@@ -196,8 +199,7 @@ def run_benchmark(config: SuiteConfig, out: str | os.PathLike, executor: Executo
     holds this suite without `resume`, or another process is writing into it. A failing item
     does not stop the others: it is tried ``1 + retries`` times and recorded as failed.
     """
-    if retries < 0:
-        raise UsageError(f"--retries {retries}: must be 0 or more")
+    check_range("--retries", retries, 0, MAX_RETRIES, integer=True)
     with locked(out) as folder:
         records = _open_suite(folder, config, resume=resume, force=force)
         skipped = [s for s in config.seeds if _is_done(folder, records.get(s), replace(config.spec, seed=s))]

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 from sensors.threads import THREADS_ENV
-from simharness.errors import HarnessError, UsageError, unknown_name_error
+from simharness.errors import HarnessError, UsageError, check_range, unknown_name_error
 
 #: How to get the optional Ray dependency, for the message of an executor that lacks it.
 RAY_INSTALL = "pip install 'simharness[ray]'"
@@ -184,6 +184,9 @@ def _ray(workers: int | None, address: str | None) -> Executor:
     return RayExecutor(address=address, workers=workers)
 
 
+#: Workers an executor takes at most (processes of the local pool, CPUs of a Ray started here).
+MAX_WORKERS = 256
+
 #: Executors by name: a factory of ``(workers, address)``; the CLI takes its choices from here.
 EXECUTORS: dict[str, Callable[[int | None, str | None], Executor]] = {"local": _local, "ray": _ray}
 
@@ -194,13 +197,13 @@ def make_executor(name: str, *, workers: int | None = None, address: str | None 
     Raises
     ------
     UsageError
-        For an unknown name (suggesting the closest), fewer than one worker, or an address given to
-        an executor that takes none.
+        For an unknown name (suggesting the closest), a worker count outside [1, `MAX_WORKERS`], or an
+        address given to an executor that takes none.
     RayUnavailable
         For ``ray`` where Ray is not installed.
     """
     if name not in EXECUTORS:
         raise unknown_name_error("executor", name, EXECUTORS)
-    if workers is not None and workers < 1:
-        raise UsageError(f"--workers {workers}: must be 1 or more")
+    if workers is not None:  # each local worker is a process with a run's memory
+        check_range("--workers", workers, 1, MAX_WORKERS, integer=True)
     return EXECUTORS[name](workers, address)

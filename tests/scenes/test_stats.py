@@ -258,7 +258,9 @@ def test_cli_writes_the_realism_table(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, text", [
-    (["--jobs", "0"], "--jobs 0: must be 1 or more"),
+    (["--jobs", "0"], "--jobs = 0: must be an integer in [1, 256]"),
+    (["--jobs", "100000"], "--jobs = 100000: must be an integer in [1, 256]"),
+    (["--seeds", "1-999999999999"], "--seeds '1-999999999999': more than 100000 seeds"),
     (["--stats-json", "/no/such/folder/r.json"], "folder /no/such/folder does not exist"),
 ])
 def test_cli_stats_rejects_bad_options(argv, text, capsys):

@@ -207,8 +207,9 @@ def test_missing_ray_says_how_to_install_it(tmp_path, capsys, monkeypatch):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--workers", "0"], "--workers 0: must be 1 or more"),
-    (["--retries", "-1"], "--retries -1: must be 0 or more"),
+    (["--workers", "0"], "--workers = 0: must be an integer in [1, 256]"),
+    (["--workers", "100000"], "--workers = 100000: must be an integer in [1, 256]"),
+    (["--retries", "-1"], "--retries = -1: must be an integer in [0, 100]"),
     (["--address", "auto"], "--address auto: an address goes with --executor ray"),
     (["--seeds", "5-2"], "--seeds '5-2': range '5-2' runs backwards"),
     (["--noise", "realsense"], "unknown noise preset 'realsense'. Did you mean 'realsense-d435'?"),
