@@ -43,6 +43,7 @@ import numpy as np
 from sensors.camera import Intrinsics
 from sensors.detector import Detection, detections_from_files, detections_to_files
 from sensors.errors import CameraError, DatasetError
+from sensors.files import read_bounded, read_json
 from sensors.frame import Frame, LabelImages
 from sensors.png import CODECS, MODES_16BIT, Deflate, FilteredImage, decode_png, filter_up
 from sensors.tum import check_poses, read_tum, tum_bytes
@@ -52,6 +53,10 @@ INTRINSICS_KEYS = ("width", "height", "fx", "fy", "cx", "cy", "depth_scale")
 #: A depth image whose valid values all lie below this many metres stores metres, not depth_scale units:
 #: no depth camera measures closer than a few centimetres.
 METRES_SUSPECT_M = 0.03
+#: A depth image with more than this share of its valid pixels nearer than the camera's minimum range
+#: (intrinsics.json depth_min) stores other units than its depth_scale says: centimetres read as
+#: millimetres put every depth under 2.5 m below a 0.25 m range (44 to 100% of the pixels of a render).
+NEAR_SUSPECT_SHARE = 0.1
 
 #: Files queued per writer thread: enough to keep the threads busy while the caller renders a frame,
 #: few enough that a slow disk holds back the caller instead of piling images up in memory.
@@ -78,7 +83,8 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
     """Write `data` to `path` through a temporary file in the same folder and a rename.
 
     The file gets the mode a plain ``open`` would give (0666 less the umask), not mkstemp's 0600,
-    so datasets are as readable by others as any file the user writes.
+    so datasets are as readable by others as any file the user writes. A failure (a full disk, a
+    folder in the way) is an `OSError` naming `path`, not the temporary file.
     """
     path = Path(path)
     for _ in range(100):
@@ -88,14 +94,18 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
             break
         except FileExistsError:
             continue
+        except OSError as e:
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from None
     else:
         raise FileExistsError(f"no free temporary name beside {path}")
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         tmp.unlink(missing_ok=True)
+        if isinstance(e, OSError):
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from None
         raise
 
 
@@ -354,12 +364,7 @@ def read_categories(root: str | os.PathLike) -> Categories:
     with kind "object" or "structure". Ground truth: for oracles, scoring and exports, never the
     vocabulary of a pipeline."""
     path = Path(root) / "categories.json"
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise DatasetError(f"missing {path}: the label map of the semantic ids (simharness render writes it)") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise DatasetError(f"{path} is not JSON: {e}") from None
+    doc = read_json(path, f"missing {path}: the label map of the semantic ids (simharness render writes it)")
     items = doc.get("categories") if isinstance(doc, dict) else None
     if not isinstance(items, list):
         raise DatasetError(f'{path} has no "categories" list; expected {{"categories": [{{"id", "name", "kind"}}]}}')
@@ -378,13 +383,8 @@ def read_categories(root: str | os.PathLike) -> Categories:
 
 
 def _read_detector_classes(path: Path) -> dict[int, str]:
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise DatasetError(f"missing {path}: the detector's class names (simharness render writes it beside the "
-                           f"detections; render the dataset again)") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise DatasetError(f"{path} is not JSON: {e}") from None
+    doc = read_json(path, f"missing {path}: the detector's class names (simharness render writes it beside the "
+                          f"detections; render the dataset again)")
     items = doc.get("classes") if isinstance(doc, dict) else None
     if not isinstance(items, list):
         raise DatasetError(f'{path} has no "classes" list; expected {{"classes": [{{"id", "name"}}]}}')
@@ -434,12 +434,7 @@ class DatasetReader:
 
     def _read_intrinsics(self) -> tuple[Intrinsics, float]:
         path = self.root / "intrinsics.json"
-        try:
-            doc = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise DatasetError(f"missing intrinsics.json in {self.root}") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise DatasetError(f"intrinsics.json is not JSON: {e}") from None
+        doc = read_json(path, f"missing intrinsics.json in {self.root}", "intrinsics.json")
         if not isinstance(doc, dict):
             raise DatasetError(f"intrinsics.json holds a {type(doc).__name__}; expected an object with keys "
                                f"{', '.join(INTRINSICS_KEYS)}")
@@ -544,7 +539,14 @@ class DatasetReader:
             want = "millimetres" if self.depth_scale == 1000 else f"units of 1/{self.depth_scale:g} m"
             raise DatasetError(f"{rel}: every valid depth is below {limit:g} (at most {int(units.max())}), which "
                                f"looks like metres; expected {want} (depth_scale {self.depth_scale:g})")
-        return depth_from_units(units, self.depth_scale)
+        depth = depth_from_units(units, self.depth_scale)
+        near = depth[valid] < self.intrinsics.depth_min
+        if near.size and near.mean() > NEAR_SUSPECT_SHARE:
+            raise DatasetError(f"{rel}: {near.mean():.0%} of its valid depths lie nearer than the camera's minimum range "
+                               f"{self.intrinsics.depth_min:g} m (intrinsics.json depth_min), which no camera measures: "
+                               f"it looks like other units than depth_scale {self.depth_scale:g} says (centimetres "
+                               f"where millimetres go?)")
+        return depth
 
     def noisy_poses(self) -> np.ndarray:
         """(N, 4, 4) float64 drifted `T_world_camera` from poses_noisy.txt (read once, then a copy)."""
@@ -559,9 +561,11 @@ class DatasetReader:
         """The simulated detections of frame `i` (detections/NNNNNN.json + .png)."""
         stem = f"detections/{i:06d}"
         try:
-            json_bytes, index_png = (self.root / f"{stem}.json").read_bytes(), (self.root / f"{stem}.png").read_bytes()
+            json_bytes, index_png = read_bounded(self.root / f"{stem}.json"), read_bounded(self.root / f"{stem}.png")
         except FileNotFoundError as e:
             raise DatasetError(f"missing detections file {Path(e.filename).relative_to(self.root)}") from None
+        except OSError as e:
+            raise DatasetError(f"cannot read {e.filename}: {e.strerror or e}") from None
         dets = detections_from_files(json_bytes, index_png, name=stem)
         if dets and dets[0].mask.shape != (self.intrinsics.height, self.intrinsics.width):
             raise DatasetError(f"{stem}.png is {_size_text(dets[0].mask.shape)}; intrinsics.json says "
@@ -571,9 +575,11 @@ class DatasetReader:
     def _image(self, rel: str, kind: str) -> np.ndarray:
         """An image file checked for mode and size: rgb (H, W, 3) uint8, else (H, W) uint16 raw values."""
         try:
-            data = (self.root / rel).read_bytes()
+            data = read_bounded(self.root / rel)
         except FileNotFoundError:
             raise DatasetError(f"missing frame file {rel}") from None
+        except OSError as e:
+            raise DatasetError(f"frame file {rel}: {e.strerror or e}") from None
         mode, array = decode_png(data, rel)
         if kind == "rgb":
             if mode != "RGB":

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from sensors.errors import DatasetError
+from sensors.files import read_bounded
 
 #: Tolerance on the norm of a TUM quaternion and on the orthonormality of a written rotation.
 QUATERNION_TOL = 1e-3
@@ -83,10 +84,12 @@ def read_tum(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
     whose norm is off 1 by more than `QUATERNION_TOL` (not an orthonormal rotation).
     """
     try:
-        text = path.read_text()
+        text = read_bounded(path).decode()
     except FileNotFoundError:
         raise DatasetError(f"missing {name} in {path.parent}") from None
-    except (OSError, UnicodeDecodeError) as e:
+    except OSError as e:
+        raise DatasetError(f"{name} is unreadable: {path} {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
         raise DatasetError(f"{name} is unreadable ({e})") from None
     return parse_tum(text, name)
 

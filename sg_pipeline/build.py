@@ -15,6 +15,7 @@ the ``gt`` oracle, the label images it asks for): never scene.json.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import time
 from collections import defaultdict
@@ -28,6 +29,7 @@ import numpy as np
 import trimesh
 
 from sensors.dataset import DatasetReader, atomic_write
+from sensors.errors import DatasetError
 from sensors.png import png_bytes
 from sensors.stream import DatasetStream
 from sensors.tum import read_tum, tum_bytes
@@ -39,9 +41,9 @@ from sg_pipeline.free_map import FILE_NAME as FREE_MAP_FILE, FloorGrid, floor_gr
 from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
-from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, VoxelGrid, write_ply
+from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, VoxelGrid, has_surface, write_ply
 from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig, snapshot_nodes
-from sg_pipeline.places import PlacesConfig, build_places, estimate_floors
+from sg_pipeline.places import PlacesConfig, build_places, check_resolution, estimate_floors
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.relations import is_operable, relations
@@ -50,6 +52,10 @@ from sg_pipeline.rooms import RoomsConfig, segment_rooms
 from sg_pipeline.stairs import StairsConfig, find_stairs
 from sg_pipeline.segmentation.base import Segmenter
 from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
+
+log = logging.getLogger(__name__)
+#: Frames without depth a build warns of one by one; the others are only counted.
+_SKIPS_WARNED = 5
 
 
 @dataclass(frozen=True)
@@ -103,9 +109,20 @@ class BuildConfig:
     noisy: bool = False
     poses: PosesConfig = field(default_factory=PosesConfig)
 
+    def check(self) -> None:
+        """The checks across fields and of the names given, which a complete config passes (each field is
+        checked where it is made): `ConfigError` before any frame is read."""
+        if self.frame_stride < 1:
+            raise ConfigError(f"frame_stride = {self.frame_stride!r}: must be >= 1")
+        segmenter_entry(self.segmenter)  # no segmenter named, or a typo
+        check_resolution(self.places.resolution, self.mesh.voxel_size)
+
 
 @dataclass
 class BuildResult:
+    """What a build wrote: graph.json, the frames read (`skipped`: the indices of those without depth,
+    `Pipeline.add`), the nodes per layer and the seconds per step."""
+
     graph_path: Path
     frames: int
     objects: int
@@ -113,6 +130,7 @@ class BuildResult:
     rooms: int
     floors: int
     seconds: dict[str, float]
+    skipped: tuple[int, ...] = ()
 
 
 @dataclass
@@ -129,7 +147,8 @@ class Segmented:
     nodes : list of ObjectNode
         The object nodes the graph's objects come from (their best views are what an LLM sees).
     meta : dict
-        The graph attributes graph.json gets (mesh, labels, config, frames, floor_heights, rooms).
+        The graph attributes graph.json gets (mesh, labels, config, frames: fused, skipped_frames:
+        the indices of those without depth, floor_heights, rooms).
     """
 
     graph: SceneGraph
@@ -160,9 +179,21 @@ class Pipeline:
         self.objects = ObjectMap(objects_config, make_descriptor(config.descriptor))
         self.seconds: dict[str, float] = defaultdict(float)
         self.frames = 0
+        #: Indices of the frames skipped for want of depth (`add`).
+        self.skipped: list[int] = []
 
-    def add(self, frame) -> None:
-        """Segment one `sensors.frame.Frame` and fuse it into both layers."""
+    def add(self, frame) -> bool:
+        """Segment one `sensors.frame.Frame` and fuse it into both layers; False where it has no depth
+        within the mesh's range (a sensor dropout: all zeros, or all beyond it), which adds nothing to
+        any layer: it is skipped, with a warning, and counted in `skipped`."""
+        if not has_surface(frame.depth, self.config.mesh):
+            self.skipped.append(int(frame.index))
+            if len(self.skipped) <= _SKIPS_WARNED:
+                log.warning("frame %d: no depth within [%g, %g] m (a sensor dropout?): skipped%s", frame.index,
+                            self.config.mesh.depth_min, self.config.mesh.depth_max,
+                            "; further ones are skipped quietly (graph.json skipped_frames lists every one)"
+                            if len(self.skipped) == _SKIPS_WARNED else "")
+            return False
         t1 = time.perf_counter()
         masks = self.segmenter.segment(frame)
         t2 = time.perf_counter()
@@ -177,6 +208,7 @@ class Pipeline:
         self.seconds["tsdf"] += t3 - t2
         self.seconds["objects"] += t4 - t3
         self.frames += 1
+        return True
 
     def segment(self, out_dir: str | os.PathLike, floor_heights: Sequence[float] | None = None) -> Segmented:
         """Phase one of the end: layers 1 to 5 without annotation; writes mesh.ply and objects/ to `out_dir`.
@@ -207,7 +239,8 @@ class Pipeline:
                                         self.config.stairs)
             meshing.result()
         meta = dict(mesh="mesh.ply", labels=["none"] + self.names, config=_plain_config(self.config),
-                    frames=self.frames, floor_heights=[float(h) for h in places.floor_heights],
+                    frames=self.frames, skipped_frames=list(self.skipped),
+                    floor_heights=[float(h) for h in places.floor_heights],
                     rooms={"rule": self.config.rooms.rule, "dropped": summary.dropped_rooms,
                            "thresholds": [f.threshold for f in seg.floors]})
         return Segmented(graph, out, nodes, meta)
@@ -346,9 +379,7 @@ def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | o
     known before the frames, so a stream cannot be built with corrected poses (`ConfigError`).
     Where `config.poses` corrects the poses, a pose pass over every frame comes first (a loop
     closure moves earlier poses, so no frame can be fused before all are seen)."""
-    if config.frame_stride < 1:
-        raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
-    segmenter_entry(config.segmenter)  # no segmenter named, or a typo: said before the dataset is read
+    config.check()  # said before the dataset is read
     reader = dataset if isinstance(dataset, DatasetStream) else DatasetReader(dataset)
     pipe = Pipeline(reader.intrinsics, make_segmenter(config.segmenter, reader, class_names=class_names), config)
     frames = list(range(0, len(reader), config.frame_stride))
@@ -367,6 +398,11 @@ def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | o
         pipe.add(frame)
         if tick:
             tick(1)
+    if not pipe.frames:
+        mesh = config.mesh
+        raise DatasetError(f"{reader.root}: none of its {len(frames)} frames has depth within [{mesh.depth_min:g}, "
+                           f"{mesh.depth_max:g}] m (mesh.depth_min, mesh.depth_max), so there is nothing to build; "
+                           f"check its depth images and the depth_scale of intrinsics.json")
     # The dataset is named relative to graph.json's folder: the bytes do not depend on where a run
     # lives, and a run folder moved whole still points at its dataset.
     meta = {"dataset": Path(os.path.relpath(reader.root, out_dir)).as_posix(), "poses": pose_info}
@@ -382,7 +418,7 @@ def annotate_dataset(state: SegmentedBuild, llm: LLM | None = None, *,
                                     progress=progress, **state.meta)
     return BuildResult(state.segmented.out / "graph.json", state.frames, len(graph.nodes(Layer.OBJECTS)),
                        len(graph.nodes(Layer.PLACES)), len(graph.nodes(Layer.ROOMS)), len(graph.nodes(Layer.FLOORS)),
-                       dict(state.pipeline.seconds))
+                       dict(state.pipeline.seconds), tuple(state.pipeline.skipped))
 
 
 def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig, llm: LLM | None = None,

@@ -50,6 +50,8 @@ _BLOCK_COUNT = 20_000
 _MESH_MIN_WEIGHT = 1.0
 #: Metres of margin added around the occupancy grid whenever it grows, so it rarely grows again.
 _GROW_MARGIN_M = 2.0
+#: Smallest and largest voxel edge in metres a `MeshConfig` takes.
+MIN_VOXEL_M, MAX_VOXEL_M = 0.01, 1.0
 #: Frames handed to the fusing thread and not yet fused, at most: the caller waits beyond it, so a
 #: slow fusion holds the caller back instead of piling frames up in memory.
 _QUEUED_FRAMES = 3
@@ -99,6 +101,10 @@ class MeshConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"MeshConfig.{name} = {v!r}: must be a positive number")
+        if not MIN_VOXEL_M <= self.voxel_size <= MAX_VOXEL_M:
+            # The occupancy grid is dense: 5 mm voxels over a 10 m flat are already 4 GB.
+            raise ConfigError(f"MeshConfig.voxel_size = {self.voxel_size!r}: must be in [{MIN_VOXEL_M:g}, "
+                              f"{MAX_VOXEL_M:g}] m")
         if not 0 <= self.depth_min < self.depth_max:
             raise ConfigError(f"MeshConfig depth range [{self.depth_min!r}, {self.depth_max!r}]: need 0 <= min < max")
         for name in ("integrate_stride", "label_pixel_stride", "free_pixel_stride"):
@@ -178,6 +184,14 @@ class _Occupancy:
             view[flat] = np.minimum(view[flat], np.iinfo(np.uint16).max - 1) + 1
 
 
+def has_surface(depth: np.ndarray, config: MeshConfig) -> bool:
+    """Whether a (H, W) depth image (metres, 0 invalid) has a pixel within [depth_min, depth_max] of
+    `config`: what a frame needs to add a surface (a sensor dropout gives none: all zeros, or all
+    beyond range)."""
+    d = np.asarray(depth)
+    return bool(((d >= config.depth_min) & (d <= config.depth_max) & (d > 0)).any())
+
+
 class SemanticTSDF:
     """Fuses RGB-D frames with per-pixel labels into a TSDF, label votes and an occupancy grid.
 
@@ -233,7 +247,8 @@ class SemanticTSDF:
         return len(self._poses)
 
     def integrate(self, frame: Frame, labels: np.ndarray | None = None) -> bool:
-        """Fuse one frame; returns False where `integrate_stride` skips it.
+        """Fuse one frame; returns False where `integrate_stride` skips it or it has no surface
+        (`has_surface`: Open3D refuses a frame that touches no voxel).
 
         Parameters
         ----------
@@ -266,6 +281,8 @@ class SemanticTSDF:
         depth = np.asarray(frame.depth, dtype=np.float32)
         valid = np.isfinite(depth) & (depth >= cfg.depth_min) & (depth > 0)
         surface = valid & (depth <= cfg.depth_max)
+        if not surface.any():
+            return False
         # Everything the fusing thread reads is copied here, so the caller may reuse the frame's arrays.
         d_img = o3d.t.geometry.Image(o3c.Tensor(np.where(surface, depth, np.float32(0))))
         rgb = frame.rgb.astype(np.float32)
@@ -523,4 +540,4 @@ def _canonical(vertices: np.ndarray, faces: np.ndarray, colors: np.ndarray):
 
 __all__ = [
     "FREE", "MAX_LABELS", "OCCUPIED", "UNKNOWN", "LabelledMesh", "MeshConfig", "SemanticTSDF", "VoxelGrid",
-    "read_ply", "write_ply"]
+    "has_surface", "read_ply", "write_ply"]

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from sensors.dataset import atomic_write
+from sensors.files import read_bounded
 from sg_pipeline.errors import PipelineError
 
 
@@ -77,7 +78,7 @@ def read_ply(path: str | os.PathLike) -> LabelledMesh:
     """Read a binary little-endian PLY with x y z, red green blue and label vertex properties and
     triangle faces (`write_ply`'s files); a missing confidence property reads as 1 where labelled."""
     path = Path(path)
-    data = path.read_bytes()
+    data = read_bounded(path)
     end = data.find(b"end_header\n")
     if not data.startswith(b"ply\n") or end < 0:
         raise PipelineError(f"{path} is not a PLY file (no 'ply' magic or no end_header)")

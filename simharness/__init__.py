@@ -4,7 +4,7 @@ Its parts, lowest first; a part imports only parts below it (and never one above
 a function), and no modules import each other in a circle (`tests/test_architecture.py` checks
 both):
 
-1. the plumbing every part shares: `errors`, `configs`, `outdir`, `scene_source`, `text_table`;
+1. the plumbing every part shares: `errors`, `configs`, `outdir`, `scene_source`, `signals`, `text_table`;
 2. `sim`: the simulated world (pybullet world, robot, tours, the gymnasium environments, rendering
    a scene into a dataset, exact geodesics);
 3. `llm`: LLM backends, the mocks and the mock server;

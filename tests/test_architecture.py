@@ -152,7 +152,7 @@ def test_size_check_catches_a_601_line_module_and_a_301_line_class():
 #: the parts of lower levels (and of its own level, where no circle forms), never one above it, also
 #: not inside a function.
 SIMHARNESS_LEVELS = (
-    {"", "errors", "configs", "outdir", "scene_source", "text_table"},  # the plumbing every part shares
+    {"", "errors", "configs", "outdir", "scene_source", "signals", "text_table"},  # the plumbing every part shares
     {"sim"},  # the simulated world
     {"llm"},  # LLM backends and mocks
     {"agents"},  # policies acting on the pipeline's own map

@@ -326,7 +326,8 @@ def check_gt_format(name: str, tiny: dict) -> None:
 
 def check_prediction_format(name: str, tiny: dict) -> None:
     from sg_pipeline.spark_export import export_spark
-    from simharness.evaluation.gt_graph import gt_graph, read_scene_doc
+    from scenes.io import read_scene_doc
+    from simharness.evaluation.gt_graph import gt_graph
 
     graph = gt_graph(read_scene_doc(tiny["scene"] / "scene.json"))
     work = tiny["root"] / f"pred-{name}"
@@ -349,8 +350,9 @@ def check_prediction_format(name: str, tiny: dict) -> None:
 
 
 def check_task_agent(name: str, tiny: dict) -> None:
+    from scenes.io import read_scene_doc
     from simharness.agents.protocol import AgentSetup, Task
-    from simharness.evaluation.gt_graph import gt_graph, read_scene_doc
+    from simharness.evaluation.gt_graph import gt_graph
     from simharness.evaluation.tasks.maps import oracle_map
     from simharness.llm.mocks.search_oracle import SearchOracleLLM
     from simharness.sim.actions import ACTIONS

@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import sys
 import time
 from pathlib import Path
 
+from scenes.io import atomic_write
 from scenes.spec import PRESETS
 from simharness.cli.common import QUIET, add_config_file_option, add_llm_options, llm_options_from, out_parent, parse_seeds
-from simharness.cli.options import Naming, add_config_options, choice, config_from, size
+from simharness.cli.options import Naming, add_config_options, choice, config_from, path, size
 from simharness.errors import ConfigError, UsageError
 
 
@@ -22,9 +24,9 @@ def add_parsers(sub) -> None:
 
 
 def _add_cache_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--cache", metavar="DIR", help="response cache folder (default OUT/cache)")
+    p.add_argument("--cache", type=path, metavar="DIR", help="response cache folder (default OUT/cache)")
     p.add_argument("--no-cache", action="store_true", help="send every request, store nothing")
-    p.add_argument("--record", metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
+    p.add_argument("--record", type=path, metavar="FILE", help="also record every answer into FILE, for --llm replay:FILE")
 
 
 def _add_study_config(p: argparse.ArgumentParser) -> None:
@@ -129,10 +131,10 @@ def _calibration_split(args: argparse.Namespace, rooms):
     return rooms, eval_polling.rooms_from_seeds(cal_seeds), split
 
 
-def _llm_counts(llm, counted, cached, t0: float) -> dict:
+def _llm_counts(llm, counted, cached) -> dict:
     calls = counted.counts()["calls"]
     info = {"backend": llm.name, "calls": calls, "cached": cached.stats.hits if cached else 0,
-            "sent": cached.stats.misses if cached else calls, "seconds": round(time.perf_counter() - t0, 3)}
+            "sent": cached.stats.misses if cached else calls}
     stats = getattr(llm, "stats", None)
     if stats is not None and hasattr(stats, "prompt_tokens"):
         info.update(prompt_tokens=stats.prompt_tokens, completion_tokens=stats.completion_tokens)
@@ -162,8 +164,11 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     counted = CountingLLM(cached or inner)
     result = eval_polling.run(counted, rooms, labels, config, calibration=calibration, split=split,
                               progress=None if args.quiet else stage)
-    result.llm = _llm_counts(llm, counted, cached, t0)
+    result.llm = _llm_counts(llm, counted, cached)
     paths = write_report(result, out)
+    # Seconds in a file of their own: the same study gives the same results.json bytes.
+    paths["timing.json"] = out / "timing.json"
+    atomic_write(paths["timing.json"], (json.dumps({"seconds": round(time.perf_counter() - t0, 3)}) + "\n").encode())
     for cues in result.variants:
         for row in result.table(cues):
             print(f"{CUES_NAMES[cues]:<20} {row['method']:<14} accuracy {row['accuracy']:.4f}  rooms annotated "
@@ -271,9 +276,13 @@ def cmd_eval_queries(args: argparse.Namespace) -> int:
     if doc["gap"]:
         print(f"built vs ground-truth graph: gap {doc['gap']['gap']:+.3f}")
     print(f"{doc['queries']} queries in {len(cases)} scenes, {time.perf_counter() - t0:.1f} s; LLM calls: "
-          f"{result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
+          f"{result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}, failed after "
+          f"retries: {result.llm['failed']}")
     for path in paths.values():
         print(f"wrote {path}")
+    if result.gate():
+        print(f"simharness eval-queries: quality gate failed: {result.gate()}", file=sys.stderr)
+        return 1
     return 0
 
 

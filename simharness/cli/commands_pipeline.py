@@ -8,9 +8,10 @@ import sys
 from pathlib import Path
 
 from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_llm_options, add_rerun_option,
-                                   add_run_options, base_config, build_config_from, llm_name, llm_options_from, out_parent, record,
-                                   rerun_path, run_config_from, run_naming, segmenter_help, sensor_parent)
-from simharness.cli.options import Naming, add_config_options, choice, config_from
+                                   add_run_options, base_config, build_config_from, llm_name, llm_options_from,
+                                   out_parent, record, rerun_path, run_config_from, run_naming, segmenter_help,
+                                   sensor_parent)
+from simharness.cli.options import Naming, add_config_options, choice, config_from, share
 from simharness.errors import UsageError
 
 
@@ -31,8 +32,9 @@ def _add_build(sub) -> None:
                        description="Run the pipeline over a dataset folder: semantic TSDF mesh, places, objects, "
                                    "rooms, floors and the building (with object attributes, room labels by polling "
                                    "and floor descriptions through the LLM, unless --llm none); writes graph.json, "
-                                   "mesh.ply and "
-                                   "objects/*.ply. Every field of the pipeline's config is an option: the mesh, "
+                                   "free_space.npz, mesh.ply, objects/*.ply and build.json (its settings) into a new "
+                                   "or empty OUT (--resume, --force for an earlier build there). Every field of the "
+                                   "pipeline's config is an option: the mesh, "
                                    "places, objects, rooms, floors, annotation and poses configs as dotted "
                                    "options (--objects.min-detection-rate 0.2).")
     b.add_argument("dataset", metavar="DATASET", help="a dataset folder (simharness render, or your robot's)")
@@ -41,6 +43,13 @@ def _add_build(sub) -> None:
                    help="LLM for object attributes, room labels and floor descriptions: "
                         + ", ".join(n for n in LLM_NAMES if n != "oracle") + " (the oracle needs the ground truth "
                         f"of a run), or none (default {RunConfig().llm}, as a run's)")
+    b.add_argument("--resume", action="store_true",
+                   help="build the earlier build in OUT again (same settings only: its build.json), its LLM answers "
+                        "taken from OUT/cache")
+    b.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
+    b.add_argument("--max-llm-failures", type=share, default=argparse.SUPPRESS, metavar="SHARE",
+                   help="the quality gate: exit 1 when more than this share of the LLM calls failed after retries "
+                        f"(the graph is still written; default {RunConfig().max_llm_failures:g}, as a run's)")
     add_config_file_option(b, "a run.json (the pipeline the run built with, its LLM and LLM options) or a "
                               "graph.json (the pipeline config it records)")
     add_rerun_option(b, "mesh, objects, rooms and graph edges")
@@ -52,35 +61,55 @@ def _add_build(sub) -> None:
 
 def cmd_build(args: argparse.Namespace) -> int:
     from sg_pipeline.build import build
+    from simharness.cli.build_folder import build_folder, build_settings
     from simharness.cli.progress import stage
     from simharness.llm.backends import make_llm
-    from simharness.outdir import writable_dir
+    from simharness.run import llm_gate
 
-    config, backend, llm_options = _build_inputs(args)
-    llm = None
-    if backend:
-        if backend == "oracle":
-            raise UsageError("the oracle mock needs the ground truth, which build never reads: use it with "
-                             "`simharness run --llm oracle`, or --llm prior (or a real backend) here")
-        from sg_pipeline.llm.cache import CachedLLM
-
-        llm = CachedLLM(make_llm(backend, llm_options), Path(args.out) / "cache")
+    config, backend, llm_options, max_failures = _build_inputs(args)
+    config.check()  # before the folder is touched: a places resolution off the voxel grid, a typo
+    if backend == "oracle":
+        raise UsageError("the oracle mock needs the ground truth, which build never reads: use it with "
+                         "`simharness run --llm oracle`, or --llm prior (or a real backend) here")
+    made = make_llm(backend, llm_options) if backend else None  # a bad name or a missing key before any work
     classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
     rrd = rerun_path(args)
-    writable_dir(args.out)
-    result = build(args.dataset, args.out, config, llm, progress=None if args.quiet else stage, class_names=classes)
+    settings = build_settings(args.dataset, config, backend, llm_options, classes)
+    with build_folder(args.out, settings, resume=args.resume, force=args.force) as out:
+        llm = _counted(made, out / "cache")
+        result = build(args.dataset, out, config, llm, progress=None if args.quiet else stage, class_names=classes)
     per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
     print(f"built {result.objects} objects, {result.places} places, {result.rooms} rooms and {result.floors} floors "
           f"from {result.frames} frames; "
           + ", ".join(f"{k} {v:.1f} ms/frame" for k, v in per.items() if k in ("segmentation", "tsdf", "objects")))
+    if result.skipped:
+        print(f"skipped {len(result.skipped)} of {result.frames} frames without depth in range: "
+              f"{', '.join(map(str, result.skipped[:10]))}{' ...' if len(result.skipped) > 10 else ''}")
+    counts = llm.counts() if llm is not None else None
+    if counts and counts["calls"]:
+        print(f"LLM: {counts['calls']} calls, {counts['failed']} failed after retries")
     print(f"wrote {result.graph_path}")
     record(rrd, dataset=args.dataset, graph=result.graph_path)
+    gate = llm_gate(counts, max_failures)
+    if gate:
+        print(f"simharness build: quality gate failed: {gate}", file=sys.stderr)
+        return 1
     return 0
 
 
+def _counted(backend, cache: Path):
+    """`backend` behind the build folder's answer cache, its calls and failures counted; None without one."""
+    if backend is None:
+        return None
+    from sg_pipeline.llm.cache import CachedLLM
+    from sg_pipeline.llm.counting import CountingLLM
+
+    return CountingLLM(CachedLLM(backend, cache))
+
+
 def _build_inputs(args: argparse.Namespace):
-    """(`BuildConfig`, LLM name, `LLMOptions`): a run's defaults, then --config FILE, then the options given.
-    A run.json gives the pipeline its build used (its ``auto`` segmenter resolved by its noise)."""
+    """(`BuildConfig`, LLM name, `LLMOptions`, the LLM gate's share): a run's defaults, then --config FILE,
+    then the options given. A run.json gives the pipeline its build used (its ``auto`` segmenter resolved by its noise)."""
     from sg_pipeline.build import BuildConfig
     from simharness.configs import merge, read_config_file
     from simharness.run import RunConfig
@@ -95,7 +124,8 @@ def _build_inputs(args: argparse.Namespace):
         run = base_config(args, doc)
         base = run.pipeline() if doc is not None else None
     llm = getattr(args, "llm", run.llm)
-    return build_config_from(args, base), llm, llm_options_from(args, run.llm_options)
+    return (build_config_from(args, base), llm, llm_options_from(args, run.llm_options),
+            getattr(args, "max_llm_failures", run.max_llm_failures))
 
 
 def _add_score(sub) -> None:

@@ -11,8 +11,8 @@ from pathlib import Path
 from simharness.cli.common import (QUIET, RUN_READS, add_config_file_option, add_rerun_option, add_scene_options,
                                    base_config, out_parent, parse_seeds, record, rerun_path, run_config_from,
                                    sensor_parent)
-from simharness.cli.options import Naming, add_config_options, given, whole
-from simharness.errors import UsageError
+from simharness.cli.options import Naming, add_config_options, given, path, whole
+from simharness.errors import UsageError, check_range
 
 
 def add_parsers(sub) -> None:
@@ -39,7 +39,7 @@ def _add_generate(sub) -> None:
                    help="instead: generate --seeds (unverified) and print their statistics and the realism table "
                         "against the Stanford 3D Scene Graph homes, each figure beside its target")
     g.add_argument("--seeds", metavar="RANGE", help="seeds for --stats: N, N-M or a comma list (default 1-100)")
-    g.add_argument("--stats-json", metavar="FILE", help="with --stats: also write the realism table as JSON")
+    g.add_argument("--stats-json", type=path, metavar="FILE", help="with --stats: also write the realism table as JSON")
     g.add_argument("--jobs", type=int, default=1, help="with --stats: worker processes (default 1)")
     add_config_file_option(g, "a run.json or a scene.json (their seed and apartment spec)")
     add_scene_options(g, folder=False)
@@ -61,7 +61,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     scene = generate(spec)
     elapsed = time.perf_counter() - t0
     paths = write_scene(scene, out)
-    if not args.no_map:
+    if args.no_map:
+        (out / "map.png").unlink(missing_ok=True)  # an earlier scene's map must not lie beside this one
+    else:
         from scenes.topdown import write_map
 
         paths["map.png"] = out / "map.png"
@@ -83,8 +85,7 @@ def _generate_stats(args: argparse.Namespace) -> int:
     from simharness.cli.progress import stage
 
     seeds = parse_seeds(args.seeds or "1-100")
-    if args.jobs < 1:
-        raise UsageError(f"--jobs {args.jobs}: must be 1 or more")
+    check_range("--jobs", args.jobs, 1, 256, integer=True)  # worker processes
     out = Path(args.stats_json).absolute() if args.stats_json else None
     if out is not None and not out.parent.is_dir():
         raise UsageError(f"--stats-json {args.stats_json}: folder {out.parent} does not exist")

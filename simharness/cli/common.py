@@ -15,13 +15,17 @@ import re
 from typing import Any
 
 from scenes.spec import PRESETS, ApartmentSpec
-from simharness.cli.options import Naming, add_config_options, choice, config_from, given, size
+from simharness.cli.options import Naming, add_config_options, choice, config_from, given, path, size
 from simharness.configs import merge, nest, read_config_file
 from simharness.errors import ConfigError, UsageError
 
 
+#: Seeds one option may name: each is an apartment generated (and often rendered and built).
+MAX_SEEDS = 100_000
+
+
 def parse_seeds(text: str) -> list[int]:
-    """``"7"``, ``"1-100"`` or ``"1,4,9-12"`` -> list of seeds."""
+    """``"7"``, ``"1-100"`` or ``"1,4,9-12"`` -> list of seeds (at most `MAX_SEEDS`)."""
     seeds: list[int] = []
     for part in text.split(","):
         m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
@@ -30,6 +34,8 @@ def parse_seeds(text: str) -> list[int]:
         lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
         if hi < lo:
             raise UsageError(f"--seeds {text!r}: range {part!r} runs backwards")
+        if len(seeds) + hi - lo + 1 > MAX_SEEDS:
+            raise UsageError(f"--seeds {text!r}: more than {MAX_SEEDS} seeds")
         seeds += range(lo, hi + 1)
     return seeds
 
@@ -37,7 +43,7 @@ def parse_seeds(text: str) -> list[int]:
 def out_parent(what: str, *, required: bool = True, metavar: str = "DIR") -> argparse.ArgumentParser:
     """A parent parser holding ``--out`` (what the command writes there: `what`)."""
     p = argparse.ArgumentParser(add_help=False)
-    p.add_argument("--out", required=required, metavar=metavar, help=what)
+    p.add_argument("--out", type=path, required=required, metavar=metavar, help=what)
     return p
 
 
@@ -277,7 +283,7 @@ def scene_from(args: argparse.Namespace, base: Any) -> Any:
 
 
 def add_rerun_option(p: argparse.ArgumentParser, what: str) -> None:
-    p.add_argument("--rerun", metavar="FILE.rrd",
+    p.add_argument("--rerun", type=path, metavar="FILE.rrd",
                    help=f"also write a rerun recording of the frames, depth, poses, camera path and {what}; "
                         "view it with `rerun FILE.rrd` (needs the [rerun] extra)")
 

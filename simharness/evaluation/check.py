@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Literal
 
 from scenes.io import atomic_write
+from sensors.files import read_bounded
 from simharness.errors import UsageError, did_you_mean
 from simharness.text_table import text_table
 
@@ -74,6 +75,11 @@ CHECKED: dict[str, Direction] = {
     "tasks.spl": "higher",
     "tasks.success_oracle": "higher",
 }
+
+#: The values a checked metric can take: a rate or share in [0, 1] unless named here (metres, a count).
+RANGES: dict[str, tuple[float, float]] = {"objects.pointcloud_mean_error": (0.0, math.inf),
+                                         "floors.elevation_error": (0.0, math.inf),
+                                         "rooms.count_error": (-math.inf, math.inf)}
 
 # Two points of a rate or fraction: about two objects in a hundred-object apartment flipping, which is
 # the run-to-run wobble of LLM-backed stages and float differences between machines. On a dozen rooms
@@ -272,6 +278,10 @@ def _value(doc: dict, key: str, side: str) -> tuple[float | int | bool | None, s
     if isinstance(value, float) and not math.isfinite(value):
         raise UsageError(f"{side} {key} = {value!r}: not a finite number, so the file is damaged; "
                          f"{'regenerate the baseline' if side == 'baseline' else 'score the graph again'}")
+    lo, hi = RANGES.get(key, (0.0, 1.0))
+    if not lo <= value <= hi:
+        raise UsageError(f"{side} {key} = {value!r}: out of its range [{lo:g}, {hi:g}], so the file is damaged; "
+                         f"{'regenerate the baseline' if side == 'baseline' else 'score the graph again'}")
     return value, None
 
 
@@ -357,7 +367,7 @@ def load_metrics(path: str | os.PathLike) -> dict:
     missing, not JSON or neither."""
     path = Path(path)
     try:
-        text = path.read_bytes()
+        text = read_bounded(path)
     except FileNotFoundError:
         raise UsageError(f"no metrics file at {path}") from None
     except OSError as e:

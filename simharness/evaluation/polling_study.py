@@ -21,10 +21,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 
 from sg_pipeline.llm.port import LLM
-from sg_pipeline.room_classification import (CUES, PollingConfig, RoomLabel, RoomQuery, classify_direct,
-                                             classify_polling)
+from sg_pipeline.room_classification import (CUES, MAX_CONCURRENCY, PollingConfig, RoomLabel, RoomQuery,
+                                             classify_direct, classify_polling)
 from sg_pipeline.room_structure import RoomStructure
-from simharness.errors import UsageError
+from simharness.errors import UsageError, check_range
 from simharness.llm.mocks.oracle import RoomTruth
 
 #: The schema of results.json.
@@ -116,6 +116,10 @@ class EvalConfig:
             raise UsageError(f"max_llm_failures = {self.max_llm_failures!r}: must be a share in [0, 1]")
         if self.min_rooms < 1:
             raise UsageError(f"min_rooms = {self.min_rooms!r}: must be >= 1")
+        check_range("rounds", self.rounds, 1, 100, integer=True)
+        check_range("temperature", self.temperature, 0.0, 2.0)
+        check_range("seed", self.seed, 0, float("inf"), integer=True)
+        check_range("concurrency", self.concurrency, 1, MAX_CONCURRENCY, integer=True)
         bad = [c for c in self.cues if c not in CUES]
         if bad or not self.cues:
             raise UsageError(f"cues = {','.join(self.cues)!r}: give one or more of {', '.join(CUES)}")
@@ -177,11 +181,10 @@ class EvalResult:
 
     def gate(self) -> str | None:
         """Why the study fails its quality gate (too many failed LLM calls), None when it passes."""
-        calls, failed = int(self.llm.get("calls") or 0), self.failures()["failed_calls"]
-        if not calls or failed / calls <= self.config.max_llm_failures:
-            return None
-        return (f"{failed} of {calls} LLM calls failed after retries ({failed / calls:.0%}), more than "
-                f"max_llm_failures {self.config.max_llm_failures:g}")
+        from sg_pipeline.llm.counting import failure_gate
+
+        return failure_gate(int(self.llm.get("calls") or 0), self.failures()["failed_calls"],
+                            self.config.max_llm_failures)
 
     def table(self, cues: str | None = None) -> list[dict]:
         """Table I: one row per method."""

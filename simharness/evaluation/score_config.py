@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from simharness.errors import check_range
+
 
 @dataclass(frozen=True)
 class ScoreConfig:
@@ -34,3 +36,12 @@ class ScoreConfig:
     samples_per_m2: float = 4000.0
     room_cell: float = 0.05
     floor_tolerance: float = 0.5
+
+    def __post_init__(self) -> None:
+        # A room cell of a micrometre would be 1e12 cells a floor.
+        check_range("score room_cell", self.room_cell, 0.01, 1.0, unit="m")
+        for name, hi, unit in (("match_radius", 10.0, "m"), ("surface_tolerance", 1.0, "m"),
+                               ("samples_per_m2", 1e6, "points per m^2"), ("floor_tolerance", 10.0, "m")):
+            check_range(f"score {name}", getattr(self, name), 0.0, hi, above=True, unit=unit)
+        for name in ("min_frames", "min_pixels"):
+            check_range(f"score {name}", getattr(self, name), 1, 10**6, integer=True)

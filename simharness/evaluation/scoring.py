@@ -262,18 +262,25 @@ def check_dataset_scene(scene: Scene, dataset_root: str | os.PathLike) -> None:
     """
     import json
 
+    from sensors.files import read_bounded
     from simharness.sim.scene_hash import scene_sha256
 
     path = Path(dataset_root) / "render.json"
     if not path.exists():
         return
     try:
-        doc = json.loads(path.read_bytes())
+        doc = json.loads(read_bounded(path))
     except (OSError, ValueError) as e:
         raise UsageError(f"{path} is not readable JSON ({e}): the dataset is damaged; render it again") from None
-    recorded = doc.get("scene_sha256") if isinstance(doc, dict) else None
+    if not isinstance(doc, dict):
+        raise UsageError(f"{path} holds a JSON {type(doc).__name__}, not the render record (an object): the dataset "
+                         f"is damaged; render it again")
+    recorded = doc.get("scene_sha256")
     if recorded is None:
         return
+    if not (isinstance(recorded, str) and len(recorded) == 64):
+        raise UsageError(f"{path}: scene_sha256 {recorded!r} is not a sha256 (64 hex digits): the dataset is damaged; "
+                         f"render it again")
     if recorded != scene_sha256(scene):
         raise UsageError(f"dataset {dataset_root} was rendered from another scene (render.json scene_sha256 "
                          f"{str(recorded)[:12]}..., seed {doc.get('seed')!r}) than --gt (sha256 "
@@ -429,7 +436,7 @@ def _read_points(path: Path) -> np.ndarray:
 def _load(path: Path, what: str, **kwargs):
     """A mesh or point-cloud file that graph.json names; `UsageError` naming it when it cannot be read."""
     if not path.is_file():
-        raise UsageError(f"{what} {path}: no such file beside graph.json")
+        raise UsageError(f"{what} {path}: " + ("not a regular file" if path.exists() else "no such file beside graph.json"))
     try:
         return trimesh.load(path, process=False, **kwargs)
     except Exception as e:  # trimesh raises whatever its parsers do on a damaged file

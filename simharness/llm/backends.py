@@ -13,7 +13,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from sg_pipeline.llm.port import LLM
-from simharness.errors import UsageError, did_you_mean
+from simharness.errors import UsageError, check_range, did_you_mean
 from simharness.llm.mocks import OracleLLM, PriorLLM, ReplayLLM, RoomTruth
 from simharness.llm.mocks.prior import profile
 
@@ -55,6 +55,14 @@ class LLMOptions:
     hallucination_rate: float | None = None
     malformed_rate: float | None = None
     hedge_rate: float | None = None
+
+    def __post_init__(self) -> None:
+        check_range("llm timeout_s", self.timeout_s, 0.0, 3600.0, above=True, unit="seconds")
+        check_range("llm max_retries", self.max_retries, 0, 20, integer=True)
+        check_range("llm max_backoff_s", self.max_backoff_s, 0.0, 3600.0, unit="seconds")
+        for name in ("hallucination_rate", "malformed_rate", "hedge_rate"):
+            if getattr(self, name) is not None:  # None: the mock's own profile
+                check_range(f"llm {name}", getattr(self, name), 0.0, 1.0)
 
 
 def _oracle(name: str, o: LLMOptions, truth: Mapping[str, RoomTruth] | None) -> LLM:

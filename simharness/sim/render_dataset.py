@@ -27,6 +27,7 @@ from scenes.io import atomic_write, dumps, glb_bytes
 from scenes.model import Scene
 from sensors.camera import Intrinsics
 from sensors.dataset import DatasetWriter
+from sensors.files import read_bounded
 from sensors.detector import detect
 from sensors.frame import Frame
 from sensors.noise import noise_preset
@@ -86,7 +87,7 @@ def _recorded_settings(out: Path) -> dict | None:
     """The settings of the dataset in `out` (finished or not), None when it records none."""
     for name, key in (("render.json", "settings"), (PARTIAL_NAME, None)):
         try:
-            doc = json.loads((out / name).read_text())
+            doc = json.loads(read_bounded(out / name))
         except (OSError, ValueError):
             continue
         got = doc.get(key) if key and isinstance(doc, dict) else doc
@@ -95,6 +96,8 @@ def _recorded_settings(out: Path) -> dict | None:
     return None
 
 
+#: Most frames a dataset holds (its file names have six digits).
+MAX_FRAMES = 999_999
 #: Threads that compress and write the PNGs beside the render loop (`sensors.dataset.DatasetWriter`):
 #: two keep up with the renderer on a 2-core machine (benchmarks/rendering.py --write).
 WRITER_THREADS = 2
@@ -127,8 +130,14 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
         settings = render_settings(scene, intrinsics, config)
         with locked(out) as folder:
             recorded = _recorded_settings(folder)
-            prepare(folder, records="render.json", same=None if recorded is None else recorded == settings,
-                    force=force)
+            # An unfinished render (its marker, no render.json) is rendered again whatever its settings
+            # were: no frame of it is kept either way, and nothing else was in the folder.
+            unfinished = (folder / PARTIAL_NAME).exists() and not (folder / "render.json").exists()
+            if recorded is None and (folder / "render.json").exists() and not force:
+                raise UsageError(f"--out {folder}: its render.json is damaged (not a render record), so what the "
+                                 f"folder holds is unknown; give --force to clear it and render again")
+            prepare(folder, records="render.json", force=force,
+                    same=True if unfinished else None if recorded is None else recorded == settings)
             clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives
             atomic_write(folder / PARTIAL_NAME, (json.dumps(settings, indent=1) + "\n").encode())
             summary = _render(scene, folder, intrinsics, config, noise, settings, progress, writer_threads, stream)
@@ -179,6 +188,10 @@ def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfi
     with World(scene) as world:
         tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
     plan = _schedule(tours, config.robot, noise, config.seed)
+    if len(plan.poses) > MAX_FRAMES:
+        raise UsageError(f"the tours of this scene at robot speed {config.robot.speed:g} m/s and {config.robot.fps:g} "
+                         f"frames per second give {len(plan.poses)} frames, more than a dataset holds "
+                         f"({MAX_FRAMES}); lower the fps or raise the speed")
     shooter = FrameShooter(scene, out, intrinsics, config, writer_threads)
     tick = progress("render", len(plan.poses)) if progress else None
     try:

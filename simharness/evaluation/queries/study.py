@@ -18,8 +18,9 @@ from pathlib import Path
 
 from sg_pipeline.graph import SceneGraph
 from sg_pipeline.llm.port import LLM
+from sg_pipeline.room_classification import MAX_CONCURRENCY
 from sg_pipeline.search import GraphView, SearchConfig, SearchTask, search_many
-from simharness.errors import UsageError, did_you_mean
+from simharness.errors import UsageError, check_range, did_you_mean
 from simharness.evaluation.gt_graph import gt_graph
 from simharness.llm.backends import LLMOptions, make_llm
 from simharness.evaluation.queries.generate import QUERY_TYPES, QuerySet, generate_queries, shortest_path
@@ -57,6 +58,9 @@ class QueryStudyConfig:
         Seed of the query sampling and of the first repeat.
     concurrency : int
         LLM requests in flight at once.
+    max_llm_failures : float
+        The quality gate: a study whose share of LLM calls that failed after retries is above
+        this, in [0, 1], exits 1 (its report is still written).
     """
 
     variants: tuple[str, ...] = tuple(VARIANTS)
@@ -67,6 +71,7 @@ class QueryStudyConfig:
     temperature: float = 0.1
     seed: int = 0
     concurrency: int = 8
+    max_llm_failures: float = 0.1
 
     def __post_init__(self) -> None:
         bad = [v for v in self.variants if v not in VARIANTS]
@@ -75,6 +80,11 @@ class QueryStudyConfig:
                              f"{did_you_mean(bad[0], VARIANTS) if bad else ''} Known: {', '.join(VARIANTS)}")
         if not 1 <= self.repeats <= 20:
             raise UsageError(f"repeats = {self.repeats!r}: must be in [1, 20]")
+        for name, lo, hi in (("per_type", 1, 1000), ("max_steps", 1, 100), ("max_tokens", 1, 10**7),
+                             ("concurrency", 1, MAX_CONCURRENCY), ("seed", 0, float("inf"))):
+            check_range(name, getattr(self, name), lo, hi, integer=True)
+        check_range("temperature", self.temperature, 0.0, 2.0)
+        check_range("max_llm_failures", self.max_llm_failures, 0.0, 1.0)
 
     def search(self, variant: str, repeat: int) -> SearchConfig:
         objects, rooms = VARIANTS[variant]
@@ -212,6 +222,13 @@ class QueryStudyResult:
     def graphs(self) -> list[str]:
         return [g for g in ("gt", "built") if any(r["graph"] == g for r in self.rows)]
 
+    def gate(self) -> str | None:
+        """Why the study fails its quality gate (too many failed LLM calls), None when it passes."""
+        from sg_pipeline.llm.counting import failure_gate
+
+        return failure_gate(int(self.llm.get("calls") or 0), int(self.llm.get("failed") or 0),
+                            self.config.max_llm_failures)
+
     def summary(self, graph: str, variant: str) -> dict:
         rows = [r for r in self.rows if r["graph"] == graph and r["variant"] == variant]
         return _summary(rows, self.config.repeats)
@@ -305,7 +322,7 @@ def run_study(cases: Sequence[SceneCase], backend: SearchBackend, config: QueryS
     total = sum(len(c.queries.queries) * len(c.graphs) for c in cases) * len(config.variants) * config.repeats
     tick = progress("queries", total) if progress else None
     rows = []
-    calls = 0
+    calls = failed = 0
     for case in cases:
         truth = Truth(case.doc)
         tasks = [SearchTask(q.id, q.text, q.form) for q in case.queries.queries]
@@ -320,9 +337,13 @@ def run_study(cases: Sequence[SceneCase], backend: SearchBackend, config: QueryS
                     results = search_many(llm, view, tasks, sc, progress=tick)
                     for q, res in zip(case.queries.queries, results):
                         calls += res.calls
+                        # A search stops at its first call that failed for good: one failure, one call.
+                        failed += bool(res.failure and res.failure.startswith("llm_error"))
                         rows.append({"scene": case.key, "graph": graph_name, "variant": variant, "repeat": r,
                                      **score_result(q, res, resolver, truth)})
-    return QueryStudyResult(config, list(cases), rows, backend.stats(calls))
+    llm = backend.stats(calls)
+    llm.update(failed=failed, failed_share=failed / calls if calls else 0.0)
+    return QueryStudyResult(config, list(cases), rows, llm)
 
 
 def cases_from_seeds(seeds: Sequence[int], config: QueryStudyConfig, base=None) -> list[SceneCase]:
@@ -341,14 +362,13 @@ def cases_from_seeds(seeds: Sequence[int], config: QueryStudyConfig, base=None) 
 def case_from_files(scene_path: str | os.PathLike, graph_path: str | os.PathLike | None,
                     config: QueryStudyConfig) -> SceneCase:
     """A case from a scene.json (or its folder) and, if given, a graph.json built from that scene."""
-    from scenes import read_scene
-    from simharness.evaluation.gt_graph import read_scene_doc
+    from scenes.io import read_scene_doc, scene_from_doc
 
     doc = read_scene_doc(scene_path)
-    key = f"seed{doc.get('seed')}"
+    key = f"seed{doc['seed']}"
     if graph_path is None:
         return case_from_doc(key, doc, config)
-    return case_from_doc(key, doc, config, SceneGraph.read(graph_path), read_scene(scene_path, meshes=False))
+    return case_from_doc(key, doc, config, SceneGraph.read(graph_path), scene_from_doc(doc))
 
 
 def study_for_run(scene_dir: str | os.PathLike, graph_path: str | os.PathLike, llm: str | None,

@@ -31,7 +31,7 @@ from sg_pipeline.search import SearchConfig
 from simharness.agents.maps import AgentMap
 from simharness.agents.protocol import AgentSetup, Task
 from simharness.agents.registry import agent_factory, make_agent
-from simharness.errors import UsageError
+from simharness.errors import UsageError, check_range
 from simharness.evaluation.queries.generate import shortest_path
 from simharness.evaluation.queries.score import Resolver
 from simharness.evaluation.gt_graph import room_adjacency
@@ -96,6 +96,9 @@ class TaskStudyConfig:
                              f"{', '.join(ARMS)}")
         if not 1 <= self.threads <= 64:
             raise UsageError(f"threads = {self.threads!r}: must be in [1, 64]")
+        check_range("max_search_steps", self.max_search_steps, 1, 100, integer=True)
+        check_range("max_tokens", self.max_tokens, 1, 10**7, integer=True)
+        check_range("temperature", self.temperature, 0.0, 2.0)
         agent_factory(self.agent)  # an unknown agent fails here, named, before any work
 
     def search(self) -> SearchConfig:
@@ -321,17 +324,16 @@ def case_from_scene(key: str, scene: Scene, doc: dict, graph_dir=None) -> TaskCa
 def case_from_graph_dir(graph_dir, scene_path=None) -> TaskCase:
     """The case of a built graph's folder: its scene from `scene_path` (scene.json or its folder), or
     from the dataset graph.json names (a dataset folder holds its scene.json and scene.glb)."""
-    import json
     from pathlib import Path
 
     from scenes import read_scene
-    from simharness.evaluation.gt_graph import read_scene_doc
+    from scenes.io import read_scene_doc
 
     graph_dir = Path(graph_dir)
     if not (graph_dir / "graph.json").exists():
         raise UsageError(f"--graph {graph_dir}: no graph.json there; give the folder a build wrote (graph/ of a run)")
     if scene_path is None:
-        meta = json.loads((graph_dir / "graph.json").read_text()).get("graph", {})
+        meta = SceneGraph.read(graph_dir / "graph.json").g.graph  # checked: a cut or damaged file is named
         if not meta.get("dataset"):
             raise UsageError(f"--graph {graph_dir}: graph.json names no dataset to find the scene in; give --scene")
         scene_path = (graph_dir / meta["dataset"]).resolve()

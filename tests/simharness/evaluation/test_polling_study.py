@@ -82,7 +82,7 @@ def test_report_files_and_a_cached_rerun(tmp_path, capsys):
     assert "sent: 0" not in first
     assert sorted(p.name for p in tmp_path.iterdir()) == ["accuracy_coverage.png", "cache", "per_object.png",
                                                           "per_type-structure.png", "per_type.png", "report.md",
-                                                          "results.json"]
+                                                          "results.json", "timing.json"]
     doc = json.loads((tmp_path / "results.json").read_text())
     assert [r["method"] for r in doc["table"]] == ["direct", "polling (L=5)"] and doc["cues"] == "objects"
     assert [(r["cues"], r["method"]) for r in doc["comparison"]] == [
