@@ -36,10 +36,16 @@ class AgentMap:
         One grid per floor, by ascending elevation (``floors[k].index == k``).
     source : str
         One of `SOURCES`: ``built`` (the pipeline's free space) or ``oracle`` (ground truth).
+    gaps : tuple of (ny, nx) float64 arrays, or None
+        Per floor, metres from each cell's centre to the nearest obstacle surface, where the map
+        knows them exactly (an oracle map, from the world's boxes; capped far from obstacles):
+        planners then keep the robot off obstacles by these distances instead of working them out
+        from the cells. None for a map that knows only its cells (a built one).
     """
 
     floors: tuple[FloorGrid, ...]
     source: str
+    gaps: tuple[np.ndarray, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
@@ -51,6 +57,17 @@ class AgentMap:
             raise UsageError(f"agent map floors {[(f.index, f.elevation) for f in self.floors]}: must be indexed "
                              "0, 1, ... by ascending elevation")
         object.__setattr__(self, "floors", tuple(self.floors))
+        if self.gaps is not None:
+            gaps = tuple(np.asarray(g, np.float64) for g in self.gaps)
+            if [g.shape for g in gaps] != [f.shape for f in self.floors]:
+                raise UsageError(f"agent map gaps of shapes {[g.shape for g in gaps]}: must match its floors' "
+                                 f"grids {[f.shape for f in self.floors]}")
+            object.__setattr__(self, "gaps", gaps)
+
+    def gap(self, index: int) -> np.ndarray | None:
+        """Floor `index`'s exact obstacle distances (`gaps`), or None where the map has none."""
+        self.floor(index)
+        return None if self.gaps is None else self.gaps[index]
 
     @classmethod
     def read(cls, path: str | os.PathLike) -> AgentMap:

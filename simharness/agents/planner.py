@@ -23,6 +23,9 @@ from simharness.sim.grid import grid_graph
 
 #: Points of a path tested ahead at once for a shortcut (a run longer than this is cut there).
 _SIGHT = 256
+#: Metres by which an exact obstacle distance must exceed the robot's keep-off distance: the
+#: collision engine's tolerance, so that a point the planner calls free the world does too.
+_EXACT_SLACK = 1e-3
 
 
 @dataclass(frozen=True)
@@ -76,20 +79,31 @@ class Planner:
     radius : float
         The robot's radius plus the world's collision margin, metres.
     config : PlannerConfig
+    gap : (ny, nx) float64 or None
+        Metres from each cell's centre to the nearest obstacle surface, where the map knows them
+        exactly (`simharness.agents.maps.AgentMap.gap`): the robot's centre may then stand where
+        they exceed `keep_off`, between cell centres too (interpolated), and the map's cells are
+        not grown. None: obstacle cells are grown by `keep_off` plus half a cell.
     """
 
-    def __init__(self, grid: FloorGrid, radius: float, config: PlannerConfig = PlannerConfig()) -> None:
+    def __init__(self, grid: FloorGrid, radius: float, config: PlannerConfig = PlannerConfig(), *,
+                 gap: np.ndarray | None = None) -> None:
         if not (math.isfinite(radius) and radius > 0):
             raise UsageError(f"planner radius = {radius!r}: must be > 0 metres")
+        if gap is not None and np.shape(gap) != grid.shape:
+            raise UsageError(f"planner gap is a {np.shape(gap)} array; expected the floor's grid {grid.shape}")
         self.grid, self.radius, self.config = grid, float(radius), config
         bad = grid.states == OCCUPIED
         if not config.unknown_is_free:
             bad |= grid.states == UNKNOWN
         self._obstacles = bad
+        self._gap = None if gap is None else np.asarray(gap, np.float64)
+        self._learned = np.zeros(grid.shape, bool)
         self._blocked: np.ndarray | None = None
         self._graph: sparse.csr_matrix | None = None
         self._tree: tuple[int, np.ndarray, np.ndarray] | None = None
         self._snap: tuple | None = None
+        self._parts: np.ndarray | None = None
 
     def copy(self) -> Planner:
         """A planner of the same map that learns obstacles of its own (caches are shared until then)."""
@@ -112,11 +126,14 @@ class Planner:
         """(ny, nx) bool: cells where the robot's centre may not stand."""
         if self._blocked is None:
             # Cell centres within keep_off of an obstacle cell's centre, plus half a cell: an obstacle
-            # cell stands for a surface anywhere up to half a cell from its centre.
+            # cell stands for a surface anywhere up to half a cell from its centre. With exact
+            # distances, the map's obstacles by those; learned ones are cells all the same.
             res = self.grid.resolution
-            gap = ndimage.distance_transform_edt(~self._obstacles) * res if self._obstacles.any() \
-                else np.full(self._obstacles.shape, np.inf)
+            cells = self._obstacles if self._gap is None else self._learned
+            gap = ndimage.distance_transform_edt(~cells) * res if cells.any() else np.full(cells.shape, np.inf)
             self._blocked = gap < self.keep_off + res / 2
+            if self._gap is not None:
+                self._blocked |= self._gap <= self.keep_off + _EXACT_SLACK
         return self._blocked
 
     def block(self, xy: np.ndarray, radius: float) -> None:
@@ -136,6 +153,7 @@ class Planner:
         new = np.zeros(g.shape, bool)
         new[r0:r1, c0:c1] = near.reshape(rows.shape)
         self._obstacles = self._obstacles | new
+        self._learned = self._learned | new
         if self._blocked is not None:
             # Obstacles only grow: the cells the new ones block are added, a window round them worked out.
             pad = int(math.ceil((self.keep_off + g.resolution / 2) / g.resolution)) + 1
@@ -145,7 +163,7 @@ class Planner:
             blocked = self._blocked.copy()
             blocked[w0:w1, v0:v1] |= gap < self.keep_off + g.resolution / 2
             self._blocked = blocked
-        self._graph = self._tree = self._snap = None
+        self._graph = self._tree = self._snap = self._parts = None
 
     def free(self, xy: np.ndarray) -> np.ndarray:
         """(k,) bool: whether the robot's centre may stand at each point of `xy` ((k, 2) metres)."""
@@ -153,6 +171,11 @@ class Planner:
         ok = self.grid.inside(rows, cols)
         out = np.zeros(len(rows), bool)
         out[ok] = ~self.blocked[rows[ok], cols[ok]]
+        if self._gap is not None and out.any():
+            # Between cell centres too: the distance there, interpolated from the four round it.
+            pts = (np.asarray(xy, float)[out] - self.grid.origin) / self.grid.resolution - 0.5
+            near = ndimage.map_coordinates(self._gap, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
+            out[np.flatnonzero(out)] = near > self.keep_off + _EXACT_SLACK
         return out
 
     def line_free(self, a: np.ndarray, b: np.ndarray) -> bool:
@@ -197,8 +220,20 @@ class Planner:
 
     def _search(self, start: np.ndarray) -> tuple[int, np.ndarray, np.ndarray] | None:
         """(source cell, distances, predecessors) of Dijkstra's from the free cell at or nearest `start`."""
+        cell = self._start_cell(start)
+        if cell is None:
+            return None
+        source = cell[0] * self.grid.shape[1] + cell[1]
+        if self._tree is None or self._tree[0] != source:
+            dist, pred = csgraph.dijkstra(self._free_graph(), directed=False, indices=source, return_predecessors=True)
+            self._tree = (source, dist, pred)
+        return self._tree
+
+    def _start_cell(self, start: np.ndarray) -> tuple[int, int] | None:
+        """The unblocked cell a path from `start` ((2,) world) begins at: its own, or the nearest one
+        within 2 x keep_off (a start too close to an obstacle is led out); None if neither."""
         g = self.grid
-        rows, cols = g.cells(start[None])
+        rows, cols = g.cells(np.asarray(start, float)[None])
         if not g.inside(rows, cols)[0]:
             return None
         blocked = self.blocked
@@ -212,11 +247,21 @@ class Planner:
             r, c = int(self._snap[0][r, c]), int(self._snap[1][r, c])
             if math.hypot(*(g.centres(np.array([r]), np.array([c]))[0] - start)) > 2 * self.keep_off:
                 return None
-        source = r * g.shape[1] + c
-        if self._tree is None or self._tree[0] != source:
-            dist, pred = csgraph.dijkstra(self._free_graph(), directed=False, indices=source, return_predecessors=True)
-            self._tree = (source, dist, pred)
-        return self._tree
+        return r, c
+
+    @property
+    def parts(self) -> np.ndarray:
+        """(ny, nx) int32: the connected parts of the unblocked cells, numbered from 1 (0: blocked).
+        Paths join cells 4-connected: a diagonal move never cuts a blocked corner, so its two
+        neighbours are unblocked too."""
+        if self._parts is None:
+            self._parts = ndimage.label(~self.blocked)[0]
+        return self._parts
+
+    def part(self, xy: np.ndarray) -> int:
+        """The part (`parts`) a path from `xy` ((2,) world) runs in; 0 where no path can start."""
+        cell = self._start_cell(np.asarray(xy, float))
+        return 0 if cell is None else int(self.parts[cell])
 
     def _free_graph(self) -> sparse.csr_matrix:
         """8-connected graph of the unblocked cells, edge weights in metres; diagonals never cut a corner."""

@@ -242,6 +242,42 @@ class World:
                              origin[1] + (np.arange(ny) + 0.5) * resolution)
         return shapely.intersects_xy(shapes, gx, gy), origin
 
+    def clearance(self, floor_index: int, resolution: float = 0.05, cap: float = 1.0, *,
+                  robot: RobotConfig | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Exact distance from each cell centre of the `occupancy` grid to the nearest obstacle.
+
+        The obstacles are those `footprints` holds; a robot of ``robot.radius`` collides at a cell
+        centre exactly when its distance is at most ``robot.radius + margin``.
+
+        Returns
+        -------
+        gap : (ny, nx) float64
+            Metres from the cell's centre to the nearest obstacle footprint (0 inside one), at most
+            `cap`; same cells as `occupancy`.
+        origin : (2,) float64
+            World xy of the grid's lower-left corner, as `occupancy` gives it.
+        """
+        robot = robot or RobotConfig()
+        if not (resolution > 0 and cap > 0):
+            raise UsageError(f"clearance resolution = {resolution!r}, cap = {cap!r}: both must be > 0 metres")
+        shape, origin = self.occupancy(floor_index, resolution, 0.0, robot=robot)
+        gap = np.full(shape.shape, float(cap))
+        z0 = self.elevation(floor_index)
+        idx, boxes = self._near[floor_index]
+        for i in idx[(boxes[:, 0, 2] < z0 + robot.height) & (boxes[:, 1, 2] > z0)]:
+            ob = self.obstacles[i]
+            xy = ob.corners()[:, :2]
+            # Only the cells within `cap` of the box's outline can change.
+            c0, r0 = np.maximum(np.floor((xy.min(axis=0) - cap - origin) / resolution).astype(int), 0)
+            c1, r1 = np.minimum(np.ceil((xy.max(axis=0) + cap - origin) / resolution).astype(int) + 1,
+                                gap.shape[::-1])
+            if r1 <= r0 or c1 <= c0:
+                continue
+            gx, gy = np.meshgrid(origin[0] + (np.arange(c0, c1) + 0.5) * resolution,
+                                 origin[1] + (np.arange(r0, r1) + 0.5) * resolution)
+            gap[r0:r1, c0:c1] = np.minimum(gap[r0:r1, c0:c1], _footprint_distance(ob, gx, gy))
+        return gap, origin
+
     # -- the camera ---------------------------------------------------------------------------
 
     def cast_rays(self, origins: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -361,6 +397,17 @@ def _obstacles(scene: Scene, floor_of: dict[str, int]) -> list[Obstacle]:
             out.append(Obstacle(o.id, "object", room_floor[o.room], T[:3, 3].copy(), np.asarray(o.extents, float) / 2,
                                 T[:3, :3].copy()))
     return out
+
+
+def _footprint_distance(ob: Obstacle, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Metres from world points (`x`, `y`, any shape) to the floor outline of `ob` (0 inside)."""
+    R = ob.rotation
+    if abs(R[2, 2] - 1.0) > 1e-9:  # tilted: its outline is the hull of the corners
+        return shapely.distance(ob.footprint(), shapely.points(x, y))
+    # Upright: a rectangle of the box's half extents in its own frame.
+    u = (x - ob.center[0]) * R[0, 0] + (y - ob.center[1]) * R[1, 0]
+    v = (x - ob.center[0]) * R[0, 1] + (y - ob.center[1]) * R[1, 1]
+    return np.hypot(np.maximum(np.abs(u) - ob.half_extents[0], 0.0), np.maximum(np.abs(v) - ob.half_extents[1], 0.0))
 
 
 def _boxes(scene: Scene, key: str) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -133,3 +133,58 @@ def test_driving_a_path_with_discrete_actions_never_turns_back_for_a_passed_wayp
     assert math.dist(beyond[:2], (1.0, 0.0)) > REACHED
     assert f.action(beyond) == TURN_LEFT and f.next == 2
     assert f.action(np.array([1.0, 0.9, math.pi / 2])) is None and f.finished  # the end, within REACHED
+
+
+def test_exact_obstacle_distances_free_a_gap_the_cells_alone_close():
+    """A 0.548 m gap in a wall, its edges 1 mm past cell centres: grown from the cells (a surface up
+    to half a cell beyond an occupied centre) it is shut to a 0.24 m robot; with the exact distances
+    (an oracle map's) it is open, free exactly where the distance exceeds keep_off."""
+    import shapely
+
+    walls = shapely.union_all([shapely.box(-1, -1, 7, 7).difference(shapely.box(0.5, 0.5, 5.5, 5.5)),
+                               shapely.box(2.7, 0.5, 3.0, 2.726), shapely.box(2.7, 3.274, 3.0, 5.5)])
+    rows, cols = np.indices((120, 120))
+    c = (np.stack([cols, rows], -1) + 0.5) * RES
+    inside = shapely.contains_xy(walls, c[..., 0], c[..., 1])
+    grid = FloorGrid(0, 0.0, np.zeros(2), RES, np.where(inside, OCCUPIED, FREE).astype(np.int8), (0.1, 1.4))
+    gap = shapely.distance(walls, shapely.points(c[..., 0], c[..., 1]))
+    radius = 0.24
+    start, goal = np.array([1.5, 3.0]), goal_near(grid, (4.5, 3.0), 0.1)
+    assert Planner(grid, radius, PlannerConfig(clearance=0.0)).plan(start, goal) is None  # cells grown shut
+    exact = Planner(grid, radius, PlannerConfig(clearance=0.0), gap=gap)
+    path = exact.plan(start, goal)
+    assert path is not None and abs(path.length - 2.9) < 0.06
+    assert np.array_equal(exact.blocked, gap <= radius + 1e-3)
+    # Between cell centres too: the middle of the gap is free, a point 1 cm inside keep_off is not.
+    assert exact.free(np.array([[2.85, 3.0], [2.85, 2.726 + radius - 0.01]])).tolist() == [True, False]
+    assert exact.part(start) == exact.part(np.array([4.5, 3.0])) != 0
+    assert Planner(grid, radius, PlannerConfig(clearance=0.03), gap=gap).plan(start, goal) is None  # 0.27 > 0.274 - res
+    with pytest.raises(UsageError, match=r"planner gap is a \(2, 2\) array"):
+        Planner(grid, radius, gap=np.zeros((2, 2)))
+
+
+def test_a_manoeuvre_shifts_the_robot_sideways_into_a_passage_it_cannot_steer_into():
+    """A passage 4 cm wide for the centre, 5 cm to the robot's side: no heading of its 30-degree set
+    drives into it from where it stands, a few steps at two headings do."""
+    from simharness.agents.drive import manoeuvre
+    from simharness.sim.actions import FORWARD_STEP, MOVE_FORWARD
+
+    def step_ok(xy, yaw):
+        end = xy + FORWARD_STEP * np.array([math.cos(yaw), math.sin(yaw)])
+        pts = np.array([xy + (end - xy) / 2, end])
+        # Free: y > 0.5 (an open hall), or the passage x in [0.03, 0.07] below it.
+        return bool(((pts[:, 1] > 0.5) | ((np.abs(pts[:, 0] - 0.05) <= 0.02) & (pts[:, 1] > -2.0))).all())
+
+    pose = np.array([0.0, 0.6, -math.pi / 2])
+    assert not step_ok(pose[:2], pose[2])  # straight down: into the passage's wall
+    moves = manoeuvre(pose, np.array([0.05, -1.0]), step_ok, reach=0.15)
+    assert moves is not None and moves.count(MOVE_FORWARD) >= 6
+    x, y, yaw = pose
+    for a in moves:  # replay: every step allowed, and it ends within reach of the aim
+        if a == MOVE_FORWARD:
+            assert step_ok(np.array([x, y]), yaw)
+            x, y = x + FORWARD_STEP * math.cos(yaw), y + FORWARD_STEP * math.sin(yaw)
+        else:
+            yaw += (1 if a == 2 else -1) * math.radians(30)
+    assert math.hypot(x - 0.05, y + 1.0) < 0.15
+    assert manoeuvre(pose, np.array([0.05, -1.0]), lambda xy, yaw: False, budget=50) is None

@@ -175,6 +175,31 @@ def test_occupancy_leaves_door_approach_zones_free(two_floor, world):
         assert (door.id, door.rooms[1]) in _blocked_approaches(broken, w)
 
 
+def test_clearance_is_the_exact_distance_and_decides_the_collision_test(two_floor, world):
+    """Cell centres' distances to the obstacle footprints: shapely's (within 1e-9 m), 0 inside an
+    obstacle (the occupancy grid's cells), and the robot collides at a centre exactly when its
+    distance is at most radius + margin (checked on the centres within 2 cm of that, both ways)."""
+    import shapely
+
+    robot = RobotConfig()
+    gap, origin = world.clearance(1, 0.05, robot=robot)
+    occupied, same = world.occupancy(1, 0.05, 0.0, robot=robot)
+    assert gap.shape == occupied.shape and np.array_equal(origin, same) and gap.max() == 1.0
+    assert np.array_equal(gap == 0.0, occupied)
+    rng = np.random.default_rng(0)
+    i, j = np.divmod(rng.choice(gap.size, 2000, replace=False), gap.shape[1])
+    x, y = origin[0] + (j + 0.5) * 0.05, origin[1] + (i + 0.5) * 0.05
+    truth = np.minimum(shapely.distance(world.footprints(1, robot), shapely.points(x, y)), 1.0)
+    assert np.abs(truth - gap[i, j]).max() < 1e-9
+    keep = robot.radius + world.margin
+    near = np.flatnonzero(np.abs(gap[i, j] - keep) < 0.02)[:60]
+    assert len(near) >= 20
+    hits = [world.robot_collides(x[n], y[n], 0.4, 1, robot) for n in near]
+    assert hits == [bool(gap[i[n], j[n]] <= keep) for n in near] and any(hits) and not all(hits)
+    with pytest.raises(UsageError, match="cap = 0"):
+        world.clearance(1, 0.05, 0)
+
+
 def test_occupancy_rejects_bad_values(world):
     with pytest.raises(UsageError, match="resolution = 0"):
         world.occupancy(0, 0)
