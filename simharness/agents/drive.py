@@ -9,16 +9,20 @@ longer than the line.
 
 from __future__ import annotations
 
+import heapq
 import math
+from collections.abc import Callable
 
 import numpy as np
 
-from simharness.sim.actions import MOVE_FORWARD, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
+from simharness.sim.actions import FORWARD_STEP, MOVE_FORWARD, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
 
 #: A waypoint closer than this is passed (m): half a step and the sideways error of a heading half
 #: a turn step off (sqrt(0.125^2 + (0.25 sin 15 deg)^2) = 0.141), so that of two steps either side
 #: of it one is near enough.
 REACHED = 0.15
+#: Poses a manoeuvre search expands at most: the few hundred round a tight spot, with room to spare.
+MANOEUVRE_POSES = 3000
 
 
 def heading_error(pose: np.ndarray, point: np.ndarray) -> float:
@@ -65,3 +69,41 @@ class Follower:
             return False
         w, before = self.waypoints[i], self.waypoints[i - 1]
         return float(np.dot(pose[:2] - w, w - before)) > 0
+
+
+def manoeuvre(pose: np.ndarray, aim: np.ndarray, step_ok: Callable[[np.ndarray, float], bool], *,
+              reach: float = REACHED, arrived: Callable[[np.ndarray], bool] | None = None,
+              budget: int = MANOEUVRE_POSES) -> list[int] | None:
+    """The fewest actions (30-degree turns and 0.25 m steps) that bring the robot from `pose` (x, y,
+    yaw) to within `reach` metres of `aim` ((2,) world), or (with `arrived`) to a pose (x, y, yaw)
+    it accepts, every step one that `step_ok(xy, yaw)` (from (2,) world xy at heading yaw) allows;
+    None when none is found in `budget` poses.
+
+    For a tight spot where steering at a waypoint would collide: A* over the poses the actions reach
+    (to 1 cm and a turn step), with the straight-line steps left as its heuristic. The robot's
+    lateral position is set only by combinations of steps at several headings, which this finds."""
+    def key(x: float, y: float, yaw: float) -> tuple[int, int, int]:
+        return round(x / 0.01), round(y / 0.01), round(yaw / TURN_ANGLE) % 12
+
+    def rest(x: float, y: float) -> float:
+        return max(0.0, math.hypot(aim[0] - x, aim[1] - y) - reach) / FORWARD_STEP
+
+    x0, y0, yaw0 = (float(v) for v in pose[:3])
+    heap = [(rest(x0, y0), 0, 0, (x0, y0, yaw0), ())]
+    seen, count = {key(x0, y0, yaw0)}, 1
+    for _ in range(budget):
+        if not heap:
+            return None
+        _, cost, _, (x, y, yaw), actions = heapq.heappop(heap)
+        if (math.hypot(aim[0] - x, aim[1] - y) < reach) if arrived is None else arrived(np.array([x, y, yaw])):
+            return list(actions)
+        moves = [(TURN_LEFT, (x, y, yaw + TURN_ANGLE)), (TURN_RIGHT, (x, y, yaw - TURN_ANGLE))]
+        if step_ok(np.array([x, y]), yaw):
+            moves.append((MOVE_FORWARD, (x + FORWARD_STEP * math.cos(yaw), y + FORWARD_STEP * math.sin(yaw), yaw)))
+        for action, state in moves:
+            k = key(*state)
+            if k not in seen:
+                seen.add(k)
+                heapq.heappush(heap, (cost + 1 + rest(*state[:2]), cost + 1, count, state, (*actions, action)))
+                count += 1
+    return None

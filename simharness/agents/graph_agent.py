@@ -19,7 +19,7 @@ import numpy as np
 import shapely
 
 from sg_pipeline.search import GraphView, SearchTask, search_many
-from simharness.agents.drive import REACHED, Follower, heading_error, turn_towards
+from simharness.agents.drive import REACHED, Follower, heading_error, manoeuvre, turn_towards
 from simharness.agents.goals import Target, ViewModel, cell_centres, room_goal, staircase, target_of
 from simharness.agents.planner import Planner, PlannerConfig
 from simharness.agents.protocol import AgentReport, AgentSetup, Task
@@ -39,6 +39,8 @@ _ARRIVAL_SLACK = 0.02
 _MAX_REPLANS, _MOVE_ON = 6, 0.3
 #: Clearance of the tight planner, the next resort through narrow places (m).
 _TIGHT = 0.03
+#: Metres along the path ahead a manoeuvre out of a tight spot aims for.
+_MANOEUVRE_AHEAD = 0.5
 
 
 @dataclass(frozen=True)
@@ -95,6 +97,7 @@ class GraphAgent:
         self._goal_key: tuple | None = None
         self._collisions = self._replans = 0
         self._queue: list[int] = []
+        self._moves: list[int] = []
         self._bumps: set[tuple[int, int, int]] = set()
         self._deeper = self._deeper_tried = self._sidestepped = self._settle = False
         self._done = False
@@ -123,7 +126,7 @@ class GraphAgent:
         if info.get("collided"):
             self._bumped(pose, floor)
         if info.get("floor_changed") or info.get("collided"):
-            self._follow, self._queue = None, []
+            self._follow, self._queue, self._moves = None, [], []
         if self._done:
             return STOP
         return self._next(pose, floor, info)
@@ -142,7 +145,7 @@ class GraphAgent:
             # The map's staircase may lie off the true one: when the stairs were refused, deeper in.
             self._deeper = self._deeper or bool(info.get("invalid_action"))
             key = ("stairs", stairs.node, floor, self._deeper)
-            goal = self._goal(key, floor, stairs)
+            goal = self._goal(key, floor, stairs, pose[:2])
             if self._arrived(goal, pose, floor):
                 if info.get("invalid_action") and self._deeper_tried:
                     return self._give_up("no_path")
@@ -150,7 +153,7 @@ class GraphAgent:
                 return FLOOR_UP if t.floor > floor else FLOOR_DOWN
             return self._drive(pose, floor, key, goal)
         key = ("target", t.node)
-        goal = self._goal(key, floor, t)
+        goal = self._goal(key, floor, t, pose[:2])
         if self._stop_here(goal, pose, floor, t):
             turn = turn_towards(heading_error(pose, t.centre[:2])) if t.kind == "object" else None
             if turn is not None:
@@ -171,12 +174,16 @@ class GraphAgent:
     def _viewable(self, floor: int, t: Target, xy: np.ndarray) -> bool:
         """Whether the target is in view from `xy` as its goal cells need (where no cell sees it: from
         its room)."""
-        need = self._needs[("target", t.node)]
+        key = ("target", t.node)
+        self._goal(key, floor, t, xy)
+        need = self._needs[(*key, self._levels[-1][floor].part(xy))]
         if need <= 0:
             return t.space is None or bool(t.space.covers(shapely.Point(*xy)))
         return self.model.sees(self.setup.map.floor(floor), t, xy, need)
 
     def _drive(self, pose: np.ndarray, floor: int, key: tuple, goal: np.ndarray, target: Target | None = None) -> int:
+        if self._moves and self._goal_key == key:
+            return self._moves.pop(0)
         for _ in range(2):
             if self._follow is None or self._goal_key != key:
                 far = goal & ~_near_cells(self.setup.map.floor(floor), pose, _MOVE_ON) if self._replans else goal
@@ -203,7 +210,7 @@ class GraphAgent:
             self._follow = None
             self._replans += 1
             if target is not None:
-                self._queue = self._approach(pose, floor, target)
+                self._queue = self._approach(pose, floor, target) or self._wriggle(pose, floor, goal, target)
                 if self._queue:
                     return self._queue.pop(0)
             if self._replans > _MAX_REPLANS:
@@ -236,7 +243,24 @@ class GraphAgent:
             if off(yaw) <= 1.5 * TURN_ANGLE + 1e-9 and self._clear_step(pose, floor, yaw):
                 self._sidestepped = True
                 return turn
+        # No heading near the path's clears: the few actions that bring it back onto the path ahead.
+        moves = manoeuvre(pose, self._aim(pose), lambda xy, yaw: self._clear_step(xy, floor, yaw))
+        if moves:
+            self._moves = moves[1:]
+            return moves[0]
         return action
+
+    def _aim(self, pose: np.ndarray) -> np.ndarray:
+        """The point of the path `_MANOEUVRE_AHEAD` metres on from the robot's place along its leg
+        (at most the leg's end)."""
+        w = self._follow.waypoints
+        i = min(self._follow.next, len(w) - 1)
+        a, b = w[max(i - 1, 0)], w[i]
+        leg = float(np.hypot(*(b - a)))
+        if leg < 1e-9:
+            return b
+        along = float(np.dot(pose[:2] - a, b - a)) / leg
+        return a + (b - a) * min(max(along, 0.0) + _MANOEUVRE_AHEAD, leg) / leg
 
     def _clear_step(self, pose: np.ndarray, floor: int, yaw: float) -> bool:
         """Whether a step at heading `yaw` keeps the robot clear of the obstacles its map has, and is
@@ -244,17 +268,21 @@ class GraphAgent:
         if _bump_key(pose[:2], yaw) in self._bumps:
             return False
         step = FORWARD_STEP * np.array([math.cos(yaw), math.sin(yaw)])
-        planner = self._ladder[max(self._level, 1)][floor]  # the path's own clearance, if it has less
+        planner = self._ladder[-1][floor]  # no clearance: the world refuses a step only where it collides
         return bool(planner.free(np.array([pose[:2] + step / 2, pose[:2] + step])).all())
 
     def _approach(self, pose: np.ndarray, floor: int, t: Target) -> list[int]:
         """The fewest actions (turns, then up to three steps straight) to a spot it may stop at, or []."""
         inside = t.region.buffer(-_ARRIVAL_SLACK) if t.kind == "room" else None
-        planner = self._planners[floor]
+        # A few steps straight need no room for a line's zigzag: clear of the world's collision test
+        # as its map has it (and no step refused before), as `_clear_step` tests one.
+        planner = self._ladder[-1][floor]
         best = None
         for turns in sorted(range(-6, 6), key=abs):
             yaw = pose[2] + turns * TURN_ANGLE
             step = FORWARD_STEP * np.array([math.cos(yaw), math.sin(yaw)])
+            if _bump_key(pose[:2], yaw) in self._bumps:
+                continue
             for n in range(1, 4):
                 end = pose[:2] + n * step
                 if best is not None and (n, abs(turns)) >= best[0]:
@@ -267,18 +295,40 @@ class GraphAgent:
                     break
         return best[1] if best else []
 
-    def _goal(self, key: tuple, floor: int, target: Target) -> np.ndarray:
-        """The goal cells of `target` on map floor `floor` (cached per agent: they depend on the map only)."""
-        if key not in self._goals:
+    def _wriggle(self, pose: np.ndarray, floor: int, goal: np.ndarray, t: Target) -> list[int]:
+        """The actions to a spot it may stop at near the goal cell nearest it, by turns and steps back
+        and forth (`manoeuvre`: where the spots are too few for a few steps straight to hit one), or []."""
+        grid = self.setup.map.floor(floor)
+        cells = np.argwhere(goal)
+        if not len(cells):
+            return []
+        centres = grid.centres(cells[:, 0], cells[:, 1])
+        aim = centres[int(np.argmin(np.hypot(*(centres - pose[:2]).T)))]
+        if t.kind == "room":
+            inside = t.region.buffer(-_ARRIVAL_SLACK)
+            arrived = lambda s: bool(inside.covers(shapely.Point(*s[:2])))  # noqa: E731
+        else:
+            arrived = lambda s: self._near_enough(s, t) and self._viewable(floor, t, s[:2])  # noqa: E731
+        return manoeuvre(pose, aim, lambda xy, yaw: self._clear_step(xy, floor, yaw), reach=0.0,
+                         arrived=arrived) or []
+
+    def _goal(self, key: tuple, floor: int, target: Target, xy: np.ndarray | None = None) -> np.ndarray:
+        """The goal cells of `target` on map floor `floor` that a robot at `xy` there can reach (None:
+        wherever it may be), cached per agent: they depend on the map only. Where a view is needed, the
+        best view it can reach sets the bar, not one in a pocket cut off from it."""
+        part = 0 if xy is None else self._levels[-1][floor].part(xy)
+        ck = (*key, part)
+        if ck not in self._goals:
             grid = self.setup.map.floor(floor)
-            free = ~self._levels[-1][floor].blocked  # where it may stand at all: paths keep clear where they can
+            # Where it may stand at all (paths keep clear where they can), in the part it is in.
+            tight = self._levels[-1][floor]
+            free = tight.parts == part if part else ~tight.blocked
             if target.kind == "room":
                 deep = key[0] == "stairs" and key[-1]
-                self._goals[key] = room_goal(grid, target, inset=_DEEP if deep else _INSET) & free
+                self._goals[ck] = room_goal(grid, target, inset=_DEEP if deep else _INSET) & free
             else:
-                self._goals[key], self._needs[key] = self.model.goal(grid, target, max(self._reach(target), 0.05),
-                                                                     free)
-        return self._goals[key]
+                self._goals[ck], self._needs[ck] = self.model.goal(grid, target, max(self._reach(target), 0.05), free)
+        return self._goals[ck]
 
     def _reach(self, target: Target) -> float:
         """Metres from the target's box footprint within which the agent may stop."""
@@ -319,7 +369,7 @@ class GraphAgent:
             here, there = (staircase(self.setup.graph, self.setup.map, k) for k in (floor, floor + step))
             if here is None or there is None:
                 return math.inf
-            total += self._reach_cost(xy, floor, self._goal(("stairs", here.node, floor, False), floor, here))
+            total += self._reach_cost(xy, floor, self._goal(("stairs", here.node, floor, False), floor, here, xy))
             # On from the free spot of the staircase room there nearest its position (the landing is unknown).
             floor += step
             cells = np.argwhere(self._goal(("stairs", there.node, floor, False), floor, there))
@@ -327,7 +377,7 @@ class GraphAgent:
                 return math.inf
             centres = self.setup.map.floor(floor).centres(cells[:, 0], cells[:, 1])
             xy = centres[int(np.argmin(np.hypot(*(centres - there.centre[:2]).T)))]
-        return total + self._reach_cost(xy, floor, self._goal(("target", t.node), floor, t))
+        return total + self._reach_cost(xy, floor, self._goal(("target", t.node), floor, t, xy))
 
     def _reach_cost(self, xy: np.ndarray, floor: int, goal: np.ndarray) -> float:
         dist = self._planners[floor].distances(xy)
@@ -377,8 +427,8 @@ def _shared(setup: AgentSetup, config: GraphAgentConfig) -> _Shared:
         radius = setup.robot.radius + setup.margin
         # Its own clearance; then a cell's worth (a cell of the map stands for a surface up to a cell
         # beyond its centre, half of which the planner allows for); then none but the collision margin.
-        levels = [[Planner(f, radius, PlannerConfig(c, config.unknown_is_free)) for f in setup.map.floors]
-                  for c in (config.clearance, _TIGHT, 0.0)]
+        levels = [[Planner(f, radius, PlannerConfig(c, config.unknown_is_free), gap=setup.map.gap(f.index))
+                   for f in setup.map.floors] for c in (config.clearance, _TIGHT, 0.0)]
         # It holds the graph, so the graph's id cannot be reused while the entry lives.
         cache[key] = _Shared(setup.graph, GraphView(setup.graph), ViewModel(setup), levels, {}, {})
     return cache[key]
