@@ -52,7 +52,7 @@ from simharness.sim.stairs import CELL, START_SLACK
 from simharness.sim.world import World
 
 SCHEMA = "simharness.episodes/1"
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 #: The query types an episode can have, in the order of a set.
 EPISODE_TYPES = ("object", "attribute", "affordance", "relation", "hierarchical", "task", "room", "plan", "proximity")
 #: Why an episode was left out.
@@ -90,6 +90,12 @@ class EpisodeConfig:
         Image size (width, height) the visibility check casts, pixels.
     max_steps : int
         Actions an episode allows.
+    drive_tolerance : float
+        Metres within which the robot places its centre: it drives in 0.25 m steps and 30-degree
+        turns, so it neither threads a gap that leaves it less than this beyond the collision test's
+        margin, nor stops more exactly. Starts and view cells keep this clearance, view cells lie
+        this far inside the success distance, and their ways from the start keep it (the geodesic
+        scored is still the exact one).
     """
 
     seed: int = 0
@@ -99,12 +105,16 @@ class EpisodeConfig:
     camera: str = "femto-bolt"
     size: tuple[int, int] = (160, 120)
     max_steps: int = 500
+    drive_tolerance: float = 0.03
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "size", tuple(self.size))
         if not (self.success_distance > 0 and self.min_pixels >= 1 and self.max_steps >= 1 and self.per_type >= 1):
             raise UsageError(f"episode config {self}: success_distance must be > 0, min_pixels, max_steps and "
                              "per_type >= 1")
+        if not 0 <= self.drive_tolerance < self.success_distance:
+            raise UsageError(f"episode drive_tolerance = {self.drive_tolerance!r}: must be >= 0 metres and below "
+                             f"the success distance ({self.success_distance})")
 
 
 @dataclass(frozen=True)
@@ -278,7 +288,8 @@ class _Maker:
     def grid(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(free cells (ny, nx), their connected parts (ny, nx) int, origin (2,)) of floor `k`."""
         if k not in self._grids:
-            occupied, origin = self.world.occupancy(k, CELL, self.robot.radius + self.world.margin + START_SLACK,
+            slack = max(START_SLACK, self.config.drive_tolerance)
+            occupied, origin = self.world.occupancy(k, CELL, self.robot.radius + self.world.margin + slack,
                                                     robot=self.robot)
             parts, _ = ndimage.label(~occupied)
             self._grids[k] = (~occupied, parts, origin)
@@ -349,7 +360,8 @@ class _Maker:
             i, j = i[lattice], j[lattice]
             xy = np.stack([origin[0] + (j + 0.5) * CELL, origin[1] + (i + 0.5) * CELL], axis=1)
             for o in (o for o in targets if self.floor_of[o.room] == k):
-                inside = shapely.contains_xy(object_zone(self.scene, o, self.config.success_distance).region, *xy.T)
+                reach = self.config.success_distance - self.config.drive_tolerance
+                inside = shapely.contains_xy(object_zone(self.scene, o, reach).region, *xy.T)
                 cand += [(lead[0] + float(dist[a, b]), k, o.id, float(p[0]), float(p[1]))
                          for a, b, p in zip(i[inside], j[inside], xy[inside])]
         cand.sort()
@@ -378,6 +390,13 @@ class _Maker:
         if k not in self._graphs:
             self._graphs[k] = grid_graph(free, CELL)
         i, j = (np.floor((np.asarray(at) - origin) / CELL).astype(int))[::-1]
+        if not free[i, j]:
+            # A landing keeps only the collision test's slack: on from the nearest cell that keeps more.
+            near = ndimage.distance_transform_edt(~free, return_distances=False, return_indices=True)
+            i, j = int(near[0][i, j]), int(near[1][i, j])
+            if math.hypot(i - (np.asarray(at)[1] - origin[1]) / CELL + 0.5,
+                          j - (np.asarray(at)[0] - origin[0]) / CELL + 0.5) * CELL > 2 * CELL:
+                return np.full(free.shape, np.inf), origin
         d = csgraph.dijkstra(self._graphs[k], directed=False, indices=int(i * free.shape[1] + j))
         return d.reshape(free.shape), origin
 

@@ -201,3 +201,25 @@ def facing_obj(e, o, xy) -> float:
     headings = e.start[3] + np.radians(30) * np.arange(12)
     bearing = math.atan2(c[1] - xy[1], c[0] - xy[0])
     return float(headings[np.argmin(np.abs((headings - bearing + np.pi) % (2 * np.pi) - np.pi))])
+
+
+def test_starts_and_view_cells_keep_the_drive_tolerance(flat):
+    """The robot places its centre to about 3 cm: starts and view cells keep that clearance beyond the
+    collision margin, and view cells lie that far inside the success distance of a target."""
+    from simharness.evaluation.tasks.episodes import EpisodeConfig
+    from simharness.errors import UsageError
+
+    scene, doc, world, geo, episodes, truth = flat
+    tol, robot = episodes.config.drive_tolerance, RobotConfig()
+    assert tol == 0.03
+    keep = robot.radius + world.margin + tol
+    objs = {o.id: o for o in scene.objects}
+    walls = world.footprints(0, robot)
+    for e in episodes.episodes:
+        assert walls.distance(Point(*e.start[1:3])) >= keep - 1e-9
+        for k, x, y in e.view_cells:
+            assert walls.distance(Point(x, y)) >= keep - 1e-9
+            assert min(footprint(objs[o]).distance(Point(x, y)) for o in e.objects) <= 1.0 - tol + 1e-9
+    assert sum(len(e.view_cells) for e in episodes.episodes) >= 20
+    with pytest.raises(UsageError, match="drive_tolerance = 1.0: must be >= 0 metres and below the success distance"):
+        EpisodeConfig(drive_tolerance=1.0)
