@@ -39,8 +39,9 @@ def arms(rows: list[dict]) -> list[str]:
     return list(dict.fromkeys(r["arm"] for r in rows))
 
 
-def results(result: TaskStudyResult) -> dict:
-    """results.json: the config, the episodes made and left out, and every arm's summary."""
+def results(result: TaskStudyResult, settings: dict | None = None) -> dict:
+    """results.json: the config, the episodes made and left out, and every arm's summary; with
+    `settings`, those the command composed (what ``eval-tasks --config results.json`` repeats)."""
     rows = result.rows
     made = Counter(e.type for s in result.episode_sets for e in s.episodes)
     left = Counter()
@@ -61,18 +62,20 @@ def results(result: TaskStudyResult) -> dict:
             "episodes": sum(made.values()), "episodes_per_type": {t: made[t] for t in EPISODE_TYPES if made[t]},
             "infeasible": {r: left.get(r, 0) for r in INFEASIBLE},
             "infeasible_per_type": {t: dict(sorted(c.items())) for t, c in sorted(left_by_type.items())},
-            "oracle_arm": ORACLE_ARM if ORACLE_ARM in summary else None, "arms": summary, "llm": result.llm}
+            "oracle_arm": ORACLE_ARM if ORACLE_ARM in summary else None, "arms": summary, "llm": result.llm,
+            **({"settings": settings} if settings is not None else {})}
 
 
 def _mean(rows: list[dict], key: str) -> float | None:
     return round(sum(float(r[key]) for r in rows) / len(rows), 6) if rows else None
 
 
-def write(result: TaskStudyResult, out: str | os.PathLike) -> dict[str, Path]:
-    """Write every output of `result` into `out` (atomically, file by file); their paths by name."""
+def write(result: TaskStudyResult, out: str | os.PathLike, settings: dict | None = None) -> dict[str, Path]:
+    """Write every output of `result` into `out` (atomically, file by file); their paths by name
+    (`settings` as `results` takes them)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    doc = results(result)
+    doc = results(result, settings)
     paths = {"episodes.jsonl": out / "episodes.jsonl", "results.json": out / "results.json"}
     atomic_write(paths["episodes.jsonl"], "".join(json.dumps(r, sort_keys=True) + "\n" for r in result.rows).encode())
     atomic_write(paths["results.json"], (json.dumps(doc, indent=1) + "\n").encode())

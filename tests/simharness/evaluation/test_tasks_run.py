@@ -85,3 +85,34 @@ def test_eval_tasks_on_another_pipelines_graph_imported_first(tiny_run, tmp_path
     doc = json.loads((out / "results.json").read_text())
     assert list(doc["arms"]) == ["gt-graph/oracle-map/prior", "gt-graph/built-map/prior", "built-graph/built-map/prior"]
     assert (out / "imported" / "graph.json").exists()
+
+
+def test_eval_tasks_composes_the_apartment_and_repeats_itself_from_its_results(tmp_path, capsys):
+    """The apartment options and --config: results.json records the composed settings, and a rerun from
+    them (on another thread count) gives the same bytes; an option given on top changes what it says."""
+    first = tmp_path / "a"
+    argv = ["eval-tasks", "--seeds", "3", "--preset", "tiny", "--clutter", "0.2", "--arms", "gt-graph/oracle-map",
+            "--no-oracle", "--per-type", "1", "--quiet"]
+    assert main([*argv, "--out", str(first)]) == 0
+    doc = json.loads((first / "results.json").read_text())
+    s = doc["settings"]
+    assert s["schema"] == "simharness.eval-tasks-settings/2" and s["seeds"] == "3" and s["llm"] == "prior"
+    assert s["apartment"]["spec"]["floors"] == 1 and s["apartment"]["spec"]["clutter"] == 0.2
+    assert s["study"]["arms"] == ["gt-graph/oracle-map"] and s["study"]["episodes"]["per_type"] == 1
+    assert "threads" not in s["study"]
+    again = tmp_path / "b"
+    assert main(["eval-tasks", "--config", str(first / "results.json"), "--threads", "2", "--quiet",
+                 "--out", str(again)]) == 0
+    for name in ("results.json", "episodes.jsonl"):
+        assert (again / name).read_bytes() == (first / name).read_bytes()
+    other = tmp_path / "c"
+    assert main(["eval-tasks", "--config", str(first / "eval-tasks.json"), "--clutter", "0.5", "--quiet",
+                 "--out", str(other)]) == 0
+    s2 = json.loads((other / "results.json").read_text())["settings"]
+    assert s2["apartment"]["spec"]["clutter"] == 0.5 and s2["apartment"]["spec"]["floors"] == 1
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"seeds": "3", "stairs": 2}))
+    capsys.readouterr()
+    assert main(["eval-tasks", "--config", str(bad), "--out", str(tmp_path / "d"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown key 'stairs'" in err and "Traceback" not in err
