@@ -63,6 +63,18 @@ class Follower:
         turn = turn_towards(heading_error(pose, self.waypoints[self.next]))
         return MOVE_FORWARD if turn is None else turn
 
+    def ahead(self, pose: np.ndarray, metres: float) -> np.ndarray:
+        """(2,) world: the point `metres` on along the current leg from the robot's place on it (its
+        projection), at most the leg's end."""
+        w = self.waypoints
+        i = min(self.next, len(w) - 1)
+        a, b = w[max(i - 1, 0)], w[i]
+        leg = float(np.hypot(*(b - a)))
+        if leg < 1e-9:
+            return b
+        along = float(np.dot(pose[:2] - a, b - a)) / leg
+        return a + (b - a) * min(max(along, 0.0) + metres, leg) / leg
+
     def _beyond(self, pose: np.ndarray) -> bool:
         i = self.next
         if i == 0 or i >= len(self.waypoints) - 1:

@@ -154,7 +154,9 @@ class ViewModel:
         self._R_bc, self._t_bc = T[:3, :3], T[:3, 3]
 
     def walls(self, grid: FloorGrid) -> np.ndarray:
-        """(ny, nx) bool: occupied cells of `grid` under no object box of the graph on its floor (full height)."""
+        """(ny, nx) bool: occupied cells of `grid` under no object box of the graph on its floor (full
+        height); with the map's exact obstacle distances, also every cell an obstacle comes within half
+        a cell of its centre."""
         if grid.index not in self._walls:
             c = cell_centres(grid)
             near = np.zeros(len(c), bool)
@@ -162,7 +164,14 @@ class ViewModel:
             for lo, hi in self.boxes[here][:, :, :2]:
                 lo, hi = lo - _OBJECT_CELLS, hi + _OBJECT_CELLS
                 near |= (c[:, 0] >= lo[0]) & (c[:, 0] <= hi[0]) & (c[:, 1] >= lo[1]) & (c[:, 1] <= hi[1])
-            self._walls[grid.index] = (grid.states == OCCUPIED) & ~near.reshape(grid.shape)
+            walls = grid.states == OCCUPIED
+            gap = self.setup.map.gap(grid.index) if grid is self.setup.map.floors[grid.index] else None
+            if gap is not None:
+                # A map that knows its surfaces exactly: every cell a surface reaches into the inner
+                # half of, not only those whose centre it covers (a sight line grazing a door jamb is
+                # cut by it; the whole cell would hide views the camera has).
+                walls = walls | (gap <= grid.resolution / 2)
+            self._walls[grid.index] = walls & ~near.reshape(grid.shape)
         return self._walls[grid.index]
 
     def goal(self, grid: FloorGrid, target: Target, reach: float, free: np.ndarray) -> tuple[np.ndarray, float]:

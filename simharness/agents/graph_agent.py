@@ -98,6 +98,8 @@ class GraphAgent:
         self._collisions = self._replans = 0
         self._queue: list[int] = []
         self._moves: list[int] = []
+        self._part_of: dict[tuple, int] = {}
+        self._visits: dict[tuple, int] = {}
         self._bumps: set[tuple[int, int, int]] = set()
         self._deeper = self._deeper_tried = self._sidestepped = self._settle = False
         self._done = False
@@ -120,7 +122,7 @@ class GraphAgent:
         pose = np.asarray(observation["pose"], float)
         floor = self.setup.map.floor_at(float(observation["camera_pose"][2, 3]) - self.setup.robot.camera_height).index
         if self._target is None:
-            self._ranked = self._rank(pose, floor)
+            self._ranked = _rank(self, pose, floor)
             self._target = self._ranked.pop(0)
             self._report = _replace(self._report, target=self._target.node)
         if info.get("collided"):
@@ -146,7 +148,7 @@ class GraphAgent:
             self._deeper = self._deeper or bool(info.get("invalid_action"))
             key = ("stairs", stairs.node, floor, self._deeper)
             goal = self._goal(key, floor, stairs, pose[:2])
-            if self._arrived(goal, pose, floor):
+            if _arrived(self.setup.map.floor(floor), goal, pose):
                 if info.get("invalid_action") and self._deeper_tried:
                     return self._give_up("no_path")
                 self._deeper_tried = self._deeper
@@ -176,7 +178,7 @@ class GraphAgent:
         its room)."""
         key = ("target", t.node)
         self._goal(key, floor, t, xy)
-        need = self._needs[(*key, self._levels[-1][floor].part(xy))]
+        need = self._needs[(*key, self._part_of[key])]
         if need <= 0:
             return t.space is None or bool(t.space.covers(shapely.Point(*xy)))
         return self.model.sees(self.setup.map.floor(floor), t, xy, need)
@@ -184,15 +186,16 @@ class GraphAgent:
     def _drive(self, pose: np.ndarray, floor: int, key: tuple, goal: np.ndarray, target: Target | None = None) -> int:
         if self._moves and self._goal_key == key:
             return self._moves.pop(0)
+        # Back at a pose it has stood at twice before: steering for the path's end goes round in a
+        # circle (an end it cannot come within REACHED of), so it takes the end as reached.
+        spot = (floor, *_bump_key(pose[:2], pose[2]))
+        self._visits[spot] = self._visits.get(spot, 0) + 1
+        if self._visits[spot] > 2 and self._follow is not None:
+            self._follow.next = len(self._follow.waypoints)
         for _ in range(2):
             if self._follow is None or self._goal_key != key:
                 far = goal & ~_near_cells(self.setup.map.floor(floor), pose, _MOVE_ON) if self._replans else goal
-                path = None
-                # Too narrow for its clearance: with less, down to none but the collision margin.
-                for self._level, level in enumerate(self._ladder):
-                    path = level[floor].plan(pose[:2], far if far.any() else goal)
-                    if path is not None:
-                        break
+                path = self._plan(pose, floor, far if far.any() else goal)
                 if path is None and key[0] == "target" and self._ranked:
                     # No way to this one: on to the next candidate the search answered.
                     self._target = self._ranked.pop(0)
@@ -210,7 +213,7 @@ class GraphAgent:
             self._follow = None
             self._replans += 1
             if target is not None:
-                self._queue = self._approach(pose, floor, target) or self._wriggle(pose, floor, goal, target)
+                self._queue = self._approach(pose, floor, target) or _wriggle(self, pose, floor, goal, target)
                 if self._queue:
                     return self._queue.pop(0)
             if self._replans > _MAX_REPLANS:
@@ -221,6 +224,15 @@ class GraphAgent:
             self._settle = True
             return self._next(pose, floor, {})
         return self._give_up("stuck")
+
+    def _plan(self, pose: np.ndarray, floor: int, goal: np.ndarray):
+        """The path to `goal` with the most clearance there is (too narrow for its clearance: with
+        less, down to none but the collision margin); sets the level it planned at."""
+        for self._level, level in enumerate(self._ladder):
+            path = level[floor].plan(pose[:2], goal)
+            if path is not None:
+                return path
+        return None
 
     def _sidestep(self, pose: np.ndarray, floor: int, action: int) -> int:
         """`action`, unless it is a step its map says would graze an obstacle (a zigzag off the planned
@@ -244,23 +256,11 @@ class GraphAgent:
                 self._sidestepped = True
                 return turn
         # No heading near the path's clears: the few actions that bring it back onto the path ahead.
-        moves = manoeuvre(pose, self._aim(pose), lambda xy, yaw: self._clear_step(xy, floor, yaw))
+        moves = manoeuvre(pose, self._follow.ahead(pose, _MANOEUVRE_AHEAD), lambda xy, yaw: self._clear_step(xy, floor, yaw))
         if moves:
             self._moves = moves[1:]
             return moves[0]
         return action
-
-    def _aim(self, pose: np.ndarray) -> np.ndarray:
-        """The point of the path `_MANOEUVRE_AHEAD` metres on from the robot's place along its leg
-        (at most the leg's end)."""
-        w = self._follow.waypoints
-        i = min(self._follow.next, len(w) - 1)
-        a, b = w[max(i - 1, 0)], w[i]
-        leg = float(np.hypot(*(b - a)))
-        if leg < 1e-9:
-            return b
-        along = float(np.dot(pose[:2] - a, b - a)) / leg
-        return a + (b - a) * min(max(along, 0.0) + _MANOEUVRE_AHEAD, leg) / leg
 
     def _clear_step(self, pose: np.ndarray, floor: int, yaw: float) -> bool:
         """Whether a step at heading `yaw` keeps the robot clear of the obstacles its map has, and is
@@ -295,28 +295,15 @@ class GraphAgent:
                     break
         return best[1] if best else []
 
-    def _wriggle(self, pose: np.ndarray, floor: int, goal: np.ndarray, t: Target) -> list[int]:
-        """The actions to a spot it may stop at near the goal cell nearest it, by turns and steps back
-        and forth (`manoeuvre`: where the spots are too few for a few steps straight to hit one), or []."""
-        grid = self.setup.map.floor(floor)
-        cells = np.argwhere(goal)
-        if not len(cells):
-            return []
-        centres = grid.centres(cells[:, 0], cells[:, 1])
-        aim = centres[int(np.argmin(np.hypot(*(centres - pose[:2]).T)))]
-        if t.kind == "room":
-            inside = t.region.buffer(-_ARRIVAL_SLACK)
-            arrived = lambda s: bool(inside.covers(shapely.Point(*s[:2])))  # noqa: E731
-        else:
-            arrived = lambda s: self._near_enough(s, t) and self._viewable(floor, t, s[:2])  # noqa: E731
-        return manoeuvre(pose, aim, lambda xy, yaw: self._clear_step(xy, floor, yaw), reach=0.0,
-                         arrived=arrived) or []
-
     def _goal(self, key: tuple, floor: int, target: Target, xy: np.ndarray | None = None) -> np.ndarray:
         """The goal cells of `target` on map floor `floor` that a robot at `xy` there can reach (None:
         wherever it may be), cached per agent: they depend on the map only. Where a view is needed, the
         best view it can reach sets the bar, not one in a pocket cut off from it."""
-        part = 0 if xy is None else self._levels[-1][floor].part(xy)
+        # The part of the episode's first call, kept: a pose beside a blocked cell centre may snap
+        # to a neighbouring part, and the bar its view spots set must not change under it.
+        if xy is not None and key not in self._part_of:
+            self._part_of[key] = self._levels[-1][floor].part(xy)
+        part = self._part_of.get(key, 0) if xy is not None else 0
         ck = (*key, part)
         if ck not in self._goals:
             grid = self.setup.map.floor(floor)
@@ -340,49 +327,6 @@ class GraphAgent:
         gap = np.hypot(*np.maximum(np.maximum(lo - pose[:2], pose[:2] - hi), 0.0))
         return bool(gap <= self._reach(target) + self.config.stop_margin - _ARRIVAL_SLACK)
 
-    def _arrived(self, goal: np.ndarray, pose: np.ndarray, floor: int) -> bool:
-        """Whether a goal cell's centre lies within `REACHED` of the robot (as a waypoint is passed)."""
-        grid = self.setup.map.floor(floor)
-        rows, cols = grid.cells(pose[None, :2])
-        k = int(math.ceil(REACHED / grid.resolution))
-        r0, c0 = max(int(rows[0]) - k, 0), max(int(cols[0]) - k, 0)
-        near = np.argwhere(goal[r0:int(rows[0]) + k + 1, c0:int(cols[0]) + k + 1])
-        if not len(near):
-            return False
-        centres = grid.centres(near[:, 0] + r0, near[:, 1] + c0)
-        return bool((np.hypot(*(centres - pose[:2]).T) <= REACHED).any())
-
-    def _rank(self, pose: np.ndarray, floor: int) -> list[Target]:
-        """The candidates, the one reached soonest first: by path length to its goal cells, through
-        the staircase rooms the graph names where it lies on another floor (from the staircase room's
-        position there)."""
-        costs = []
-        for i, t in enumerate(self._candidates):
-            costs.append((self._cost(pose[:2], floor, t), i, t))
-        return [t for _, _, t in sorted(costs, key=lambda c: c[:2])]
-
-    def _cost(self, xy: np.ndarray, floor: int, t: Target) -> float:
-        """Metres the agent's map puts between `xy` on `floor` and the goal cells of `t` (inf: no way)."""
-        total = 0.0
-        while floor != t.floor:
-            step = 1 if t.floor > floor else -1
-            here, there = (staircase(self.setup.graph, self.setup.map, k) for k in (floor, floor + step))
-            if here is None or there is None:
-                return math.inf
-            total += self._reach_cost(xy, floor, self._goal(("stairs", here.node, floor, False), floor, here, xy))
-            # On from the free spot of the staircase room there nearest its position (the landing is unknown).
-            floor += step
-            cells = np.argwhere(self._goal(("stairs", there.node, floor, False), floor, there))
-            if not len(cells):
-                return math.inf
-            centres = self.setup.map.floor(floor).centres(cells[:, 0], cells[:, 1])
-            xy = centres[int(np.argmin(np.hypot(*(centres - there.centre[:2]).T)))]
-        return total + self._reach_cost(xy, floor, self._goal(("target", t.node), floor, t, xy))
-
-    def _reach_cost(self, xy: np.ndarray, floor: int, goal: np.ndarray) -> float:
-        dist = self._planners[floor].distances(xy)
-        return float(dist[goal].min()) if dist is not None and goal.any() else math.inf
-
     def _bumped(self, pose: np.ndarray, floor: int) -> None:
         self._collisions += 1
         if self._collisions >= self.config.max_collisions:
@@ -401,6 +345,70 @@ class GraphAgent:
         self._done = True
         self._report = _replace(self._report, gave_up=why)
         return STOP
+
+
+def _wriggle(agent: GraphAgent, pose: np.ndarray, floor: int, goal: np.ndarray, t: Target) -> list[int]:
+    """The actions to a spot it may stop at near the goal cell nearest it, by turns and steps back
+    and forth (`manoeuvre`: where the spots are too few for a few steps straight to hit one), or []."""
+    grid = agent.setup.map.floor(floor)
+    cells = np.argwhere(goal)
+    if not len(cells):
+        return []
+    centres = grid.centres(cells[:, 0], cells[:, 1])
+    aim = centres[int(np.argmin(np.hypot(*(centres - pose[:2]).T)))]
+    if t.kind == "room":
+        inside = t.region.buffer(-_ARRIVAL_SLACK)
+        arrived = lambda s: bool(inside.covers(shapely.Point(*s[:2])))  # noqa: E731
+    else:
+        arrived = lambda s: agent._near_enough(s, t) and agent._viewable(floor, t, s[:2])  # noqa: E731
+    return manoeuvre(pose, aim, lambda xy, yaw: agent._clear_step(xy, floor, yaw), reach=0.0,
+                     arrived=arrived) or []
+
+
+def _rank(agent: GraphAgent, pose: np.ndarray, floor: int) -> list[Target]:
+    """The candidates, the one reached soonest first: by path length to its goal cells, through
+    the staircase rooms the graph names where it lies on another floor (from the staircase room's
+    position there)."""
+    costs = []
+    for i, t in enumerate(agent._candidates):
+        costs.append((_cost(agent, pose[:2], floor, t), i, t))
+    return [t for _, _, t in sorted(costs, key=lambda c: c[:2])]
+
+
+def _cost(agent: GraphAgent, xy: np.ndarray, floor: int, t: Target) -> float:
+    """Metres the agent's map puts between `xy` on `floor` and the goal cells of `t` (inf: no way)."""
+    total = 0.0
+    while floor != t.floor:
+        step = 1 if t.floor > floor else -1
+        here, there = (staircase(agent.setup.graph, agent.setup.map, k) for k in (floor, floor + step))
+        if here is None or there is None:
+            return math.inf
+        total += _reach_cost(agent, xy, floor, agent._goal(("stairs", here.node, floor, False), floor, here, xy))
+        # On from the free spot of the staircase room there nearest its position (the landing is unknown).
+        floor += step
+        cells = np.argwhere(agent._goal(("stairs", there.node, floor, False), floor, there))
+        if not len(cells):
+            return math.inf
+        centres = agent.setup.map.floor(floor).centres(cells[:, 0], cells[:, 1])
+        xy = centres[int(np.argmin(np.hypot(*(centres - there.centre[:2]).T)))]
+    return total + _reach_cost(agent, xy, floor, agent._goal(("target", t.node), floor, t, xy))
+
+
+def _reach_cost(agent: GraphAgent, xy: np.ndarray, floor: int, goal: np.ndarray) -> float:
+    dist = agent._planners[floor].distances(xy)
+    return float(dist[goal].min()) if dist is not None and goal.any() else math.inf
+
+
+def _arrived(grid, goal: np.ndarray, pose: np.ndarray) -> bool:
+    """Whether a goal cell's centre lies within `REACHED` of the robot (as a waypoint is passed)."""
+    rows, cols = grid.cells(pose[None, :2])
+    k = int(math.ceil(REACHED / grid.resolution))
+    r0, c0 = max(int(rows[0]) - k, 0), max(int(cols[0]) - k, 0)
+    near = np.argwhere(goal[r0:int(rows[0]) + k + 1, c0:int(cols[0]) + k + 1])
+    if not len(near):
+        return False
+    centres = grid.centres(near[:, 0] + r0, near[:, 1] + c0)
+    return bool((np.hypot(*(centres - pose[:2]).T) <= REACHED).any())
 
 
 @dataclass
