@@ -21,8 +21,8 @@ from simharness.sim.actions import FORWARD_STEP, MOVE_FORWARD, TURN_ANGLE, TURN_
 #: a turn step off (sqrt(0.125^2 + (0.25 sin 15 deg)^2) = 0.141), so that of two steps either side
 #: of it one is near enough.
 REACHED = 0.15
-#: Poses a manoeuvre search expands at most: the few hundred round a tight spot, with room to spare.
-MANOEUVRE_POSES = 3000
+#: Poses a manoeuvre search expands at most: the few hundred round a tight spot.
+MANOEUVRE_POSES = 1000
 
 
 def heading_error(pose: np.ndarray, point: np.ndarray) -> float:

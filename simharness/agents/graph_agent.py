@@ -141,7 +141,7 @@ class GraphAgent:
     def _next(self, pose: np.ndarray, floor: int, info: dict) -> int:
         t = self._target
         if floor != t.floor:
-            stairs = staircase(self.setup.graph, self.setup.map, floor)
+            stairs = self._staircase(floor)
             if stairs is None:
                 return self._give_up("no_path")
             # The map's staircase may lie off the true one: when the stairs were refused, deeper in.
@@ -165,6 +165,12 @@ class GraphAgent:
         if self._queue:
             return self._queue.pop(0)
         return self._drive(pose, floor, key, goal, t)
+
+    def _staircase(self, floor: int) -> Target | None:
+        """`goals.staircase` of its graph and map, found once per floor (they depend on those only)."""
+        if ("staircase", floor) not in self._goals:
+            self._goals[("staircase", floor)] = staircase(self.setup.graph, self.setup.map, floor)
+        return self._goals[("staircase", floor)]
 
     def _stop_here(self, goal: np.ndarray, pose: np.ndarray, floor: int, t: Target) -> bool:
         """Whether the robot stands where it may stop: inside a room; within reach of an object box
@@ -380,7 +386,7 @@ def _cost(agent: GraphAgent, xy: np.ndarray, floor: int, t: Target) -> float:
     total = 0.0
     while floor != t.floor:
         step = 1 if t.floor > floor else -1
-        here, there = (staircase(agent.setup.graph, agent.setup.map, k) for k in (floor, floor + step))
+        here, there = (agent._staircase(k) for k in (floor, floor + step))
         if here is None or there is None:
             return math.inf
         total += _reach_cost(agent, xy, floor, agent._goal(("stairs", here.node, floor, False), floor, here, xy))

@@ -172,10 +172,16 @@ class Planner:
         out = np.zeros(len(rows), bool)
         out[ok] = ~self.blocked[rows[ok], cols[ok]]
         if self._gap is not None and out.any():
-            # Between cell centres too: the distance there, interpolated from the four round it.
-            pts = (np.asarray(xy, float)[out] - self.grid.origin) / self.grid.resolution - 0.5
-            near = ndimage.map_coordinates(self._gap, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
-            out[np.flatnonzero(out)] = near > self.keep_off + _EXACT_SLACK
+            # Between cell centres too. A distance is 1-Lipschitz: a point far enough from obstacles at
+            # its cell's centre is free; the others, by the distance interpolated from the four round it.
+            xy = np.asarray(xy, float)
+            idx = np.flatnonzero(out)
+            off = np.hypot(*(xy[idx] - self.grid.centres(rows[idx], cols[idx])).T)
+            idx = idx[self._gap[rows[idx], cols[idx]] - off <= self.keep_off + _EXACT_SLACK]
+            if len(idx):
+                pts = (xy[idx] - self.grid.origin) / self.grid.resolution - 0.5
+                near = ndimage.map_coordinates(self._gap, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
+                out[idx] = near > self.keep_off + _EXACT_SLACK
         return out
 
     def line_free(self, a: np.ndarray, b: np.ndarray) -> bool:
