@@ -182,8 +182,8 @@ def cmd_eval_polling(args: argparse.Namespace) -> int:
     print(f"LLM calls: {result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}")
     for note in result.notes:
         print(f"note: {note}")
-    for path in paths.values():
-        print(f"wrote {path}")
+    for written in paths.values():
+        print(f"wrote {written}")
     if hasattr(llm, "close"):
         llm.close()
     if result.gate():
@@ -278,8 +278,8 @@ def cmd_eval_queries(args: argparse.Namespace) -> int:
     print(f"{doc['queries']} queries in {len(cases)} scenes, {time.perf_counter() - t0:.1f} s; LLM calls: "
           f"{result.llm['calls']}, from cache: {result.llm['cached']}, sent: {result.llm['sent']}, failed after "
           f"retries: {result.llm['failed']}")
-    for path in paths.values():
-        print(f"wrote {path}")
+    for written in paths.values():
+        print(f"wrote {written}")
     if result.gate():
         print(f"simharness eval-queries: quality gate failed: {result.gate()}", file=sys.stderr)
         return 1

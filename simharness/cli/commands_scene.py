@@ -74,8 +74,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
     for r in scene.rooms:
         n = sum(o.room == r.id for o in scene.objects)
         print(f"  {r.id:>4} {r.floor} {' + '.join(r.labels):<30} {r.area:5.1f} m^2  {n:2d} objects")
-    for name, path in paths.items():
-        print(f"wrote {path}")
+    for written in paths.values():
+        print(f"wrote {written}")
     return 0
 
 
