@@ -296,8 +296,8 @@ class SemanticTSDF:
         vox = np.floor(pts / cfg.voxel_size).astype(np.int64)
         rays_w, ray_len = self._free_rays(depth, valid, R)
         far = t + rays_w * ray_len[:, None]
-        self._check_range(np.vstack([vox, np.floor(far / cfg.voxel_size).astype(np.int64),
-                                     np.floor(t / cfg.voxel_size).astype(np.int64)[None]]), frame.index)
+        _check_range(np.vstack([vox, np.floor(far / cfg.voxel_size).astype(np.int64),
+                                np.floor(t / cfg.voxel_size).astype(np.int64)[None]]), frame.index, cfg.voxel_size)
         lab = labels[::s, ::s][surf_s].astype(np.int64) if labels is not None and len(vox) else None
         self._poses.append(T.copy())
         self._submit(d_img, c_img, extrinsic, vox, lab, t.copy(), rays_w, ray_len)
@@ -339,12 +339,6 @@ class SemanticTSDF:
         """
         worker, self._worker = self._worker, None
         drain(self._queued, worker)
-
-    def _check_range(self, vox: np.ndarray, index: int) -> None:
-        if len(vox) and (vox.min() < -_COORD_OFFSET or vox.max() >= _COORD_OFFSET):
-            bad = vox[np.abs(vox).max(axis=1).argmax()] * self.config.voxel_size
-            raise PipelineError(f"frame {index}: point {bad.tolist()} m is beyond the +-{_COORD_OFFSET} voxels "
-                                f"({_COORD_OFFSET * self.config.voxel_size:g} m) a SemanticTSDF can index")
 
     def _free_rays(self, depth: np.ndarray, valid: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World directions (k, 3) (unit z in the camera) and lengths (k,) in metres to carve free."""
@@ -507,6 +501,14 @@ def _slab(occ: _Occupancy, vs: float, z_range: tuple[float, float] | None) -> tu
     inside = np.flatnonzero((zc >= z_range[0] - vs) & (zc <= z_range[1] + vs))
     k0, k1 = (int(inside[0]), int(inside[-1]) + 1) if len(inside) else (0, 0)
     return np.ascontiguousarray(occ.hits[:, :, k0:k1]), np.ascontiguousarray(occ.misses[:, :, k0:k1]), k0
+
+
+def _check_range(vox: np.ndarray, index: int, voxel_size: float) -> None:
+    """`PipelineError` where frame `index`'s (k, 3) voxel indices leave the lattice a key can pack."""
+    if len(vox) and (vox.min() < -_COORD_OFFSET or vox.max() >= _COORD_OFFSET):
+        bad = vox[np.abs(vox).max(axis=1).argmax()] * voxel_size
+        raise PipelineError(f"frame {index}: point {bad.tolist()} m is beyond the +-{_COORD_OFFSET} voxels "
+                            f"({_COORD_OFFSET * voxel_size:g} m) a SemanticTSDF can index")
 
 
 def _pack(idx: np.ndarray) -> np.ndarray:

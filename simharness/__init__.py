@@ -11,7 +11,7 @@ both):
 4. `agents`: policies that act in the world on the pipeline's own map (they read observations and
    the graph, never ground truth);
 5. `evaluation`: scoring, the regression check, studies on given graphs, reports;
-6. `run`: one apartment generated, rendered, built, scored and reported;
+6. `run` (and `run_config`, its settings): one apartment generated, rendered, built, scored and reported;
 7. `studies`: studies that start runs to build the graphs they evaluate;
 8. `suites`: benchmark suites and sweeps over many runs, and their executors;
 9. `interop`: exports and imports for other pipelines, recordings;

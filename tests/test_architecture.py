@@ -157,7 +157,7 @@ SIMHARNESS_LEVELS = (
     {"llm"},  # LLM backends and mocks
     {"agents"},  # policies acting on the pipeline's own map
     {"evaluation"},  # scoring, studies on given graphs, reports
-    {"run"},  # the run of one apartment
+    {"run_config", "run"},  # the run of one apartment: its settings, and the run
     {"studies"},  # studies that start runs
     {"suites"},  # benchmark suites and sweeps over runs
     {"interop"},  # exports and imports for other pipelines
