@@ -295,7 +295,7 @@ def _explore_and_build(stages: _Stages, scene: Scene, backend, progress, *, corr
     map is built on its odometry as it goes, and the graph by a build of the finished dataset."""
     from simharness.evaluation.exploration.stage import CURVES_FILE, RECORD_FILE, explore_run
     from simharness.outdir import clear
-    from sensors.render.lighting import THREADS_ENV
+    from sensors.threads import THREADS_ENV
 
     config, out = stages.config, stages.out
     if stages.fresh("render", *(out / "dataset" / f for f in _RENDERED), out / CURVES_FILE, out / RECORD_FILE):

@@ -219,7 +219,7 @@ def with_objects(grid: FloorGrid, objects: list[SeenObject], *, margin: float = 
     sticks out past what the camera saw of it. Only objects seen in `min_frames` frames count (a
     detector's spurious detections are seen in few), and a small one only where the map shows at
     least `min_occupied` of its box as occupied."""
-    floor, (low, high) = grid.elevation, grid.band
+    floor, low = grid.elevation, grid.band[0]
     states = grid.states
     for o in (o for o in objects if o.frames >= min_frames):
         flat = floor - low <= o.lo[2] and o.hi[2] <= floor + low + grid.resolution

@@ -221,6 +221,9 @@ def _add_run(sub) -> None:
     base = RunConfig()
     rn = sub.add_parser("run", help="the whole loop for one seed: generate, render, build, score, report",
                         parents=[out_parent("output folder"), sensor_parent(base), QUIET],
+                        # The options are listed below, in groups: a usage line of all of them would be
+                        # a screen of its own.
+                        usage="%(prog)s --out DIR [--seed N] [--preset NAME] [--llm NAME] [--config FILE] [options]",
                         description="Generate an apartment, render it, build its scene graph, score every layer and "
                                     "write OUT/report.md (metrics, room maps, confusion matrix, time per stage) and "
                                     "OUT/metrics.json, which `simharness check` compares with a baseline. Every "
@@ -234,7 +237,7 @@ def _add_run(sub) -> None:
     rn.add_argument("--force", action="store_true", help="clear OUT first, whatever it holds")
     add_config_file_option(rn, RUN_READS)
     add_rerun_option(rn, "mesh, objects, rooms and graph edges")
-    add_run_options(rn, base)
+    add_run_options(rn, base, hidden=("explore",))  # the exploration's settings: --help-all
     rn.set_defaults(func=cmd_run)
 
 

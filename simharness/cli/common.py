@@ -120,14 +120,17 @@ def run_naming(skip: tuple[str, ...] = (), helps: dict[str, str] | None = None) 
         helps=helps or {})
 
 
-def add_run_options(p: argparse.ArgumentParser, base: Any, skip: tuple[str, ...] = ()) -> None:
+def add_run_options(p: argparse.ArgumentParser, base: Any, skip: tuple[str, ...] = (),
+                    hidden: tuple[str, ...] = ()) -> None:
     """Every option of a run's config but the sensor parent's, defaults from `base`: the apartment's
-    (`add_scene_options`) unless `skip` names ``scene``."""
+    (`add_scene_options`) unless `skip` names ``scene``; those of the nested configs `hidden` names
+    under ``--help-all`` only."""
     from simharness.run import RunConfig
 
     segmenter = ("auto (the default): the detector where the noise simulates detections, else the gt oracle; "
                  "or one of: " + segmenter_help())
-    add_config_options(p, RunConfig, base, run_naming(("build.noisy", *skip), {"build.segmenter": segmenter}))
+    naming = dataclasses.replace(run_naming(("build.noisy", *skip), {"build.segmenter": segmenter}), hidden=hidden)
+    add_config_options(p, RunConfig, base, naming)
     if "scene" not in skip:
         add_scene_options(p, base.scene)
 

@@ -141,6 +141,9 @@ class Naming:
         Dotted path -> the option type, where the annotation's is not the right one (choices, sizes).
     metavars : mapping of str to str
         Dotted path -> the metavar shown in --help.
+    hidden : tuple of str
+        Dotted paths of nested configs whose options only ``--help-all`` shows, whatever their depth
+        (a run's exploration settings, which matter only with ``--frames explore:POLICY``).
     helps : mapping of str to str
         Dotted path -> the whole help (its default included), where the command gives the field a
         meaning of its own.
@@ -152,6 +155,7 @@ class Naming:
     types: Mapping[str, Callable[[str], Any]] = dataclasses.field(default_factory=dict)
     metavars: Mapping[str, str] = dataclasses.field(default_factory=dict)
     helps: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    hidden: tuple[str, ...] = ()
 
     def prefix(self, parent: str) -> str:
         if parent in self.prefixes:
@@ -205,7 +209,7 @@ def add_config_options(parser: argparse.ArgumentParser, cls: type, base: Any, na
             nested.append((sub, value, path, helps.get(f.name)))
             continue
         action = _add_option(group, path, hint, value, helps.get(f.name, ""), naming)
-        if depth >= HIDDEN_DEPTH:
+        if depth >= HIDDEN_DEPTH or root.rstrip(".") in naming.hidden:
             action.full_help, action.help = action.help, argparse.SUPPRESS
             if "--help-all" not in parser._option_string_actions:
                 parser.add_argument("--help-all", action=HelpAll,

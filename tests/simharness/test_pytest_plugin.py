@@ -114,8 +114,11 @@ def test_build_score_and_baseline_loop(pytester, sim_cache):
     assert json.loads(baseline.read_text()) == doc  # checking leaves the baseline alone
 
     # 3. A baseline with better room precision than the pipeline reaches: the check fails naming it.
-    # No cap at 1.0: the raised value must exceed the current one by more than the 0.02 tolerance.
-    doc["rooms"]["precision"] += 0.2
+    # A precision stays in [0, 1] (check refuses a baseline beyond it as damaged), and the raised value
+    # must exceed the current one by more than the 0.02 tolerance.
+    raised = min(1.0, doc["rooms"]["precision"] + 0.2)
+    assert raised - doc["rooms"]["precision"] > 0.05
+    doc["rooms"]["precision"] = raised
     baseline.write_text(json.dumps(doc))
     result = run(pytester, sim_cache, "-s")
     result.assert_outcomes(failed=1)
