@@ -10,13 +10,13 @@ the members of `simharness.agents.exploration.ExplorationPolicy` (``act``, ``rep
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 
 from simharness.agents.exploration import ExplorationPolicy, ExploreSetup
 from simharness.agents.frontier import FrontierExplorer, PlacesFrontierExplorer
 from simharness.agents.random_explorer import RandomExplorer
-from simharness.errors import UsageError, did_you_mean
+from simharness.agents.plugins import import_class
+from simharness.errors import UsageError
 
 #: Policy factories ``(setup) -> policy`` by name.
 EXPLORERS: dict[str, Callable[[ExploreSetup], ExplorationPolicy]] = {
@@ -33,25 +33,8 @@ def explorer_factory(name: str, known: tuple[str, ...] = ()) -> Callable[[Explor
     """
     if name in EXPLORERS:
         return EXPLORERS[name]
-    names = (*EXPLORERS, *known)
-    module, sep, attr = name.partition(":")
-    if not sep or not module or not attr:
-        raise UsageError(f"unknown exploration policy {name!r}.{did_you_mean(name, names)} Known: "
-                         f"{', '.join(names)}, or MODULE:CLASS for your own")
-    try:
-        mod = importlib.import_module(module)
-    except Exception as e:
-        raise UsageError(f"policy {name!r}: module {module!r} does not import ({type(e).__name__}: {e})") from None
-    cls = getattr(mod, attr, None)
-    if cls is None:
-        public = [n for n in vars(mod) if not n.startswith("_")]
-        raise UsageError(f"policy {name!r}: module {module!r} has no {attr!r}.{did_you_mean(attr, public)}")
-    missing = [m for m in _MEMBERS if not hasattr(cls, m)]
-    if missing or not callable(cls):
-        raise UsageError(f"policy {name!r}: {attr} lacks {', '.join(missing) or 'a constructor'}; a policy class has "
-                         f"{', '.join(_MEMBERS)} (simharness.agents.exploration.ExplorationPolicy) and is built as "
-                         "Class(setup)")
-    return cls
+    return import_class("policy", name, _MEMBERS, "simharness.agents.exploration.ExplorationPolicy",
+                        (*EXPLORERS, *known))
 
 
 def make_explorer(name: str, setup: ExploreSetup, known: tuple[str, ...] = ()) -> ExplorationPolicy:

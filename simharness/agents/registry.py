@@ -8,12 +8,12 @@ members of `simharness.agents.protocol.TaskAgent` (``observations``, ``reset``, 
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 
 from simharness.agents.graph_agent import GraphAgent
 from simharness.agents.protocol import AgentSetup, TaskAgent
-from simharness.errors import UsageError, did_you_mean
+from simharness.agents.plugins import import_class
+from simharness.errors import UsageError
 
 #: Agent factories ``(setup) -> agent`` by name.
 AGENTS: dict[str, Callable[[AgentSetup], TaskAgent]] = {"graph": GraphAgent}
@@ -30,23 +30,7 @@ def agent_factory(name: str) -> Callable[[AgentSetup], TaskAgent]:
     """
     if name in AGENTS:
         return AGENTS[name]
-    module, sep, attr = name.partition(":")
-    if not sep or not module or not attr:
-        raise UsageError(f"unknown agent {name!r}.{did_you_mean(name, AGENTS)} Known: {', '.join(AGENTS)}, or "
-                         "MODULE:CLASS for your own")
-    try:
-        mod = importlib.import_module(module)
-    except Exception as e:
-        raise UsageError(f"agent {name!r}: module {module!r} does not import ({type(e).__name__}: {e})") from None
-    cls = getattr(mod, attr, None)
-    if cls is None:
-        names = [n for n in vars(mod) if not n.startswith("_")]
-        raise UsageError(f"agent {name!r}: module {module!r} has no {attr!r}.{did_you_mean(attr, names)}")
-    missing = [m for m in _MEMBERS if not hasattr(cls, m)]
-    if missing or not callable(cls):
-        raise UsageError(f"agent {name!r}: {attr} lacks {', '.join(missing) or 'a constructor'}; an agent class has "
-                         f"{', '.join(_MEMBERS)} (simharness.agents.protocol.TaskAgent) and is built as Class(setup)")
-    return cls
+    return import_class("agent", name, _MEMBERS, "simharness.agents.protocol.TaskAgent", tuple(AGENTS))
 
 
 def make_agent(name: str, setup: AgentSetup) -> TaskAgent:
