@@ -8,9 +8,6 @@ message that names it (never a traceback), 3 an internal error.
 import json
 import os
 import shutil
-import subprocess
-import sys
-import textwrap
 from dataclasses import replace
 
 import pytest
@@ -25,6 +22,7 @@ from simharness.llm.mock_server import FaultConfig, MockLLMServer
 from simharness.llm.mocks import PriorLLM
 from simharness import configs
 from simharness.run import STAGES, RunConfig, _stage_keys
+from tests.simharness.helpers import error_of, held_lock
 
 ARGS = ["--seed", "3", "--preset", "tiny", "--size", "96x72", "--quiet"]
 
@@ -47,12 +45,6 @@ def copy(base, tmp_path):
 def metrics(out):
     return json.loads((out / "metrics.json").read_text())
 
-
-def error_of(capsys) -> str:
-    """stderr of the last command, checked to be a message, not a traceback."""
-    err = capsys.readouterr().err
-    assert "Traceback" not in err and err.strip(), err
-    return err
 
 
 # Defect 1 and the acceptance rule: every stage is keyed on every setting that changes its output.
@@ -177,20 +169,10 @@ def test_a_folder_is_fresh_resumed_or_refused(copy, tmp_path, capsys):
 
 def test_a_second_writer_is_refused(tmp_path, capsys):
     out = tmp_path / "run"
-    holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
-        import sys, time
-        from simharness.outdir import locked
-        with locked({str(out)!r}):
-            print("locked", flush=True)
-            sys.stdin.readline()
-        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline().strip() == "locked"
+    with held_lock(out):
         assert main(["run", *ARGS, "--out", str(out)]) == 2
         assert "another simharness process is writing into it" in error_of(capsys)
-    finally:
-        holder.communicate("\n", timeout=60)
-    assert holder.returncode == 0 and not (out / "run.json").exists()
+    assert not (out / "run.json").exists()
 
 
 # Defect 3: an output path that cannot be written is exit 2 before any work, never 1.

@@ -18,13 +18,7 @@ from PIL import Image
 from simharness.cli import main
 from simharness.llm.mock_server import MockLLMServer
 from simharness.llm.mocks import PriorLLM
-
-
-def error_of(capsys) -> str:
-    """stderr of the last command, checked to be a message, not a traceback."""
-    err = capsys.readouterr().err
-    assert "Traceback" not in err and err.strip(), err
-    return err
+from tests.simharness.helpers import error_of, held_lock
 
 
 def build_args(run64, out) -> list[str]:
@@ -61,19 +55,9 @@ def test_a_second_build_into_a_folder_is_refused_resumed_or_cleared(run64, tmp_p
 
 def test_a_build_is_refused_while_another_process_writes_into_its_folder(run64, tmp_path, capsys):
     out = tmp_path / "g"
-    holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
-        import sys
-        from simharness.outdir import locked
-        with locked({str(out)!r}):
-            print("locked", flush=True)
-            sys.stdin.readline()
-        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline().strip() == "locked"
+    with held_lock(out):
         assert main(build_args(run64, out)) == 2
         assert "another simharness process is writing into it" in error_of(capsys)
-    finally:
-        holder.communicate("\n", timeout=60)
     assert not (out / "graph.json").exists()
 
 
