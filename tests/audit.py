@@ -1,8 +1,10 @@
-"""Every file a block of code opens, through Python's audit hook (the "open" event, raised by `open`,
-`Path.read_bytes`, `os.open` and so by numpy and Pillow readers alike), for the no-ground-truth audits."""
+"""What the no-ground-truth audits trace: every file a block of code opens, through Python's audit
+hook (the "open" event, raised by `open`, `Path.read_bytes`, `os.open` and so by numpy and Pillow
+readers alike), and every module a source file imports."""
 
 from __future__ import annotations
 
+import ast
 import os
 import sys
 from collections.abc import Iterator
@@ -29,3 +31,14 @@ def traced_opens() -> Iterator[list[str]]:
         yield _opened
     finally:
         _opened = None
+
+
+def imports(source: str) -> Iterator[tuple[int, str, tuple[str, ...]]]:
+    """(line, module, names) of every absolute import in `source`, inside functions too:
+    ``import a.b`` gives (line, "a.b", ()), ``from a import b, c`` gives (line, "a", ("b", "c"))."""
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name, ()
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            yield node.lineno, node.module, tuple(a.name for a in node.names)

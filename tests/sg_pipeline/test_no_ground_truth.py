@@ -6,13 +6,12 @@ does not depend on which reader a layer happens to use.
 
 from __future__ import annotations
 
-import ast
 import os
 from pathlib import Path
 
 import numpy as np
 import pytest
-from audit import traced_opens
+from audit import imports, traced_opens
 from onnx_models import constant_model
 
 from sg_pipeline.build import BuildConfig, build
@@ -122,16 +121,8 @@ def test_a_build_names_its_segmenter(tmp_path, capsys):
 
 def oracle_imports(path: str, source: str) -> list[str]:
     """``path:line`` of every import of the oracle segmenter's module in `source`."""
-    out = []
-    for node in ast.walk(ast.parse(source)):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-        if ORACLE_MODULE in names:
-            out.append(f"{path}:{node.lineno}")
-    return out
+    return [f"{path}:{line}" for line, module, names in imports(source)
+            if ORACLE_MODULE in (module, *(f"{module}.{name}" for name in names))]
 
 
 def test_only_the_registry_imports_the_oracle_segmenter():

@@ -3,16 +3,13 @@ a policy (imports, files opened, the observation and info keys it is handed)."""
 
 from __future__ import annotations
 
-import ast
 import json
-import os
-import sys
 import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
-from audit import traced_opens
+from audit import imports, traced_opens
 
 from scenes import ApartmentSpec
 from scenes.io import dumps, write_scene
@@ -44,14 +41,8 @@ def case(generated):
 
 def ground_truth_imports(path: str, source: str) -> list[str]:
     """``path:line module`` of every import in `source` of a module that reads ground truth."""
-    out = []
-    for node in ast.walk(ast.parse(source)):
-        names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-            [node.module] if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 else []
-        for n in names:
-            if n.startswith(FORBIDDEN) and n not in SIM_ALLOWED:
-                out.append(f"{path}:{node.lineno} {n}")
-    return out
+    return [f"{path}:{line} {module}" for line, module, _ in imports(source)
+            if module.startswith(FORBIDDEN) and module not in SIM_ALLOWED]
 
 
 def test_agents_import_nothing_that_reads_ground_truth():

@@ -8,12 +8,11 @@ through Python's audit hook).
 
 from __future__ import annotations
 
-import ast
 import os
-import sys
 from pathlib import Path
 
 import pytest
+from audit import imports, traced_opens
 
 import prompts
 from scenes.catalog import CATEGORIES
@@ -61,15 +60,8 @@ def test_every_generated_category_and_every_coco_class_has_knowledge():
 
 def forbidden_imports(path: str, source: str) -> list[str]:
     """``path:line module`` of every import in `source` of a generator or reference module."""
-    out = []
-    for node in ast.walk(ast.parse(source)):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-        out += [f"{path}:{node.lineno} {n}" for n in names if n == "scenes" or n.startswith(FORBIDDEN)]
-    return out
+    return [f"{path}:{line} {n}" for line, module, names in imports(source)
+            for n in (module, *(f"{module}.{name}" for name in names)) if n == "scenes" or n.startswith(FORBIDDEN)]
 
 
 def test_the_mock_imports_no_generator_table_and_no_reference_statistics():
@@ -88,27 +80,11 @@ def test_the_import_audit_catches_a_planted_import():
                                                                            "y.py:1 scenes.stats.table"]
 
 
-_opened: list[str] | None = None
-_hooked = False
-
-
-def _record_open(event: str, args: tuple) -> None:
-    if event == "open" and _opened is not None and isinstance(args[0], (str, bytes, os.PathLike)):
-        _opened.append(os.path.abspath(os.fsdecode(args[0])))
-
-
 def _reference_opened(run) -> list[str]:
     """The generator data files (scenes/data/) that `run()` opens."""
-    global _opened, _hooked
-    if not _hooked:
-        sys.addaudithook(_record_open)  # an audit hook cannot be removed: one, switched by _opened
-        _hooked = True
-    _opened = []
-    try:
+    with traced_opens() as opened:
         run()
-        return sorted({p for p in _opened if os.sep + os.path.join("scenes", "data") + os.sep in p})
-    finally:
-        _opened = None
+    return sorted({p for p in opened if os.sep + os.path.join("scenes", "data") + os.sep in p})
 
 
 def _ask(llm: PriorLLM) -> None:
