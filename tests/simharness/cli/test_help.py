@@ -71,7 +71,9 @@ def test_run_help_is_two_screens_and_help_all_lists_every_option():
     short, full = help_text(["run", "--help"]), help_text(["run", "--help-all"])
     assert len(short.splitlines()) <= 160 < len(full.splitlines())
     assert "--seed N" in short and "--segmenter NAME" in short and "--help-all" in short
-    assert "--mesh.sdf-trunc-voxels" not in short and "--robot-fps" not in short.replace("--fps", "")
+    # The layers' internals, the robot mount and the exploration's settings: --help-all only.
+    for hidden in ("--mesh.sdf-trunc-voxels", "--robot-speed", "--max-frames"):
+        assert hidden not in short and hidden in full, hidden
     (run,) = [p for p in parsers(build_parser()) if p.prog == "simharness run"]
     for action in run._actions:
         for option in action.option_strings:
