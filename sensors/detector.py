@@ -18,12 +18,9 @@ from typing import TypeVar
 import numpy as np
 from scipy import ndimage
 
-from sensors.errors import DatasetError, SensorsError, unknown_name_error
+from sensors.errors import DatasetError, NoiseError, unknown_name_error
+from sensors.frame import instances
 from sensors.png import MODES_16BIT, decode_png, png_bytes
-
-
-class NoiseError(SensorsError, ValueError):
-    """A bad noise or detector setting, an input array of the wrong shape or dtype, or an unknown preset."""
 
 
 @dataclass(frozen=True)
@@ -217,18 +214,9 @@ def _check_labels(semantic: np.ndarray, instance: np.ndarray) -> tuple[np.ndarra
 
 def _candidates(semantic: np.ndarray, instance: np.ndarray,
                 ignored: set[int]) -> list[tuple[tuple[slice, slice], np.ndarray, int]]:
-    """(bounding slices, mask within them, majority category) per instance id > 0, by id."""
-    out = []
-    # find_objects gives each id's bounding box in one pass, so masks are built on small crops.
-    for label, sl in enumerate(ndimage.find_objects(instance.astype(np.int32)), start=1):
-        if sl is None:
-            continue
-        crop_mask = instance[sl] == label
-        values, counts = np.unique(semantic[sl][crop_mask], return_counts=True)
-        category = int(values[np.argmax(counts)])
-        if category != 0 and category not in ignored:
-            out.append((sl, crop_mask, category))
-    return out
+    """(bounding slices, mask within them, majority category) per object instance, by id."""
+    return [(sl, crop, category) for sl, crop, category in instances(semantic, instance)
+            if category != 0 and category not in ignored]
 
 
 def _miss_probability(area: int, config: DetectorConfig) -> float:

@@ -22,6 +22,10 @@ class DatasetError(SensorsError, ValueError):
     """A dataset folder that is missing a file, holds a corrupt one, or breaks the format."""
 
 
+class NoiseError(SensorsError, ValueError):
+    """A bad noise or detector setting, an input array of the wrong shape or dtype, or an unknown preset."""
+
+
 def did_you_mean(name: object, known: Iterable[str], cutoff: float = 0.6) -> str:
     """``" Did you mean 'x'?"`` for the known name closest to `name`, or ``""`` when none is close.
 

@@ -8,9 +8,11 @@ read from a dataset never does (`sensors.dataset.DatasetReader.frame`); whoever 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 
 @dataclass
@@ -64,3 +66,16 @@ class LabelImages:
     index: int
     semantic: np.ndarray
     instance: np.ndarray
+
+
+def instances(semantic: np.ndarray, instance: np.ndarray) -> Iterator[tuple[tuple[slice, slice], np.ndarray, int]]:
+    """(bounding slices, mask within them, majority category) of each instance id > 0 of a frame's
+    label images, by id: the one majority vote that labels an instance (ties: the smallest category
+    id), shared by the simulated detector and the ground-truth segmenter so that they cannot drift."""
+    # find_objects gives every id's bounding box in one pass, so the vote runs on small crops.
+    for label, sl in enumerate(ndimage.find_objects(instance.astype(np.int32)), start=1):
+        if sl is None:
+            continue
+        crop = instance[sl] == label
+        values, counts = np.unique(semantic[sl][crop], return_counts=True)
+        yield sl, crop, int(values[np.argmax(counts)])

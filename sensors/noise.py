@@ -21,7 +21,8 @@ import numpy as np
 from scipy import ndimage
 
 from sensors.camera import Intrinsics
-from sensors.detector import DETECTOR_PRESETS, DetectorConfig, NoiseError, check_range, preset_lookup
+from sensors.detector import DETECTOR_PRESETS, DetectorConfig, check_range, preset_lookup
+from sensors.errors import NoiseError
 from sensors.errors import did_you_mean
 
 
@@ -429,6 +430,12 @@ class NoiseConfig:
     rgb: RgbNoise | None = None
     odometry: OdometryDrift | None = None
     detector: DetectorConfig | None = None
+
+    @property
+    def noisy(self) -> bool:
+        """Whether the sensors' data is noisy: a depth, rgb or odometry model (a detector only adds
+        detections beside clean data)."""
+        return any(x is not None for x in (self.depth, self.rgb, self.odometry))
 
 
 _REALSENSE_DEPTH = DepthNoise(kind="structured_light", baseline_m=0.050, sigma_disparity_px=0.08, subpixel_px=1 / 32,

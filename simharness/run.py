@@ -33,7 +33,6 @@ from pathlib import Path
 
 from scenes.io import atomic_write
 from scenes.model import Scene
-from sensors.noise import noise_preset
 from sensors.stream import DatasetStream, StreamError
 from simharness.errors import UsageError
 from simharness.run_config import _NO_OPTIONS, RUN_SCHEMA, RunConfig, objects_preset
@@ -257,7 +256,7 @@ def _render_and_build(stages: _Stages, scene: Scene, backend, progress) -> tuple
     """
     config = stages.config
     pipeline = config.pipeline()
-    odometry = pipeline.noisy and noise_preset(config.render.noise).odometry is not None
+    odometry = pipeline.noisy and config.render.noise_model.odometry is not None
     data_dir = stages.out / "dataset"
     if config.policy is not None:
         return _explore_and_build(stages, scene, backend, progress, corrects=pipeline.poses.corrects(odometry))

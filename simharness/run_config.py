@@ -8,7 +8,6 @@ from typing import ClassVar
 
 from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
-from sensors.noise import noise_preset
 from sg_pipeline.build import BuildConfig
 from simharness.errors import ConfigError, UsageError, did_you_mean, unknown_name_error
 from simharness.evaluation.exploration.loop import EXPLORE_PREFIX, ExploreConfig, check_frames
@@ -102,8 +101,7 @@ class RunConfig:
     def __post_init__(self) -> None:
         _check_run(self)
         object.__setattr__(self, "size", tuple(self.size))
-        noise = noise_preset(self.render.noise)  # a bad preset or spec item fails here, named, before any work
-        noisy = any(x is not None for x in (noise.depth, noise.rgb, noise.odometry))
+        noisy = self.render.noise_model.noisy  # a bad preset or spec item fails here, named, before any work
         object.__setattr__(self, "scene", self.scene.seeded(self.seed))
         object.__setattr__(self, "render", replace(self.render, seed=self.seed))
         object.__setattr__(self, "build", replace(self.build, noisy=noisy))
@@ -154,7 +152,7 @@ class RunConfig:
         """The build stage's config: `build` with an ``auto`` segmenter chosen by the noise."""
         if self.build.segmenter != AUTO_SEGMENTER:
             return self.build
-        detector = noise_preset(self.render.noise).detector is not None
+        detector = self.render.noise_model.detector is not None
         return replace(self.build, segmenter="detector" if detector else "gt")
 
 

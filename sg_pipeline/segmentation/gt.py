@@ -10,10 +10,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy import ndimage
 
 from sensors.dataset import Categories, DatasetReader
-from sensors.frame import Frame, LabelImages
+from sensors.frame import Frame, LabelImages, instances
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.segmentation.base import Mask
 
@@ -67,13 +66,7 @@ class GroundTruthSegmenter:
             raise ConfigError(f"frame {frame.index} is {frame.depth.shape[1]}x{frame.depth.shape[0]} but its label "
                               f"images are {instance.shape[1]}x{instance.shape[0]}: labels of another dataset?")
         out = []
-        # find_objects gives every id's bounding box in one pass, so the majority vote runs on small crops.
-        for label, sl in enumerate(ndimage.find_objects(instance.astype(np.int32)), start=1):
-            if sl is None:
-                continue
-            crop = instance[sl] == label
-            values, counts = np.unique(semantic[sl][crop], return_counts=True)
-            category = int(values[np.argmax(counts)])
+        for sl, crop, category in instances(semantic, instance):
             if category not in self.categories.objects:
                 continue
             mask = np.zeros(instance.shape, bool)

@@ -19,6 +19,7 @@ import json
 import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,7 @@ from sensors.dataset import DatasetWriter
 from sensors.files import read_bounded
 from sensors.detector import detect
 from sensors.frame import Frame
-from sensors.noise import noise_preset
+from sensors.noise import NoiseConfig, noise_preset
 from sensors.render.registry import make_renderer
 from sensors.stream import DatasetStream
 from simharness.errors import UsageError
@@ -62,6 +63,13 @@ class RenderConfig:
     noise: str = "none"
     seed: int = 0
     robot: RobotConfig = field(default_factory=RobotConfig)
+
+    @cached_property
+    def noise_model(self) -> NoiseConfig:
+        """`noise` parsed, once per config: the model of each channel. The setting stays text (a
+        preset or spec is what users write and what render.json records); everything that needs the
+        models asks here. `NoiseError` names a bad preset or spec item."""
+        return noise_preset(self.noise)
 
 
 @dataclass
@@ -126,7 +134,7 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
                 or not 0 <= writer_threads <= MAX_WRITER_THREADS:
             raise UsageError(f"writer threads = {writer_threads!r}: must be an integer from 0 (write in the render "
                              f"loop) to {MAX_WRITER_THREADS}")
-        noise = noise_preset(config.noise)
+        noise = config.noise_model
         settings = render_settings(scene, intrinsics, config)
         with locked(out) as folder:
             recorded = _recorded_settings(folder)
@@ -266,7 +274,7 @@ class FrameShooter:
 
     def __init__(self, scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig,
                  writer_threads: int = WRITER_THREADS, *, frames: bool = True) -> None:
-        self.intrinsics, self.config, self.noise = intrinsics, config, noise_preset(config.noise)
+        self.intrinsics, self.config, self.noise = intrinsics, config, config.noise_model
         self.frames = frames
         # The label map of the semantic images: ground truth, for scoring and the gt oracle (first, so
         # that a stream's reader has it with the first frame).

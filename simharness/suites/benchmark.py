@@ -157,15 +157,13 @@ def _explore_item(scene, folder: Path, item: SuiteItem) -> None:
     """The item's dataset made by its policy exploring on the pipeline's live map (the pipeline a run
     would build with: the detector where the noise simulates one, else the gt oracle; its poses as
     given), with curves.json and exploration.json beside it."""
-    from sensors.noise import noise_preset
     from sg_pipeline.build import BuildConfig
     from sg_pipeline.poses import PosesConfig
     from simharness.evaluation.exploration.loop import ExploreConfig
     from simharness.evaluation.exploration.stage import explore_run
 
-    noise = noise_preset(item.render.noise)
-    build = BuildConfig(segmenter="detector" if noise.detector is not None else "gt",
-                        noisy=any(x is not None for x in (noise.depth, noise.rgb, noise.odometry)),
+    noise = item.render.noise_model
+    build = BuildConfig(segmenter="detector" if noise.detector is not None else "gt", noisy=noise.noisy,
                         poses=PosesConfig(mode="given"))
     explore_run(scene, folder, item.intrinsics, item.render, build, item.frames.split(":", 1)[1], ExploreConfig(),
                 graph=False, writer_threads=0)

@@ -123,9 +123,7 @@ class SweepConfig:
 
     def run_config(self, cell: Cell, seed: int) -> RunConfig:
         """The base run with the cell's values and `seed`."""
-        from sensors.noise import noise_preset
-
-        has_depth = noise_preset(self.base.render.noise).depth is not None
+        has_depth = self.base.render.noise_model.depth is not None
         fields: dict[str, object] = {"seed": seed}
         items: list[str] = []
         for name, value in cell.conditions:

@@ -231,6 +231,13 @@ def test_presets():
     assert issubclass(NoiseError, SensorsError) and issubclass(NoiseError, ValueError)
 
 
+def test_noisy_means_the_sensor_data_changes():
+    """A detector alone keeps depth, colour and poses clean; any of those three makes the data noisy."""
+    assert [n for n, c in sorted(NOISE_PRESETS.items()) if c.noisy] == ["drift", "femto-bolt", "realistic",
+                                                                       "realsense-d435"]
+    assert not noise_preset("none:detector=good").noisy and noise_preset("none:rgb=default").noisy
+
+
 @pytest.mark.parametrize("name", sorted(NOISE_PRESETS))
 def test_every_preset_runs_on_a_small_frame(name):
     cfg = NOISE_PRESETS[name]

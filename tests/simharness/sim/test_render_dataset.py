@@ -188,3 +188,19 @@ def test_step_by_step_odometry_gives_the_rendered_tours_drift(scene):
     stepper = noise.odometry.stepper(plan.poses[0], _rng(5, 4, 0))
     stepped = np.array([stepper.pose] + [stepper.step(T) for T in plan.poses[1:]])
     assert stepped.tobytes() == plan.noisy_poses.tobytes()
+
+
+def test_the_noise_setting_is_parsed_once_per_config(monkeypatch):
+    """Every stage asks the config's `noise_model`, which parses the text once; a bad spec is named."""
+    import simharness.sim.render_dataset as module
+    from sensors.errors import NoiseError
+    from sensors.noise import noise_preset
+
+    calls = []
+    monkeypatch.setattr(module, "noise_preset", lambda text: calls.append(text) or noise_preset(text))
+    config = module.RenderConfig(noise="realistic:depth.sigma_m=0.01")
+    models = {id(config.noise_model) for _ in range(3)}
+    assert calls == ["realistic:depth.sigma_m=0.01"] and len(models) == 1
+    assert config.noise_model.depth.sigma_m == 0.01 and config.noise_model.noisy
+    with pytest.raises(NoiseError, match="depth has no field 'sigma'"):
+        module.RenderConfig(noise="none:depth.sigma=1").noise_model
