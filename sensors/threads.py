@@ -1,26 +1,25 @@
-"""How many threads a part may use: the one place that reads the environment's cap.
+"""How many threads a run's parts use: its bounds, and the one place that reads the environment's default.
 
-A caller that runs several builds side by side (a benchmark suite's worker processes) caps the
-threads of each part of each by setting `THREADS_ENV` to a positive integer; every part that runs
-threads (the lighting bake, the objects layer, scoring) asks `capped` for its count, and its
-results never depend on it.
+A run's thread count is a field of its config (``RunConfig.threads``, ``--threads``), handed
+explicitly to every part that runs threads (the lighting bake, the PNG writers, the objects layer,
+scoring); those parts take it as an argument with a default of their own, and read no environment.
+The results never depend on it. `THREADS_ENV` only sets the default of that field, here and
+nowhere else, so that a machine (a CI runner, a shared box) can lower it for every command at once.
 """
 
 from __future__ import annotations
 
 import os
 
-#: The environment variable of the cap: a positive integer; unset, empty or anything else: no cap.
+#: The environment variable of the default thread count: an integer in [1, `MAX_THREADS`].
 THREADS_ENV = "SIMHARNESS_THREADS"
+#: The thread count where the environment sets none (or nothing valid): two keep a 2-core machine busy.
+DEFAULT_THREADS = 2
+#: More threads per part than this only add memory and contention.
+MAX_THREADS = 64
 
 
-def cap() -> int | None:
-    """The environment's cap on threads, None where it sets none (or nothing valid)."""
-    text = os.environ.get(THREADS_ENV, "")
-    return int(text) if text.isdigit() and int(text) > 0 else None
-
-
-def capped(wanted: int) -> int:
-    """`wanted` threads, or fewer where the environment's cap asks for fewer (at least 1)."""
-    limit = cap()
-    return max(1, wanted if limit is None else min(wanted, limit))
+def default_threads() -> int:
+    """`THREADS_ENV` where it holds an integer in [1, `MAX_THREADS`], else `DEFAULT_THREADS`."""
+    text = os.environ.get(THREADS_ENV, "").strip()
+    return int(text) if text.isdigit() and 1 <= int(text) <= MAX_THREADS else DEFAULT_THREADS

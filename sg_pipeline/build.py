@@ -42,7 +42,7 @@ from sg_pipeline.graph import Layer, SceneGraph
 from sg_pipeline.hierarchy import add_hierarchy, annotate_hierarchy
 from sg_pipeline.llm.port import LLM
 from sg_pipeline.mesh_layer import MeshConfig, SemanticTSDF, VoxelGrid, has_surface, write_ply
-from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectNode, ObjectsConfig, snapshot_nodes
+from sg_pipeline.objects import OBJECTS_PRESETS, THREADS, ObjectMap, ObjectNode, ObjectsConfig, snapshot_nodes
 from sg_pipeline.places import PlacesConfig, build_places, check_resolution, estimate_floors
 from sg_pipeline.poses.config import PosesConfig
 from sg_pipeline.poses.estimate import correct_poses
@@ -167,16 +167,20 @@ class Pipeline:
         Any backend of `sg_pipeline.segmentation`; its `class_names` are the vocabulary (mesh
         labels are their sorted index + 1; 0 is none).
     config : BuildConfig
+    threads : int
+        Threads of the parts that run on several (the objects layer, the LLM's crops); the graph
+        does not depend on it, so it is no setting of the build.
     """
 
-    def __init__(self, intrinsics, segmenter: Segmenter, config: BuildConfig) -> None:
+    def __init__(self, intrinsics, segmenter: Segmenter, config: BuildConfig, *, threads: int = THREADS) -> None:
         self.config = config
+        self.threads = threads
         self.segmenter = segmenter
         self.names = sorted(set(segmenter.class_names))
         self.index = {n: i + 1 for i, n in enumerate(self.names)}
         self.tsdf = SemanticTSDF(config.mesh, intrinsics, len(self.names) + 1)
         objects_config = config.objects or OBJECTS_PRESETS["gt" if config.segmenter == "gt" else "detector"]
-        self.objects = ObjectMap(objects_config, make_descriptor(config.descriptor))
+        self.objects = ObjectMap(objects_config, make_descriptor(config.descriptor), threads)
         self.seconds: dict[str, float] = defaultdict(float)
         self.frames = 0
         #: Indices of the frames skipped for want of depth (`add`).
@@ -370,7 +374,7 @@ class SegmentedBuild:
 
 def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | os.PathLike, config: BuildConfig, *,
                     progress: Callable[[str, int], Callable[[int], None]] | None = None,
-                    class_names=None) -> SegmentedBuild:
+                    class_names=None, threads: int = THREADS) -> SegmentedBuild:
     """Phase one of `build`: every frame through the pipeline and layers 1 to 5 segmented, into
     `out_dir` (mesh.ply, objects/, trajectory.txt: the TUM poses the layers were built on).
 
@@ -378,10 +382,12 @@ def segment_dataset(dataset: str | os.PathLike | DatasetStream, out_dir: str | o
     frames are fused as they come (the same bytes as from the finished folder), which needs poses
     known before the frames, so a stream cannot be built with corrected poses (`ConfigError`).
     Where `config.poses` corrects the poses, a pose pass over every frame comes first (a loop
-    closure moves earlier poses, so no frame can be fused before all are seen)."""
+    closure moves earlier poses, so no frame can be fused before all are seen). `threads`: the
+    `Pipeline`'s."""
     config.check()  # said before the dataset is read
     reader = dataset if isinstance(dataset, DatasetStream) else DatasetReader(dataset)
-    pipe = Pipeline(reader.intrinsics, make_segmenter(config.segmenter, reader, class_names=class_names), config)
+    pipe = Pipeline(reader.intrinsics, make_segmenter(config.segmenter, reader, class_names=class_names), config,
+                    threads=threads)
     frames = list(range(0, len(reader), config.frame_stride))
     poses, pose_info = _poses(reader, frames, config, pipe.seconds, Path(out_dir) / "trajectory.txt")
     tick = progress("build", len(frames)) if progress else None
@@ -413,7 +419,7 @@ def annotate_dataset(state: SegmentedBuild, llm: LLM | None = None, *,
                      progress: Callable[[str, int], Callable[[int], None]] | None = None) -> BuildResult:
     """Phase two of `build`: `llm`'s object attributes, room labels and floor descriptions (none
     without an LLM), and graph.json written."""
-    crops = _crops(state.reader, state.pipeline.config.noisy, state.segmented.nodes)
+    crops = _crops(state.reader, state.pipeline.config.noisy, state.segmented.nodes, state.pipeline.threads)
     graph = state.pipeline.annotate(state.segmented, llm, crops,
                                     progress=progress, **state.meta)
     return BuildResult(state.segmented.out / "graph.json", state.frames, len(graph.nodes(Layer.OBJECTS)),
@@ -422,11 +428,12 @@ def annotate_dataset(state: SegmentedBuild, llm: LLM | None = None, *,
 
 
 def build(dataset_root: str | os.PathLike, out_dir: str | os.PathLike, config: BuildConfig, llm: LLM | None = None,
-          *, progress: Callable[[str, int], Callable[[int], None]] | None = None, class_names=None) -> BuildResult:
+          *, progress: Callable[[str, int], Callable[[int], None]] | None = None, class_names=None,
+          threads: int = THREADS) -> BuildResult:
     """Build the scene graph of `dataset_root` into `out_dir` with one LLM (or none): both phases,
     `segment_dataset` then `annotate_dataset` (graph.json, mesh.ply, objects/, timing.json,
-    trajectory.txt)."""
-    state = segment_dataset(dataset_root, out_dir, config, progress=progress, class_names=class_names)
+    trajectory.txt); `threads`: the `Pipeline`'s."""
+    state = segment_dataset(dataset_root, out_dir, config, progress=progress, class_names=class_names, threads=threads)
     return annotate_dataset(state, llm, progress=progress)
 
 
@@ -493,15 +500,13 @@ def _attribute_fields(n: ObjectNode, a: NodeAttributes | None) -> dict:
             "operable": a.operable, "errors": list(a.errors)}
 
 
-#: Threads that cut the LLM's object crops (PNG decoding and encoding leave the GIL).
-CROP_THREADS = 2
-
-
-def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode]) -> Callable[[ObjectNode], list[bytes]]:
+def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode], threads: int
+           ) -> Callable[[ObjectNode], list[bytes]]:
     """`crops(node)`: PNG crops of `node`'s best views, all cut on the first call.
 
     A frame holds the best views of several objects (378 views lie in 147 frames of the 2-floor
-    demo), so each frame is decoded once, on a few threads; the bytes are those of one crop at a time.
+    demo), so each frame is decoded once, on `threads` threads (PNG decoding and encoding leave the
+    GIL); the bytes are those of one crop at a time.
     """
     views: dict[int, list[tuple[str, int, tuple[int, int, int, int]]]] = defaultdict(list)
     for n in nodes:
@@ -516,7 +521,7 @@ def _crops(reader: DatasetReader, noisy: bool, nodes: list[ObjectNode]) -> Calla
 
     def crops(node: ObjectNode) -> list[bytes]:
         if not done:
-            with ThreadPoolExecutor(CROP_THREADS, thread_name_prefix="crops") as pool:
+            with ThreadPoolExecutor(threads, thread_name_prefix="crops") as pool:
                 for items in pool.map(cut, sorted(views)):
                     for node_id, k, data in items:
                         done.setdefault(node_id, {})[k] = data

@@ -33,7 +33,7 @@ from sg_pipeline.build import BuildConfig, Pipeline, SegmentedBuild
 from sg_pipeline.errors import ConfigError, PipelineError
 from sg_pipeline.free_map import FloorGrid
 from sg_pipeline.graph import SceneGraph
-from sg_pipeline.objects import node_boxes
+from sg_pipeline.objects import THREADS, node_boxes
 from sg_pipeline.places import estimate_floors
 from sg_pipeline.segmentation.registry import make_segmenter, segmenter_entry
 
@@ -49,10 +49,12 @@ class LiveBuild:
         Where `finish` writes (graph.json's folder).
     config : BuildConfig
         The pipeline's settings; its poses must not be corrected (`ConfigError` otherwise).
+    threads : int
+        The `Pipeline`'s threads (the graph does not depend on them).
     """
 
     def __init__(self, stream: LiveStream, out_dir: str | os.PathLike, config: BuildConfig, *,
-                 class_names=None) -> None:
+                 class_names=None, threads: int = THREADS) -> None:
         if config.frame_stride < 1:
             raise ConfigError(f"frame_stride = {config.frame_stride!r}: must be >= 1")
         segmenter_entry(config.segmenter)
@@ -64,7 +66,7 @@ class LiveBuild:
         self.stream, self.out, self.config = stream, Path(out_dir), config
         self._odometry = odometry
         self.pipeline = Pipeline(stream.intrinsics, make_segmenter(config.segmenter, stream, class_names=class_names),
-                                 config)
+                                 config, threads=threads)
         self._used: list[int] = []
 
     @property

@@ -74,7 +74,8 @@ class RunResult:
 def stage_inputs(config: RunConfig) -> dict[str, dict]:
     """Per stage, the configs it is handed, as plain data (built, and so checked, before any writing).
 
-    Every setting of `config` reaches the stages only through these, so their keys cover it.
+    Every setting of `config` reaches the stages only through these, so their keys cover it; `threads`
+    is no setting (no output depends on it) and is handed to the stages beside them.
     """
     from simharness.evaluation.scoring import ScoreConfig
 
@@ -129,9 +130,10 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
             probe_ahead(config.render.renderer)  # the auto renderer's probe runs while the scene generates
         scene = _generate(stages)
         # Scoring's surface trees need the scene alone: made on the second core while render and build run
-        # (unless a resumed run's score is done: then, should an earlier stage rerun, score makes them).
+        # (unless a resumed run's score is done: then, should an earlier stage rerun, score makes them;
+        # or the run has one thread: then score makes them when it needs them).
         scored = resume and stages.done.get("score", {}).get("key") == keys["score"]
-        truth = Truth(scene, background=not scored)
+        truth = Truth(scene, background=not scored and config.threads > 1)
         build_seconds, llm_info = _render_and_build(stages, scene, backend, progress)
         metrics = _score(stages, scene, llm_info, truth)
         gate = _report(stages, scene, metrics, build_seconds, llm_info)
@@ -294,7 +296,6 @@ def _explore_and_build(stages: _Stages, scene: Scene, backend, progress, *, corr
     map is built on its odometry as it goes, and the graph by a build of the finished dataset."""
     from simharness.evaluation.exploration.stage import CURVES_FILE, RECORD_FILE, explore_run
     from simharness.outdir import clear
-    from sensors.threads import THREADS_ENV
 
     config, out = stages.config, stages.out
     if stages.fresh("render", *(out / "dataset" / f for f in _RENDERED), out / CURVES_FILE, out / RECORD_FILE):
@@ -304,10 +305,9 @@ def _explore_and_build(stages: _Stages, scene: Scene, backend, progress, *, corr
         clear(out / folder)
     pipeline = config.pipeline()
     live = replace(pipeline, poses=replace(pipeline.poses, mode="given")) if corrects else pipeline
-    cap = os.environ.get(THREADS_ENV, "")
     tick = progress("explore", config.explore.max_frames) if progress else None
     done = explore_run(scene, out, config.intrinsics(), config.render, live, config.policy, config.explore,
-                       graph=not corrects, writer_threads=0 if cap.isdigit() and int(cap) == 1 else 2, progress=tick)
+                       graph=not corrects, threads=config.threads, progress=tick)
     stages.finish("render", t0, frames=done.frames, policy=config.policy)
     changes = ", ".join(f"{c['how']} to floor {c['to']}" for c in done.floor_changes) or "no floor change"
     stages.say(f"explore: {config.policy}, {done.frames} frames, {done.metres:.1f} m, {done.collisions} collisions, "
@@ -319,7 +319,7 @@ def _explore_and_build(stages: _Stages, scene: Scene, backend, progress, *, corr
 
 def _render(stages: _Stages, scene: Scene, progress, stream=None) -> None:
     from simharness.outdir import clear
-    from simharness.sim.render_dataset import render_dataset
+    from simharness.sim.render_dataset import render_dataset, writer_threads_for
 
     data_dir = stages.out / "dataset"
     if stages.fresh("render", *(data_dir / f for f in _RENDERED)):
@@ -327,7 +327,9 @@ def _render(stages: _Stages, scene: Scene, progress, stream=None) -> None:
     t0 = time.perf_counter()
     clear(data_dir)  # frames of an earlier, longer or noisier render must not survive
     intr = stages.config.intrinsics()
-    summary = render_dataset(scene, data_dir, intr, stages.config.render, progress=progress, stream=stream)
+    threads = stages.config.threads
+    summary = render_dataset(scene, data_dir, intr, stages.config.render, progress=progress, stream=stream,
+                             writer_threads=writer_threads_for(threads), bake_threads=threads)
     stages.finish("render", t0)
     stages.say(f"render: {summary.frames} frames with {summary.renderer} at {intr.width}x{intr.height} "
                f"({stages.seconds['render']:.1f} s)")
@@ -353,7 +355,8 @@ def _segment(stages: _Stages, dataset, progress=None):
     graph_dir = stages.out / "graph"
     clear(graph_dir)
     try:
-        return segment_dataset(dataset, graph_dir, stages.config.pipeline(), progress=progress), t0
+        return segment_dataset(dataset, graph_dir, stages.config.pipeline(), progress=progress,
+                               threads=stages.config.threads), t0
     except BaseException as e:
         if isinstance(dataset, DatasetStream):
             dataset.fail(e)  # its renderer stops at its next frame
@@ -403,7 +406,7 @@ def _score(stages: _Stages, scene: Scene, llm_info: dict, truth) -> dict:
     t0 = time.perf_counter()
     if stages.fresh("score", out / "metrics.json"):
         return json.loads((out / "metrics.json").read_text())
-    metrics = score(scene, out / "graph" / "graph.json", out / "dataset", truth=truth)
+    metrics = score(scene, out / "graph" / "graph.json", out / "dataset", truth=truth, threads=config.threads)
     # The one count of the run's LLM calls and failures: report.md and the gate read it from here.
     metrics["llm"] = {k: v for k, v in llm_info.items() if k not in ("cached", "sent")} or None
     if config.queries:
@@ -459,7 +462,7 @@ def _read_state(path: Path) -> dict:
 
 
 def _write_state(path: Path, config: RunConfig, done: dict) -> None:
-    doc = {"schema": RUN_SCHEMA, "config": asdict(config), "stages": done}
+    doc = {"schema": RUN_SCHEMA, "config": config.recorded(), "stages": done}
     atomic_write(path, (json.dumps(doc, indent=1) + "\n").encode())
 
 

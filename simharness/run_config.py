@@ -3,13 +3,15 @@ the checks that refuse a setting no stage could use before any work."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import json
+from dataclasses import asdict, dataclass, field, replace
 from typing import ClassVar
 
 from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
+from sensors.threads import MAX_THREADS, default_threads
 from sg_pipeline.build import BuildConfig
-from simharness.errors import ConfigError, UsageError, did_you_mean, unknown_name_error
+from simharness.errors import ConfigError, UsageError, check_range, did_you_mean, unknown_name_error
 from simharness.evaluation.exploration.loop import EXPLORE_PREFIX, ExploreConfig, check_frames
 from simharness.llm.backends import LLMOptions
 from simharness.scene_source import SceneSource
@@ -78,6 +80,10 @@ class RunConfig:
         MODULE:CLASS); an exploration also writes curves.json and exploration.json.
     explore : ExploreConfig
         The exploration's budget, sampling and reference (with ``frames`` explore:POLICY).
+    threads : int
+        Threads of each part that runs several (the render's bake and PNG writers, the objects layer,
+        scoring), in [1, 64]; no output depends on it, so a run resumes with any (run.json leaves it
+        out). SIMHARNESS_THREADS sets the default where it holds such a number (else 2).
     """
 
     seed: int = 1
@@ -93,6 +99,7 @@ class RunConfig:
     tasks: bool = False
     frames: str = "tour"
     explore: ExploreConfig = field(default_factory=ExploreConfig)
+    threads: int = field(default_factory=default_threads)
 
     #: Paths set from other fields, never on their own: the spec's and the render's seed are the run's,
     #: and the build reads the noisy variants exactly when the noise writes them.
@@ -105,6 +112,13 @@ class RunConfig:
         object.__setattr__(self, "scene", self.scene.seeded(self.seed))
         object.__setattr__(self, "render", replace(self.render, seed=self.seed))
         object.__setattr__(self, "build", replace(self.build, noisy=noisy))
+
+    def recorded(self) -> dict:
+        """The run's settings as plain data, as run.json's ``config`` holds them: every field but
+        `threads` (the machine's share of cores, which no output depends on)."""
+        doc = asdict(self)
+        doc.pop("threads")
+        return json.loads(json.dumps(doc))
 
     def spec(self) -> ApartmentSpec:
         """The generate stage's apartment spec (unused where `scene` names a folder)."""
@@ -191,6 +205,7 @@ def _check_run(c: RunConfig) -> None:
     share = c.max_llm_failures
     if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
         raise UsageError(f"max_llm_failures = {share!r}: must be a share in [0, 1]")
+    check_range("threads", c.threads, 1, MAX_THREADS, integer=True)
     if not isinstance(c.explore, ExploreConfig):
         raise UsageError(f"explore = {c.explore!r}: must be an ExploreConfig")
     check_frames(c.frames)

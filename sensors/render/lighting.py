@@ -29,7 +29,6 @@ import numpy as np
 from sensors.errors import SensorsError
 from sensors.render.base import Light, RenderMesh, Texture, check_meshes
 from sensors.render.textures import PERIOD
-from sensors.threads import capped
 
 #: Vertices closer than this to a cutting plane (metres) count as lying on it, so no sliver is made.
 _ON_PLANE = 1e-6
@@ -120,17 +119,13 @@ class LightingModel:
                                "falloff, reach, white > 0")
 
 
-#: Threads that light the lamps of a bake: one per core, up to 4 (the bake of 37 lamps takes seconds).
+#: Threads that light the lamps of a bake where the caller gives none: one per core, up to 4 (the bake
+#: of 37 lamps takes seconds).
 BAKE_THREADS = min(4, os.cpu_count() or 1)
 
 
-def bake_threads() -> int:
-    """`BAKE_THREADS`, or fewer where the environment caps threads (`sensors.threads`)."""
-    return capped(BAKE_THREADS)
-
-
-def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel = LightingModel()
-         ) -> BakedScene:
+def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel = LightingModel(), *,
+         threads: int = BAKE_THREADS) -> BakedScene:
     """Merge, cut and light `meshes` once.
 
     Parameters
@@ -141,6 +136,8 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
         Point lamps, world frame, with their tints; none leaves the ambient term only.
     model : LightingModel
         Lighting parameters.
+    threads : int
+        Threads that light the lamps (at least 1); the colours do not depend on it.
 
     Returns
     -------
@@ -149,6 +146,8 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
     """
     check_meshes(meshes)
     _check_lights(lights)
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise SensorsError(f"bake threads = {threads!r}: must be an integer >= 1")
     V, F, C, G, groups, textures = _merge(meshes)
     occluders = _occluders(V, F)
     V, F, C, G = cut_along_grid(V, F, C, G, model.cell)
@@ -161,7 +160,7 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
     irradiance = np.repeat((model.ambient * (1.0 + model.sky * corner_normal[:, 2]))[:, None], 3, axis=1)
     # Lamps are lit on a few threads (numpy releases the GIL), a batch at a time so that few
     # per-corner arrays are alive at once, and summed in their order: the same sum as one thread's.
-    threads = min(bake_threads(), len(lights)) or 1
+    threads = min(threads, len(lights)) or 1
     with ThreadPoolExecutor(threads, thread_name_prefix="bake") as pool:
         for first in range(0, len(lights), threads):
             batch = lights[first:first + threads]

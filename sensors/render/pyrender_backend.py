@@ -50,7 +50,7 @@ import numpy as np
 from sensors.camera import Intrinsics
 from sensors.errors import RendererUnavailable, SensorsError
 from sensors.render.base import Light, RenderMesh, RenderOutput
-from sensors.render.lighting import BakedScene, bake
+from sensors.render.lighting import BAKE_THREADS, BakedScene, bake
 from sensors.render.textures import COLOR_FACTOR, atlas_uv, build_atlas
 
 #: Maps OpenCV camera axes to OpenGL camera axes (right-multiply a camera-to-world pose).
@@ -382,13 +382,15 @@ class PyrenderRenderer:
         Lamps baked into the colours.
     znear, zfar : float
         Clip range along the camera z axis, metres; depth is 0 where nothing lies within it.
+    threads : int
+        Threads of the lighting bake (`sensors.render.lighting.bake`); the images do not depend on it.
     """
 
     name = ""
     platform = ""
 
     def __init__(self, meshes: Sequence[RenderMesh], intrinsics: Intrinsics, lights: Sequence[Light] = (), *,
-                 znear: float = 0.05, zfar: float = 30.0) -> None:
+                 znear: float = 0.05, zfar: float = 30.0, threads: int = BAKE_THREADS) -> None:
         check_setup(intrinsics, znear, zfar)
         claim_opengl_platform(self.platform)
         _check_library(self.platform)
@@ -401,7 +403,7 @@ class PyrenderRenderer:
                                       f"{self.platform!r} failed ({type(exc).__name__}: {exc}); it needs pyrender, "
                                       f"PyOpenGL and {SYSTEM_PACKAGES[self.platform]}") from exc
         self.intrinsics = intrinsics
-        self.baked = bake(meshes, lights)
+        self.baked = bake(meshes, lights, threads=threads)
         if self.baked.n_faces >= 1 << 24:
             raise SensorsError(f"{self.baked.n_faces} faces: at most {(1 << 24) - 1} have exact float32 indices "
                                "(the face index target)")

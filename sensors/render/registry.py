@@ -82,7 +82,7 @@ def make_renderer(kind: str, meshes: Sequence[RenderMesh], intrinsics: Intrinsic
     meshes, intrinsics, lights
         As the backends take them.
     **kw
-        Backend keyword arguments (znear, zfar).
+        Backend keyword arguments (znear, zfar, threads: of the lighting bake).
 
     Raises
     ------

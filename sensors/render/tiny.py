@@ -32,7 +32,7 @@ from sensors.camera import Intrinsics
 from sensors.errors import RendererUnavailable, SensorsError
 from sensors.quiet import import_pybullet
 from sensors.render.base import Light, RenderMesh, RenderOutput
-from sensors.render.lighting import bake
+from sensors.render.lighting import BAKE_THREADS, bake
 from sensors.render.pyrender_backend import CV_TO_GL, check_pose, check_setup, label_tables
 
 #: pybullet rejects visual meshes of more than 131072 vertices; bodies are cut well below that.
@@ -119,12 +119,14 @@ class TinyRenderer:
         Lamps baked into the colours.
     znear, zfar : float
         Clip range along the camera z axis, metres; depth is 0 where nothing lies within it.
+    threads : int
+        Threads of the lighting bake (`sensors.render.lighting.bake`); the images do not depend on it.
     """
 
     name = "tiny"
 
     def __init__(self, meshes: Sequence[RenderMesh], intrinsics: Intrinsics, lights: Sequence[Light] = (), *,
-                 znear: float = 0.05, zfar: float = 30.0) -> None:
+                 znear: float = 0.05, zfar: float = 30.0, threads: int = BAKE_THREADS) -> None:
         check_setup(intrinsics, znear, zfar)
         try:
             pybullet = import_pybullet()
@@ -134,7 +136,7 @@ class TinyRenderer:
         self._p = pybullet
         self.intrinsics = intrinsics
         self._znear, self._zfar = float(znear), float(zfar)
-        self.baked = bake(meshes, lights)
+        self.baked = bake(meshes, lights, threads=threads)
         self._semantic, self._instance = label_tables(self.baked.groups)
         client = pybullet.connect(pybullet.DIRECT)
         if client < 0:

@@ -21,9 +21,9 @@ rules that fuse detections into nodes), `clouds` (a mask into a world-frame poin
 """
 
 from sg_pipeline.objects.clouds import backproject, voxel_downsample
-from sg_pipeline.objects.config import OBJECTS_PRESETS, THREADS, ObjectsConfig, default_threads
+from sg_pipeline.objects.config import OBJECTS_PRESETS, THREADS, ObjectsConfig
 from sg_pipeline.objects.map import ObjectMap, node_boxes, snapshot_nodes
 from sg_pipeline.objects.nodes import BEST_VIEWS, ObjectNode, OrientedBox, View, oriented_box
 
 __all__ = ["BEST_VIEWS", "OBJECTS_PRESETS", "THREADS", "ObjectMap", "ObjectNode", "ObjectsConfig", "OrientedBox", "View",
-           "backproject", "default_threads", "node_boxes", "oriented_box", "snapshot_nodes", "voxel_downsample"]
+           "backproject", "node_boxes", "oriented_box", "snapshot_nodes", "voxel_downsample"]

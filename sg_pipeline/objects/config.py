@@ -4,16 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sensors.threads import capped
 from sg_pipeline.errors import ConfigError
 
-#: Threads of an `ObjectMap` by default: two keep a 2-core machine busy (more only contend).
+#: Threads of an `ObjectMap` where its caller gives none: two keep a 2-core machine busy (more only contend).
 THREADS = 2
-
-
-def default_threads() -> int:
-    """`THREADS`, or fewer where the environment caps threads (`sensors.threads`)."""
-    return capped(THREADS)
 
 
 @dataclass(frozen=True)

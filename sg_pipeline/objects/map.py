@@ -11,7 +11,7 @@ from sensors.frame import Frame
 from sg_pipeline.descriptors.base import Descriptor
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.objects.clouds import _pick, backproject, denoise, mask_pixels, voxel_downsample
-from sg_pipeline.objects.config import ObjectsConfig, default_threads
+from sg_pipeline.objects.config import THREADS, ObjectsConfig
 from sg_pipeline.objects.nodes import (ObjectNode, View, _best_views, _Detection, _finish, _label_similarity, _Node,
                                        _overlap, _vote)
 from sg_pipeline.segmentation.base import Mask
@@ -26,16 +26,16 @@ class ObjectMap:
         Thresholds and sizes.
     descriptor : Descriptor
         Visual descriptor of mask crops (called from several threads at once when `threads` > 1).
-    threads : int or None
+    threads : int
         Threads that turn a frame's masks into point clouds side by side; the nodes do not depend
-        on it. None: `default_threads`.
+        on it.
     """
 
-    def __init__(self, config: ObjectsConfig, descriptor: Descriptor, threads: int | None = None) -> None:
+    def __init__(self, config: ObjectsConfig, descriptor: Descriptor, threads: int = THREADS) -> None:
         self.config = config
         self.descriptor = descriptor
-        self.threads = default_threads() if threads is None else threads
-        if isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1:
+        self.threads = threads
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
             raise ConfigError(f"objects threads = {threads!r}: must be an integer >= 1")
         self._pool: ThreadPoolExecutor | None = None
         self._nodes: list[_Node] = []

@@ -57,7 +57,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="clear DIR first when it holds anything")
     add_config_file_option(p, "a sweep.json, results.json or summary.json (the sweep they record), or, as the "
                               "base run, " + RUN_READS)
-    add_run_options(p, base, skip=("seed",))
+    add_run_options(p, base, skip=("seed", "threads"))  # each run gets its CPU share from the executor
     p.set_defaults(func=cmd_sweep)
     return p
 

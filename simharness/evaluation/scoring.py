@@ -32,7 +32,6 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from scenes.model import Scene
-from sensors.threads import capped
 from sg_pipeline.graph import Layer, SceneGraph
 from simharness.errors import HarnessError, UsageError
 from simharness.evaluation.matching import ObjectMatch, match_floors, match_objects, room_floor, room_overlap
@@ -287,12 +286,20 @@ def check_dataset_scene(scene: Scene, dataset_root: str | os.PathLike) -> None:
                          f"{scene_sha256(scene)[:12]}..., seed {scene.seed}): give the dataset of this scene")
 
 
+#: Threads `score` runs on where its caller gives none: the mesh on a second core beside the other layers.
+SCORE_THREADS = 2
+
+
 def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.PathLike | None = None,
-          config: ScoreConfig = ScoreConfig(), *, truth: Truth | None = None) -> dict:
+          config: ScoreConfig = ScoreConfig(), *, truth: Truth | None = None, threads: int = SCORE_THREADS) -> dict:
     """metrics.json: every layer the graph has (rooms and floors are None for a graph without them).
 
     `truth`: the scene's surface trees made beforehand (`Truth`, of this scene and config).
+    `threads`: 1 scores the layers one after another; more score the mesh on a second thread beside
+    the others. The metrics do not depend on it, so it is no setting of `config`.
     """
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise UsageError(f"score threads = {threads!r}: must be an integer >= 1")
     graph_path = Path(graph_path)
     if truth is not None and (truth.scene is not scene or truth.config != config):
         raise HarnessError("score: truth was made for another scene or ScoreConfig than it is asked to score with")
@@ -310,7 +317,7 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
         check_dataset_scene(scene, dataset_root)
     # The mesh (sampling millions of surface points, their trees) is scored beside the other layers:
     # its numpy and KD-tree work releases the GIL, so a second core halves the wait.
-    with ThreadPoolExecutor(1) if score_threads() > 1 else nullcontext() as pool:
+    with ThreadPoolExecutor(1) if threads > 1 else nullcontext() as pool:
         mesh_args = (scene, graph, graph_path.parent, dataset, config, truth)
         mesh = pool.submit(score_mesh, *mesh_args) if pool is not None else None
         seen = seen_objects(dataset, config) if dataset is not None else None
@@ -329,13 +336,6 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
     # A layer the graph does not have is not scored (null), never scored as zero; say which.
     metrics["not_scored"] = [k for k in NOT_SCORED_REASON if metrics[k] is None]
     return metrics
-
-
-def score_threads() -> int:
-    """Threads `score` runs on: 2, or fewer where the environment caps a suite item's threads
-    (`sensors.threads`: items side by side must not fight for the cores); the metrics do not
-    depend on it."""
-    return capped(2)
 
 
 #: Layers that are None in metrics.json when the graph lacks them, and what it lacks then.

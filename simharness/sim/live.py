@@ -23,6 +23,7 @@ from shapely.geometry import Polygon
 from scenes.io import atomic_write
 from scenes.model import Scene
 from sensors.camera import Intrinsics
+from sensors.render.lighting import BAKE_THREADS
 from sensors.stream import LiveStream
 from simharness.sim.render_dataset import (PARTIAL_NAME, WRITER_THREADS, FrameShooter, RenderConfig, Shot,
                                            odometry_rng, render_settings, stream_parts, write_render_record)
@@ -48,10 +49,13 @@ class LiveCamera:
     keep : bool
         Write the frames (False: only the label map and the detector's classes, which a segmenter
         reads; the frames are measured and dropped, and `close` leaves no dataset).
+    bake_threads : int
+        Threads of the renderer's lighting bake (as `render_dataset`'s).
     """
 
     def __init__(self, scene: Scene, out: str | Path, intrinsics: Intrinsics, config: RenderConfig, frames: str,
-                 writer_threads: int = WRITER_THREADS, *, keep: bool = True) -> None:
+                 writer_threads: int = WRITER_THREADS, *, keep: bool = True, bake_threads: int = BAKE_THREADS
+                 ) -> None:
         self.scene, self.out, self.intrinsics, self.config = scene, Path(out), intrinsics, config
         self.settings = {**render_settings(scene, intrinsics, config), "frames": frames}
         self.out.mkdir(parents=True, exist_ok=True)
@@ -60,7 +64,8 @@ class LiveCamera:
         self._rooms = [(r.id, next(f.index for f in scene.floors if f.id == r.floor), Polygon(r.polygon))
                        for r in scene.rooms]
         self.keep = keep
-        self._shooter = FrameShooter(scene, self.out, intrinsics, config, writer_threads, frames=keep)
+        self._shooter = FrameShooter(scene, self.out, intrinsics, config, writer_threads, frames=keep,
+                                     bake_threads=bake_threads)
         self.noise = self._shooter.noise
         self.stream = LiveStream()
         self.stream.open(self.out, intrinsics, parts=stream_parts(self.noise),

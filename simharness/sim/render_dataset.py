@@ -32,6 +32,7 @@ from sensors.files import read_bounded
 from sensors.detector import detect
 from sensors.frame import Frame
 from sensors.noise import NoiseConfig, noise_preset
+from sensors.render.lighting import BAKE_THREADS
 from sensors.render.registry import make_renderer
 from sensors.stream import DatasetStream
 from simharness.errors import UsageError
@@ -113,27 +114,36 @@ WRITER_THREADS = 2
 MAX_WRITER_THREADS = 64
 
 
+def writer_threads_for(threads: int) -> int:
+    """The PNG writer threads of a render given `threads` (a run's ``threads``): none beside the loop
+    for one (the render loop writes), else `threads`."""
+    return 0 if threads <= 1 else min(threads, MAX_WRITER_THREADS)
+
+
 def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics, config: RenderConfig = RenderConfig(),
                    *, progress: Callable[[str, int], Callable[[int], None]] | None = None,
-                   force: bool = False, writer_threads: int = WRITER_THREADS,
+                   force: bool = False, writer_threads: int = WRITER_THREADS, bake_threads: int = BAKE_THREADS,
                    stream: DatasetStream | None = None) -> RenderSummary:
     """Render `scene` into the dataset folder `out` and return what was written.
 
     `writer_threads` compress and write the images while the next frame renders (0: in the render
-    loop); the dataset's bytes do not depend on it, so it is no setting of the dataset. A `stream`
+    loop), `bake_threads` light the lamps of the renderer's bake; the dataset's bytes depend on
+    neither, so they are no settings of the dataset. A `stream`
     is opened once the tours are planned, handed every frame as it is written and closed when the
     folder is complete, so a pipeline can read the dataset while it renders; on a failure it is
     failed, so its reader stops waiting.
 
     Raises `UsageError` when `out` holds something other than a dataset of these settings and
-    `force` is not set, another process is writing into it, or `writer_threads` is not an integer
-    in [0, MAX_WRITER_THREADS].
+    `force` is not set, another process is writing into it, `writer_threads` is not an integer
+    in [0, MAX_WRITER_THREADS] or `bake_threads` not one >= 1.
     """
     try:
         if isinstance(writer_threads, bool) or not isinstance(writer_threads, int) \
                 or not 0 <= writer_threads <= MAX_WRITER_THREADS:
             raise UsageError(f"writer threads = {writer_threads!r}: must be an integer from 0 (write in the render "
                              f"loop) to {MAX_WRITER_THREADS}")
+        if isinstance(bake_threads, bool) or not isinstance(bake_threads, int) or bake_threads < 1:
+            raise UsageError(f"bake threads = {bake_threads!r}: must be an integer >= 1")
         noise = config.noise_model
         settings = render_settings(scene, intrinsics, config)
         with locked(out) as folder:
@@ -148,7 +158,8 @@ def render_dataset(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics,
                     same=True if unfinished else None if recorded is None else recorded == settings)
             clear(folder)  # a dataset of the same settings is rendered again whole: no stale frame survives
             atomic_write(folder / PARTIAL_NAME, (json.dumps(settings, indent=1) + "\n").encode())
-            summary = _render(scene, folder, intrinsics, config, noise, settings, progress, writer_threads, stream)
+            summary = _render(scene, folder, intrinsics, config, noise, settings, progress,
+                              (writer_threads, bake_threads), stream)
             (folder / PARTIAL_NAME).unlink()
     except BaseException as e:
         if stream is not None:
@@ -192,7 +203,7 @@ def stream_parts(noise) -> tuple[str, ...]:
 
 
 def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig, noise, settings: dict,
-            progress, writer_threads: int, stream: DatasetStream | None) -> RenderSummary:
+            progress, threads: tuple[int, int], stream: DatasetStream | None) -> RenderSummary:
     with World(scene) as world:
         tours = plan_tours(scene, world, config.robot, rng_or_seed=config.seed)
     plan = _schedule(tours, config.robot, noise, config.seed)
@@ -200,7 +211,7 @@ def _render(scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfi
         raise UsageError(f"the tours of this scene at robot speed {config.robot.speed:g} m/s and {config.robot.fps:g} "
                          f"frames per second give {len(plan.poses)} frames, more than a dataset holds "
                          f"({MAX_FRAMES}); lower the fps or raise the speed")
-    shooter = FrameShooter(scene, out, intrinsics, config, writer_threads)
+    shooter = FrameShooter(scene, out, intrinsics, config, threads[0], bake_threads=threads[1])
     tick = progress("render", len(plan.poses)) if progress else None
     try:
         # The writer's threads end with the block: on a failure the frames queued are dropped, the
@@ -270,10 +281,12 @@ class FrameShooter:
     `DatasetWriter` (poses.txt is written by its `close`); `close` frees the renderer. With
     ``frames=False`` only the label map and the detector's classes are written, and the frames are
     only handed back (a pass that measures what a robot sees and keeps nothing of it).
+    `writer_threads` and `bake_threads` are `render_dataset`'s.
     """
 
     def __init__(self, scene: Scene, out: Path, intrinsics: Intrinsics, config: RenderConfig,
-                 writer_threads: int = WRITER_THREADS, *, frames: bool = True) -> None:
+                 writer_threads: int = WRITER_THREADS, *, frames: bool = True, bake_threads: int = BAKE_THREADS
+                 ) -> None:
         self.intrinsics, self.config, self.noise = intrinsics, config, config.noise_model
         self.frames = frames
         # The label map of the semantic images: ground truth, for scoring and the gt oracle (first, so
@@ -286,7 +299,8 @@ class FrameShooter:
         if self.noise.detector is not None:
             # The detector's own vocabulary, for pipelines: categories.json is ground truth.
             self.writer.write_detector_classes({c.id: c.name for c in scene.categories if c.kind == "object"})
-        self._renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene))
+        self._renderer = make_renderer(config.renderer, render_meshes(scene), intrinsics, room_lights(scene),
+                                       threads=bake_threads)
         self.renderer_name = self._renderer.name
 
     def shoot(self, index: int, timestamp: float, T: np.ndarray) -> Shot:

@@ -27,6 +27,7 @@ from typing import Any
 from scenes.io import atomic_write
 from scenes.spec import ApartmentSpec
 from sensors.camera import Intrinsics
+from sensors.threads import DEFAULT_THREADS
 from simharness.errors import UsageError, check_range
 from simharness.outdir import locked, prepare, publish_folder
 from simharness.sim.render_dataset import RenderConfig
@@ -107,6 +108,10 @@ class SuiteItem:
         Absolute path of the item's folder.
     frames : str
         ``tour`` or ``explore:POLICY`` (`SuiteConfig.frames`).
+    threads : int
+        Threads of each part of its render that runs several (the bake, the PNG writers, an
+        exploration's objects layer); the executor sets it to the item's CPU share (`with_threads`).
+        The files do not depend on it.
     """
 
     seed: int
@@ -115,6 +120,11 @@ class SuiteItem:
     render: RenderConfig
     folder: str
     frames: str = "tour"
+    threads: int = DEFAULT_THREADS
+
+    def with_threads(self, threads: int) -> SuiteItem:
+        """This item on `threads` threads (`simharness.suites.executors.Threaded`)."""
+        return replace(self, threads=threads)
 
 
 @dataclass(frozen=True)
@@ -129,7 +139,7 @@ def build_item(item: SuiteItem) -> ItemResult:
     """Generate, write and render one item into a hidden folder, seal it, and rename it into place."""
     from scenes.apartment import generate
     from scenes.io import write_scene
-    from simharness.sim.render_dataset import render_dataset
+    from simharness.sim.render_dataset import render_dataset, writer_threads_for
 
     t0 = time.perf_counter()
     final = Path(item.folder)
@@ -139,10 +149,12 @@ def build_item(item: SuiteItem) -> ItemResult:
     try:
         scene = generate(item.spec)
         write_scene(scene, partial / "scene")
-        # A suite is parallel across items, one CPU each (as Ray is told): writer threads beside the
-        # render loop would only contend with the other workers. The bytes are the same either way.
+        # A suite is parallel across items, one CPU each (as Ray is told, and so `item.threads`): writer
+        # threads beside the render loop would only contend with the other workers. The bytes are the
+        # same either way.
         if item.frames == "tour":
-            render_dataset(scene, partial / "dataset", item.intrinsics, item.render, writer_threads=0)
+            render_dataset(scene, partial / "dataset", item.intrinsics, item.render,
+                           writer_threads=writer_threads_for(item.threads), bake_threads=item.threads)
         else:
             _explore_item(scene, partial, item)
         digest = seal(partial)
@@ -166,7 +178,7 @@ def _explore_item(scene, folder: Path, item: SuiteItem) -> None:
     build = BuildConfig(segmenter="detector" if noise.detector is not None else "gt", noisy=noise.noisy,
                         poses=PosesConfig(mode="given"))
     explore_run(scene, folder, item.intrinsics, item.render, build, item.frames.split(":", 1)[1], ExploreConfig(),
-                graph=False, writer_threads=0)
+                graph=False, threads=item.threads)
 
 
 @dataclass

@@ -5,18 +5,23 @@ outputs (atomically) and return a small picklable summary. Executors stream `Out
 items finish, in any order; the caller orders them by `index`. An item that raises becomes an
 `Outcome` with ``error`` set, and the other items go on. Results never depend on the executor: the
 function gets the same argument wherever it runs and takes every random number from its seed.
+
+An item asked to run on one CPU must not spread its threads over every core, or items side by side
+fight for the cores and N workers do not run N times as many items. So an item that is `Threaded`
+(it says how to make itself with a thread count, as a sweep's runs and a suite's items do) is
+handed to the function as ``item.with_threads(cpus)``, its CPU share in its own config; any other
+item is handed over as it is, and its function picks its own threads.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
-import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-from sensors.threads import THREADS_ENV
+from sensors.threads import MAX_THREADS
 from simharness.errors import HarnessError, UsageError, check_range, unknown_name_error
 
 #: How to get the optional Ray dependency, for the message of an executor that lacks it.
@@ -53,22 +58,31 @@ class Executor(Protocol):
         ...
 
 
+@runtime_checkable
+class Threaded(Protocol):
+    """An item whose work runs on a thread count it carries (in its config): an executor hands it its
+    CPU share so."""
+
+    def with_threads(self, threads: int) -> Any:
+        """This item with every part of its work on `threads` threads at most (nothing else changed)."""
+        ...
+
+
+def share(item: Any, cpus: float) -> Any:
+    """`item` as the function gets it on `cpus` CPUs: a `Threaded` one with that many threads (at
+    least 1, at most `MAX_THREADS`), any other as it is."""
+    if isinstance(item, Threaded):
+        return item.with_threads(min(MAX_THREADS, max(1, int(cpus))))
+    return item
+
+
 def _call(fn: Callable[[Any], Any], item: Any, cpus: float = 1.0) -> tuple[Any, str | None]:
-    """Runs one item in the worker with `cpus` threads at most (`THREADS_ENV`: an item asked to run on
-    one CPU must not spread over every core, or items side by side fight for the cores and N workers
-    do not run N times as many items); an exception comes back as text
+    """Runs one item in the worker on its share of `cpus` (`share`); an exception comes back as text
     (tracebacks do not pickle)."""
-    before = os.environ.get(THREADS_ENV)
-    os.environ[THREADS_ENV] = str(max(1, int(cpus)))
     try:
-        return fn(item), None
+        return fn(share(item, cpus)), None
     except BaseException as exc:  # noqa: BLE001 - a failed item is reported, never fatal to the suite
         return None, f"{type(exc).__name__}: {exc}{_where(exc)}"
-    finally:
-        if before is None:
-            os.environ.pop(THREADS_ENV, None)
-        else:
-            os.environ[THREADS_ENV] = before
 
 
 def _where(exc: BaseException) -> str:

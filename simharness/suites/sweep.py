@@ -23,7 +23,7 @@ import json
 import math
 import os
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from scenes.io import atomic_write
@@ -169,11 +169,11 @@ class SweepConfig:
             raise ConfigError(f"{where}: {e}") from None
 
     def to_dict(self) -> dict:
-        base = {k: v for k, v in asdict(self.base).items() if k != "seed"}
+        base = {k: v for k, v in self.base.recorded().items() if k != "seed"}
         base["render"].pop("seed")  # the run's seed, unused as the base's
         base["scene"]["spec"].pop("seed")
         return {"axes": [{"name": a.name, "values": list(a.values)} for a in self.axes], "seeds": list(self.seeds),
-                "grid": self.grid, "base": json.loads(json.dumps(base))}
+                "grid": self.grid, "base": base}
 
 
 @dataclass(frozen=True)
@@ -194,6 +194,10 @@ class CellRun:
     seed: int
     config: RunConfig
     out: str
+
+    def with_threads(self, threads: int) -> CellRun:
+        """This run with `threads` threads (`simharness.suites.executors.Threaded`: its CPU share)."""
+        return replace(self, config=replace(self.config, threads=threads))
 
 
 def _numbers(doc: dict, prefix: str) -> dict[str, float | int]:
@@ -252,7 +256,7 @@ def finished(item: CellRun) -> dict | None:
         metrics = json.loads((out / "metrics.json").read_text())
     except (OSError, ValueError):
         return None
-    same = state.get("config") == json.loads(json.dumps(asdict(item.config)))
+    same = state.get("config") == item.config.recorded()
     if not same or set(state.get("stages", {})) != set(STAGES):
         return None
     return {"metrics": {**flat_metrics(metrics), **exploration_metrics(out)},

@@ -20,7 +20,7 @@ from sensors.detector import DetectorConfig, detect
 from sensors.frame import Frame
 from sg_pipeline.descriptors.builtin import BuiltinDescriptor
 from sg_pipeline.errors import ConfigError
-from sg_pipeline.objects import OBJECTS_PRESETS, ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
+from sg_pipeline.objects import OBJECTS_PRESETS, THREADS, ObjectMap, ObjectsConfig, oriented_box, voxel_downsample
 from sg_pipeline.objects.clouds import mask_pixels
 from sg_pipeline.objects.nodes import _Node, _overlap
 from sg_pipeline.segmentation.base import Mask
@@ -409,11 +409,10 @@ def test_masks_turned_into_clouds_on_two_threads_give_the_same_nodes_as_on_one(a
     assert len(one) >= 10 and _fingerprint(one) == _fingerprint(two)
 
 
-def test_object_threads_follow_the_environment_cap_and_a_bad_count_is_named(monkeypatch):
-    monkeypatch.setenv("SIMHARNESS_THREADS", "1")
-    assert ObjectMap(ObjectsConfig(), MeanColour()).threads == 1
-    monkeypatch.delenv("SIMHARNESS_THREADS")
-    assert ObjectMap(ObjectsConfig(), MeanColour()).threads == 2
+def test_object_threads_are_the_callers_whatever_the_environment_and_a_bad_count_is_named(monkeypatch):
+    monkeypatch.setenv("SIMHARNESS_THREADS", "1")  # the default of a run's config only, never read here
+    assert ObjectMap(ObjectsConfig(), MeanColour()).threads == THREADS == 2
+    assert ObjectMap(ObjectsConfig(), MeanColour(), threads=1).threads == 1
     for bad in (0, 1.5, True):
         with pytest.raises(ConfigError, match=f"objects threads = {bad!r}: must be an integer >= 1"):
             ObjectMap(ObjectsConfig(), MeanColour(), threads=bad)

@@ -50,9 +50,9 @@ def metrics(out):
 # Defect 1 and the acceptance rule: every stage is keyed on every setting that changes its output.
 
 #: The first stage each setting of RunConfig changes, by its dotted path or the path of the config
-#: holding it; a new field fails test_every_setting_reruns_exactly_the_stages_it_affects until it is
-#: placed here.
-FIRST_STAGE = {"seed": "generate", "scene": "generate", "camera": "render", "size": "render", "render": "render",
+#: holding it (None: no stage, as no output depends on it); a new field fails
+#: test_every_setting_reruns_exactly_the_stages_it_affects until it is placed here.
+FIRST_STAGE = {"threads": None, "seed": "generate", "scene": "generate", "camera": "render", "size": "render", "render": "render",
                "build": "build", "llm": "build", "llm_options": "build", "max_llm_failures": "report",
                "queries": "score", "tasks": "score", "frames": "render", "explore": "render"}
 #: A valid value other than the default, by path, where the type's rule (`_other`) does not give one.
@@ -107,7 +107,8 @@ def test_every_setting_reruns_exactly_the_stages_it_affects(base):
         else:
             changed, before = configs.replace_at(base, path, other), keys
         redone = [s for s, k in _stage_keys(changed).items() if k != before[s]]
-        assert redone == list(STAGES[STAGES.index(_first_stage(path)):]), path
+        first = _first_stage(path)
+        assert redone == ([] if first is None else list(STAGES[STAGES.index(first):])), path
     # A value that does not change what a stage is handed changes no key: "gt" is what the auto
     # segmenter means without a detector preset.
     assert _stage_keys(configs.replace_at(base, "build.segmenter", "gt")) == keys

@@ -24,6 +24,7 @@ import numpy as np
 
 from scenes.model import Scene
 from sensors.camera import Intrinsics
+from sensors.threads import DEFAULT_THREADS
 from sg_pipeline.build import BuildConfig, SegmentedBuild
 from sg_pipeline.live import LiveBuild
 from simharness.agents.exploration import ExplorerReport, ExploreSetup, Observation
@@ -36,7 +37,7 @@ from simharness.evaluation.exploration.truth import ExploreTruth
 from simharness.sim.live import LiveCamera
 from simharness.sim.commands import BLOCKED, Follow, Stop
 from simharness.sim.motion import Mover
-from simharness.sim.render_dataset import RenderConfig
+from simharness.sim.render_dataset import RenderConfig, writer_threads_for
 from simharness.sim.trajectory import Trajectory
 from simharness.sim.world import World
 
@@ -159,19 +160,21 @@ def check_policy(name: str) -> None:
 def explore(scene: Scene, world: World, tours: list[Trajectory], dataset: str | os.PathLike,
             graph_dir: str | os.PathLike | None, intrinsics: Intrinsics, render: RenderConfig, build: BuildConfig,
             policy: str, config: ExploreConfig, truth: ExploreTruth, *, keep: bool = True,
-            writer_threads: int = 2, progress: Callable[[int], None] | None = None) -> Exploration:
+            threads: int = DEFAULT_THREADS, progress: Callable[[int], None] | None = None) -> Exploration:
     """Explore `scene` with `policy` from the first tour's first pose (see the module docstring).
 
     `tours` are the render's ground-truth tours (`plan_tours` with the render's seed): where every
     policy starts, and what the ``tour`` oracle replays. The frames go to the folder `dataset`
     (with `keep`; else only what a segmenter reads there), the pipeline's layers into `graph_dir`
-    (None: not built, curves only).
+    (None: not built, curves only). `threads`: of every part that runs threads (the PNG writers,
+    the renderer's bake, the objects layer); the frames and layers do not depend on it.
     """
     check_policy(policy)
-    camera = LiveCamera(scene, dataset, intrinsics, render, f"explore:{policy}", writer_threads, keep=keep)
+    camera = LiveCamera(scene, dataset, intrinsics, render, f"explore:{policy}", writer_threads_for(threads),
+                        keep=keep, bake_threads=threads)
     try:
-        loop = _Loop(scene, world, camera, LiveBuild(camera.stream, graph_dir or dataset, build), render,
-                     tours, config, truth, progress)
+        live = LiveBuild(camera.stream, graph_dir or dataset, build, threads=threads)
+        loop = _Loop(scene, world, camera, live, render, tours, config, truth, progress)
         setup = ExploreSetup(render.robot, intrinsics, world.margin, render.seed, config.max_frames)
         agent = TourOracle(tours) if policy == "tour" else make_explorer(policy, setup, ORACLES)
         stopped = loop.run(agent)

@@ -24,6 +24,7 @@ from pathlib import Path
 from scenes.io import atomic_write
 from scenes.model import Scene
 from sensors.camera import Intrinsics
+from sensors.threads import DEFAULT_THREADS
 from sg_pipeline.build import BuildConfig
 from simharness.evaluation.exploration.curves import SCHEMA as CURVES_SCHEMA, totals
 from simharness.evaluation.exploration.loop import Exploration, ExploreConfig, explore
@@ -38,23 +39,24 @@ CURVES_FILE, RECORD_FILE = "curves.json", "exploration.json"
 
 def explore_run(scene: Scene, out: str | os.PathLike, intrinsics: Intrinsics, render: RenderConfig,
                 build: BuildConfig, policy: str, config: ExploreConfig, *, graph: bool = True,
-                writer_threads: int = 2, progress=None) -> Exploration:
+                threads: int = DEFAULT_THREADS, progress=None) -> Exploration:
     """Explore `scene` with `policy` into the run folder `out` (see the module docstring).
 
     `graph`: build the pipeline's layers into ``out/graph`` on the fly (False where the build
-    corrects the poses and so runs on the finished dataset). `progress`: a callable ticked once per frame.
+    corrects the poses and so runs on the finished dataset). `threads`: `explore`'s. `progress`: a
+    callable ticked once per frame.
     """
     out = Path(out)
     with World(scene) as world:
         tours = plan_tours(scene, world, render.robot, rng_or_seed=render.seed)
         truth = ExploreTruth(scene, world, render.robot)
         done = explore(scene, world, tours, out / "dataset", out / "graph" if graph else None, intrinsics, render,
-                       build, policy, config, truth, writer_threads=writer_threads, progress=progress)
+                       build, policy, config, truth, threads=threads, progress=progress)
         reference = None
         if config.reference and policy != "tour":
             with tempfile.TemporaryDirectory(prefix="simharness-tour-") as tmp:
                 reference = explore(scene, world, tours, Path(tmp) / "dataset", None, intrinsics, render, build,
-                                    "tour", config, truth, keep=False, writer_threads=writer_threads)
+                                    "tour", config, truth, keep=False, threads=threads)
         elif config.reference:
             reference = done
     curves = {"schema": CURVES_SCHEMA, "policy": policy, "totals": totals(truth), "explored": done.curves,

@@ -63,17 +63,10 @@ ARGS = ["explore", "--seed", "1", "--preset", "tiny", "--size", "160x120", "--ll
 @pytest.fixture(scope="module")
 def explored(tmp_path_factory):
     """The frontier policy on tiny seed 1 (with the tour's curves beside), once on one thread and once on two."""
-    import os
-
     root = tmp_path_factory.mktemp("explored")
     outs = {}
     for threads in ("1", "2"):
-        before = os.environ.get("SIMHARNESS_THREADS")
-        os.environ["SIMHARNESS_THREADS"] = threads
-        try:
-            assert main([*ARGS, "--out", str(root / threads)]) == 0
-        finally:
-            os.environ.pop("SIMHARNESS_THREADS") if before is None else os.environ.update(SIMHARNESS_THREADS=before)
+        assert main([*ARGS, "--threads", threads, "--out", str(root / threads)]) == 0
         outs[threads] = root / threads
     return outs
 

@@ -38,16 +38,15 @@ def tiny_run(tmp_path_factory):
     return scene, root
 
 
-def test_a_score_on_one_thread_and_on_two_are_the_same_metrics(tiny_run, monkeypatch):
+def test_a_score_on_one_thread_and_on_two_are_the_same_metrics(tiny_run):
     scene, root = tiny_run
-    monkeypatch.delenv("SIMHARNESS_THREADS", raising=False)
-    assert scoring.score_threads() == 2
-    two = scoring.score(scene, root / "graph" / "graph.json", root / "ds")
-    monkeypatch.setenv("SIMHARNESS_THREADS", "1")
-    assert scoring.score_threads() == 1
-    one = scoring.score(scene, root / "graph" / "graph.json", root / "ds")
+    two = scoring.score(scene, root / "graph" / "graph.json", root / "ds", threads=2)
+    one = scoring.score(scene, root / "graph" / "graph.json", root / "ds", threads=1)
     assert two["mesh"]["accuracy"] > 0.5 and two["mesh"]["completeness"] > 0.5 and two["objects"]["nodes"] > 0
     assert one == two
+    for bad in (0, 1.5, True):
+        with pytest.raises(scoring.UsageError, match=f"score threads = {bad!r}: must be an integer >= 1"):
+            scoring.score(scene, root / "graph" / "graph.json", root / "ds", threads=bad)
 
 
 def test_truth_made_beforehand_on_its_thread_gives_the_same_metrics(tiny_run):
