@@ -314,6 +314,18 @@ def test_a_lamp_does_not_light_through_a_wall():
     assert np.all(gain[wall_faces & (x > 0.05)] == 0) and gain[wall_faces & (x < 0.05)].max() > 40
 
 
+
+def test_a_bake_on_one_thread_gives_the_colours_of_one_on_three():
+    # Five lamps: batches of 3 and 2 on three threads, one at a time on one; summed in lamp order either way.
+    floor = world_box([-4.0, -3.0, -0.1], [4.0, 3.0, 0.0], 2)
+    lamps = [Light((x, 0.5 * x, 2.4)) for x in (-3.0, -1.5, 0.0, 1.5, 3.0)]
+    one, three = bake([floor], lamps, threads=1), bake([floor], lamps, threads=3)
+    assert np.array_equal(one.colors, three.colors) and one.colors[:, 0].max() > bake([floor], []).colors[:, 0].max()
+    for bad in (0, 1.5, True):
+        with pytest.raises(SensorsError, match=f"bake threads = {bad!r}: must be an integer >= 1"):
+            bake([floor], lamps, threads=bad)
+
+
 # --- errors and the registry ------------------------------------------------------------------
 
 def test_osmesa_refuses_a_process_where_egl_is_initialised():

@@ -55,7 +55,7 @@ def drifted(generated, tmp_path_factory):
     build = BuildConfig(segmenter="gt", noisy=True, poses=PosesConfig(mode="given"))
     _seen.clear()
     done = explore_run(scene, out, camera("femto-bolt", (128, 96)), render, build, f"{__name__}:RecordingPolicy",
-                       ExploreConfig(max_frames=80, snapshot_every=20), writer_threads=0)
+                       ExploreConfig(max_frames=80, snapshot_every=20), threads=1)
     return out, done, list(_seen)
 
 
