@@ -60,6 +60,7 @@ def _add_build(sub) -> None:
 
 
 def cmd_build(args: argparse.Namespace) -> int:
+    from sensors.threads import default_threads
     from sg_pipeline.build import build
     from simharness.cli.build_folder import build_folder, build_settings
     from simharness.cli.progress import stage
@@ -77,7 +78,8 @@ def cmd_build(args: argparse.Namespace) -> int:
     settings = build_settings(args.dataset, config, backend, llm_options, classes)
     with build_folder(args.out, settings, resume=args.resume, force=args.force) as out:
         llm = _counted(made, out / "cache")
-        result = build(args.dataset, out, config, llm, progress=None if args.quiet else stage, class_names=classes)
+        result = build(args.dataset, out, config, llm, progress=None if args.quiet else stage, class_names=classes,
+                       threads=default_threads())
     per = {k: v / max(result.frames, 1) * 1000 for k, v in result.seconds.items()}
     print(f"built {result.objects} objects, {result.places} places, {result.rooms} rooms and {result.floors} floors "
           f"from {result.frames} frames; "

@@ -139,8 +139,9 @@ def _add_render(sub) -> None:
                                    "options.")
     _add_seed(r, "seed of the apartment (unless --scene gives one), the tours and the noise")
     r.add_argument("--writer-threads", type=int, metavar="N",
-                   help="threads that compress and write the PNGs while the next frame renders (default 2; 0 writes "
-                        "in the render loop); the files are the same bytes whatever N")
+                   help="threads that compress and write the PNGs while the next frame renders (default: a run's "
+                        "thread count, 2 unless SIMHARNESS_THREADS sets it; 0 writes in the render loop); the files "
+                        "are the same bytes whatever N")
     add_rerun_option(r, "scene mesh, objects and rooms")
     r.add_argument("--force", action="store_true",
                    help="clear DATASET first when it holds a dataset of other settings (or anything else)")
@@ -153,7 +154,7 @@ def _add_render(sub) -> None:
 def cmd_render(args: argparse.Namespace) -> int:
     from scenes import generate, read_scene
     from simharness.cli.progress import stage
-    from simharness.sim.render_dataset import render_dataset
+    from simharness.sim.render_dataset import render_dataset, writer_threads_for
 
     if not args.config and not {"seed", "scene.folder"} & set(given(args)):
         raise UsageError("give --seed N (generate an apartment), --scene DIR (a scene folder) or --config FILE")
@@ -161,9 +162,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     config = run_config_from(args, base_config(args))  # checked before the scene is generated or read
     scene = read_scene(config.scene.folder) if config.scene.folder else generate(config.spec())
     intrinsics = config.intrinsics()
-    threads = {} if args.writer_threads is None else {"writer_threads": args.writer_threads}
+    # The thread count of a run with these settings (SIMHARNESS_THREADS sets its default), unless given.
+    writers = writer_threads_for(config.threads) if args.writer_threads is None else args.writer_threads
     summary = render_dataset(scene, args.out, intrinsics, config.render, progress=None if args.quiet else stage,
-                             force=args.force, **threads)
+                             force=args.force, writer_threads=writers, bake_threads=config.threads)
     print(f"rendered {summary.frames} frames of seed {scene.seed} with {summary.renderer} at "
           f"{intrinsics.width}x{intrinsics.height} ({intrinsics.name}), noise {config.render.noise}")
     for seg in summary.segments:
