@@ -20,6 +20,7 @@ it; one worker fusing in order gives the same results as fusing in the caller.
 from __future__ import annotations
 
 import math
+import threading
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -235,6 +236,10 @@ class SemanticTSDF:
         self._background = background
         self._worker: ThreadPoolExecutor | None = None
         self._queued: deque[Future] = deque()
+        # `mesh` runs on a thread of its own beside `free_space`: both wait, and the second waiter
+        # must block until the first has drained the queue, not find it empty and read a grid that
+        # the fusing thread still writes.
+        self._waiting = threading.Lock()
 
     @property
     def camera_poses(self) -> np.ndarray:
@@ -337,8 +342,9 @@ class SemanticTSDF:
         Raises the first error a frame's fusion raised. `mesh`, `free_space` and `voxel_labels`
         wait first.
         """
-        worker, self._worker = self._worker, None
-        drain(self._queued, worker)
+        with self._waiting:
+            worker, self._worker = self._worker, None
+            drain(self._queued, worker)
 
     def _free_rays(self, depth: np.ndarray, valid: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World directions (k, 3) (unit z in the camera) and lengths (k,) in metres to carve free."""

@@ -136,5 +136,5 @@ def test_crops_come_from_the_colour_the_build_read(tmp_path):
     writer.close(np.stack([np.eye(4)] * 3), np.array([0.0, 0.1, 0.2]))
     reader, n = DatasetReader(tmp_path / "ds"), NODES[0]
     for noisy, value in ((False, 40), (True, 140)):
-        images = [np.asarray(Image.open(io.BytesIO(b))) for b in _crops(reader, noisy, [n])(n)]
+        images = [np.asarray(Image.open(io.BytesIO(b))) for b in _crops(reader, noisy, [n], 2)(n)]
         assert len(images) == 3 and all(im.shape == (8, 8, 3) and (im == value).all() for im in images), noisy

@@ -175,6 +175,36 @@ def test_a_failed_fusion_on_the_worker_thread_is_raised(intr):
     assert not [t for t in threading.enumerate() if t.name.startswith("tsdf")]  # the thread ended
 
 
+class _HeldTSDF(SemanticTSDF):
+    """Fuses a frame only once `release` is set: a frame still fusing when the build waits."""
+
+    release = threading.Event()
+
+    def _fuse(self, *args):
+        self.release.wait(30)
+        super()._fuse(*args)
+
+
+def test_a_second_wait_blocks_until_the_first_has_fused_every_frame(intr):
+    """The build's mesh thread and its places both wait on the fusion: the second waiter returns only
+    once the frames are fused (it found the queue empty and read a grid still being written, before)."""
+    _HeldTSDF.release.clear()
+    tsdf = _HeldTSDF(MeshConfig(), intr, 4)
+    tsdf.integrate(*box_frame(intr, look(*BOX_VIEWS[0], -25.0), 0))
+    first = threading.Thread(target=tsdf.wait)
+    first.start()
+    while tsdf._queued and tsdf._worker is not None:  # until the first waiter holds the queue
+        threading.Event().wait(0.001)
+    second = threading.Thread(target=tsdf.wait)
+    second.start()
+    second.join(0.2)
+    blocked = second.is_alive()
+    _HeldTSDF.release.set()
+    first.join(30), second.join(30)
+    assert blocked, "the second wait returned while a frame was still fusing"
+    assert (tsdf.free_space().states == OCCUPIED).sum() > 0
+
+
 def test_free_space_states(box_tsdf):
     grid = box_tsdf.free_space()
     assert grid.states.dtype == np.int8 and grid.voxel_size == 0.05
