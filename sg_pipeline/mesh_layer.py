@@ -236,9 +236,7 @@ class SemanticTSDF:
         self._background = background
         self._worker: ThreadPoolExecutor | None = None
         self._queued: deque[Future] = deque()
-        # `mesh` runs on a thread of its own beside `free_space`: both wait, and the second waiter
-        # must block until the first has drained the queue, not find it empty and read a grid that
-        # the fusing thread still writes.
+        # A second waiter (the build's mesh thread beside free_space) blocks until every frame is fused.
         self._waiting = threading.Lock()
 
     @property

@@ -4,14 +4,23 @@ Every module that needs generated apartments asks the session's `generated` cach
 seed that several modules look at (seeds 1-50 of the default spec: the layout, walkability, stats,
 placement and tour tests) is generated once, not once per module; `rendered` does the same for
 dataset folders that several modules render alike.
+
+The suite runs on several worker processes (pytest-xdist, ``-n``: scripts/test.sh gives one per
+core). A session's workers share what these caches make through `Shared`: the first worker that
+asks makes it, under a lock, and the others read it, so no apartment is generated or rendered twice.
 """
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
 import multiprocessing
 import os
-from collections.abc import Iterable, Sequence
+import pickle
+import shutil
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -27,6 +36,42 @@ if TYPE_CHECKING:
 SEEDS = range(1, 51)
 
 
+class Shared:
+    """What a test session makes once for all its worker processes, in a folder they share.
+
+    `folder(key, make)` is the folder of `key`, made by ``make(path)`` by the first worker that asks
+    for it while the others wait on its lock; a folder whose make failed (its marker missing) is made
+    again. Keys are hashed, so any repr-stable value serves (specs, sizes, frozen configs).
+    """
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        root.mkdir(parents=True, exist_ok=True)
+
+    @staticmethod
+    def name(key: object) -> str:
+        return hashlib.sha256(repr(key).encode()).hexdigest()[:20]
+
+    @contextmanager
+    def lock(self, name: str) -> Iterator[None]:
+        with open(self.root / f"{name}.lock", "w") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+    def folder(self, key: object, make: Callable[[Path], None]) -> Path:
+        name = self.name(key)
+        out, made = self.root / name, self.root / f"{name}.made"
+        with self.lock(name):
+            if not made.exists():
+                shutil.rmtree(out, ignore_errors=True)
+                make(out)
+                made.touch()
+        return out
+
+
 class Generated:
     """Scenes by spec, generated on first request on a pool of processes, then kept for the session.
 
@@ -35,19 +80,38 @@ class Generated:
     are shared: a test that changes one works on a copy (`copy.deepcopy`).
     """
 
-    def __init__(self, jobs: int) -> None:
-        self.jobs = jobs
+    def __init__(self, jobs: int, shared: Shared) -> None:
+        self.jobs, self.shared = jobs, shared
         self._scenes: dict[ApartmentSpec, Scene] = {}
         self._checked: set[ApartmentSpec] = set()
 
     def get(self, specs: Sequence[ApartmentSpec], *, check: bool = True) -> list[Scene]:
-        """The scenes of `specs`, in their order; those not made yet are generated first."""
+        """The scenes of `specs`, in their order; those not made yet are read from what another worker
+        made, or generated (and left for the others)."""
         missing = list(dict.fromkeys(s for s in specs if s not in (self._checked if check else self._scenes)))
-        for spec, scene in zip(missing, self._generate(missing, check)):
-            self._scenes[spec] = scene
-            if check:
-                self._checked.add(spec)
+        if missing:
+            for spec, (scene, checked) in zip(missing, self._made(missing, check)):
+                self._scenes[spec] = scene
+                if checked:
+                    self._checked.add(spec)
         return [self._scenes[s] for s in specs]
+
+    def _made(self, specs: list[ApartmentSpec], check: bool) -> list[tuple[Scene, bool]]:
+        """(scene, verified) of each of `specs`, from the shared folder or generated into it."""
+        folder = self.shared.root / "scenes"
+        folder.mkdir(exist_ok=True)
+        files = {(s, c): folder / f"{self.shared.name((s, c))}.pickle" for s in specs for c in (True, False)}
+        with self.shared.lock("scenes"):
+            # A verified scene also answers a request for an unverified one.
+            found = {s: c for s in specs for c in ((True,) if check else (True, False))[::-1]
+                     if files[s, c].exists()}
+            todo = [s for s in specs if s not in found]
+            for spec, scene in zip(todo, self._generate(todo, check)):
+                tmp = files[spec, check].with_suffix(".tmp")
+                tmp.write_bytes(pickle.dumps(scene, protocol=pickle.HIGHEST_PROTOCOL))
+                tmp.replace(files[spec, check])
+                found[spec] = check
+        return [(pickle.loads(files[s, found[s]].read_bytes()), found[s]) for s in specs]
 
     def one(self, spec: ApartmentSpec, *, check: bool = True) -> Scene:
         return self.get([spec], check=check)[0]
@@ -70,8 +134,8 @@ class Rendered:
     """Dataset folders by (spec, image size, RenderConfig), rendered on first request into the session's
     temporary folder with the femto-bolt camera. Tests only read them."""
 
-    def __init__(self, generated: Generated, root: Path) -> None:
-        self._generated, self._root = generated, root
+    def __init__(self, generated: Generated) -> None:
+        self._generated = generated
         self._folders: dict[tuple[ApartmentSpec, tuple[int, int], RenderConfig], Path] = {}
 
     def get(self, spec: ApartmentSpec, size: tuple[int, int], config: RenderConfig) -> Path:
@@ -80,16 +144,25 @@ class Rendered:
             from sensors.camera import camera
             from simharness.sim.render_dataset import render_dataset
 
-            out = self._root / f"dataset{len(self._folders)}"
-            render_dataset(self._generated.one(spec), out, camera("femto-bolt", size), config)
-            self._folders[key] = out
+            def make(out: Path) -> None:
+                render_dataset(self._generated.one(spec), out, camera("femto-bolt", size), config)
+
+            self._folders[key] = self._generated.shared.folder(("rendered", key), make)
         return self._folders[key]
 
 
 @pytest.fixture(scope="session")
-def generated() -> Generated:
+def shared(tmp_path_factory) -> Shared:
+    """The folder this session's workers share: beside each worker's own temporary folder (in that
+    folder where the session runs on one process)."""
+    base = tmp_path_factory.getbasetemp()
+    return Shared((base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "shared")
+
+
+@pytest.fixture(scope="session")
+def generated(shared) -> Generated:
     """The session's scene cache, generating on as many processes as this process may use cores."""
-    return Generated(len(os.sched_getaffinity(0)))
+    return Generated(len(os.sched_getaffinity(0)), shared)
 
 
 @pytest.fixture(scope="session")
@@ -105,6 +178,6 @@ def two_floor(generated):
 
 
 @pytest.fixture(scope="session")
-def rendered(generated, tmp_path_factory) -> Rendered:
+def rendered(generated) -> Rendered:
     """The session's dataset folders (rendered once each)."""
-    return Rendered(generated, tmp_path_factory.mktemp("rendered"))
+    return Rendered(generated)

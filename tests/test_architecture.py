@@ -284,3 +284,33 @@ def test_docs_and_docstrings_stand_alone():
 def test_the_stray_check_catches_a_path_outside_and_an_issue_number():
     assert stray_references("as ../shared/DESIGN.md says (Issue 12)") == ["../shared", "DESIGN.md", "Issue 12"]
     assert stray_references("the Stanford data, 12 issues") == []
+
+
+#: Test folders that hold data or fixtures of the tests, not the tests of a package.
+TEST_DATA = {"baselines", "simharness/data"}
+
+
+def orphan_test_folders(tests: Path, root: Path) -> list[str]:
+    """Folders under `tests` (but `TEST_DATA`) that mirror no package or sub-package under `root`."""
+    out = []
+    for d in sorted(p for p in tests.rglob("*") if p.is_dir() and p.name != "__pycache__"):
+        rel = d.relative_to(tests).as_posix()
+        if rel not in TEST_DATA and not (root / rel / "__init__.py").exists():
+            out.append(rel)
+    return out
+
+
+def test_test_folders_mirror_the_packages():
+    """tests/X/Y holds the tests of the package X/Y, so a sub-package's tests are where its code is."""
+    assert orphan_test_folders(ROOT / "tests", ROOT) == []
+    assert {"scenes/floorplan", "sensors/render", "sg_pipeline/objects", "simharness/evaluation/tasks"} <= {
+        p.relative_to(ROOT / "tests").as_posix() for p in (ROOT / "tests").rglob("*") if p.is_dir()}
+
+
+def test_the_mirror_check_catches_a_folder_without_its_package(tmp_path):
+    (tmp_path / "src" / "pkg" / "sub").mkdir(parents=True)
+    (tmp_path / "src" / "pkg" / "__init__.py").write_text("")
+    (tmp_path / "src" / "pkg" / "sub" / "__init__.py").write_text("")
+    for rel in ("pkg/sub", "pkg/gone", "baselines"):
+        (tmp_path / "tests" / rel).mkdir(parents=True)
+    assert orphan_test_folders(tmp_path / "tests", tmp_path / "src") == ["pkg/gone"]

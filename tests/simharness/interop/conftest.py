@@ -25,7 +25,9 @@ def _first_seed() -> int:
 
 
 @pytest.fixture(scope="session")
-def tiny_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("interop") / "run"
-    run(RunConfig(seed=_first_seed(), scene=SceneSource(PRESETS["tiny"]), size=(160, 120), llm="prior"), out)
-    return out
+def tiny_run(shared):
+    def make(out):
+        run(RunConfig(seed=_first_seed(), scene=SceneSource(PRESETS["tiny"]), size=(160, 120), llm="prior"),
+            out / "run")
+
+    return shared.folder("interop-run", make) / "run"

@@ -22,7 +22,7 @@ from sg_pipeline.room_structure import RoomStructure, structure_text
 from simharness.llm.mocks import PriorConfig, PriorLLM, RecordingLLM, knowledge as kb
 from simharness.llm.mocks.rates import classify_answer, measure_rates
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 #: The modules the room mock is made of.
 MOCK_MODULES = ("simharness/llm/mocks/prior.py", "simharness/llm/mocks/knowledge.py",
                 "simharness/llm/mocks/reading.py", "simharness/llm/mocks/rates.py")
