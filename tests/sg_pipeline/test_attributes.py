@@ -12,7 +12,6 @@ from sg_pipeline.attributes import NodeAttributes, annotate, nearby_labels, pars
 from sg_pipeline.errors import LLMError, LLMTimeout
 from sg_pipeline.llm.port import ChatRequest, ChatResponse
 from sg_pipeline.objects import ObjectNode, oriented_box, View
-from simharness.llm.mocks.prior import PriorLLM
 
 
 def node(node_id: str, label: str, center: tuple[float, float, float], size: float = 0.2,
@@ -54,8 +53,8 @@ class Recording:
         return self.inner.chat(request)
 
 
-def test_describe_then_summarise_with_the_prior_mock():
-    llm = Recording(PriorLLM())
+def test_describe_then_summarise_with_the_prior_mock(prior_llm):
+    llm = Recording(prior_llm)
     out = annotate(llm, NODES, crops, max_views=3, concurrency=1)
     assert list(out) == ["O0", "O1", "O2", "O3"]
     describe = [r for r in llm.asked if r.template == "object_describe@1"]

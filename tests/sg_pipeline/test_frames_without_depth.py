@@ -18,14 +18,11 @@ from sg_pipeline.poses import PosesConfig
 
 
 @pytest.fixture(scope="module")
-def dataset(generated, rendered):
+def dataset(dataset_folder):
     from scenes import ApartmentSpec
-    from simharness.sim.render_dataset import RenderConfig
-    from simharness.sim.robot import RobotConfig
 
     # The session's dataset (tests/conftest.py) that test_places and test_mesh_layer render too.
-    spec = ApartmentSpec(seed=1, floors=1, rooms=3)
-    return rendered.get(spec, (160, 120), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
+    return dataset_folder(ApartmentSpec(seed=1, floors=1, rooms=3), (160, 120))
 
 
 def _with_depth(dataset, tmp_path, frames: dict[int, int]):

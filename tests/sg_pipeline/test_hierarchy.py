@@ -18,7 +18,6 @@ from sg_pipeline.hierarchy import HierarchySummary, add_hierarchy, annotate_hier
 from sg_pipeline.mesh_layer import FREE, OCCUPIED, UNKNOWN, VoxelGrid
 from sg_pipeline.room_classification import RoomAnnotationConfig
 from sg_pipeline.rooms import RoomSegmentation, RoomsConfig, segment_rooms
-from simharness.llm.mocks.oracle import OracleLLM, RoomTruth
 
 VS = 0.05
 NO_OBJECTS = np.zeros((0, 3), np.int64)
@@ -188,13 +187,28 @@ def test_add_hierarchy_two_storeys(seg2):
         assert abs(g.g.nodes[a]["layer"] - g.g.nodes[b]["layer"]) <= 1, (a, b)
 
 
-TRUTH = {"R0": RoomTruth("kitchen", "A kitchen."), "R1": RoomTruth("garage", "A garage.")}
+#: What the oracle LLM knows of each room: its label and description.
+TRUTH = {"R0": ("kitchen", "A kitchen."), "R1": ("garage", "A garage.")}
 
 
-def test_annotate_hierarchy_with_the_oracle(seg1):
+class Wrapped:
+    """An LLM of the port that passes every request to `inner`; subclasses intercept `chat`."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+
+    @property
+    def name(self) -> str:
+        return self.inner.name
+
+    def chat(self, request):
+        return self.inner.chat(request)
+
+
+def test_annotate_hierarchy_with_the_oracle(seg1, oracle_llm):
     g = one_storey_graph()
     add_hierarchy(g, seg1, np.array([0.0]))
-    annotate_hierarchy(g, OracleLLM(TRUTH))
+    annotate_hierarchy(g, oracle_llm(TRUTH))
     r0, r1 = g.g.nodes["R0"], g.g.nodes["R1"]
     # Kitchen is a typical label: five unanimous votes label the room.
     assert (r0["label"], r0["method"], r0["votes"], r0["polled_label"], r0["direct_label"]) == (
@@ -211,10 +225,10 @@ def test_annotate_hierarchy_with_the_oracle(seg1):
     assert (f0["description"], f0["errors"]) == ("A floor of the home.", [])
 
 
-def test_annotate_hierarchy_records_failed_calls(seg1):
+def test_annotate_hierarchy_records_failed_calls(seg1, oracle_llm):
     g = one_storey_graph()
     add_hierarchy(g, seg1, np.array([0.0]))
-    annotate_hierarchy(g, OracleLLM({"R0": TRUTH["R0"]}))  # knows nothing of R1: its calls fail
+    annotate_hierarchy(g, oracle_llm({"R0": TRUTH["R0"]}))  # knows nothing of R1: its calls fail
     r0, r1 = g.g.nodes["R0"], g.g.nodes["R1"]
     assert (r0["label"], r0["failed"], r0["errors"]) == ("kitchen", 0, [])
     # Five votes, the description and the direct query all failed, none raised.
@@ -223,13 +237,13 @@ def test_annotate_hierarchy_records_failed_calls(seg1):
     assert r1["errors"] == ["oracle: no ground truth for room 'R1' (1 rooms known)"] * 7
     assert g.g.nodes["F0"]["description"] == "A floor of the home."
 
-    class NoFloors(OracleLLM):
+    class NoFloors(Wrapped):
         def chat(self, request):
             if "Task: describe the floor." in request.prompt:
                 raise LLMError("floor service down")
             return super().chat(request)
 
-    annotate_hierarchy(g, NoFloors(TRUTH), RoomAnnotationConfig(method="direct", compare=False))
+    annotate_hierarchy(g, NoFloors(oracle_llm(TRUTH)), RoomAnnotationConfig(method="direct", compare=False))
     r1 = g.g.nodes["R1"]
     assert (r1["label"], r1["method"], r1["direct_label"], r1["polled_label"], r1["failed"]) == (
         "garage", "direct", "garage", None, 0)
@@ -237,26 +251,26 @@ def test_annotate_hierarchy_records_failed_calls(seg1):
     assert (f0["description"], f0["errors"]) == (None, ["floor service down"])
 
 
-def test_floor_prompt_lists_room_labels(seg1):
+def test_floor_prompt_lists_room_labels(seg1, oracle_llm):
     g = one_storey_graph()
     add_hierarchy(g, seg1, np.array([0.0]))
     asked = []
 
-    class Recording(OracleLLM):
+    class Recording(Wrapped):
         def chat(self, request):
             asked.append(request)
             return super().chat(request)
 
-    annotate_hierarchy(g, Recording(TRUTH))
+    annotate_hierarchy(g, Recording(oracle_llm(TRUTH)))
     (floor,) = [r for r in asked if r.template == "floor_annotate@1"]
     assert "Floor: F0\n" in floor.prompt
     assert "The floor has these rooms: 1 kitchen, 1 unlabeled room." in floor.prompt
 
 
-def test_graph_round_trips(seg1, tmp_path):
+def test_graph_round_trips(seg1, oracle_llm, tmp_path):
     g = one_storey_graph()
     add_hierarchy(g, seg1, np.array([0.0]))
-    annotate_hierarchy(g, OracleLLM(TRUTH))
+    annotate_hierarchy(g, oracle_llm(TRUTH))
     path = tmp_path / "graph.json"
     g.write(path)
     back = SceneGraph.read(path)

@@ -1,6 +1,8 @@
 """The pipeline fed one frame at a time: what it shows on the way changes nothing it builds, and its
 end is a build's of the same frames."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -15,17 +17,14 @@ from sg_pipeline.free_map import floor_grids
 from sg_pipeline.graph import Layer
 from sg_pipeline.live import LiveBuild
 from sg_pipeline.places import estimate_floors
-from simharness.sim.render_dataset import RenderConfig
-from simharness.sim.robot import RobotConfig
 
 SIZE = (64, 48)
-CONFIG = RenderConfig(renderer="tiny", seed=1, robot=RobotConfig(fps=0.5))
 BUILD = BuildConfig(segmenter="gt")
 
 
 @pytest.fixture(scope="module")
-def dataset(rendered) -> DatasetReader:
-    return DatasetReader(rendered.get(preset("tiny", seed=1), SIZE, CONFIG))
+def dataset(dataset_folder) -> DatasetReader:
+    return DatasetReader(dataset_folder(preset("tiny", seed=1), SIZE, renderer="tiny", fps=0.5, seed=1))
 
 
 def _stream(reader: DatasetReader, root) -> LiveStream:
@@ -33,6 +32,11 @@ def _stream(reader: DatasetReader, root) -> LiveStream:
     stream = LiveStream()
     stream.open(reader.root, reader.intrinsics, parts=("semantic", "instance"))
     return stream
+
+
+def camera_height(reader: DatasetReader) -> float:
+    """The camera's height above the floor (metres) that the dataset's render.json records."""
+    return json.loads((reader.root / "render.json").read_text())["robot"]["camera_height"]
 
 
 def _put(stream: LiveStream, reader: DatasetReader, i: int) -> None:
@@ -49,9 +53,9 @@ def _live_build(reader, out, *, look_every: int = 0, touch=None) -> bytes:
         _put(stream, reader, i)
         live.add(i)
         if look_every and i % look_every == 0:
-            floors = live.free_map(camera_height=CONFIG.robot.camera_height)
+            floors = live.free_map(camera_height=camera_height(reader))
             assert floors and all(f.states.dtype == np.int8 for f in floors)
-            live.snapshot(CONFIG.robot.camera_height)
+            live.snapshot(camera_height(reader))
             assert all(len(box[1]) == 3 for box in live.objects())
         if touch and i == len(reader) // 2:
             touch(live)
@@ -77,7 +81,7 @@ def test_the_live_map_is_the_grid_of_the_whole_occupancy(dataset, tmp_path):
     for i in range(len(dataset)):
         _put(stream, dataset, i)
         live.add(i)
-    h = CONFIG.robot.camera_height
+    h = camera_height(dataset)
     slabs = live.free_map(camera_height=h)
     free = live.pipeline.tsdf.free_space()
     whole = floor_grids(free, estimate_floors(free.camera_poses, h), BUILD.places)

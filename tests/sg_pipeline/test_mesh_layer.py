@@ -278,19 +278,16 @@ def sample_triangles(vertices: np.ndarray, faces: np.ndarray, per_m2: float, rng
 
 
 @pytest.fixture(scope="module")
-def apartment(generated, rendered):
+def apartment(generated, dataset_folder):
     from scenes import ApartmentSpec
-    from simharness.sim.render_dataset import RenderConfig
-    from simharness.sim.robot import RobotConfig
 
     # The session's dataset (tests/conftest.py): test_places renders the same one.
     spec = ApartmentSpec(seed=1, floors=1, rooms=3)
-    return generated.one(spec), rendered.get(spec, (160, 120), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
+    return generated.one(spec), dataset_folder(spec, (160, 120))
 
 
-def test_apartment_mesh_accuracy_and_completeness(apartment, capsys):
+def test_apartment_mesh_accuracy_and_completeness(apartment, ground_truth_meshes, capsys):
     from sensors.dataset import DatasetReader
-    from simharness.sim.scene_render import render_meshes
 
     scene, root = apartment
     reader = DatasetReader(root)
@@ -308,7 +305,7 @@ def test_apartment_mesh_accuracy_and_completeness(apartment, capsys):
         seen.append(cam @ f.T_world_camera[:3, :3].T + f.T_world_camera[:3, 3])
     mesh = tsdf.mesh()
     rng = np.random.default_rng(0)
-    samples = [sample_triangles(m.vertices, m.faces, 10000.0, rng) for m in render_meshes(scene)]
+    samples = [sample_triangles(m.vertices, m.faces, 10000.0, rng) for m in ground_truth_meshes(scene)]
     gt_tree = cKDTree(np.vstack(samples))
     accuracy, nearest = gt_tree.query(mesh.vertices)
     surface = np.vstack([sample_triangles(mesh.vertices, mesh.faces, 10000.0, rng), mesh.vertices])
@@ -316,7 +313,7 @@ def test_apartment_mesh_accuracy_and_completeness(apartment, capsys):
     completeness = cKDTree(surface).query(seen)[0]
     acc, comp = np.mean(accuracy <= 0.05), np.mean(completeness <= 0.05)
     # Vertex labels against the category of the nearest ground-truth mesh.
-    ids = np.concatenate([np.full(len(s), m.semantic) for m, s in zip(render_meshes(scene), samples)])
+    ids = np.concatenate([np.full(len(s), m.semantic) for m, s in zip(ground_truth_meshes(scene), samples)])
     labelled = mesh.labels > 0
     label_ok = np.mean(mesh.labels[labelled] == ids[nearest][labelled])
     with capsys.disabled():

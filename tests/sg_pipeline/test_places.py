@@ -141,16 +141,14 @@ def test_guards():
 
 
 @pytest.fixture(scope="module")
-def apartment(generated, rendered):
+def apartment(generated, dataset_folder):
     from scenes import ApartmentSpec
     from sensors.dataset import DatasetReader
-    from simharness.sim.render_dataset import RenderConfig
-    from simharness.sim.robot import RobotConfig
 
     # The session's dataset (tests/conftest.py): test_mesh_layer renders the same one.
     spec = ApartmentSpec(seed=1, floors=1, rooms=3)
     scene = generated.one(spec)
-    reader = DatasetReader(rendered.get(spec, (160, 120), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0))))
+    reader = DatasetReader(dataset_folder(spec, (160, 120)))
     # Rays of every 2nd pixel at 160x120 match the ray density of the default every 4th at 320x240.
     tsdf = SemanticTSDF(MeshConfig(free_pixel_stride=2), reader.intrinsics, 1)
     for i in range(len(reader)):

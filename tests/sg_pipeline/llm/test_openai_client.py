@@ -1,7 +1,7 @@
 """The OpenAI-compatible client against the mock server over a real loopback socket.
 
 Retries, timeouts, garbage, auth, concurrency and key hygiene, each with faults injected by
-`simharness.llm.mock_server`. Two checks (an HTTP-date ``Retry-After``, a server echoing the key
+the harness's mock server (the `mock_llm_server` fixture). Two checks (an HTTP-date ``Retry-After``, a server echoing the key
 back) need answers the mock never gives and use `httpx.MockTransport` instead.
 """
 
@@ -22,8 +22,6 @@ from sg_pipeline.llm.batch import chat_many
 from sg_pipeline.llm.cache import CachedLLM
 from sg_pipeline.llm.openai_client import OpenAIChatClient, OpenAIConfig
 from sg_pipeline.llm.port import ChatRequest, ChatResponse, Message, Usage
-from simharness.errors import UsageError
-from simharness.llm.mock_server import FaultConfig, MockLLMServer
 
 KEY = "sk-test-SECRET-12345"
 # Not a real image decoder's concern: what matters is that every byte value survives the wire.
@@ -67,20 +65,27 @@ def ask(prompt: str, **kw) -> ChatRequest:
     return ChatRequest(messages=(Message("system", "You label rooms."), Message("user", prompt)), **kw)
 
 
-def config(server: MockLLMServer, **kw) -> OpenAIConfig:
+def config(server, **kw) -> OpenAIConfig:
+    """The client's settings for the mock `server`, with `kw` changed."""
     base = dict(base_url=server.url, model="echo-model", api_key_env=None, timeout_s=2.0,
                 max_retries=2, backoff_s=0.01, max_backoff_s=0.05)
     return OpenAIConfig(**(base | kw))
 
 
-@contextmanager
-def served(faults: FaultConfig = FaultConfig(), backend=None, api_key_env: str | None = None):
-    backend = backend or EchoLLM()
-    with MockLLMServer(backend, faults, api_key_env=api_key_env) as server:
-        yield server, backend
+@pytest.fixture
+def served(mock_llm_server):
+    """``with served(faults, backend, api_key_env) as (server, backend)``: the mock server answering
+    with `backend` (a fresh `EchoLLM` by default) and injecting `faults` (a dict of fault settings)."""
+    @contextmanager
+    def serve(faults: dict | None = None, backend=None, api_key_env: str | None = None):
+        backend = backend or EchoLLM()
+        with mock_llm_server(backend, api_key_env=api_key_env, **(faults or {})) as server:
+            yield server, backend
+
+    return serve
 
 
-def test_plain_call_returns_text_model_usage_and_sends_the_request_as_built():
+def test_plain_call_returns_text_model_usage_and_sends_the_request_as_built(served):
     with served() as (server, backend), OpenAIChatClient(config(server)) as client:
         answer = client.chat(ask("what room has a bed and a wardrobe", temperature=0.3, seed=7, max_tokens=99))
         image_req = ChatRequest(messages=(Message("user", "which room is this?", (PNG, PNG[::-1])),), seed=3)
@@ -103,7 +108,7 @@ def test_plain_call_returns_text_model_usage_and_sends_the_request_as_built():
     assert server.stats.ok == 3 and server.stats.requests == 3
 
 
-def test_model_list_and_malformed_bodies_are_answered_like_openai():
+def test_model_list_and_malformed_bodies_are_answered_like_openai(served):
     with served() as (server, _), httpx.Client() as http:
         models = http.get(f"{server.url}/models").json()
         not_json = http.post(f"{server.url}/chat/completions", content=b"{nope")
@@ -119,9 +124,9 @@ def test_model_list_and_malformed_bodies_are_answered_like_openai():
     assert server.stats.bad_requests == 4
 
 
-def test_429_is_retried_after_the_servers_retry_after():
+def test_429_is_retried_after_the_servers_retry_after(served):
     sleep = SleepRecorder()
-    faults = FaultConfig(p_429=1.0, fault_attempts=1, retry_after_s=0.05)
+    faults = dict(p_429=1.0, fault_attempts=1, retry_after_s=0.05)
     with served(faults) as (server, _), OpenAIChatClient(config(server, max_backoff_s=1.0), sleep=sleep) as client:
         answers = [client.chat(ask(f"room {i}")) for i in range(3)]
     assert [a.text for a in answers] == ["echo: room 0", "echo: room 1", "echo: room 2"]
@@ -131,9 +136,9 @@ def test_429_is_retried_after_the_servers_retry_after():
     assert server.stats.faults["429"] == 3 and server.stats.ok == 3
 
 
-def test_retry_after_is_capped_by_max_backoff():
+def test_retry_after_is_capped_by_max_backoff(served):
     sleep = SleepRecorder()
-    faults = FaultConfig(p_429=1.0, fault_attempts=1, retry_after_s=30.0)
+    faults = dict(p_429=1.0, fault_attempts=1, retry_after_s=30.0)
     with served(faults) as (server, _), OpenAIChatClient(config(server, max_backoff_s=0.2), sleep=sleep) as client:
         client.chat(ask("kitchen?"))
     assert sleep.calls == [0.2]
@@ -155,22 +160,22 @@ def test_retry_after_as_an_http_date_is_honoured():
     assert sleep.calls == [3.0]
 
 
-def test_500_is_retried_with_doubling_backoff_then_given_up():
+def test_500_is_retried_with_doubling_backoff_then_given_up(served):
     sleep = SleepRecorder()
-    with served(FaultConfig(p_500=1.0, fault_attempts=3)) as (server, _):
+    with served(dict(p_500=1.0, fault_attempts=3)) as (server, _):
         with OpenAIChatClient(config(server, max_retries=4, max_backoff_s=0.03), sleep=sleep) as client:
             assert client.chat(ask("bathroom?")).text == "echo: bathroom?"
     assert sleep.calls == [0.01, 0.02, 0.03]
     assert server.stats.faults["500"] == 3 and server.stats.ok == 1
 
-    with served(FaultConfig(p_500=1.0)) as (server, _), OpenAIChatClient(config(server)) as client:
+    with served(dict(p_500=1.0)) as (server, _), OpenAIChatClient(config(server)) as client:
         with pytest.raises(LLMHTTPError) as info:
             client.chat(ask("bathroom?"))
     assert info.value.status == 500 and "injected" in str(info.value)
     assert client.stats.requests_sent == 3 and client.stats.retries == 2 and client.stats.calls_failed == 1
 
 
-def test_a_backend_that_raises_becomes_a_500_with_its_message():
+def test_a_backend_that_raises_becomes_a_500_with_its_message(served):
     with served(backend=BrokenLLM()) as (server, _), OpenAIChatClient(config(server, max_retries=0)) as client:
         with pytest.raises(LLMHTTPError) as info:
             client.chat(ask("garage?"))
@@ -178,8 +183,8 @@ def test_a_backend_that_raises_becomes_a_500_with_its_message():
     assert server.stats.backend_errors == 1
 
 
-def test_stalls_longer_than_the_timeout_raise_llm_timeout():
-    faults = FaultConfig(p_timeout=1.0, timeout_s=30.0)
+def test_stalls_longer_than_the_timeout_raise_llm_timeout(served):
+    faults = dict(p_timeout=1.0, timeout_s=30.0)
     start = time.monotonic()
     with served(faults) as (server, _), OpenAIChatClient(config(server, timeout_s=0.3, max_retries=1)) as client:
         with pytest.raises(LLMTimeout):
@@ -192,8 +197,8 @@ def test_stalls_longer_than_the_timeout_raise_llm_timeout():
     assert time.monotonic() - start < 10.0
 
 
-def test_garbage_answers_raise_llm_response_error_after_retries():
-    with served(FaultConfig(p_garbage=1.0)) as (server, _), OpenAIChatClient(config(server)) as client:
+def test_garbage_answers_raise_llm_response_error_after_retries(served):
+    with served(dict(p_garbage=1.0)) as (server, _), OpenAIChatClient(config(server)) as client:
         with pytest.raises(LLMResponseError, match="not a chat completion"):
             client.chat(ask("laundry?"))
         assert client.stats.requests_sent == 3
@@ -204,11 +209,11 @@ def test_garbage_answers_raise_llm_response_error_after_retries():
     # Every form of garbage came up and was recognised as such.
     assert sum(server.stats.garbage_forms.values()) == 30 and min(server.stats.garbage_forms.values()) > 0
 
-    with served(FaultConfig(p_garbage=1.0, fault_attempts=1)) as (server, _), OpenAIChatClient(config(server)) as c:
+    with served(dict(p_garbage=1.0, fault_attempts=1)) as (server, _), OpenAIChatClient(config(server)) as c:
         assert c.chat(ask("pantry?")).text == "echo: pantry?"
 
 
-def test_a_wrong_key_fails_at_once_with_401_and_no_key_in_the_message(monkeypatch):
+def test_a_wrong_key_fails_at_once_with_401_and_no_key_in_the_message(served, monkeypatch):
     monkeypatch.setenv("SIMHARNESS_TEST_KEY", KEY)
     monkeypatch.setenv("SIMHARNESS_WRONG_KEY", "sk-wrong-KEY-999")
     with served(api_key_env="SIMHARNESS_TEST_KEY") as (server, backend):
@@ -223,9 +228,9 @@ def test_a_wrong_key_fails_at_once_with_401_and_no_key_in_the_message(monkeypatc
     assert server.stats.unauthorized == 2 and backend.seen == []
 
 
-def test_client_concurrency_is_bounded_and_answers_keep_their_order():
+def test_client_concurrency_is_bounded_and_answers_keep_their_order(served):
     reqs = [ask(f"room number {i}") for i in range(16)]
-    with served(FaultConfig(latency_s=0.2)) as (server, _):
+    with served(dict(latency_s=0.2)) as (server, _):
         with OpenAIChatClient(config(server, max_concurrency=3)) as client:
             start = time.monotonic()
             results = chat_many(client, reqs, concurrency=8)
@@ -235,8 +240,8 @@ def test_client_concurrency_is_bounded_and_answers_keep_their_order():
     assert elapsed >= 6 * 0.2 - 0.05  # ceil(16 / 3) rounds of 0.2 s
 
 
-def run_mixed() -> tuple[list, OpenAIChatClient, MockLLMServer]:
-    faults = FaultConfig(p_429=0.2, p_500=0.2, p_garbage=0.1, p_timeout=0.1, timeout_s=1.0,
+def run_mixed(served) -> tuple[list, OpenAIChatClient, object]:
+    faults = dict(p_429=0.2, p_500=0.2, p_garbage=0.1, p_timeout=0.1, timeout_s=1.0,
                          retry_after_s=0.01, seed=5)
     reqs = [ask(f"label room {i}") for i in range(30)]
     with served(faults) as (server, _):
@@ -245,8 +250,8 @@ def run_mixed() -> tuple[list, OpenAIChatClient, MockLLMServer]:
     return results, client, server
 
 
-def test_mixed_faults_come_back_as_values_and_repeat_exactly():
-    results, client, server = run_mixed()
+def test_mixed_faults_come_back_as_values_and_repeat_exactly(served):
+    results, client, server = run_mixed(served)
     errors = [i for i, r in enumerate(results) if isinstance(r, LLMError)]
     answers = [i for i, r in enumerate(results) if isinstance(r, ChatResponse)]
     assert len(errors) + len(answers) == 30 and 0 < len(errors) < 30
@@ -257,15 +262,15 @@ def test_mixed_faults_come_back_as_values_and_repeat_exactly():
     assert all(server.stats.faults[kind] > 0 for kind in ("429", "500", "timeout", "garbage"))
 
     # Faults follow the requests, not the thread schedule: a second run fails the same ones.
-    again, _, server2 = run_mixed()
+    again, _, server2 = run_mixed(served)
     assert [i for i, r in enumerate(again) if isinstance(r, LLMError)] == errors
     assert server2.stats.faults == server.stats.faults
 
 
-def test_the_key_never_leaks(monkeypatch, tmp_path, caplog):
+def test_the_key_never_leaks(served, monkeypatch, tmp_path, caplog):
     monkeypatch.setenv("SIMHARNESS_TEST_KEY", KEY)
     caplog.set_level(logging.DEBUG)
-    faults = FaultConfig(p_429=0.5, p_500=0.5, fault_attempts=1)
+    faults = dict(p_429=0.5, p_500=0.5, fault_attempts=1)
     with served(faults, api_key_env="SIMHARNESS_TEST_KEY") as (server, _):
         client = OpenAIChatClient(config(server, api_key_env="SIMHARNESS_TEST_KEY"))
         cached = CachedLLM(client, tmp_path)
@@ -296,7 +301,7 @@ def test_a_missing_key_variable_is_a_config_error_naming_it(monkeypatch):
         OpenAIChatClient(OpenAIConfig("http://127.0.0.1:1/v1", "m", api_key_env="SIMHARNESS_MISSING_KEY"))
 
 
-def test_connection_refused_is_retried_then_an_llm_error():
+def test_connection_refused_is_retried_then_an_llm_error(served):
     with served() as (server, _):
         url = server.url
     # The server is stopped, so nothing listens on its port any more.
@@ -304,26 +309,6 @@ def test_connection_refused_is_retried_then_an_llm_error():
     with pytest.raises(LLMError, match="connection failed"):
         client.chat(ask("porch?"))
     assert client.stats.connection_errors == 2
-
-
-@pytest.mark.parametrize("host", ["0.0.0.0", "192.168.1.10", "::", "example.com"])
-def test_the_mock_server_listens_on_loopback_only(host):
-    with pytest.raises(UsageError, match="loopback"):
-        MockLLMServer(EchoLLM(), host=host)
-
-
-def test_localhost_is_bound_as_127_0_0_1():
-    with MockLLMServer(EchoLLM(), host="localhost") as server:
-        assert server.url.startswith("http://127.0.0.1:")
-
-
-@pytest.mark.parametrize(("kw", "field"), [
-    ({"p_429": 1.5}, "p_429"), ({"p_garbage": -0.1}, "p_garbage"), ({"latency_s": -1.0}, "latency_s"),
-    ({"p_500": 0.6, "p_timeout": 0.6}, "p_timeout"), ({"fault_attempts": -1}, "fault_attempts"),
-])
-def test_fault_config_errors_name_the_field(kw, field):
-    with pytest.raises(UsageError, match=field):
-        FaultConfig(**kw)
 
 
 @pytest.mark.parametrize(("kw", "field"), [

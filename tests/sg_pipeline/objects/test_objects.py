@@ -13,8 +13,7 @@ import trimesh
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from scenes import PRESETS, generate
-from sensors.camera import camera
+from scenes import PRESETS
 from sensors.dataset import DatasetReader
 from sensors.detector import DetectorConfig, detect
 from sensors.frame import Frame
@@ -24,8 +23,6 @@ from sg_pipeline.objects import OBJECTS_PRESETS, THREADS, ObjectMap, ObjectsConf
 from sg_pipeline.objects.clouds import mask_pixels
 from sg_pipeline.objects.nodes import _Node, _overlap
 from sg_pipeline.segmentation.base import Mask
-from simharness.sim.render_dataset import RenderConfig, render_dataset
-from simharness.sim.robot import RobotConfig
 
 W, H = 160, 120
 K = np.array([[120.0, 0, W / 2 - 0.5], [0, 120.0, H / 2 - 0.5], [0, 0, 1]])
@@ -299,10 +296,9 @@ SIZE = (320, 240)
 
 
 @pytest.fixture(scope="module")
-def apartment(tmp_path_factory):
-    scene = generate(PRESETS["small"])
-    out = tmp_path_factory.mktemp("objects") / "small"
-    render_dataset(scene, out, camera("femto-bolt", SIZE), RenderConfig(renderer="egl", robot=RobotConfig(fps=1.0)))
+def apartment(generated, dataset_folder):
+    scene = generated.one(PRESETS["small"])
+    out = dataset_folder("small", SIZE)
     reader = DatasetReader(out)
     names = {c["id"]: c["name"] for c in json.loads((out / "categories.json").read_text())["categories"]}
     # The test's own truth, read on request: a frame read from a dataset carries none.
