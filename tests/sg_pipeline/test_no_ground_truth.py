@@ -39,17 +39,11 @@ def ground_truth_opened(opened: list[str], dataset: Path) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory) -> Path:
+def dataset(dataset_folder) -> Path:
     """A tiny flat rendered with the simulated detector: its folder holds every kind of ground truth."""
-    from scenes import generate
     from scenes.spec import preset
-    from sensors.camera import camera
-    from simharness.sim.render_dataset import RenderConfig, render_dataset
-    from simharness.sim.robot import RobotConfig
 
-    out = tmp_path_factory.mktemp("no-gt") / "dataset"
-    config = RenderConfig(renderer="tiny", noise="yolov8-like", seed=1, robot=RobotConfig(fps=0.5))
-    render_dataset(generate(preset("tiny", seed=1)), out, camera("femto-bolt", (64, 48)), config)
+    out = dataset_folder(preset("tiny", seed=1), (64, 48), renderer="tiny", fps=0.5, seed=1, noise="yolov8-like")
     for name in (*GROUND_TRUTH_FOLDERS, *GROUND_TRUTH_FILES, "detections/classes.json"):
         assert (out / name).exists(), name
     return out
@@ -68,19 +62,17 @@ def constant_yolo(path: Path) -> Path:
 STRIDE = 2
 
 
-def traced_build(dataset: Path, out: Path, segmenter: str) -> tuple[SceneGraph, list[str]]:
-    """The graph of a build with `segmenter` and the prior LLM (both phases), and the files it opened."""
-    from simharness.llm.mocks import PriorConfig, PriorLLM
-
+def traced_build(dataset: Path, out: Path, segmenter: str, llm) -> tuple[SceneGraph, list[str]]:
+    """The graph of a build with `segmenter` and `llm` (both phases), and the files it opened."""
     with traced_opens() as opened:
-        build(dataset, out, BuildConfig(segmenter=segmenter, frame_stride=STRIDE), PriorLLM(PriorConfig()))
+        build(dataset, out, BuildConfig(segmenter=segmenter, frame_stride=STRIDE), llm)
     return SceneGraph.read(out / "graph.json"), list(opened)
 
 
-def test_a_detector_build_opens_no_ground_truth(dataset, tmp_path):
+def test_a_detector_build_opens_no_ground_truth(dataset, prior_llm, tmp_path):
     from sensors.dataset import DatasetReader
 
-    graph, opened = traced_build(dataset, tmp_path / "g", "detector")
+    graph, opened = traced_build(dataset, tmp_path / "g", "detector", prior_llm)
     assert ground_truth_opened(opened, dataset) == []
     # The trace saw the build's reads: the frames and the detections with their class file.
     assert {str(dataset / p) for p in ("rgb/000002.png", "depth/000002.png", "detections/000002.json",
@@ -90,9 +82,9 @@ def test_a_detector_build_opens_no_ground_truth(dataset, tmp_path):
     assert {n["label"] for n in graph.nodes(Layer.OBJECTS)} <= set(classes)
 
 
-def test_an_onnx_build_opens_no_ground_truth_and_keeps_the_models_vocabulary(dataset, tmp_path):
+def test_an_onnx_build_opens_no_ground_truth_and_keeps_the_models_vocabulary(dataset, prior_llm, tmp_path):
     model = constant_yolo(tmp_path / "yolo.onnx")
-    graph, opened = traced_build(dataset, tmp_path / "g", f"onnx:{model}")
+    graph, opened = traced_build(dataset, tmp_path / "g", f"onnx:{model}", prior_llm)
     assert ground_truth_opened(opened, dataset) == []
     assert str(dataset / "rgb/000002.png") in opened
     # The mesh's label ids are the model's classes (index + 1), none of categories.json's 70.
@@ -100,23 +92,13 @@ def test_an_onnx_build_opens_no_ground_truth_and_keeps_the_models_vocabulary(dat
     assert {n["label"] for n in graph.nodes(Layer.OBJECTS)} == {"chair"}
 
 
-def test_the_trace_catches_the_gt_oracle(dataset, tmp_path):
-    graph, opened = traced_build(dataset, tmp_path / "g", "gt")
+def test_the_trace_catches_the_gt_oracle(dataset, prior_llm, tmp_path):
+    graph, opened = traced_build(dataset, tmp_path / "g", "gt", prior_llm)
     seen = ground_truth_opened(opened, dataset)
     used = range(0, len(list((dataset / "rgb").iterdir())), STRIDE)
     assert "categories.json" in seen and "instance/000002.png" in seen and "semantic/000002.png" in seen
     assert len(seen) == 1 + 2 * len(used)  # the label map, and the two label images of each frame used
     assert len(graph.nodes(Layer.OBJECTS)) > 0
-
-
-def test_a_build_names_its_segmenter(tmp_path, capsys):
-    from simharness.cli import main
-
-    assert main(["build", str(tmp_path), "--out", str(tmp_path / "g"), "--quiet"]) == 2
-    err = capsys.readouterr().err
-    # No default: the message names the option and every choice, the oracle as one.
-    assert "--segmenter" in err and "gt (oracle: the dataset's ground-truth instance masks" in err
-    assert "; detector (" in err and "; onnx:PATH (" in err and "Traceback" not in err
 
 
 def oracle_imports(path: str, source: str) -> list[str]:

@@ -9,23 +9,16 @@ import shutil
 import numpy as np
 import pytest
 
-from scenes import generate
 from scenes.spec import preset
 from sensors.camera import camera
 from sensors.dataset import DatasetReader, DatasetWriter, read_tum
 from sensors.frame import Frame
-from sensors.render.registry import make_renderer
 from sg_pipeline.build import BuildConfig, build
 from sg_pipeline.errors import ConfigError
 from sg_pipeline.poses import PosesConfig, frame_segments
 from sg_pipeline.poses.estimate import correct_poses
 from sg_pipeline.poses.manhattan import rotate_about, wall_direction
 from sg_pipeline.poses.planar import heading, planar, rot_z, wrap
-from simharness.sim.robot import RobotConfig
-from simharness.sim.scene_render import render_meshes, room_lights
-from simharness.sim.trajectory import plan_tours
-from simharness.evaluation.trajectory_metrics import trajectory_error
-from simharness.sim.world import World
 
 #: Frames of the tiny seed-1 tour: a turn in place (frame 12 looks where frame 0 did), then two legs
 #: on to the next room, the first past the spot of frame 8 (frame 17): two revisits.
@@ -51,16 +44,15 @@ def _biased(poses: np.ndarray) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def drifted(tmp_path_factory):
-    """A tiny rendered dataset (160x120, 30 frames) with biased odometry in poses_noisy.txt."""
-    scene = generate(preset("tiny", seed=1))
-    with World(scene) as world:
-        tour = plan_tours(scene, world, RobotConfig(fps=1.0), rng_or_seed=1)[0]
-    poses = tour.poses[:FRAMES]
+def drifted(tmp_path_factory, generated, tour_poses, scene_renderer):
+    """A tiny rendered dataset (160x120, 30 frames of the simulated robot's tour) with biased odometry
+    in poses_noisy.txt."""
+    scene = generated.one(preset("tiny", seed=1))
+    poses = tour_poses(scene, fps=1.0, seed=1)[:FRAMES]
     intr = camera("femto-bolt", (160, 120))
     root = tmp_path_factory.mktemp("drifted")
     writer = DatasetWriter(root, intr)
-    renderer = make_renderer("auto", render_meshes(scene), intr, room_lights(scene))
+    renderer = scene_renderer(scene, intr)
     try:
         for k, T in enumerate(poses):
             img = renderer.render(T)
@@ -73,14 +65,14 @@ def drifted(tmp_path_factory):
     return root
 
 
-def test_drift_with_a_revisit_is_corrected(drifted):
+def test_drift_with_a_revisit_is_corrected(drifted, ate_rmse):
     reader = DatasetReader(drifted)
     # Full-size images: at 160x120 a shrunk copy is too small for the odometry's image pyramid.
     est = correct_poses(reader, list(range(FRAMES)), PosesConfig(mode="corrected", scale=1), noisy=True)
-    raw = trajectory_error(reader.noisy_poses(), reader.poses)
-    fixed = trajectory_error(est.poses, reader.poses)
-    assert raw.ate_rmse_m > 0.05  # the drift is real
-    assert fixed.ate_rmse_m <= 0.5 * raw.ate_rmse_m
+    raw = ate_rmse(reader.noisy_poses(), reader.poses)
+    fixed = ate_rmse(est.poses, reader.poses)
+    assert raw > 0.05  # the drift is real
+    assert fixed <= 0.5 * raw
     assert est.stats["loops_verified"] >= 1 and est.stats["loops_kept"] >= 1
     assert est.stats["visual_edges"] + est.stats["wheel_only_edges"] == FRAMES - 1
     assert est.poses.shape == (FRAMES, 4, 4) and est.poses.dtype == np.float64

@@ -55,3 +55,11 @@ def test_parse_seeds():
     assert parse_seeds("1-3,7,9-10") == [1, 2, 3, 7, 9, 10]
     with pytest.raises(Exception, match="is not N or N-M"):
         parse_seeds("a-b")
+
+
+def test_a_build_names_its_segmenter(tmp_path, capsys):
+    assert main(["build", str(tmp_path), "--out", str(tmp_path / "g"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    # No default: the message names the option and every choice, the oracle as one.
+    assert "--segmenter" in err and "gt (oracle: the dataset's ground-truth instance masks" in err
+    assert "; detector (" in err and "; onnx:PATH (" in err and "Traceback" not in err
