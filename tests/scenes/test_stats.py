@@ -10,7 +10,6 @@ from scenes.model import Building, Door, Floor, Room, Scene, SceneObject, Wall, 
 from scenes.reference import REFERENCE_CLASSES, reference
 from scenes.stats import SceneStats, collect, format_realism, format_stats, gather, realism, realism_json, \
     total_variation
-from simharness.cli import main
 
 
 # ----------------------------------------------------------------------------------------------
@@ -245,29 +244,3 @@ def test_a_spec_that_cannot_generate_is_a_row_of_the_table():
     assert stats.scenes == 1 and [seed for seed, _ in stats.failed] == [1]
     row = {f.key: f for f in realism(stats)}["failed_seeds"]
     assert row.value == 1 and row.passed is False and row.detail.startswith("seed 1: spec field 'footprint'")
-
-
-def test_cli_writes_the_realism_table(tmp_path, capsys):
-    out = tmp_path / "realism.json"
-    assert main(["generate", "--stats", "--seeds", "1-3", "--preset", "small", "--stats-json", str(out)]) == 0
-    text = capsys.readouterr()
-    assert "room-type total variation distance" in text.out and "generated 3/3 apartments" in text.err
-    data = json.loads(out.read_text())
-    assert data["scenes"] == 3 and data["floors_per_building"] == {"1": 3}
-    assert len(data["figures"]) == 18 and data["failed"] == []
-
-
-@pytest.mark.parametrize("argv, text", [
-    (["--jobs", "0"], "--jobs = 0: must be an integer in [1, 256]"),
-    (["--jobs", "100000"], "--jobs = 100000: must be an integer in [1, 256]"),
-    (["--seeds", "1-999999999999"], "--seeds '1-999999999999': more than 100000 seeds"),
-    (["--stats-json", "/no/such/folder/r.json"], "folder /no/such/folder does not exist"),
-])
-def test_cli_stats_rejects_bad_options(argv, text, capsys):
-    assert main(["generate", "--stats", "--seeds", "1"] + argv) == 2
-    assert text in capsys.readouterr().err
-
-
-def test_stats_json_needs_stats(capsys):
-    assert main(["generate", "--seed", "1", "--stats-json", "x.json"]) == 2
-    assert "--stats-json goes with --stats" in capsys.readouterr().err

@@ -22,7 +22,6 @@ from sensors.render.lighting import bake, cut_along_grid
 from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer
 from sensors.render.registry import RENDERERS, auto_backend, available, make_renderer
 from sensors.render.tiny import TinyRenderer
-from simharness.sim.scene_render import render_meshes, room_lights
 
 BACKENDS = list(RENDERERS)
 
@@ -184,14 +183,14 @@ def test_labels_are_exact_where_boxes_overlap(kind, render_with):
 # --- the furnished 2-floor apartment ----------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def apartment(two_floor):
+def apartment(two_floor, scene_meshes, scene_lights):
     scene = two_floor
     floors = {f.id: f for f in scene.floors}
     poses = []
     for room, yaw in zip(scene.rooms[::2], [0, 90, 180, 270, 45, 135]):
         x0, y0, x1, y1 = room.bounds
         poses.append(pose([(x0 + x1) / 2, (y0 + y1) / 2, floors[room.floor].elevation + 1.2], yaw, -15.0))
-    return render_meshes(scene), room_lights(scene), poses, scene
+    return scene_meshes(scene), scene_lights(scene), poses, scene
 
 
 @pytest.fixture(scope="module")

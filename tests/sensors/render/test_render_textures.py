@@ -15,17 +15,14 @@ import textwrap
 import numpy as np
 import pytest
 import trimesh
-from shapely.geometry import Point, Polygon
 
 from scenes.errors import UnknownNameError
-from scenes.model import Window
 from sensors.camera import Intrinsics
 from sensors.errors import SensorsError
 from sensors.render.base import Light, RenderMesh, Texture
 from sensors.render.lighting import LightingModel, bake, color_temperature
 from sensors.render.registry import RENDERERS, available
 from sensors.render.textures import NEUTRAL, PERIOD, PATTERNS, TILE_PX, atlas_uv, build_atlas, texels
-from simharness.sim.scene_render import render_meshes, room_lights, texture
 from test_render import QVGA, pose, render_in_subprocess
 
 BACKENDS = list(RENDERERS)
@@ -173,7 +170,7 @@ def test_tiny_draws_the_mean_colour_of_a_texture(render_with):
 
 
 @pytest.fixture(scope="module")
-def textured_apartment(two_floor):
+def textured_apartment(two_floor, scene_meshes, scene_lights):
     """The 2-floor apartment with its floors keyed by material as LAYOUT writes them
     ("F0/floor/<material>"), the poses of test_render's apartment, and flat copies of its meshes."""
     scene = dataclasses.replace(two_floor)
@@ -188,11 +185,12 @@ def textured_apartment(two_floor):
     for room, yaw in zip(scene.rooms[::3], [0, 90, 180, 270]):
         x0, y0, x1, y1 = room.bounds
         poses.append(pose([(x0 + x1) / 2, (y0 + y1) / 2, floors[room.floor].elevation + 1.2], yaw, -25.0))
-    meshes = render_meshes(scene)
-    return scene, meshes, [dataclasses.replace(m, texture=None) for m in meshes], room_lights(scene), poses
+    meshes = scene_meshes(scene)
+    return scene, meshes, [dataclasses.replace(m, texture=None) for m in meshes], scene_lights(scene), poses
 
 
-def test_render_meshes_gives_floors_and_objects_their_materials(textured_apartment):
+def test_render_meshes_gives_floors_and_objects_their_materials(textured_apartment, material_texture):
+    texture = material_texture
     scene, meshes, _, _, _ = textured_apartment
     by_name = {m.name: m for m in meshes}
     floor = next(k for k in scene.structure_meshes if "/floor/" in k)
@@ -273,40 +271,3 @@ def test_a_lamp_colour_tints_what_it_lights():
     dark = bake([floor], []).colors.astype(int)
     far = (p[:, 2] > -0.05) & (np.linalg.norm(p - [0.0, 0.0, 2.0], axis=1) > 2.5)
     assert far.sum() > 100 and np.array_equal(short[far], dark[far]) and np.any(short[near] > dark[near] + 20)
-
-
-def test_lights_differ_between_rooms_and_repeat_for_a_scene(two_floor):
-    lamps = room_lights(two_floor)
-    assert len(lamps) == len(two_floor.rooms) + len(two_floor.windows)
-    assert room_lights(two_floor) == lamps
-    colours = {lamp.color for lamp in lamps[:len(two_floor.rooms)]}
-    per_area = {round(lamp.intensity / float(np.clip(r.area / 12.0, 0.6, 2.0)), 6)
-                for lamp, r in zip(lamps, two_floor.rooms)}
-    assert len(colours) == len(two_floor.rooms) and len(per_area) == len(two_floor.rooms)
-    for lamp in lamps[:len(two_floor.rooms)]:
-        assert lamp.color[0] >= lamp.color[2]  # warm to neutral, never cool
-        assert 0.75 * 0.6 <= lamp.intensity <= 1.3 * 2.0
-    rooms = {r.id: r for r in two_floor.rooms}
-    for w, light in zip(two_floor.windows, lamps[len(two_floor.rooms):]):
-        assert Polygon(rooms[w.room].polygon).contains(Point(light.position[:2])), (w, light)
-    other = room_lights(dataclasses.replace(two_floor, seed=two_floor.seed + 1))
-    assert [lamp.color for lamp in other] != [lamp.color for lamp in lamps]
-
-
-def test_a_window_lets_cool_daylight_into_its_room(two_floor):
-    room = two_floor.rooms[0]
-    x0, y0, x1, y1 = room.bounds
-    elevation = next(f.elevation for f in two_floor.floors if f.id == room.floor)
-    # A window in the room's south wall (along x at y = y0 - half a wall), and one in its east wall.
-    south = Window("W0", room.id, room.floor, ((x0 + x1) / 2, y0 - 0.05, elevation + 1.5), 1.2, 1.2, 0.9, "x")
-    east = Window("W1", room.id, room.floor, (x1 + 0.05, (y0 + y1) / 2, elevation + 1.5), 1.0, 1.2, 0.9, "y")
-    scene = dataclasses.replace(two_floor, windows=(south, east))
-    lights = room_lights(scene)
-    daylight = lights[len(scene.rooms):]
-    assert len(daylight) == 2
-    assert daylight[0].position == pytest.approx(((x0 + x1) / 2, y0 - 0.05 + 0.45, elevation + 1.5))
-    assert daylight[1].position == pytest.approx((x1 + 0.05 - 0.45, (y0 + y1) / 2, elevation + 1.5))
-    for light in daylight:
-        assert light.color[2] > light.color[0] and light.reach == 5.0
-    assert daylight[0].intensity > daylight[1].intensity  # the larger opening lets in more
-    assert lights[:len(scene.rooms)] == room_lights(two_floor)[:len(scene.rooms)]
