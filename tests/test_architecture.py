@@ -314,3 +314,41 @@ def test_the_mirror_check_catches_a_folder_without_its_package(tmp_path):
     for rel in ("pkg/sub", "pkg/gone", "baselines"):
         (tmp_path / "tests" / rel).mkdir(parents=True)
     assert orphan_test_folders(tmp_path / "tests", tmp_path / "src") == ["pkg/gone"]
+
+
+# -- Tests at their package's level -------------------------------------------------------------------
+
+#: Test folders of the packages below the harness: their test modules import no `simharness`; what they
+#: need of it (rendered datasets, LLM mocks, scene meshes) comes from fixtures of a conftest.py.
+BELOW_THE_HARNESS = ("scenes", "sensors", "sg_pipeline")
+
+
+def harness_imports(source: str, filename: str = "<string>") -> list[str]:
+    """``filename:line`` of every import of `simharness` in `source`, inside functions too."""
+    out = []
+    for node in ast.walk(ast.parse(source, filename)):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module]
+        else:
+            continue
+        if any(name.split(".")[0] == "simharness" for name in names):
+            out.append(f"{filename}:{node.lineno}")
+    return out
+
+
+def test_tests_below_the_harness_import_no_simharness_outside_their_conftest():
+    found = []
+    for folder in BELOW_THE_HARNESS:
+        for path in sorted((ROOT / "tests" / folder).rglob("*.py")):
+            if path.name != "conftest.py":
+                found += harness_imports(path.read_text(), path.relative_to(ROOT).as_posix())
+    assert found == []
+
+
+def test_the_harness_import_check_catches_a_test_that_imports_the_harness():
+    assert harness_imports("import numpy\ndef f():\n    from simharness.sim.robot import RobotConfig\n") == [
+        "<string>:3"]
+    assert harness_imports("import simharness.cli as cli\nimport scenes") == ["<string>:1"]
+    assert harness_imports('"""simharness.scene/1"""\nfrom sg_pipeline.build import build') == []
