@@ -30,17 +30,24 @@ class Problem:
         return f"{self.kind}: {self.a} / {self.b}{': ' + self.detail if self.detail else ''}"
 
 
-def collisions(scene: Scene) -> list[Problem]:
-    """Pairs of objects, or an object and the structure, whose meshes intersect."""
-    manager = trimesh.collision.CollisionManager()
-    for o in scene.objects:
-        manager.add_object(o.id, scene.object_meshes[o.id], transform=o.T_world_object)
+def collisions(scene: Scene, manager: trimesh.collision.CollisionManager | None = None) -> list[Problem]:
+    """Pairs of objects, or an object and the structure, whose meshes intersect. `manager`: one that
+    holds the scene's objects already (`_objects`; the structure is added to it)."""
+    manager = manager or _objects(scene)
     for name, mesh in scene.structure_meshes.items():
         manager.add_object(name, mesh)
     hit, pairs = manager.in_collision_internal(return_names=True)
     structure = set(scene.structure_meshes)
     out = [Problem("collision", *sorted(p)) for p in pairs if not (p[0] in structure and p[1] in structure)]
     return sorted(out, key=lambda p: (p.a, p.b))
+
+
+def _objects(scene: Scene) -> trimesh.collision.CollisionManager:
+    """A collision manager of the scene's objects, placed (building each one's BVH is most of the cost)."""
+    manager = trimesh.collision.CollisionManager()
+    for o in scene.objects:
+        manager.add_object(o.id, scene.object_meshes[o.id], transform=o.T_world_object)
+    return manager
 
 
 def doorway_boxes(scene: Scene, wall_thickness: float) -> dict[str, trimesh.Trimesh]:
@@ -56,11 +63,11 @@ def doorway_boxes(scene: Scene, wall_thickness: float) -> dict[str, trimesh.Trim
     return out
 
 
-def doorway_blockers(scene: Scene, wall_thickness: float) -> list[Problem]:
-    """Objects whose meshes reach into a door opening."""
-    manager = trimesh.collision.CollisionManager()
-    for o in scene.objects:
-        manager.add_object(o.id, scene.object_meshes[o.id], transform=o.T_world_object)
+def doorway_blockers(scene: Scene, wall_thickness: float,
+                     manager: trimesh.collision.CollisionManager | None = None) -> list[Problem]:
+    """Objects whose meshes reach into a door opening. `manager`: one of the scene's objects only
+    (`_objects`)."""
+    manager = manager or _objects(scene)
     out = []
     for door_id, b in doorway_boxes(scene, wall_thickness).items():
         hit, names = manager.in_collision_single(b, return_names=True)
@@ -114,4 +121,8 @@ def _box_gap(a, b) -> float:
 
 def verify(scene: Scene, wall_thickness: float) -> list[Problem]:
     """Every verification at once; an empty list means the scene is sound."""
-    return collisions(scene) + doorway_blockers(scene, wall_thickness) + containment(scene)
+    # The objects' BVHs are built once: the doorways are checked against the objects alone, then the
+    # structure joins them for the collision check.
+    manager = _objects(scene)
+    doorways = doorway_blockers(scene, wall_thickness, manager)
+    return collisions(scene, manager) + doorways + containment(scene)

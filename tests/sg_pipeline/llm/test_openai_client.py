@@ -241,11 +241,13 @@ def test_client_concurrency_is_bounded_and_answers_keep_their_order(served):
 
 
 def run_mixed(served) -> tuple[list, OpenAIChatClient, object]:
-    faults = dict(p_429=0.2, p_500=0.2, p_garbage=0.1, p_timeout=0.1, timeout_s=1.0,
-                         retry_after_s=0.01, seed=5)
+    # The stalls last until the server stops, and the client gives up after 1.5 s: a loaded machine
+    # that answers a request slowly (the suite runs on every core) cannot make it one more timeout.
+    faults = dict(p_429=0.2, p_500=0.2, p_garbage=0.1, p_timeout=0.1, timeout_s=60.0,
+                  retry_after_s=0.01, seed=5)
     reqs = [ask(f"label room {i}") for i in range(30)]
     with served(faults) as (server, _):
-        with OpenAIChatClient(config(server, timeout_s=0.3, max_retries=1, max_concurrency=8)) as client:
+        with OpenAIChatClient(config(server, timeout_s=1.5, max_retries=1, max_concurrency=8)) as client:
             results = chat_many(client, reqs, concurrency=8)
     return results, client, server
 
