@@ -21,7 +21,6 @@ from sensors.render.base import Light, Renderer, RenderMesh, RenderOutput
 from sensors.render.lighting import bake, cut_along_grid
 from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer
 from sensors.render.registry import RENDERERS, auto_backend, available, make_renderer
-from sensors.render.tiny import TinyRenderer
 
 BACKENDS = list(RENDERERS)
 
@@ -109,23 +108,6 @@ def render_in_subprocess(kind, meshes, K, lights, poses, tmp_path) -> list[Rende
     d = np.load(dst)
     assert str(d["name"]) == kind
     return [RenderOutput(d["rgb"][i], d["depth"][i], d["semantic"][i], d["instance"][i]) for i in range(len(poses))]
-
-
-@pytest.fixture(scope="module")
-def render_with(tmp_path_factory):
-    """render_with(kind, meshes, K, lights, poses) -> outputs, in-process where the backend allows."""
-    reasons = available()
-
-    def render(kind, meshes, K, lights, poses):
-        if reasons[kind] is not None:
-            pytest.skip(f"{kind} cannot run here: {reasons[kind]}")
-        if kind == "osmesa":
-            return render_in_subprocess(kind, meshes, K, lights, poses, tmp_path_factory.mktemp(kind))
-        with {"egl": EGLRenderer, "tiny": TinyRenderer}[kind](meshes, K, lights) as r:
-            assert r.name == kind
-            return [r.render(T) for T in poses]
-
-    return render
 
 
 # A camera away from the origin, yawed, so the OpenCV -> OpenGL conversion is exercised.

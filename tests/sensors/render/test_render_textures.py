@@ -17,13 +17,12 @@ import pytest
 import trimesh
 
 from scenes.errors import UnknownNameError
-from sensors.camera import Intrinsics
 from sensors.errors import SensorsError
 from sensors.render.base import Light, RenderMesh, Texture
 from sensors.render.lighting import LightingModel, bake, color_temperature
-from sensors.render.registry import RENDERERS, available
+from sensors.render.registry import RENDERERS
 from sensors.render.textures import NEUTRAL, PERIOD, PATTERNS, TILE_PX, atlas_uv, build_atlas, texels
-from test_render import QVGA, pose, render_in_subprocess
+from test_render import QVGA, pose
 
 BACKENDS = list(RENDERERS)
 OAK = Texture("oak_parquet", "planks", (182, 136, 88), 0.9, 0.35)
@@ -37,25 +36,6 @@ def floor_box(tex: Texture | None, rgb=(182, 136, 88), semantic=2) -> RenderMesh
     m = trimesh.creation.box(bounds=[[-5.0, -5.0, -0.1], [5.0, 5.0, 0.0]])
     colors = np.tile(np.array([*rgb, 255], np.uint8), (len(m.vertices), 1))
     return RenderMesh("F0/floor", np.asarray(m.vertices), np.asarray(m.faces, np.int64), colors, semantic, 0, tex)
-
-
-@pytest.fixture(scope="module")
-def render_with(tmp_path_factory):
-    """render_with(kind, meshes, K, lights, poses) -> outputs (OSMesa in a subprocess)."""
-    from sensors.render.pyrender_backend import EGLRenderer
-    from sensors.render.tiny import TinyRenderer
-
-    reasons = available()
-
-    def render(kind, meshes, K, lights, poses):
-        if reasons[kind] is not None:
-            pytest.skip(f"{kind} cannot run here: {reasons[kind]}")
-        if kind == "osmesa":
-            return render_in_subprocess(kind, meshes, K, lights, poses, tmp_path_factory.mktemp(kind))
-        with {"egl": EGLRenderer, "tiny": TinyRenderer}[kind](meshes, K, lights) as r:
-            return [r.render(T) for T in poses]
-
-    return render
 
 
 # --- the patterns ------------------------------------------------------------------------------
