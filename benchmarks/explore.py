@@ -18,20 +18,16 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from cpu_time import children_cpu
+
 HERE = Path(__file__).resolve().parents[1]
 CURVES = ("coverage", "precision", "objects_seen", "objects_mapped", "rooms_discovered", "rooms_segmented")
-
-
-def _children_cpu() -> float:
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
 
 
 def timed_explore(seed: int, noise: str, args: argparse.Namespace) -> dict:
@@ -42,9 +38,9 @@ def timed_explore(seed: int, noise: str, args: argparse.Namespace) -> dict:
                "--size", args.size, "--policy", args.policy, "--noise", noise, "--llm", args.llm,
                "--fps", f"{args.fps:g}", "--mesh.integrate-stride", str(args.integrate_stride),
                "--reference" if args.reference else "--no-reference", "--out", str(out), "--quiet"]
-        t0, c0 = time.perf_counter(), _children_cpu()
+        t0, c0 = time.perf_counter(), children_cpu()
         done = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
-        wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+        wall, cpu = time.perf_counter() - t0, children_cpu() - c0
         if done.returncode not in (0, 1):
             sys.exit(f"{' '.join(cmd)} exited {done.returncode}:\n{done.stderr[-3000:]}")
         stages = {s: float(v["seconds"]) for s, v in json.loads((out / "run.json").read_text())["stages"].items()}

@@ -25,13 +25,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from cpu_time import children_cpu
 
 HERE = Path(__file__).resolve().parents[1]
 STAGES = ("generate", "render", "build", "overlap", "score", "report")
@@ -51,11 +52,6 @@ class Timed:
     graph_bytes: bytes
 
 
-def _children_cpu() -> float:
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
-
-
 def _timed_run(tree: Path, seed: int, args: argparse.Namespace) -> Timed:
     """Run the demo command with the code of `tree` into a fresh folder."""
     with tempfile.TemporaryDirectory(prefix="bench-run-") as tmp:
@@ -64,9 +60,9 @@ def _timed_run(tree: Path, seed: int, args: argparse.Namespace) -> Timed:
                "--size", args.size, "--fps", f"{args.fps:g}", "--llm", args.llm, "--noise", args.noise,
                "--rooms-rule", args.rooms_rule, "--out", str(out), "--quiet"]
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tree), *filter(None, [os.environ.get("PYTHONPATH")])]))
-        t0, c0 = time.perf_counter(), _children_cpu()
+        t0, c0 = time.perf_counter(), children_cpu()
         done = subprocess.run(cmd, cwd=tmp, env=env, capture_output=True, text=True)
-        wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+        wall, cpu = time.perf_counter() - t0, children_cpu() - c0
         if done.returncode not in (0, 1):  # 1: a quality gate, the timings still stand
             sys.exit(f"{' '.join(cmd)} with the code of {tree} exited {done.returncode}:\n{done.stderr[-3000:]}")
         state = json.loads((out / "run.json").read_text())["stages"]

@@ -12,7 +12,6 @@ model and the search oracle), and writing the outputs.
 from __future__ import annotations
 
 import argparse
-import resource
 import sys
 import time
 from pathlib import Path
@@ -27,11 +26,7 @@ from simharness.run import RunConfig, run  # noqa: E402
 from simharness.scene_source import SceneSource  # noqa: E402
 from simharness.text_table import text_table  # noqa: E402
 
-
-def cpu() -> float:
-    """CPU seconds of this process, every thread (Open3D's and pybullet's included)."""
-    r = resource.getrusage(resource.RUSAGE_SELF)
-    return r.ru_utime + r.ru_stime
+from cpu_time import self_cpu  # noqa: E402
 
 
 def main() -> None:
@@ -44,17 +39,17 @@ def main() -> None:
     run_dir = Path(args.run) if args.run else out / f"run-seed{args.seed}"
     run(RunConfig(seed=args.seed, scene=SceneSource(PRESETS["two-floor"]), size=(160, 120), llm="prior"), run_dir, resume=True)
     rows = []
-    c0, w0 = cpu(), time.perf_counter()
+    c0, w0 = self_cpu(), time.perf_counter()
     case = case_from_graph_dir(run_dir / "graph", run_dir / "scene")
-    rows.append(["read graph, map and scene; match", cpu() - c0, time.perf_counter() - w0])
-    c1, w1 = cpu(), time.perf_counter()
+    rows.append(["read graph, map and scene; match", self_cpu() - c0, time.perf_counter() - w0])
+    c1, w1 = self_cpu(), time.perf_counter()
     llms, _ = search_llms("prior", cache=out / "cache")
     result = run_task_study([case], llms, TaskStudyConfig(arms=tuple(ARMS)))
-    rows.append([f"episodes and {len(report.arms(result.rows))} arms", cpu() - c1, time.perf_counter() - w1])
-    c2, w2 = cpu(), time.perf_counter()
+    rows.append([f"episodes and {len(report.arms(result.rows))} arms", self_cpu() - c1, time.perf_counter() - w1])
+    c2, w2 = self_cpu(), time.perf_counter()
     report.write(result, out / "study")
-    rows.append(["episodes.jsonl, results.json, report.md, map", cpu() - c2, time.perf_counter() - w2])
-    rows.append(["total", cpu() - c0, time.perf_counter() - w0])
+    rows.append(["episodes.jsonl, results.json, report.md, map", self_cpu() - c2, time.perf_counter() - w2])
+    rows.append(["total", self_cpu() - c0, time.perf_counter() - w0])
     episodes = len(result.episode_sets[0].episodes)
     print(f"seed {args.seed}, two-floor: {episodes} episodes, {len(result.rows)} runs of them")
     print(text_table(["part", "CPU s", "wall s"], [[n, f"{c:.1f}", f"{w:.1f}"] for n, c, w in rows]))
