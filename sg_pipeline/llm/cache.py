@@ -33,6 +33,10 @@ class CachedLLM:
         self.directory = Path(directory)
         self.stats = CacheStats()
         self._lock = threading.Lock()
+        # Requests being sent, by entry: the pipeline asks on several threads, and a second caller of
+        # the same request waits for the first's answer instead of paying for it again (the counts are
+        # then the same whatever the threads' timing).
+        self._sending: dict[Path, threading.Event] = {}
 
     @property
     def name(self) -> str:
@@ -44,13 +48,26 @@ class CachedLLM:
 
     def chat(self, request: ChatRequest) -> ChatResponse:
         path = self.path(request)
-        cached = _entry(path)
-        if cached is not None:
+        while True:
+            cached = _entry(path)
+            if cached is not None:
+                with self._lock:
+                    self.stats.hits += 1
+                return cached
             with self._lock:
-                self.stats.hits += 1
-            return cached
-        with self._lock:
-            self.stats.misses += 1  # a request sent to the backend, answered or not
+                sending = self._sending.get(path)
+                if sending is None:
+                    self._sending[path] = threading.Event()
+                    self.stats.misses += 1  # a request sent to the backend, answered or not
+                    break
+            sending.wait()  # then its answer is stored; if it failed, this caller sends the request itself
+        try:
+            return self._send(request, path)
+        finally:
+            with self._lock:
+                self._sending.pop(path).set()
+
+    def _send(self, request: ChatRequest, path: Path) -> ChatResponse:
         response = self.inner.chat(request)  # failures are not cached: a rerun retries them
         path.parent.mkdir(parents=True, exist_ok=True)
         body = {"template": request.template, "backend": self.inner.name, "model": response.model,

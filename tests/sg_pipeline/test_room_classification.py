@@ -1,3 +1,5 @@
+import threading
+
 import pytest
 
 from sg_pipeline.errors import ConfigError, LLMError
@@ -80,6 +82,56 @@ def test_cache_answers_a_rerun_without_requests(tmp_path):
     again = classify_polling(cached, ROOMS, TYPICAL)
     assert len(llm.asked) == sent and cached.stats.misses == 0 and cached.stats.hits == 15
     assert again == first
+
+
+class _Held:
+    """Answers once `release` is set, counting what it was sent."""
+
+    name = "test:held"
+
+    def __init__(self):
+        self.started, self.release, self.sent = threading.Event(), threading.Event(), 0
+
+    def chat(self, request):
+        self.sent += 1
+        self.started.set()
+        self.release.wait(30)
+        return ChatResponse("bathroom", model="held")
+
+
+def test_a_request_already_being_sent_is_waited_for_not_sent_again(tmp_path):
+    """Two threads asking the same thing at once: one request goes out, the other caller gets its
+    answer from the cache (before, both were sent, and the counts depended on the threads' timing)."""
+    llm = _Held()
+    cached, request = CachedLLM(llm, tmp_path), ChatRequest((Message("user", "room?"),), template="t@1", seed=3)
+    answers = []
+    threads = [threading.Thread(target=lambda: answers.append(cached.chat(request))) for _ in range(2)]
+    threads[0].start()
+    llm.started.wait(30)  # the first caller's request is out
+    threads[1].start()
+    threads[1].join(0.2)
+    llm.release.set()
+    for t in threads:
+        t.join(30)
+    assert llm.sent == 1 and (cached.stats.hits, cached.stats.misses) == (1, 1)
+    assert sorted((a.text, a.cached) for a in answers) == [("bathroom", False), ("bathroom", True)]
+
+
+def test_the_waiter_sends_the_request_itself_when_the_first_call_fails(tmp_path):
+    class FailsOnce(_Held):
+        def chat(self, request):
+            if self.sent == 0:
+                self.sent += 1
+                self.release.wait(30)
+                raise LLMError("backend down")
+            return super().chat(request)
+
+    llm = FailsOnce()
+    llm.release.set()
+    cached, request = CachedLLM(llm, tmp_path), ChatRequest((Message("user", "room?"),), template="t@1")
+    with pytest.raises(LLMError, match="backend down"):
+        cached.chat(request)
+    assert cached.chat(request).text == "bathroom" and llm.sent == 2 and not cached._sending
 
 
 def test_cache_key_changes_with_template_version_and_seed():
