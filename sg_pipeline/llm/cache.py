@@ -56,6 +56,11 @@ class CachedLLM:
                 return cached
             with self._lock:
                 sending = self._sending.get(path)
+                # No sender: none yet, or one that stored its answer since the look above (it does so
+                # before it leaves `_sending`), so the entry is looked up again here, under the lock.
+                if sending is None and (cached := _entry(path)) is not None:
+                    self.stats.hits += 1
+                    return cached
                 if sending is None:
                     self._sending[path] = threading.Event()
                     self.stats.misses += 1  # a request sent to the backend, answered or not
