@@ -122,16 +122,31 @@ def test_the_waiter_sends_the_request_itself_when_the_first_call_fails(tmp_path)
         def chat(self, request):
             if self.sent == 0:
                 self.sent += 1
+                self.started.set()
                 self.release.wait(30)
                 raise LLMError("backend down")
-            return super().chat(request)
+            self.sent += 1
+            return ChatResponse("bathroom", model="held")
 
     llm = FailsOnce()
-    llm.release.set()
     cached, request = CachedLLM(llm, tmp_path), ChatRequest((Message("user", "room?"),), template="t@1")
-    with pytest.raises(LLMError, match="backend down"):
-        cached.chat(request)
-    assert cached.chat(request).text == "bathroom" and llm.sent == 2 and not cached._sending
+    got: dict[str, object] = {}
+
+    def ask(name):
+        try:
+            got[name] = cached.chat(request).text
+        except LLMError as e:
+            got[name] = str(e)
+
+    first, waiter = (threading.Thread(target=ask, args=(n,)) for n in ("first", "waiter"))
+    first.start()
+    llm.started.wait(30)  # the first call is out; the waiter comes while it is
+    waiter.start()
+    waiter.join(0.2)
+    llm.release.set()
+    first.join(30), waiter.join(30)
+    assert got == {"first": "backend down", "waiter": "bathroom"} and llm.sent == 2
+    assert (cached.stats.hits, cached.stats.misses) == (0, 2) and not cached._sending
 
 
 def test_cache_key_changes_with_template_version_and_seed():
