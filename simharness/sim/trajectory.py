@@ -42,6 +42,7 @@ PEEK_RANGE = 1.5  # a robot looking into a room from outside stands within this 
 # optical axis that any RGB-D preset's vertical field of view (58 degrees and up) contains.
 _VIEW_OFFSETS_DEG = (-10.0, 0.0, 10.0, 20.0, 25.0)
 _VIEW_AZIMUTHS = 72
+_SIGHT_BATCH = 16  # sight lines a shortcut tests per call
 _QUAD_SEGS = 16  # segments per quarter circle of the buffered obstacle outlines
 _SLACK = 1e-9  # relative slack when sizing motion steps, so exact multiples do not add a step
 
@@ -143,7 +144,8 @@ def plan_tour(scene: Scene, world: World, robot: RobotConfig = RobotConfig(), *,
     if start is None:
         raise HarnessError(f"floor {floor_index}: the robot (radius {robot.radius} m) finds no free pose in the hub "
                            f"room {hub.id} ({hub.label}) from which it sees the floor")
-    reach = np.isfinite(csgraph.dijkstra(graph, directed=False, indices=start))
+    _, component = csgraph.connected_components(graph, directed=False)
+    reach = component == component[start]  # the cells a path from the start reaches
     order = [hub] + [r for r in rooms if r is not hub]
     cells = [start]
     for r in order[1:]:
@@ -182,11 +184,12 @@ def check_trajectory(world: World, trajectory: Trajectory, robot: RobotConfig, s
     advance by ``1 / fps``.
     """
     k = trajectory.floor_index
-    for i, (x, y, yaw) in enumerate(trajectory.base):
-        hits = world.collisions(float(x), float(y), float(yaw), k, robot)
-        if hits:
-            raise HarnessError(f"trajectory on floor {k}: pose {i} at ({x:.3f}, {y:.3f}) m collides with "
-                               f"{', '.join(hits)}")
+    first = world.first_collision(trajectory.base, k, robot)
+    if first is not None:
+        i, hits = first
+        x, y, _ = trajectory.base[i]
+        raise HarnessError(f"trajectory on floor {k}: pose {i} at ({x:.3f}, {y:.3f}) m collides with "
+                           f"{', '.join(hits)}")
     step = np.diff(trajectory.base, axis=0)
     moved = np.hypot(step[:, 0], step[:, 1])
     turned = np.abs(wrap_angle(step[:, 2]))
@@ -225,17 +228,21 @@ class _Grid:
             cells.append(int(pred[cells[-1]]))
         return self.centres[cells[::-1]]
 
-    def visible(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Whether the robot's centre can drive straight from a to b outside `blocked`."""
-        return not shapely.intersects(shapely.LineString([a, b]), self.blocked)
-
     def shortcut(self, path: np.ndarray) -> list[np.ndarray]:
-        """Waypoints of `path` after greedy line-of-sight shortcuts (the first and last kept)."""
+        """Waypoints of `path` after greedy line-of-sight shortcuts (the first and last kept): from
+        each waypoint, the farthest cell before the first one it cannot see straight."""
         out, i = [path[0]], 0
         while i < len(path) - 1:
             j = i + 1
-            while j + 1 < len(path) and self.visible(path[i], path[j + 1]):
-                j += 1
+            # The sight lines to the next cells are tested a batch at a time, in one call.
+            while j + 1 < len(path):
+                ahead = path[j + 1:j + 1 + _SIGHT_BATCH]
+                lines = shapely.linestrings(np.stack([np.broadcast_to(path[i], ahead.shape), ahead], axis=1))
+                blocked = np.flatnonzero(shapely.intersects(lines, self.blocked))
+                if len(blocked):
+                    j += int(blocked[0])
+                    break
+                j += len(ahead)
             out.append(path[j])
             i = j
         return out

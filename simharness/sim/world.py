@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from scipy import sparse
+from scipy.sparse import csgraph
 from scipy.spatial.transform import Rotation
 from shapely.geometry import Polygon
 
@@ -39,6 +41,11 @@ pybullet = import_pybullet()
 #: Rays per rayTestBatch call. pybullet refuses more than 16384 and, given exactly 16384, answers
 #: only 16383 of them (3.2.7), so batches stay below that.
 RAY_BATCH = 16000
+#: Rays from which a batch is cast on every core: below it, starting the threads costs more than they save
+#: (a planner's view test casts a few hundred).
+_THREADED_RAYS = 2000
+#: Poses `World.first_collision` screens per array operation.
+_POSE_BATCH = 2048
 # Collision filter groups. Rays are cast in pybullet's default group (1), so both layers accept
 # group 1, and a ray's mask picks the layer it may hit.
 _SOLID, _RAYS, _DEFAULT = 4, 2, 1
@@ -111,15 +118,23 @@ class World:
                                             baseOrientation=_quat(ob.rotation), physicsClientId=self._client)
             pybullet.setCollisionFilterGroupMask(body, -1, _SOLID, _DEFAULT, physicsClientId=self._client)
             self._bodies.append(body)
-        for m in render_meshes(scene):
+        # The ray layer is one body: a ray then walks one triangle tree instead of the broad phase's
+        # boxes of every mesh and then each mesh's own tree (40% less work per ray), and it meets the
+        # same triangles, so it hits the same first point.
+        meshes = render_meshes(scene)
+        if meshes:
+            offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
+            vertices = np.concatenate([m.vertices for m in meshes])
+            faces = np.concatenate([np.asarray(m.faces) + o for m, o in zip(meshes, offsets)])
             shape = pybullet.createCollisionShape(
-                pybullet.GEOM_MESH, vertices=m.vertices.tolist(), indices=m.faces.reshape(-1).tolist(),
+                pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=faces.reshape(-1).tolist(),
                 flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self._client)
             body = pybullet.createMultiBody(0, shape, physicsClientId=self._client)
             pybullet.setCollisionFilterGroupMask(body, -1, _RAYS, _DEFAULT, physicsClientId=self._client)
         # Per floor: indices of the obstacles a robot there can touch (floor plates excluded, as it
         # stands on them) and their world AABBs, for a cheap broad phase before pybullet.
         self._near: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._footprints: dict[tuple[int, float], shapely.Geometry] = {}
         for f in scene.floors:
             idx = np.array([i for i, ob in enumerate(self.obstacles)
                             if ob.floor_index == f.index and ob.kind != "floor"], int)
@@ -174,6 +189,27 @@ class World:
         return [self.obstacles[i].name for i in idx[hit]
                 if pybullet.getClosestPoints(body, self._bodies[i], self.margin, physicsClientId=cid)]
 
+    def first_collision(self, poses: np.ndarray, floor_index: int, robot: RobotConfig) -> tuple[int, list[str]] | None:
+        """The index of the first of `poses` that collides and what it hits (`collisions`), or None.
+
+        `poses` is (n, 3) float: x, y (m) and yaw (rad), world. The broad phase of every pose is
+        one array operation, so only the poses near an obstacle's box reach pybullet.
+        """
+        z0 = self.elevation(floor_index)
+        _, boxes = self._near[floor_index]
+        reach = robot.radius + self.margin
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        boxes = boxes[(boxes[:, 0, 2] <= z0 + robot.height) & (boxes[:, 1, 2] >= z0)]
+        for start in range(0, len(poses), _POSE_BATCH):
+            x, y = (poses[start:start + _POSE_BATCH, k, None] for k in (0, 1))
+            near = ((boxes[:, 0, 0] <= x + reach) & (boxes[:, 1, 0] >= x - reach)
+                    & (boxes[:, 0, 1] <= y + reach) & (boxes[:, 1, 1] >= y - reach)).any(axis=1)
+            for i in np.flatnonzero(near) + start:
+                hits = self.collisions(float(poses[i, 0]), float(poses[i, 1]), float(poses[i, 2]), floor_index, robot)
+                if hits:
+                    return int(i), hits
+        return None
+
     def robot_collides(self, x: float, y: float, yaw: float, floor_index: int, robot: RobotConfig) -> bool:
         """Whether a robot at (x, y, yaw) (m, rad, world) on floor `floor_index` hits the static world."""
         return bool(self.collisions(x, y, yaw, floor_index, robot))
@@ -197,10 +233,13 @@ class World:
         plates excepted; ``robot=None`` is ``RobotConfig()``.
         """
         robot = robot or RobotConfig()
-        z0 = self.elevation(floor_index)
-        idx, boxes = self._near[floor_index]
-        band = (boxes[:, 0, 2] < z0 + robot.height) & (boxes[:, 1, 2] > z0)
-        return shapely.union_all([self.obstacles[i].footprint() for i in idx[band]])
+        key = (floor_index, robot.height)
+        if key not in self._footprints:  # the obstacles never change: a floor's union is made once
+            z0 = self.elevation(floor_index)
+            idx, boxes = self._near[floor_index]
+            band = (boxes[:, 0, 2] < z0 + robot.height) & (boxes[:, 1, 2] > z0)
+            self._footprints[key] = shapely.union_all([self.obstacles[i].footprint() for i in idx[band]])
+        return self._footprints[key]
 
     def occupancy(self, floor_index: int, resolution: float = 0.05, inflate: float | None = None, *,
                   robot: RobotConfig | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -240,6 +279,7 @@ class World:
         nx, ny = (int(math.ceil(v)) for v in (top - origin) / resolution)
         if inflate > 0:
             shapes = shapes.buffer(inflate, quad_segs=16)
+        shapely.prepare(shapes)  # the same answers, several times faster over a whole grid
         gx, gy = np.meshgrid(origin[0] + (np.arange(nx) + 0.5) * resolution,
                              origin[1] + (np.arange(ny) + 0.5) * resolution)
         return shapely.intersects_xy(shapes, gx, gy), origin
@@ -308,13 +348,17 @@ class World:
         pos = np.zeros((len(origins), 3))
         nrm = np.zeros((len(origins), 3))
         for s in range(0, len(origins), RAY_BATCH):
-            out = pybullet.rayTestBatch(origins[s:s + RAY_BATCH].tolist(), targets[s:s + RAY_BATCH].tolist(),
-                                        collisionFilterMask=_RAYS, numThreads=0, physicsClientId=cid)
-            if len(out) != len(origins[s:s + RAY_BATCH]):
-                raise HarnessError(f"pybullet answered {len(out)} of {len(origins[s:s + RAY_BATCH])} rays in a batch")
-            for k, r in enumerate(out, start=s):
-                if r[0] >= 0:
-                    hit[k], pos[k], nrm[k] = True, r[3], r[4]
+            batch = slice(s, s + RAY_BATCH)
+            n = len(origins[batch])
+            out = pybullet.rayTestBatch(origins[batch].tolist(), targets[batch].tolist(), collisionFilterMask=_RAYS,
+                                        numThreads=0 if n >= _THREADED_RAYS else 1, physicsClientId=cid)
+            if len(out) != n:
+                raise HarnessError(f"pybullet answered {len(out)} of {n} rays in a batch")
+            found = np.flatnonzero([r[0] >= 0 for r in out])
+            if len(found):
+                hit[s + found] = True
+                pos[s + found] = [out[k][3] for k in found]
+                nrm[s + found] = [out[k][4] for k in found]
         return hit, pos, nrm
 
     def ray_depth(self, T_world_camera: np.ndarray, intrinsics: Intrinsics, stride: int = 1, *,
@@ -357,7 +401,13 @@ class World:
 
 def _quat(R: np.ndarray) -> list[float]:
     """pybullet's xyzw quaternion of a rotation matrix (scipy uses the same order)."""
+    if np.array_equal(R, _EYE):  # structure boxes, most of a world: scipy's answer, without scipy
+        return list(_EYE_QUAT)
     return Rotation.from_matrix(R).as_quat().tolist()
+
+
+_EYE = np.eye(3)
+_EYE_QUAT = tuple(Rotation.from_matrix(_EYE).as_quat().tolist())
 
 
 def _obstacles(scene: Scene, floor_of: dict[str, int]) -> list[Obstacle]:
@@ -416,10 +466,18 @@ def _boxes(scene: Scene, key: str) -> list[tuple[np.ndarray, np.ndarray]]:
     """The axis-aligned boxes a merged structure mesh is made of, as (lo, hi) corners."""
     if key not in scene.structure_meshes:
         return []
+    mesh = scene.structure_meshes[key]
+    # The parts are the mesh's pieces connected through shared edges (what trimesh's `split` finds,
+    # without building a mesh per part: only each part's vertices are needed).
+    faces, adjacency = mesh.faces, mesh.face_adjacency
+    n = len(faces)
+    count, label = csgraph.connected_components(
+        sparse.coo_matrix((np.ones(len(adjacency)), (adjacency[:, 0], adjacency[:, 1])), shape=(n, n)), directed=False)
+    order = np.argsort(label, kind="stable")
     out = []
-    for part in scene.structure_meshes[key].split(only_watertight=False):
-        lo, hi = part.bounds
-        v = part.vertices
+    for part in np.split(order, np.flatnonzero(np.diff(label[order])) + 1):
+        v = mesh.vertices[np.unique(faces[part])]
+        lo, hi = v.min(axis=0), v.max(axis=0)
         at_corner = np.isclose(v, lo, atol=1e-6) | np.isclose(v, hi, atol=1e-6)
         if not at_corner.all():
             raise HarnessError(f"structure mesh {key!r}: a part with bounds {lo.round(3).tolist()}-"
