@@ -31,7 +31,7 @@ from scenes.model import Room, Scene
 from simharness.errors import HarnessError, UsageError
 from simharness.sim.grid import grid_graph
 from simharness.sim.robot import RobotConfig, camera_poses, wrap_angle
-from simharness.sim.world import World
+from simharness.sim.world import World, first_collision
 
 # Extra inflation of the planning grid over the exact outlines: a step between neighbouring free
 # cell centres sags toward an obstacle by at most (cell diagonal / 2)^2 / (2 * radius), ~3 mm.
@@ -184,7 +184,7 @@ def check_trajectory(world: World, trajectory: Trajectory, robot: RobotConfig, s
     advance by ``1 / fps``.
     """
     k = trajectory.floor_index
-    first = world.first_collision(trajectory.base, k, robot)
+    first = first_collision(world, trajectory.base, k, robot)
     if first is not None:
         i, hits = first
         x, y, _ = trajectory.base[i]

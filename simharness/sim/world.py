@@ -189,27 +189,6 @@ class World:
         return [self.obstacles[i].name for i in idx[hit]
                 if pybullet.getClosestPoints(body, self._bodies[i], self.margin, physicsClientId=cid)]
 
-    def first_collision(self, poses: np.ndarray, floor_index: int, robot: RobotConfig) -> tuple[int, list[str]] | None:
-        """The index of the first of `poses` that collides and what it hits (`collisions`), or None.
-
-        `poses` is (n, 3) float: x, y (m) and yaw (rad), world. The broad phase of every pose is
-        one array operation, so only the poses near an obstacle's box reach pybullet.
-        """
-        z0 = self.elevation(floor_index)
-        _, boxes = self._near[floor_index]
-        reach = robot.radius + self.margin
-        poses = np.asarray(poses, float).reshape(-1, 3)
-        boxes = boxes[(boxes[:, 0, 2] <= z0 + robot.height) & (boxes[:, 1, 2] >= z0)]
-        for start in range(0, len(poses), _POSE_BATCH):
-            x, y = (poses[start:start + _POSE_BATCH, k, None] for k in (0, 1))
-            near = ((boxes[:, 0, 0] <= x + reach) & (boxes[:, 1, 0] >= x - reach)
-                    & (boxes[:, 0, 1] <= y + reach) & (boxes[:, 1, 1] >= y - reach)).any(axis=1)
-            for i in np.flatnonzero(near) + start:
-                hits = self.collisions(float(poses[i, 0]), float(poses[i, 1]), float(poses[i, 2]), floor_index, robot)
-                if hits:
-                    return int(i), hits
-        return None
-
     def robot_collides(self, x: float, y: float, yaw: float, floor_index: int, robot: RobotConfig) -> bool:
         """Whether a robot at (x, y, yaw) (m, rad, world) on floor `floor_index` hits the static world."""
         return bool(self.collisions(x, y, yaw, floor_index, robot))
@@ -397,6 +376,28 @@ class World:
         hit, pos, _ = self.cast_rays(origins, origins + (d * zfar) @ T[:3, :3].T)
         depth = np.where(hit, (pos - T[:3, 3]) @ T[:3, 2], 0.0)
         return depth.reshape(u.shape).astype(np.float32)
+
+
+def first_collision(world: World, poses: np.ndarray, floor_index: int, robot: RobotConfig) -> tuple[int, list[str]] | None:
+    """The index of the first of `poses` that collides and what it hits (`World.collisions`), or None.
+
+    `poses` is (n, 3) float: x, y (m) and yaw (rad), world. The broad phase of every pose is
+    one array operation, so only the poses near an obstacle's box reach pybullet.
+    """
+    z0 = world.elevation(floor_index)
+    _, boxes = world._near[floor_index]
+    reach = robot.radius + world.margin
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    boxes = boxes[(boxes[:, 0, 2] <= z0 + robot.height) & (boxes[:, 1, 2] >= z0)]
+    for start in range(0, len(poses), _POSE_BATCH):
+        x, y = (poses[start:start + _POSE_BATCH, k, None] for k in (0, 1))
+        near = ((boxes[:, 0, 0] <= x + reach) & (boxes[:, 1, 0] >= x - reach)
+                & (boxes[:, 0, 1] <= y + reach) & (boxes[:, 1, 1] >= y - reach)).any(axis=1)
+        for i in np.flatnonzero(near) + start:
+            hits = world.collisions(float(poses[i, 0]), float(poses[i, 1]), float(poses[i, 2]), floor_index, robot)
+            if hits:
+                return int(i), hits
+    return None
 
 
 def _quat(R: np.ndarray) -> list[float]:
