@@ -549,7 +549,12 @@ class PyrenderRenderer:
                 self._gl.glDeleteFramebuffers(1, [self._fbo])
                 self._gl.glDeleteRenderbuffers(len(self._renderbuffers), self._renderbuffers)
             self._draws, self._fbo = [], None
-            self._renderer.delete()
+            # pyrender's own `delete` ends with a full gc.collect, which costs a tenth of a second in a
+            # bare process and more the more objects a process holds: the same release without it.
+            offscreen = self._renderer
+            offscreen._renderer.delete()
+            offscreen._platform.delete_context()
+            offscreen._renderer = offscreen._platform = None
             self._renderer = None
 
     def __enter__(self) -> PyrenderRenderer:

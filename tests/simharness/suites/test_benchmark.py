@@ -1,8 +1,9 @@
 """`simharness benchmark`: the same bytes on the local pool and on Ray, resumable after a kill,
 failed items reported while the others finish, and bad input refused before any work.
 
-Items are small-preset apartments rendered at 64x48 and 0.2 frames/s (about 35 frames), so that
-twenty of them on two executors fit the test budget; the bytes do not depend on the size.
+Items are tiny-preset apartments (one floor, three rooms) rendered at 64x48 and 0.2 frames/s (about
+15 frames), so that twenty of them on two executors fit the test budget: what an executor does with
+an item (build it, seal it, record it) does not depend on the apartment's size.
 """
 
 import hashlib
@@ -21,7 +22,7 @@ from simharness.cli import main
 from simharness.suites.executors import EXECUTORS, make_executor
 from simharness.suites.manifest import read_manifest, seal, verify
 
-ITEM_ARGS = ["--preset", "small", "--size", "64x48", "--fps", "0.2", "--quiet"]
+ITEM_ARGS = ["--preset", "tiny", "--size", "64x48", "--fps", "0.2", "--quiet"]
 SEEDS = range(1, 21)
 
 
@@ -115,7 +116,7 @@ def test_items_are_sealed_with_their_hashes(killed_and_resumed):
     assert record.digest.tree_sha256 == hashlib.sha256((item / "SHA256SUMS").read_bytes()).hexdigest()
     assert record.digest.bytes == sum((item / f).stat().st_size for f in files)
     assert record.digest.sizes["scene"] + record.digest.sizes["dataset"] == record.digest.bytes
-    assert record.spec["seed"] == 5 and record.spec["rooms"] == 6
+    assert record.spec["seed"] == 5 and record.spec["rooms"] == 3
     assert record.settings["camera"]["width"] == 64 and record.settings["robot"]["fps"] == 0.2
 
 
@@ -143,7 +144,7 @@ def test_a_suite_is_built_again_from_its_suite_json(killed_and_resumed, tmp_path
 
     local = killed_and_resumed[0]
     recorded = json.loads((local / "suite.json").read_text())
-    assert recorded["seeds"] == list(SEEDS) and recorded["spec"]["rooms"] == 6
+    assert recorded["seeds"] == list(SEEDS) and recorded["spec"]["rooms"] == 3
     # Alone, the file gives the whole suite: its spec, camera, render settings and seeds.
     config = suite_config_from(build_parser().parse_args(["benchmark", "--config", str(local / "suite.json"),
                                                           "--out", "unused"]))
@@ -162,10 +163,10 @@ def test_a_suite_is_built_again_from_its_suite_json(killed_and_resumed, tmp_path
 
 
 def test_a_failing_item_is_reported_and_the_others_finish(tmp_path, capsys):
-    # At 10x7.5 m, seed 1's program needs a deeper footprint (the spec check of the floorplan
-    # fails), and seed 3's fits: a real failure of one item, not an injected one.
+    # At 10x7.5 m, the small preset's seed 1 needs a deeper footprint (the spec check of the
+    # floorplan fails), and seed 3's fits: a real failure of one item, not an injected one.
     out = tmp_path / "s"
-    args = ["benchmark", "--seeds", "1,3", *ITEM_ARGS, "--footprint", "10x7.5", "--out", str(out)]
+    args = ["benchmark", "--seeds", "1,3", *ITEM_ARGS, "--preset", "small", "--footprint", "10x7.5", "--out", str(out)]
     assert main(args) == 1
     captured = capsys.readouterr()
     assert "2 items, 1 built, 0 already done, 1 failed" in captured.out
