@@ -8,9 +8,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import fcl
 import numpy as np
 import shapely
 import trimesh
+import scipy.sparse
+from scipy.sparse.csgraph import connected_components
 
 from scenes.model import Scene
 
@@ -42,9 +45,45 @@ def collisions(scene: Scene, manager: trimesh.collision.CollisionManager | None 
     return sorted(out, key=lambda p: (p.a, p.b))
 
 
+class _Manager(trimesh.collision.CollisionManager):
+    """trimesh's collision manager, with the FCL geometry of each mesh made faster (`fcl_geometry`)."""
+
+    def _get_fcl_obj(self, mesh: trimesh.Trimesh) -> fcl.CollisionGeometry:
+        return fcl_geometry(mesh)
+
+
+def fcl_geometry(mesh: trimesh.Trimesh) -> fcl.CollisionGeometry:
+    """The FCL geometry trimesh's `CollisionManager` makes of `mesh`, the same one, made faster.
+
+    trimesh makes a convex mesh an `fcl.Convex` and any other a BVH. Its convexity test first asks
+    for a watertight mesh of one body, both through cached edge graphs that cost more than the BVH;
+    a mesh of several bodies is no convex whatever the rest says, and most meshes here have several
+    (an object's parts share no vertices), so the body count, counted as trimesh counts it (vertices
+    joined by face edges, an unused vertex a body of its own), decides them without the graphs. A
+    mesh of one body is left to trimesh's own test. The BVH takes plain arrays: fcl reads them row
+    by row, and a row of trimesh's tracked arrays costs a Python call of its own.
+    """
+    if _bodies(mesh) == 1 and mesh.is_convex:
+        return trimesh.collision.mesh_to_convex(mesh)
+    bvh = fcl.BVHModel()
+    bvh.beginModel(num_tris_=len(mesh.faces), num_vertices_=len(mesh.vertices))
+    bvh.addSubModel(verts=mesh.vertices.view(np.ndarray), triangles=mesh.faces.view(np.ndarray))
+    bvh.endModel()
+    return bvh
+
+
+def _bodies(mesh: trimesh.Trimesh) -> int:
+    """The connected groups of vertices of `mesh`, as `Trimesh.body_count` counts them."""
+    faces = mesh.faces.view(np.ndarray)
+    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    n = len(mesh.vertices)
+    graph = scipy.sparse.coo_matrix((np.ones(len(edges), bool), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return int(connected_components(graph, directed=False, return_labels=False))
+
+
 def _objects(scene: Scene) -> trimesh.collision.CollisionManager:
     """A collision manager of the scene's objects, placed (building each one's BVH is most of the cost)."""
-    manager = trimesh.collision.CollisionManager()
+    manager = _Manager()
     for o in scene.objects:
         manager.add_object(o.id, scene.object_meshes[o.id], transform=o.T_world_object)
     return manager

@@ -5,8 +5,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+import trimesh
 
-from scenes.collision import collisions, containment, doorway_blockers
+from scenes.collision import collisions, containment, doorway_blockers, fcl_geometry
 
 
 @pytest.fixture()
@@ -67,3 +68,16 @@ def test_floating_or_sunken_items_are_found(scene):
     sunk[2, 3] -= 0.03
     _move(scene, chair, sunk)
     assert any(p.kind == "support" and p.a == chair.id and p.b == "floor" for p in containment(scene))
+
+
+def test_fcl_geometry_is_the_one_trimesh_makes(two_floor):
+    """A Convex for a convex mesh and a BVH for any other, as trimesh's own manager decides."""
+    box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+    apart = trimesh.util.concatenate([box, box.copy().apply_translation((5.0, 0.0, 0.0))])
+    stray = trimesh.Trimesh(np.vstack([box.vertices, [[9.0, 9.0, 9.0]]]), box.faces, process=False)  # 2 bodies
+    holed = trimesh.Trimesh(box.vertices, box.faces[:-1], process=False)  # one body, not watertight
+    meshes = [box, apart, stray, holed, *two_floor.object_meshes.values(), *two_floor.structure_meshes.values()]
+    ours = [type(fcl_geometry(m)).__name__ for m in meshes]
+    theirs = [type(trimesh.collision.CollisionManager()._get_fcl_obj(m.copy())).__name__ for m in meshes]
+    assert ours[:4] == ["Convex", "BVHModel", "BVHModel", "BVHModel"]
+    assert ours == theirs
