@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
+from numpy.typing import NDArray
 
 from scenes.catalog import COLORS
 from scenes.errors import FloorplanError
@@ -107,7 +108,7 @@ def build_structure(spec: ApartmentSpec, plan: Layout, room_ids: list[list[str]]
             ("ceiling", ceiling_parts), ("door", door_parts), ("window", window_parts), ("stairs", stair_parts)]
         for name, parts in groups:
             if parts:
-                out.meshes[f"{fid}/{name}"] = trimesh.util.concatenate(parts)
+                out.meshes[f"{fid}/{name}"] = _merged(parts)
     return out
 
 
@@ -167,7 +168,7 @@ def _place_walls(out: Structure, fl: FloorLayout, fid: str,
 
 def _place_doors(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str],
                  lines: dict[tuple[str, float], list[tuple[float, float]]], cuts: dict[tuple[str, float], list[_Cut]],
-                 h: float, t: float, rng: np.random.Generator) -> list[trimesh.Trimesh]:
+                 h: float, t: float, rng: np.random.Generator) -> list[_Box]:
     """Append the floor's door records, approaches and leaf keep-outs to `out`; returns the door meshes.
 
     `room_ids` are this floor's. Only a door's leaf draws from `rng`, in door order.
@@ -199,7 +200,7 @@ def _place_doors(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str],
     return parts
 
 
-def _place_windows(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str], t: float) -> list[trimesh.Trimesh]:
+def _place_windows(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str], t: float) -> list[_Box]:
     """Append the floor's window records to `out.windows`; returns their frames' meshes."""
     z0 = fl.elevation
     parts = []
@@ -213,9 +214,9 @@ def _place_windows(out: Structure, fl: FloorLayout, fid: str, room_ids: list[str
 
 
 def _wall_meshes(fl: FloorLayout, lined: list[tuple[str, float, Wall, tuple[float, float]]], paints: list[str],
-                 facade: str, t: float) -> dict[str, list[trimesh.Trimesh]]:
+                 facade: str, t: float) -> dict[str, list[_Box]]:
     """The floor's wall face boxes by paint; `paints` is each room's wall material."""
-    wall_parts: dict[str, list[trimesh.Trimesh]] = {}
+    wall_parts: dict[str, list[_Box]] = {}
     for axis, coord, w, span in lined:
         if span[1] - span[0] < 1e-9:
             continue  # a stub inside the wall it abuts
@@ -225,7 +226,7 @@ def _wall_meshes(fl: FloorLayout, lined: list[tuple[str, float, Wall, tuple[floa
 
 
 def _plates(plan: Layout, fl: FloorLayout, floorings: list[str],
-            h: float) -> tuple[dict[str, list[trimesh.Trimesh]], list[trimesh.Trimesh]]:
+            h: float) -> tuple[dict[str, list[_Box]], list[_Box]]:
     """(floor plates by material, ceiling plates) of the floor, less the stairwells here and above.
 
     `floorings` is each room's floor material.
@@ -234,7 +235,7 @@ def _plates(plan: Layout, fl: FloorLayout, floorings: list[str],
     hole_here = fl.stair.hole if fl.stair is not None else None
     above = plan.floors[fl.index + 1].stair if fl.index + 1 < len(plan.floors) else None
     hole_above = above.hole if above is not None else None
-    floor_parts: dict[str, list[trimesh.Trimesh]] = {}
+    floor_parts: dict[str, list[_Box]] = {}
     for i, cell in fl.cells:
         name = floorings[i]
         rgb = material(name).rgb
@@ -249,7 +250,7 @@ def _plates(plan: Layout, fl: FloorLayout, floorings: list[str],
 
 
 def _place_stairs(out: Structure, spec: ApartmentSpec, plan: Layout, fl: FloorLayout,
-                  room_ids: list[list[str]]) -> list[trimesh.Trimesh]:
+                  room_ids: list[list[str]]) -> list[_Box]:
     """Append the floor's stair record and keep-outs (flight, stairwell, railings) to `out`; returns their meshes."""
     stair = fl.stair
     if stair is None:
@@ -387,7 +388,7 @@ def _along(d, lo: float, hi: float, across_lo: float, across_hi: float) -> Rect:
     return Rect(across_lo, lo, across_hi, hi)
 
 
-def _door_frame(d: DoorPlan, z0: float, t: float) -> list[trimesh.Trimesh]:
+def _door_frame(d: DoorPlan, z0: float, t: float) -> list[_Box]:
     c, half, rgb = d.center, d.width / 2, COLORS["white"]
     depth = (d.coord - t / 2 - 0.01, d.coord + t / 2 + 0.01)
     parts = []
@@ -399,7 +400,7 @@ def _door_frame(d: DoorPlan, z0: float, t: float) -> list[trimesh.Trimesh]:
     return parts
 
 
-def _window_frame(w: WindowPlan, z0: float, t: float) -> list[trimesh.Trimesh]:
+def _window_frame(w: WindowPlan, z0: float, t: float) -> list[_Box]:
     """Jambs, sill board and head of a window, flush with the wall faces (no glass)."""
     c, half, rgb = w.center, w.width / 2, COLORS["white"]
     depth = (w.coord - t / 2, w.coord + t / 2)
@@ -455,7 +456,7 @@ def _approach(fl: FloorLayout, room: int, d: DoorPlan, t: float) -> Rect:
     return _along(d, lo, hi, min(face, far), max(face, far))
 
 
-def _flight(f: Rect, z0: float, rise: float) -> list[trimesh.Trimesh]:
+def _flight(f: Rect, z0: float, rise: float) -> list[_Box]:
     """Solid steps from the flight's north end (bottom) rising toward its south end."""
     n = max(2, int(round(rise / RISER)))
     going = f.h / n
@@ -474,8 +475,52 @@ def _railings(hole: Rect, inner: Rect) -> list[Rect]:
     return rails
 
 
-def _box(lo, hi, rgb) -> trimesh.Trimesh:
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+#: An axis-aligned box of the structure: its corners lo (3,) and hi (3,), world frame, metres; its RGB.
+_Box = tuple[NDArray[np.float64], NDArray[np.float64], tuple[int, int, int]]
+
+_UNIT = trimesh.creation.box()  # the unit cube about the origin, as trimesh makes every box
+_UNIT_VERTICES = _UNIT.vertices.view(np.ndarray).copy()
+_UNIT_FACES = _UNIT.faces.view(np.ndarray).copy()
+_UNIT_NORMALS = _UNIT.face_normals.view(np.ndarray).copy()
+
+
+def _box(lo, hi, rgb) -> _Box:
+    return np.asarray(lo, float), np.asarray(hi, float), rgb
+
+
+def _merged(boxes: list[_Box]) -> trimesh.Trimesh:
+    """One vertex-coloured mesh of `boxes`, in a few array operations, the very mesh that
+    `trimesh.util.concatenate` makes of them built one by one (`_trimesh_box`): the same vertices to
+    the bit (a box's corners are the unit cube's times its extents plus its centre, and trimesh leaves
+    out a translation under 1e-8 m), faces, normals and metadata (the last box's), so scene.glb keeps
+    its bytes. A box too thin for trimesh to keep the cube's normals goes the slow way, all of them."""
+    lo, hi = np.array([b[0] for b in boxes]), np.array([b[1] for b in boxes])
+    extents, center = hi - lo, (lo + hi) / 2
+    local = _UNIT_VERTICES[None] * extents[:, None, :]
+    if not _normals_hold(local):
+        return trimesh.util.concatenate([_trimesh_box(*b) for b in boxes])
+    moved = np.abs(center).max(axis=1) >= 1e-8
+    vertices = np.where(moved[:, None, None], local + center[:, None, :], local).reshape(-1, 3)
+    faces = (_UNIT_FACES[None] + len(_UNIT_VERTICES) * np.arange(len(boxes))[:, None, None]).reshape(-1, 3)
+    colors = np.repeat(np.array([[*b[2], 255] for b in boxes], np.uint8), len(_UNIT_VERTICES), axis=0)
+    # concatenate copies a single mesh, cache (its normals) left behind, and merges several with theirs.
+    normals = None if len(boxes) == 1 else np.tile(_UNIT_NORMALS, (len(boxes), 1))
+    return trimesh.Trimesh(vertices=vertices, faces=faces, face_normals=normals,
+                           visual=trimesh.visual.ColorVisuals(vertex_colors=colors),
+                           metadata={"shape": "box", "extents": extents[-1].copy()}, process=False)
+
+
+def _normals_hold(local: NDArray[np.float64]) -> bool:
+    """Whether `trimesh.creation.box` keeps the unit cube's face normals on each box of `local`
+    ((n, 8, 3) corners about the box centres, metres): it drops them where its triangles' own normals
+    differ, on a box too thin for a face to have one."""
+    check, valid = trimesh.triangles.normals(local[:, _UNIT_FACES].reshape(-1, 3, 3))
+    compare = np.zeros((len(valid), 3))
+    compare[valid] = check
+    return bool(np.isclose(compare, np.tile(_UNIT_NORMALS, (len(local), 1))).all())
+
+
+def _trimesh_box(lo: NDArray[np.float64], hi: NDArray[np.float64], rgb: tuple[int, int, int]) -> trimesh.Trimesh:
     m = trimesh.creation.box(extents=hi - lo)
     m.apply_translation((lo + hi) / 2)
     m.visual.vertex_colors = np.tile(np.array([*rgb, 255], np.uint8), (len(m.vertices), 1))

@@ -5,11 +5,12 @@ from collections import defaultdict
 
 import numpy as np
 import pytest
+import trimesh
 
 from scenes import ApartmentSpec
 from scenes.floorplan import layout
 from scenes.program import sample_program
-from scenes.structure import build_structure
+from scenes.structure import _box, _merged, build_structure
 
 _PAINTS = ("white_paint", "cream_paint", "light_grey_paint", "sage_paint", "sky_blue_paint", "terracotta_paint",
            "butter_paint")
@@ -88,3 +89,33 @@ def test_the_overlap_check_finds_a_wall_end_in_the_face_of_a_through_wall():
     stopped = trimesh.creation.box(extents=(t, 2.0 - t / 2, 2.5))
     stopped.apply_translation((2.0, -(2.0 - t / 2) / 2 - t / 2, 1.25))
     assert visible_coplanar_overlaps({"F0/wall/white_paint": through, "F0/wall/sage_paint": stopped}) == []
+
+
+@pytest.mark.parametrize("corners", [
+    [((0.1, -2.3, 0.0), (0.7, 1.9, 2.7))],
+    [((0.1, -2.3, 0.0), (0.7, 1.9, 2.7)), ((-0.5 + 4e-9, -0.3, -1.0), (0.5, 0.3, 1.0)),
+     ((1.0 / 3, 2.0 / 7, -0.02), (5.0 / 3, 9.0 / 7, 0.0))],
+    [((0.1, -2.3, 0.0), (0.7, 1.9, 2.7)), ((2.0, 0.0, 0.0), (2.0 + 1e-9, 1e-9, 1.0))],
+], ids=["one", "three", "a-sliver"])
+def test_merged_boxes_are_trimesh_boxes_to_the_bit(corners):
+    """`_merged` is `trimesh.util.concatenate` of `trimesh.creation.box`es moved to their centres: the
+    same vertex bits (a centre within 1e-8 m of the origin is no move to trimesh), faces, normals
+    (none cached on a lone box; a sliver's own), colours and metadata; scene.glb's bytes rest on it."""
+    rgbs = [(10, 20, 30), (200, 100, 0), (1, 2, 3)]
+    theirs = []
+    for (lo, hi), rgb in zip(corners, rgbs):
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        m = trimesh.creation.box(extents=hi - lo)
+        m.apply_translation((lo + hi) / 2)
+        m.visual.vertex_colors = np.tile(np.array([*rgb, 255], np.uint8), (len(m.vertices), 1))
+        theirs.append(m)
+    want = trimesh.util.concatenate(theirs)
+    got = _merged([_box(lo, hi, rgb) for (lo, hi), rgb in zip(corners, rgbs)])
+    assert got.vertices.tobytes() == want.vertices.tobytes()
+    assert got.faces.tobytes() == want.faces.tobytes()
+    assert got.visual.vertex_colors.tobytes() == want.visual.vertex_colors.tobytes()
+    assert ("face_normals" in got._cache) == ("face_normals" in want._cache) == (len(corners) > 1)
+    assert got.face_normals.tobytes() == want.face_normals.tobytes()
+    assert (np.abs(want.face_normals).sum(axis=1) < 0.5).any() == (len(corners) == 2)  # a sliver's are none
+    assert got.metadata.keys() == want.metadata.keys() == {"shape", "extents"}
+    assert got.metadata["extents"].tolist() == want.metadata["extents"].tolist()
