@@ -121,6 +121,8 @@ def containment(scene: Scene, tol: float = 1e-6) -> list[Problem]:
     by_id = {o.id: o for o in scene.objects}
     floors = {f.id: f for f in scene.floors}
     areas = {r.id: shapely.Polygon(r.polygon).buffer(tol, join_style="mitre") for r in scene.rooms}
+    walls = {f: np.array([w.aabb for w in scene.walls if w.floor == f], float).reshape(-1, 2, 3) for f in floors}
+    supports: dict[str, trimesh.Trimesh] = {}  # each support's world mesh, made (and its ray index built) once
     for o in scene.objects:
         room = scene.room(o.room)
         lo, hi = o.aabb
@@ -137,25 +139,31 @@ def containment(scene: Scene, tol: float = 1e-6) -> list[Problem]:
             if not 0.0 <= bottom - want <= 0.005:
                 out.append(Problem("support", o.id, "floor", f"bottom {bottom:.4f} vs floor {want:.4f}"))
         elif o.support == "wall":
-            gap = min(_box_gap(o.aabb, w.aabb) for w in scene.walls if w.floor == room.floor)
+            gap = _wall_gap(o.aabb, walls[room.floor])
             if gap > 0.02:
                 out.append(Problem("support", o.id, "wall", f"{gap:.3f} m from the nearest wall"))
         else:
             # A ray straight down from the middle of the object's base must meet its support at once.
             s = by_id[o.support]
             origin = np.array([[*o.T_world_object[:2, 3], bottom + 5e-4]])
-            hits, _, _ = scene.world_mesh(s.id).ray.intersects_location(origin, np.array([[0.0, 0.0, -1.0]]))
+            if s.id not in supports:
+                supports[s.id] = scene.world_mesh(s.id)
+            hits, _, _ = supports[s.id].ray.intersects_location(origin, np.array([[0.0, 0.0, -1.0]]))
             drop = origin[0, 2] - hits[:, 2].max() if len(hits) else np.inf
             if not drop <= 0.003:
                 out.append(Problem("support", o.id, s.id, f"base is {drop:.4f} m above the support surface"))
     return out
 
 
-def _box_gap(a, b) -> float:
-    """Distance between two axis-aligned boxes [[min], [max]] (0 when they touch or overlap)."""
-    a, b = np.asarray(a), np.asarray(b)
-    d = np.maximum(0.0, np.maximum(a[0] - b[1], b[0] - a[1]))
-    return float(np.linalg.norm(d))
+def _wall_gap(box, walls) -> float:
+    """The distance from an axis-aligned box [[min], [max]] to the nearest of `walls` (n, 2, 3), 0 where
+    they touch or overlap; the minimum of `numpy.linalg.norm` of each gap vector, to the bit: the
+    vectorised norms (which may round otherwise) only pick the few walls that can be nearest."""
+    box = np.asarray(box, float)
+    d = np.maximum(0.0, np.maximum(box[0] - walls[:, 1], walls[:, 0] - box[1]))
+    rough = np.sqrt((d * d).sum(axis=1))
+    near = np.flatnonzero(rough <= rough.min() * (1.0 + 1e-9))
+    return min(float(np.linalg.norm(d[i])) for i in near)
 
 
 def verify(scene: Scene, wall_thickness: float) -> list[Problem]:

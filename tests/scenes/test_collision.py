@@ -81,3 +81,16 @@ def test_fcl_geometry_is_the_one_trimesh_makes(two_floor):
     theirs = [type(trimesh.collision.CollisionManager()._get_fcl_obj(m.copy())).__name__ for m in meshes]
     assert ours[:4] == ["Convex", "BVHModel", "BVHModel", "BVHModel"]
     assert ours == theirs
+
+
+def test_wall_item_off_its_wall_is_found_with_its_gap(scene):
+    o = next(o for o in scene.objects if o.support == "wall")
+    T = o.T_world_object.copy()
+    T[:3, 3] += T[:3, 1] * 0.1  # 10 cm out from the wall behind it, into the room
+    moved = _move(scene, o, T)
+    walls = [w for w in scene.walls if w.floor == scene.room(o.room).floor]
+    gap = min(np.linalg.norm(np.maximum(0.0, np.maximum(moved.aabb[0] - np.asarray(w.aabb[1]),
+                                                        np.asarray(w.aabb[0]) - moved.aabb[1]))) for w in walls)
+    assert 0.08 < gap < 0.12
+    found = [p for p in containment(scene) if p.kind == "support" and p.a == o.id]
+    assert [(p.b, p.detail) for p in found] == [("wall", f"{gap:.3f} m from the nearest wall")]
