@@ -1,8 +1,9 @@
 """Generation time per apartment size, on one core.
 
-Prints a table: for each size, the mean and worst wall time of `generate` (floorplan, structure,
-furnishing and the exact collision check included; the PNG map excluded), split into the
-verification share, and the time to write scene.json and scene.glb.
+Prints a table: for each size, the mean and worst wall time per apartment of `generate` with its
+checks (floorplan, structure, furnishing and the exact collision check; the PNG map excluded), the
+mean without them (``check=False``) and of the checks alone (`verify`: generate with its checks is the
+two one after the other), and the time to write scene.json and scene.glb.
 
     .venv/bin/python benchmarks/generation.py [--seeds N]
 """
@@ -29,25 +30,28 @@ def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core, as the acceptance asks
     generate(ApartmentSpec(seed=0, floors=1, rooms=3))  # warm imports and caches
-    print(f"{'floors':>6} {'rooms':>5} {'objects':>8} {'generate mean':>14} {'worst':>8} {'of which check':>15} "
-          f"{'write json+glb':>15}")
+    print(f"{'floors':>6} {'rooms':>5} {'objects':>8} {'with checks':>12} {'worst':>8} {'no checks':>10} "
+          f"{'checks':>8} {'write json+glb':>15}")
     with tempfile.TemporaryDirectory() as tmp:
         for floors, rooms in SIZES:
-            times, checks, writes, objects = [], [], [], []
+            bare, checks, writes, objects = [], [], [], []
             for seed in range(1, args.seeds + 1):
                 spec = ApartmentSpec(seed=seed, floors=floors, rooms=rooms)
                 t0 = time.perf_counter()
-                scene = generate(spec)
-                times.append(time.perf_counter() - t0)
+                scene = generate(spec, check=False)
+                bare.append(time.perf_counter() - t0)
                 t0 = time.perf_counter()
-                verify(scene, spec.wall_thickness)
+                if verify(scene, spec.wall_thickness):
+                    raise SystemExit(f"seed {seed}, {floors} floors, {rooms} rooms: verify found problems")
                 checks.append(time.perf_counter() - t0)
                 t0 = time.perf_counter()
                 write_scene(scene, tmp)
                 writes.append(time.perf_counter() - t0)
                 objects.append(len(scene.objects))
-            print(f"{floors:>6} {rooms:>5} {np.mean(objects):>8.1f} {np.mean(times) * 1e3:>11.0f} ms "
-                  f"{max(times) * 1e3:>5.0f} ms {np.mean(checks) * 1e3:>12.0f} ms {np.mean(writes) * 1e3:>12.0f} ms")
+            full = np.add(bare, checks)
+            print(f"{floors:>6} {rooms:>5} {np.mean(objects):>8.1f} {np.mean(full) * 1e3:>9.0f} ms "
+                  f"{full.max() * 1e3:>5.0f} ms {np.mean(bare) * 1e3:>7.0f} ms {np.mean(checks) * 1e3:>5.0f} ms "
+                  f"{np.mean(writes) * 1e3:>12.0f} ms")
 
 
 if __name__ == "__main__":
