@@ -5,8 +5,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+import trimesh
 
-from scenes.collision import collisions, containment, doorway_blockers
+from scenes.collision import collisions, containment, doorway_blockers, fcl_geometry
 
 
 @pytest.fixture()
@@ -67,3 +68,29 @@ def test_floating_or_sunken_items_are_found(scene):
     sunk[2, 3] -= 0.03
     _move(scene, chair, sunk)
     assert any(p.kind == "support" and p.a == chair.id and p.b == "floor" for p in containment(scene))
+
+
+def test_fcl_geometry_is_the_one_trimesh_makes(two_floor):
+    """A Convex for a convex mesh and a BVH for any other, as trimesh's own manager decides."""
+    box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+    apart = trimesh.util.concatenate([box, box.copy().apply_translation((5.0, 0.0, 0.0))])
+    stray = trimesh.Trimesh(np.vstack([box.vertices, [[9.0, 9.0, 9.0]]]), box.faces, process=False)  # 2 bodies
+    holed = trimesh.Trimesh(box.vertices, box.faces[:-1], process=False)  # one body, not watertight
+    meshes = [box, apart, stray, holed, *two_floor.object_meshes.values(), *two_floor.structure_meshes.values()]
+    ours = [type(fcl_geometry(m)).__name__ for m in meshes]
+    theirs = [type(trimesh.collision.CollisionManager()._get_fcl_obj(m.copy())).__name__ for m in meshes]
+    assert ours[:4] == ["Convex", "BVHModel", "BVHModel", "BVHModel"]
+    assert ours == theirs
+
+
+def test_wall_item_off_its_wall_is_found_with_its_gap(scene):
+    o = next(o for o in scene.objects if o.support == "wall")
+    T = o.T_world_object.copy()
+    T[:3, 3] += T[:3, 1] * 0.1  # 10 cm out from the wall behind it, into the room
+    moved = _move(scene, o, T)
+    walls = [w for w in scene.walls if w.floor == scene.room(o.room).floor]
+    gap = min(np.linalg.norm(np.maximum(0.0, np.maximum(moved.aabb[0] - np.asarray(w.aabb[1]),
+                                                        np.asarray(w.aabb[0]) - moved.aabb[1]))) for w in walls)
+    assert 0.08 < gap < 0.12
+    found = [p for p in containment(scene) if p.kind == "support" and p.a == o.id]
+    assert [(p.b, p.detail) for p in found] == [("wall", f"{gap:.3f} m from the nearest wall")]
