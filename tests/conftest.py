@@ -35,6 +35,26 @@ if TYPE_CHECKING:
 
 SEEDS = range(1, 51)
 
+#: The thread pools a worker process's code may start: this project's (`SIMHARNESS_THREADS`: the bake,
+#: PNG writers, objects layer, scoring), OpenMP's (Open3D), OpenBLAS's (numpy) and llvmpipe's (Mesa).
+THREAD_POOLS = ("SIMHARNESS_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS")
+
+
+def pytest_configure(config):
+    """On several worker processes (``-n N``), give each worker's thread pools its share of the cores.
+
+    Every worker already keeps a core busy; a test that starts a pool of one thread per core beside it
+    oversubscribes the machine, and spinning, switching threads cost a fifth of the suite's CPU
+    time (measured on 2 cores: 622 s against 510 s). The workers inherit the setting, since they
+    start after this hook; a variable already set is kept, and one process (``-n 0``) keeps every core.
+    The bytes tests compare do not depend on thread counts (tests/simharness/test_threads.py).
+    """
+    workers = getattr(config.option, "numprocesses", None)
+    if isinstance(workers, int) and workers > 1 and not os.environ.get("PYTEST_XDIST_WORKER"):
+        share = str(max(1, len(os.sched_getaffinity(0)) // workers))
+        for name in THREAD_POOLS:
+            os.environ.setdefault(name, share)
+
 
 class Shared:
     """What a test session makes once for all its worker processes, in a folder they share.

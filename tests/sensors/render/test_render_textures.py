@@ -185,13 +185,28 @@ def test_render_meshes_gives_floors_and_objects_their_materials(textured_apartme
         texture("oak_parqet")
 
 
+@pytest.fixture(scope="module")
+def textured(textured_apartment, render_with):
+    """textured(kind): that backend's frames of the textured apartment, rendered on first request; the
+    tests that only read them share one renderer per backend."""
+    _, meshes, _, lights, poses = textured_apartment
+    frames = {}
+
+    def of(kind):
+        if kind not in frames:
+            frames[kind] = render_with(kind, meshes, QVGA, lights, poses)
+        return frames[kind]
+
+    return of
+
+
 @pytest.mark.parametrize("kind", BACKENDS)
-def test_labels_and_depth_are_the_same_with_and_without_textures(kind, textured_apartment, render_with):
+def test_labels_and_depth_are_the_same_with_and_without_textures(kind, textured_apartment, textured, render_with):
     _, meshes, flat, lights, poses = textured_apartment
-    textured, plain = render_with(kind, meshes, QVGA, lights, poses), render_with(kind, flat, QVGA, lights, poses)
+    plain = render_with(kind, flat, QVGA, lights, poses)
     floor = next(m.semantic for m in meshes if m.texture is not None and m.instance == 0)
     changed = seen = 0
-    for a, b in zip(textured, plain):
+    for a, b in zip(textured(kind), plain):
         assert np.array_equal(a.semantic, b.semantic) and np.array_equal(a.instance, b.instance)
         assert np.array_equal(a.depth, b.depth)
         on_floor = a.semantic == floor
@@ -206,9 +221,8 @@ def test_labels_and_depth_are_the_same_with_and_without_textures(kind, textured_
 
 
 @pytest.mark.parametrize("other", ["osmesa", "tiny"])
-def test_backends_agree_on_the_textured_apartment(other, textured_apartment, render_with):
-    _, meshes, _, lights, poses = textured_apartment
-    for a, b in zip(render_with("egl", meshes, QVGA, lights, poses), render_with(other, meshes, QVGA, lights, poses)):
+def test_backends_agree_on_the_textured_apartment(other, textured):
+    for a, b in zip(textured("egl"), textured(other)):
         assert np.mean(a.instance == b.instance) >= 0.97 and np.mean(a.semantic == b.semantic) >= 0.97
         assert np.mean(np.abs(a.depth - b.depth) <= 0.01) >= 0.95
         if other == "osmesa":
@@ -217,10 +231,12 @@ def test_backends_agree_on_the_textured_apartment(other, textured_apartment, ren
 
 
 @pytest.mark.parametrize("kind", ["egl", "tiny"])
-def test_rgb_is_the_same_bytes_for_the_same_scene(kind, textured_apartment, render_with):
+def test_rgb_is_the_same_bytes_for_the_same_scene(kind, textured_apartment, textured, render_with):
+    """A second renderer of the same scene, built from scratch (bake, atlas, draws), draws the same bytes."""
     _, meshes, _, lights, poses = textured_apartment
-    first, second = (render_with(kind, meshes, QVGA, lights, poses[:2]) for _ in range(2))
-    for a, b in zip(first, second):
+    again = render_with(kind, meshes, QVGA, lights, poses[:2])
+    assert len(again) == 2
+    for a, b in zip(textured(kind)[:2], again):
         assert a.rgb.tobytes() == b.rgb.tobytes()
 
 
