@@ -421,10 +421,13 @@ def _shadowed(L: np.ndarray, P: np.ndarray, occluders: np.ndarray, tile: float =
     # these skinny products off the BLAS thread pool, which stalls badly on a busy 2-core machine.
     edges, n, h_lamp = edges.astype(np.float32), n.astype(np.float32), h_lamp.astype(np.float32)
     D = (P - L).astype(np.float32)
-    cells = np.floor(P[:, :2] / tile).astype(np.int64)
+    # Tiles are cubes: a column of tiles through several storeys would test each storey's points
+    # against the floors and ceilings of all of them.
+    cells = np.floor(P / tile).astype(np.int64)
     cells -= cells.min(axis=0)
-    # The points of each tile, in their order: one stable sort of a scalar key per tile (x, y).
-    order = np.argsort(cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1], kind="stable")
+    span = cells.max(axis=0) + 1
+    # The points of each tile, in their order: one stable sort of a scalar key per tile (x, y, z).
+    order = np.argsort((cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2], kind="stable")
     ends = np.flatnonzero(np.diff(cells[order], axis=0).any(axis=1)) + 1
     for idx in np.split(order, ends):
         d = D[idx]
@@ -438,5 +441,9 @@ def _shadowed(L: np.ndarray, P: np.ndarray, occluders: np.ndarray, tile: float =
         hit, m = hit[:, crossed], edges[near][crossed]
         for e in range(3):
             hit &= np.einsum("ik,jk->ij", d, m[:, e]) > 0.0
+            # A triangle no point still passes can hit none: the next edge tests skip it.
+            live = hit.any(axis=0)
+            if not live.all():
+                hit, m = hit[:, live], m[live]
         out[idx] = hit.any(axis=1)
     return out
