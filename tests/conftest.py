@@ -181,8 +181,18 @@ def shared(tmp_path_factory) -> Shared:
 
 @pytest.fixture(scope="session")
 def generated(shared) -> Generated:
-    """The session's scene cache, generating on as many processes as this process may use cores."""
-    return Generated(len(os.sched_getaffinity(0)), shared)
+    """The session's scene cache, generating on as many processes as this process has cores to itself."""
+    return Generated(_own_cores(), shared)
+
+
+def _own_cores() -> int:
+    """The cores this process has to itself: all of them on one process, a worker's share (set by
+    `pytest_configure`) on a worker beside others."""
+    cores = len(os.sched_getaffinity(0))
+    share = os.environ.get("SIMHARNESS_THREADS", "")
+    if os.environ.get("PYTEST_XDIST_WORKER") and share.isdigit() and int(share) > 0:
+        return min(cores, int(share))
+    return cores
 
 
 @pytest.fixture(scope="session")
