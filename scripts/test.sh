@@ -5,4 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
+# Bytecode is cached (in __pycache__/, ignored by git) even where the environment turns it off: every
+# worker otherwise compiles and assertion-rewrites some 660 modules again (collection 11 s -> 5 s),
+# and so does each of the interpreters the tests start.
+unset PYTHONDONTWRITEBYTECODE
 exec .venv/bin/python -m pytest -n auto --dist loadfile "$@"

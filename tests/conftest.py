@@ -20,7 +20,7 @@ import pickle
 import shutil
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -38,6 +38,13 @@ SEEDS = range(1, 51)
 #: The thread pools a worker process's code may start: this project's (`SIMHARNESS_THREADS`: the bake,
 #: PNG writers, objects layer, scoring), OpenMP's (Open3D), OpenBLAS's (numpy) and llvmpipe's (Mesa).
 THREAD_POOLS = ("SIMHARNESS_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "LP_NUM_THREADS")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Modules marked ``heavy`` (a minute of work or so) first, each kept whole and in its order: the
+    workers take test files in this order, and a heavy file taken last would leave the other workers
+    idle until it ends."""
+    items.sort(key=lambda item: item.get_closest_marker("heavy") is None)
 
 
 def pytest_configure(config):
@@ -73,11 +80,16 @@ class Shared:
         return hashlib.sha256(repr(key).encode()).hexdigest()[:20]
 
     @contextmanager
-    def lock(self, name: str) -> Iterator[None]:
+    def lock(self, name: str, *, wait: bool = True) -> Iterator[bool]:
+        """Hold the lock `name`; yields whether this process holds it (always, when it waits)."""
         with open(self.root / f"{name}.lock", "w") as handle:
-            fcntl.flock(handle, fcntl.LOCK_EX)
             try:
-                yield
+                fcntl.flock(handle, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+            except BlockingIOError:
+                yield False
+                return
+            try:
+                yield True
             finally:
                 fcntl.flock(handle, fcntl.LOCK_UN)
 
@@ -117,21 +129,36 @@ class Generated:
         return [self._scenes[s] for s in specs]
 
     def _made(self, specs: list[ApartmentSpec], check: bool) -> list[tuple[Scene, bool]]:
-        """(scene, verified) of each of `specs`, from the shared folder or generated into it."""
+        """(scene, verified) of each of `specs`, from the shared folder or generated into it.
+
+        Each scene has a lock of its own: a worker generates the scenes no other worker is making,
+        then waits for the rest, so two workers asking for the same fifty seeds split them.
+        """
         folder = self.shared.root / "scenes"
         folder.mkdir(exist_ok=True)
         files = {(s, c): folder / f"{self.shared.name((s, c))}.pickle" for s in specs for c in (True, False)}
-        with self.shared.lock("scenes"):
+
+        def found(spec: ApartmentSpec) -> bool | None:
             # A verified scene also answers a request for an unverified one.
-            found = {s: c for s in specs for c in ((True,) if check else (True, False))[::-1]
-                     if files[s, c].exists()}
-            todo = [s for s in specs if s not in found]
-            for spec, scene in zip(todo, self._generate(todo, check)):
-                tmp = files[spec, check].with_suffix(".tmp")
-                tmp.write_bytes(pickle.dumps(scene, protocol=pickle.HIGHEST_PROTOCOL))
-                tmp.replace(files[spec, check])
-                found[spec] = check
-        return [(pickle.loads(files[s, found[s]].read_bytes()), found[s]) for s in specs]
+            return next((c for c in ((True,) if check else (True, False)) if files[spec, c].exists()), None)
+
+        todo = [s for s in specs if found(s) is None]
+        with ExitStack() as held:  # first the scenes nobody is making yet, all at once (on the pool)
+            mine = [s for s in todo if held.enter_context(self.shared.lock(f"scene-{self.shared.name(s)}", wait=False))
+                    and found(s) is None]
+            for spec, scene in zip(mine, self._generate(mine, check)):
+                self._write(files[spec, check], scene)
+        for spec in todo:  # then wait for those another worker was making
+            with self.shared.lock(f"scene-{self.shared.name(spec)}"):
+                if found(spec) is None:
+                    self._write(files[spec, check], self._generate([spec], check)[0])
+        return [(pickle.loads(files[s, found(s)].read_bytes()), found(s)) for s in specs]
+
+    @staticmethod
+    def _write(path: Path, scene: Scene) -> None:
+        tmp = path.with_suffix(".tmp")
+        tmp.write_bytes(pickle.dumps(scene, protocol=pickle.HIGHEST_PROTOCOL))
+        tmp.replace(path)
 
     def one(self, spec: ApartmentSpec, *, check: bool = True) -> Scene:
         return self.get([spec], check=check)[0]

@@ -24,6 +24,8 @@ from simharness import configs
 from simharness.run import STAGES, RunConfig, _stage_keys
 from tests.simharness.helpers import error_of, held_lock
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 ARGS = ["--seed", "3", "--preset", "tiny", "--size", "96x72", "--quiet"]
 
 

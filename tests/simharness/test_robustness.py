@@ -20,6 +20,8 @@ from simharness.llm.mock_server import MockLLMServer
 from simharness.llm.mocks import PriorLLM
 from tests.simharness.helpers import error_of, held_lock
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 
 def build_args(run64, out) -> list[str]:
     return ["build", str(run64 / "dataset"), "--segmenter", "gt", "--quiet", "--out", str(out)]

@@ -12,6 +12,8 @@ from sg_pipeline.rooms import RoomsConfig
 from simharness.cli import main
 from simharness.evaluation.scoring import score
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 ARGS = ["--seed", "3", "--preset", "small", "--size", "160x120", "--quiet"]
 
 

@@ -15,6 +15,8 @@ from simharness.errors import UsageError
 from simharness.run import RunConfig, _stage_keys
 from simharness.scene_source import SceneSource
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 #: The run.json that `simharness run --seed 3 --preset small --size 160x120 --llm prior` wrote before
 #: runs had a `scene` (their apartment was a ``preset`` name), stage keys and all.
 OLD_RUN_JSON = Path(__file__).parent / "data" / "run-with-preset.json"

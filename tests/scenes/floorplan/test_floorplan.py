@@ -11,6 +11,8 @@ from scenes.floorplan.doors import _OFF_NEIGHBOUR
 from scenes.program import sample_program
 from scenes.room_types import room_type
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 
 def _layout(seed, **kw):
     spec = ApartmentSpec(seed=seed, **kw)

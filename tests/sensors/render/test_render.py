@@ -22,6 +22,8 @@ from sensors.render.lighting import bake, cut_along_grid
 from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer
 from sensors.render.registry import RENDERERS, auto_backend, available, make_renderer
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 BACKENDS = list(RENDERERS)
 
 # A camera with an off-centre principal point and unequal focal lengths, so that a swapped axis

@@ -24,6 +24,8 @@ from sensors.render.registry import RENDERERS
 from sensors.render.textures import NEUTRAL, PERIOD, PATTERNS, TILE_PX, atlas_uv, build_atlas, texels
 from test_render import QVGA, pose
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 BACKENDS = list(RENDERERS)
 OAK = Texture("oak_parquet", "planks", (182, 136, 88), 0.9, 0.35)
 TILES = Texture("white_tiles", "tiles", (228, 228, 222), 0.3, 0.3)

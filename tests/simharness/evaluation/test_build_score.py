@@ -21,6 +21,8 @@ from simharness.sim.render_dataset import RenderConfig, render_dataset
 from simharness.sim.robot import RobotConfig
 from simharness.evaluation.scoring import ScoreConfig, match_objects, room_overlap, score, score_objects, score_rooms, seen_objects
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 
 @pytest.fixture(scope="module")
 def scene(two_floor):

@@ -12,6 +12,8 @@ from simharness.cli import main
 from simharness.llm.mock_server import FaultConfig, MockLLMServer
 from simharness.llm.mocks import OracleLLM, PriorLLM
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 
 @pytest.fixture(scope="module")
 def rooms_35(generated):

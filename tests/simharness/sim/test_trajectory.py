@@ -14,6 +14,8 @@ from simharness.sim.robot import RobotConfig, T_world_camera, base_from_camera, 
 from simharness.sim.trajectory import Trajectory, check_trajectory, plan_tour, plan_tours
 from simharness.sim.world import World
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 ROBOT = RobotConfig()
 VIEW = camera("femto-bolt", (64, 58))  # low resolution: the visibility check casts rays per pose
 STRIDE = 3

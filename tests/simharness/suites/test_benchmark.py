@@ -22,6 +22,8 @@ from simharness.cli import main
 from simharness.suites.executors import EXECUTORS, make_executor
 from simharness.suites.manifest import read_manifest, seal, verify
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 ITEM_ARGS = ["--preset", "tiny", "--size", "64x48", "--fps", "0.2", "--quiet"]
 SEEDS = range(1, 21)
 

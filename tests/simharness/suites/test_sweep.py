@@ -13,6 +13,8 @@ from sensors.noise import NoiseError, noise_preset
 from simharness.cli import main
 from simharness.scene_source import SceneSource
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 RUN_ARGS = ["--preset", "tiny", "--size", "64x48", "--fps", "0.25", "--renderer", "egl", "--poses", "given", "--seeds", "1",
             "--quiet"]
 GRID = ["--vary", "depth_sigma=0,0.03", "--vary", "drift=0,0.1"]

@@ -20,6 +20,8 @@ from simharness.sim.render_dataset import RenderConfig
 from simharness.sim.robot import RobotConfig
 from simharness.sim.world import World
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 TINY = dict(seed=2, scene=SceneSource(preset("tiny")), size=(64, 48), llm="prior",
             render=RenderConfig(robot=RobotConfig(fps=0.5)))
 SAME = ("graph/graph.json", "graph/mesh.ply", "metrics.json", "graph/free_space.npz", "dataset/poses.txt")
