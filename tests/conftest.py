@@ -143,11 +143,15 @@ class Generated:
             return next((c for c in ((True,) if check else (True, False)) if files[spec, c].exists()), None)
 
         todo = [s for s in specs if found(s) is None]
-        with ExitStack() as held:  # first the scenes nobody is making yet, all at once (on the pool)
-            mine = [s for s in todo if held.enter_context(self.shared.lock(f"scene-{self.shared.name(s)}", wait=False))
-                    and found(s) is None]
-            for spec, scene in zip(mine, self._generate(mine, check)):
-                self._write(files[spec, check], scene)
+        # First the scenes nobody is making yet: one at a time on one core (so that a worker asking for
+        # the same ones meanwhile takes the next), all at once on a pool of several.
+        for batch in ([todo] if self.jobs > 1 else [[s] for s in todo]):
+            with ExitStack() as held:
+                mine = [s for s in batch
+                        if held.enter_context(self.shared.lock(f"scene-{self.shared.name(s)}", wait=False))
+                        and found(s) is None]
+                for spec, scene in zip(mine, self._generate(mine, check)):
+                    self._write(files[spec, check], scene)
         for spec in todo:  # then wait for those another worker was making
             with self.shared.lock(f"scene-{self.shared.name(spec)}"):
                 if found(spec) is None:
