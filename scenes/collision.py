@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import fcl
 import numpy as np
+import scipy.sparse
 import shapely
 import trimesh
-import scipy.sparse
 from scipy.sparse.csgraph import connected_components
 
 from scenes.model import Scene

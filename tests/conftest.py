@@ -29,6 +29,7 @@ import pytest
 
 from scenes import ApartmentSpec, generate
 from scenes.model import Scene
+from sensors.threads import default_threads
 
 if TYPE_CHECKING:
     from simharness.sim.render_dataset import RenderConfig
@@ -156,7 +157,7 @@ class Generated:
             with self.shared.lock(f"scene-{self.shared.name(spec)}"):
                 if found(spec) is None:
                     self._write(files[spec, check], self._generate([spec], check)[0])
-        return [(pickle.loads(files[s, found(s)].read_bytes()), found(s)) for s in specs]
+        return [(pickle.loads(files[s, c].read_bytes()), c) for s in specs for c in [found(s)]]
 
     @staticmethod
     def _write(path: Path, scene: Scene) -> None:
@@ -220,10 +221,7 @@ def _own_cores() -> int:
     """The cores this process has to itself: all of them on one process, a worker's share (set by
     `pytest_configure`) on a worker beside others."""
     cores = len(os.sched_getaffinity(0))
-    share = os.environ.get("SIMHARNESS_THREADS", "")
-    if os.environ.get("PYTEST_XDIST_WORKER") and share.isdigit() and int(share) > 0:
-        return min(cores, int(share))
-    return cores
+    return min(cores, default_threads()) if os.environ.get("PYTEST_XDIST_WORKER") else cores
 
 
 @pytest.fixture(scope="session")

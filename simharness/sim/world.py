@@ -44,7 +44,7 @@ RAY_BATCH = 16000
 #: Rays from which a batch is cast on every core: below it, starting the threads costs more than they save
 #: (a planner's view test casts a few hundred).
 _THREADED_RAYS = 2000
-#: Poses `World.first_collision` screens per array operation.
+#: Poses `first_collision` screens per array operation.
 _POSE_BATCH = 2048
 # Collision filter groups. Rays are cast in pybullet's default group (1), so both layers accept
 # group 1, and a ray's mask picks the layer it may hit.

@@ -2,7 +2,7 @@
 failed items reported while the others finish, and bad input refused before any work.
 
 Items are tiny-preset apartments (one floor, three rooms) rendered at 64x48 and 0.2 frames/s (about
-15 frames), so that twenty of them on two executors fit the test budget: what an executor does with
+20 frames), so that twenty of them on two executors fit the test budget: what an executor does with
 an item (build it, seal it, record it) does not depend on the apartment's size.
 """
 
