@@ -10,6 +10,7 @@ field's type.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import tomllib
@@ -26,9 +27,13 @@ from simharness.errors import ERRORS, ConfigError, UsageError, did_you_mean
 Fill = Callable[[Any, str], Any]
 
 
-def field_types(cls: type) -> dict[str, Any]:
-    """Field name -> its type, resolved from the annotations (``from __future__`` strings included)."""
-    return typing.get_type_hints(cls)
+@functools.cache
+def field_types(cls: type) -> Mapping[str, Any]:
+    """Field name -> its type, resolved from the annotations (``from __future__`` strings included).
+
+    Cached (read-only): a class's annotations do not change, and resolving them evaluates every string
+    again, which was most of the time it takes to build the command line's parser."""
+    return types.MappingProxyType(typing.get_type_hints(cls))
 
 
 def config_class(hint: Any) -> type | None:

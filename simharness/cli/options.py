@@ -197,10 +197,11 @@ def add_config_options(parser: argparse.ArgumentParser, cls: type, base: Any, na
     ``--help-all``, which the parser gets with the first of them."""
     group = parser.add_argument_group(title) if title else parser
     helps = field_help(cls)
+    hints = field_types(cls)
     nested = []
     for f in dataclasses.fields(cls):
         path = root + f.name
-        hint = field_types(cls)[f.name]
+        hint = hints[f.name]
         if path in naming.skip:
             continue
         value = getattr(base, f.name) if base is not None else _default(f)
