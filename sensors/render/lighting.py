@@ -19,7 +19,10 @@ and the backends that draw textures map it into a tile of one atlas (one draw ca
 
 from __future__ import annotations
 
+import hashlib
 import os
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -119,13 +122,20 @@ class LightingModel:
                                "falloff, reach, white > 0")
 
 
+#: Bakes kept for the same inputs (`bake`): a scene drawn again in this process (a gym env's next
+#: episode, a run resumed or repeated in one interpreter, a second backend) is lit once. Two, so that
+#: two scenes drawn in turn both stay; a big apartment's bake is some 30 MB.
+_KEPT = 2
+_kept: OrderedDict[bytes, BakedScene] = OrderedDict()
+_kept_lock = threading.Lock()
+
 #: Threads that light the lamps of a bake where the caller gives none: one per core, up to 4 (the bake
 #: of 37 lamps takes seconds).
 BAKE_THREADS = min(4, os.cpu_count() or 1)
 
 
 def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel = LightingModel(), *,
-         threads: int = BAKE_THREADS) -> BakedScene:
+         threads: int = BAKE_THREADS, reuse: bool = True) -> BakedScene:
     """Merge, cut and light `meshes` once.
 
     Parameters
@@ -138,16 +148,53 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
         Lighting parameters.
     threads : int
         Threads that light the lamps (at least 1); the colours do not depend on it.
+    reuse : bool
+        Hand out a kept bake of the same meshes, lights and model where there is one; False lights
+        the scene again (and keeps the new bake).
 
     Returns
     -------
     BakedScene
-        The lit soup, with each face's (semantic, instance) group and texture.
+        The lit soup, with each face's (semantic, instance) group and texture. Its arrays are
+        read-only: the last few bakes are kept and handed out again for the same meshes, lights
+        and model (the result does not depend on `threads`).
     """
     check_meshes(meshes)
     _check_lights(lights)
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise SensorsError(f"bake threads = {threads!r}: must be an integer >= 1")
+    key = _inputs_digest(meshes, lights, model)
+    with _kept_lock:
+        if reuse and key in _kept:
+            _kept.move_to_end(key)
+            return _kept[key]
+    baked = _bake(meshes, lights, model, threads)
+    for array in (baked.positions, baked.colors, baked.face_group, baked.groups, baked.face_texture):
+        array.flags.writeable = False
+    with _kept_lock:
+        _kept[key] = baked
+        while len(_kept) > _KEPT:
+            _kept.popitem(last=False)
+    return baked
+
+
+def _inputs_digest(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel) -> bytes:
+    """A digest of everything a bake reads: each mesh's arrays (dtype, shape and bytes), labels and
+    texture, the lamps and the model (a few milliseconds against the seconds of a bake)."""
+    h = hashlib.blake2b(digest_size=20)
+    for m in meshes:
+        for array in (m.vertices, m.faces, m.colors):
+            a = np.ascontiguousarray(array)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.data)
+        h.update(repr((m.semantic, m.instance, m.texture)).encode())
+    for light in lights:  # as float64 bits: a position given as an array has a rounded repr
+        h.update(np.asarray([*light.position, light.intensity, *light.color, light.reach or 0.0], np.float64).data)
+    h.update(repr(model).encode())
+    return h.digest()
+
+
+def _bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel, threads: int) -> BakedScene:
     V, F, C, G, groups, textures = _merge(meshes)
     occluders = _occluders(V, F)
     V, F, C, G = cut_along_grid(V, F, C, G, model.cell)

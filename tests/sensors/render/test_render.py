@@ -6,6 +6,7 @@ so it renders in a subprocess that hands its images back through an .npz file.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -18,7 +19,7 @@ import trimesh
 from sensors.camera import Intrinsics
 from sensors.errors import RendererUnavailable, SensorsError
 from sensors.render.base import Light, Renderer, RenderMesh, RenderOutput
-from sensors.render.lighting import bake, cut_along_grid
+from sensors.render.lighting import LightingModel, bake, cut_along_grid
 from sensors.render.pyrender_backend import EGLRenderer, OSMesaRenderer
 from sensors.render.registry import RENDERERS, auto_backend, available, make_renderer
 
@@ -302,11 +303,35 @@ def test_a_bake_on_one_thread_gives_the_colours_of_one_on_three():
     # Five lamps: batches of 3 and 2 on three threads, one at a time on one; summed in lamp order either way.
     floor = world_box([-4.0, -3.0, -0.1], [4.0, 3.0, 0.0], 2)
     lamps = [Light((x, 0.5 * x, 2.4)) for x in (-3.0, -1.5, 0.0, 1.5, 3.0)]
-    one, three = bake([floor], lamps, threads=1), bake([floor], lamps, threads=3)
+    one, three = bake([floor], lamps, threads=1, reuse=False), bake([floor], lamps, threads=3, reuse=False)
     assert np.array_equal(one.colors, three.colors) and one.colors[:, 0].max() > bake([floor], []).colors[:, 0].max()
     for bad in (0, 1.5, True):
         with pytest.raises(SensorsError, match=f"bake threads = {bad!r}: must be an integer >= 1"):
             bake([floor], lamps, threads=bad)
+
+
+def test_a_bake_of_the_same_inputs_is_kept_and_any_change_lights_again():
+    floor = world_box([-2.0, -1.5, -0.1], [2.0, 1.5, 0.0], 2)
+    lamp = Light((0.5, 0.25, 2.4))
+    first = bake([floor], [lamp])
+    again = bake([floor], [Light(np.array([0.5, 0.25, 2.4]))])  # the same lamp, its position an array
+    assert again is first and not first.colors.flags.writeable and not first.positions.flags.writeable
+    fresh = bake([floor], [lamp], reuse=False)
+    assert fresh is not first and np.array_equal(fresh.colors, first.colors)
+    # A change to anything the bake reads lights the scene again: a lamp 1e-9 m away, its tint, a
+    # vertex, a colour, a label, the model.
+    moved = Light(np.array([0.5, 0.25, 2.4]) + [0.0, 0.0, 1e-9])
+    recoloured = dataclasses.replace(floor, colors=np.asarray(floor.colors).copy())
+    recoloured.colors[0, 0] ^= 1
+    shifted = dataclasses.replace(floor, vertices=np.asarray(floor.vertices) + [1e-9, 0.0, 0.0])
+    variants = {"moved lamp": lambda: bake([floor], [moved]),
+                "tint": lambda: bake([floor], [dataclasses.replace(lamp, color=(1.0, 0.9, 0.8))]),
+                "vertex": lambda: bake([shifted], [lamp]), "colour": lambda: bake([recoloured], [lamp]),
+                "label": lambda: bake([dataclasses.replace(floor, semantic=3)], [lamp]),
+                "model": lambda: bake([floor], [lamp], LightingModel(ambient=0.3))}
+    for what, variant in variants.items():
+        kept = bake([floor], [lamp])  # the one handed out again, were the change not in the digest
+        assert variant() is not kept, what
 
 
 # --- errors and the registry ------------------------------------------------------------------
