@@ -9,4 +9,6 @@ scripts/setup.sh
 # worker otherwise compiles and assertion-rewrites some 660 modules again (collection 11 s -> 5 s),
 # and so does each of the interpreters the tests start.
 unset PYTHONDONTWRITEBYTECODE
-exec .venv/bin/python -m pytest -n auto --dist loadfile "$@"
+# The files run in the order tests/conftest.py gives them (long ones first), not in xdist's (the files
+# of the most tests first, which are the cheap parametrized ones).
+exec .venv/bin/python -m pytest -n auto --dist loadfile --no-loadscope-reorder "$@"

@@ -42,9 +42,10 @@ THREAD_POOLS = ("SIMHARNESS_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
 
 
 def pytest_collection_modifyitems(config, items):
-    """Modules marked ``heavy`` (a minute of work or so) first, each kept whole and in its order: the
-    workers take test files in this order, and a heavy file taken last would leave the other workers
-    idle until it ends."""
+    """Modules marked ``heavy`` (20 s of work or more) first, each kept whole and in its order: the
+    workers take test files in this order (scripts/test.sh turns off xdist's own reordering, which
+    puts the files of the most tests first), and a heavy file taken last would leave the other
+    workers idle until it ends."""
     items.sort(key=lambda item: item.get_closest_marker("heavy") is None)
 
 

@@ -5,6 +5,7 @@ import sys
 from collections import Counter
 
 import numpy as np
+import pytest
 import trimesh
 
 from scenes import ApartmentSpec, generate
@@ -12,6 +13,8 @@ from scenes.collision import collisions, containment, doorway_blockers
 from scenes.io import dumps, glb_bytes
 from scenes.room_types import ROOM_TYPES, STANFORD_ROOM_TYPES
 from scenes.stats import collect
+
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
 
 
 def test_same_seed_same_bytes_in_process():

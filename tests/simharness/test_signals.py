@@ -9,7 +9,11 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from simharness.cli import main
+
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
 
 ARGS = ["run", "--seed", "3", "--preset", "tiny", "--size", "64x48", "--fps", "0.5", "--llm", "none", "--quiet"]
 

@@ -24,6 +24,8 @@ from sg_pipeline.objects.clouds import mask_pixels
 from sg_pipeline.objects.nodes import _Node, _overlap
 from sg_pipeline.segmentation.base import Mask
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 W, H = 160, 120
 K = np.array([[120.0, 0, W / 2 - 0.5], [0, 120.0, H / 2 - 0.5], [0, 0, 1]])
 

@@ -20,6 +20,8 @@ from simharness.sim.render_dataset import PARTIAL_NAME, WRITER_THREADS, RenderCo
 from simharness.sim.robot import RobotConfig
 from simharness.sim.world import World
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 SIZE = (160, 120)
 ROBOT = RobotConfig(fps=1.0)  # few frames: the tests look at geometry, not at motion
 

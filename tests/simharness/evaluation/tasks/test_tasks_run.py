@@ -7,6 +7,8 @@ import pytest
 
 from simharness.cli import main
 
+pytestmark = pytest.mark.heavy  # scheduled first (tests/conftest.py): workers finish together
+
 TINY = ["--seed", "2", "--preset", "tiny", "--size", "96x72", "--fps", "0.5", "--quiet"]
 
 
