@@ -261,10 +261,25 @@ class _Viewer:
         reach = robot.camera_height / np.sin(d) + 0.05
         self.offsets = np.stack([np.cos(a) * np.cos(d) * reach, np.sin(a) * np.cos(d) * reach,
                                  -np.sin(d) * reach], axis=-1).reshape(-1, 3)
+        # Where each ray crosses the floor's plane, from the cell. A hit counts as floor within 1 mm of
+        # that plane, so within 1 mm / tan(depression) of the crossing horizontally: a ray whose
+        # crossing lies farther than that (and a centimetre for rounding) from a room cannot see its
+        # floor, and only the others are cast. The answer is the same as casting every ray.
+        self.crossings = self.offsets[:, :2] * (robot.camera_height / -self.offsets[:, 2:])
+        self.slack = 1e-3 / math.tan(float(d.min())) + 0.01
+        self._near: dict[str, Polygon] = {}
 
     def sees_floor(self, xy: tuple[float, float], room: Room) -> bool:
+        near = self._near.get(room.id)
+        if near is None:
+            near = self._near[room.id] = Polygon(room.polygon).buffer(self.slack)
+            shapely.prepare(near)
+        ends = self.crossings + xy
+        rays = np.flatnonzero(shapely.contains_xy(near, ends[:, 0], ends[:, 1]))
+        if not len(rays):
+            return False
         origin = np.array([xy[0], xy[1], self.height])
-        hit, pos, nrm = self.world.cast_rays(np.broadcast_to(origin, self.offsets.shape), origin + self.offsets)
+        hit, pos, nrm = self.world.cast_rays(np.broadcast_to(origin, (len(rays), 3)), origin + self.offsets[rays])
         on_floor = hit & (np.abs(pos[:, 2] - self.elevation) < 1e-3) & (nrm[:, 2] > 0.9)
         return bool(on_floor.any() and shapely.contains_xy(Polygon(room.polygon), pos[on_floor, 0],
                                                             pos[on_floor, 1]).any())

@@ -244,3 +244,27 @@ def test_every_apartment_of_seeds_1_to_50_can_be_toured(scenes_1_50):
         tours = plan_tours(scene)
         visited = sorted(r for t in tours for r in t.rooms_visited)
         assert visited == sorted(r.id for r in scene.rooms), scene.seed
+
+
+def test_the_floor_test_casts_only_rays_that_can_land_in_the_room_and_answers_as_all_would(scenes_1_50):
+    """A scan point's floor test casts only the rays whose floor crossing lies near the room; from every
+    point of a 0.5 m lattice over each of the six smallest rooms of seed 4 (closets and bathrooms, too
+    small to see from inside) and 1 m around them, it answers what casting every ray answers."""
+    from simharness.sim.trajectory import _Viewer
+
+    scene = scenes_1_50[3]
+    elevation = {f.id: f.elevation for f in scene.floors}
+    answers = {True: 0, False: 0}
+    with World(scene) as world:
+        for room in sorted(scene.rooms, key=lambda r: Polygon(r.polygon).area)[:6]:
+            view, polygon = _Viewer(world, elevation[room.floor], RobotConfig()), Polygon(room.polygon)
+            x0, y0, x1, y1 = polygon.buffer(1.0).bounds
+            for x in np.arange(x0, x1, 0.5):
+                for y in np.arange(y0, y1, 0.5):
+                    origin = np.array([x, y, view.height])
+                    hit, pos, nrm = world.cast_rays(np.broadcast_to(origin, view.offsets.shape), origin + view.offsets)
+                    on = hit & (np.abs(pos[:, 2] - view.elevation) < 1e-3) & (nrm[:, 2] > 0.9)
+                    every = bool(on.any() and shapely.contains_xy(polygon, pos[on, 0], pos[on, 1]).any())
+                    assert view.sees_floor((x, y), room) == every, (room.id, x, y)
+                    answers[every] += 1
+    assert answers[True] >= 20 and answers[False] >= 20, answers
