@@ -133,7 +133,7 @@ def run(config: RunConfig, out: str | os.PathLike, *, resume: bool = False, forc
         # (unless a resumed run's score is done: then, should an earlier stage rerun, score makes them;
         # or the run has one thread: then score makes them when it needs them).
         scored = resume and stages.done.get("score", {}).get("key") == keys["score"]
-        truth = Truth(scene, background=not scored and config.threads > 1)
+        truth = Truth.of(scene, background=not scored and config.threads > 1)
         build_seconds, llm_info = _render_and_build(stages, scene, backend, progress)
         metrics = _score(stages, scene, llm_info, truth)
         gate = _report(stages, scene, metrics, build_seconds, llm_info)

@@ -19,8 +19,10 @@ stands for the room they are in. Floors match one to one by elevation within `fl
 
 from __future__ import annotations
 
+import hashlib
 import os
-from collections import Counter
+import threading
+from collections import Counter, OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from dataclasses import asdict
@@ -96,6 +98,7 @@ class Truth:
 
     def __init__(self, scene: Scene, config: ScoreConfig = ScoreConfig(), *, background: bool = False) -> None:
         self.scene, self.config = scene, config
+        self.digest = scene_digest(scene)
         self._objects: dict[str, cKDTree] = {}
         self._surface: cKDTree | None = None
         self._made = None
@@ -103,6 +106,25 @@ class Truth:
             pool = ThreadPoolExecutor(1, thread_name_prefix="score-truth")
             self._made = pool.submit(self._make_all)
             pool.shutdown(wait=False)  # the thread ends when the trees are made
+
+    @classmethod
+    def of(cls, scene: Scene, config: ScoreConfig = ScoreConfig(), *, background: bool = False) -> Truth:
+        """The Truth of `scene` and `config`: the one made earlier in this process for the same scene
+        content and config (a run repeated or resumed in one interpreter, several graphs scored against
+        one scene; the last two are kept), else a new one, kept. Its trees are the same either way."""
+        key = (scene_digest(scene), config)
+        with _kept_lock:
+            truth = _kept.get(key)
+            if truth is not None and not (truth._made is not None and truth._made.done()
+                                          and truth._made.exception() is not None):
+                _kept.move_to_end(key)
+                return truth
+        truth = cls(scene, config, background=background)
+        with _kept_lock:
+            _kept[key] = truth
+            while len(_kept) > _KEPT:
+                _kept.popitem(last=False)
+        return truth
 
     def _make_all(self) -> None:
         for o in self.scene.objects:
@@ -133,6 +155,29 @@ class Truth:
     def _surface_tree(self) -> cKDTree:
         meshes = [self.scene.world_mesh(o.id) for o in self.scene.objects] + list(self.scene.structure_meshes.values())
         return _tree(_sample(trimesh.util.concatenate(meshes), self.config.samples_per_m2))
+
+
+#: Truths kept by `Truth.of` (a big apartment's trees are some 100 MB), by scene digest and config.
+_KEPT = 2
+_kept: OrderedDict[tuple[bytes, ScoreConfig], Truth] = OrderedDict()
+_kept_lock = threading.Lock()
+
+
+def scene_digest(scene: Scene) -> bytes:
+    """A digest of what a `Truth` reads of `scene`, in the order it reads it: each object's id, pose
+    (float64 bits) and mesh, then each structure mesh (the order decides which face each sample
+    falls on)."""
+    h = hashlib.blake2b(digest_size=20)
+    parts = [(o.id, np.asarray(o.T_world_object, np.float64), scene.object_meshes.get(o.id)) for o in scene.objects]
+    parts += [(name, None, mesh) for name, mesh in scene.structure_meshes.items()]
+    for name, pose, mesh in parts:
+        h.update(name.encode() + b"\0")
+        arrays = ([] if pose is None else [pose]) + ([] if mesh is None else [mesh.vertices, mesh.faces])
+        for array in arrays:
+            a = np.ascontiguousarray(array)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.data)
+    return h.digest()
 
 
 def score_mesh(scene: Scene, graph: SceneGraph, graph_dir: Path, dataset, config: ScoreConfig,
@@ -301,9 +346,9 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise UsageError(f"score threads = {threads!r}: must be an integer >= 1")
     graph_path = Path(graph_path)
-    if truth is not None and (truth.scene is not scene or truth.config != config):
+    if truth is not None and (truth.config != config or (truth.scene is not scene and truth.digest != scene_digest(scene))):
         raise HarnessError("score: truth was made for another scene or ScoreConfig than it is asked to score with")
-    truth = truth or Truth(scene, config)
+    truth = truth or Truth.of(scene, config)
     if scene.objects and not scene.object_meshes:
         raise UsageError("scoring needs the ground-truth meshes: give --gt a scene.json with its scene.glb beside it")
     graph = SceneGraph.read(graph_path)

@@ -1,6 +1,8 @@
 """Scoring's faster paths give the metrics of the plain ones: the surface sampler draws trimesh's
 points bit for bit (in face order), and the mesh scored on its own thread gives the metrics of a single-threaded score."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import trimesh
@@ -58,6 +60,28 @@ def test_truth_made_beforehand_on_its_thread_gives_the_same_metrics(tiny_run):
     other = generate(preset("tiny", seed=3))
     with pytest.raises(scoring.HarnessError, match="truth was made for another scene or ScoreConfig"):
         scoring.score(scene, root / "graph" / "graph.json", root / "ds", truth=scoring.Truth(other))
+
+
+def test_a_scene_scored_again_reuses_its_truth_and_any_change_makes_a_new_one(tiny_run):
+    scene, root = tiny_run
+    kept = scoring.Truth.of(scene)
+    same = dataclasses.replace(scene)  # another Scene of the same content, as read back from its files
+    assert scoring.Truth.of(same) is kept and kept.digest == scoring.scene_digest(same)
+    assert scoring.score(same, root / "graph" / "graph.json", root / "ds", truth=kept)["objects"]["nodes"] > 0
+    first = scene.objects[0]
+    pose = np.array(first.T_world_object, np.float64)
+    pose[0, 3] += 1e-12
+    moved = dataclasses.replace(first, T_world_object=pose)
+    mesh = scene.object_meshes[first.id].copy()
+    mesh.vertices[0] += 1e-9
+    variants = {"pose": dataclasses.replace(scene, objects=[moved, *scene.objects[1:]]),
+                "object mesh": dataclasses.replace(scene, object_meshes={**scene.object_meshes, first.id: mesh}),
+                "structure order": dataclasses.replace(scene, structure_meshes=dict(
+                    reversed(list(scene.structure_meshes.items()))))}
+    for what, variant in variants.items():
+        again = scoring.Truth.of(scene)  # the one handed out, were the change not in the digest
+        assert scoring.Truth.of(variant) is not again, what
+    assert scoring.Truth.of(scene, scoring.ScoreConfig(samples_per_m2=50.0)) is not scoring.Truth.of(scene)
 
 
 def test_places_without_a_clearance_are_scored_on_those_with_one():
