@@ -124,7 +124,7 @@ class LightingModel:
 
 #: Bakes kept for the same inputs (`bake`): a scene drawn again in this process (a gym env's next
 #: episode, a run resumed or repeated in one interpreter, a second backend) is lit once. Two, so that
-#: two scenes drawn in turn both stay; a big apartment's bake is some 30 MB.
+#: two scenes drawn in turn both stay; a 3-floor apartment's bake is some 12 MB.
 _KEPT = 2
 _kept: OrderedDict[bytes, BakedScene] = OrderedDict()
 _kept_lock = threading.Lock()

@@ -157,7 +157,7 @@ class Truth:
         return _tree(_sample(trimesh.util.concatenate(meshes), self.config.samples_per_m2))
 
 
-#: Truths kept by `Truth.of` (a big apartment's trees are some 100 MB), by scene digest and config.
+#: Truths kept by `Truth.of` (up to 2 million samples and their tree each), by scene digest and config.
 _KEPT = 2
 _kept: OrderedDict[tuple[bytes, ScoreConfig], Truth] = OrderedDict()
 _kept_lock = threading.Lock()
@@ -346,7 +346,8 @@ def score(scene: Scene, graph_path: str | os.PathLike, dataset_root: str | os.Pa
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise UsageError(f"score threads = {threads!r}: must be an integer >= 1")
     graph_path = Path(graph_path)
-    if truth is not None and (truth.config != config or (truth.scene is not scene and truth.digest != scene_digest(scene))):
+    other_scene = truth is not None and truth.scene is not scene and truth.digest != scene_digest(scene)
+    if truth is not None and (truth.config != config or other_scene):
         raise HarnessError("score: truth was made for another scene or ScoreConfig than it is asked to score with")
     truth = truth or Truth.of(scene, config)
     if scene.objects and not scene.object_meshes:

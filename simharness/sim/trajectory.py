@@ -267,7 +267,7 @@ class _Viewer:
         # floor, and only the others are cast. The answer is the same as casting every ray.
         self.crossings = self.offsets[:, :2] * (robot.camera_height / -self.offsets[:, 2:])
         self.slack = 1e-3 / math.tan(float(d.min())) + 0.01
-        self._near: dict[str, Polygon] = {}
+        self._near: dict[str, shapely.Geometry] = {}  # each room's outline grown by the slack, prepared
 
     def sees_floor(self, xy: tuple[float, float], room: Room) -> bool:
         near = self._near.get(room.id)
