@@ -19,10 +19,7 @@ and the backends that draw textures map it into a tile of one atlas (one draw ca
 
 from __future__ import annotations
 
-import hashlib
 import os
-import threading
-from collections import OrderedDict
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -30,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensors.errors import SensorsError
+from sensors.kept import Digest, Kept
 from sensors.render.base import Light, RenderMesh, Texture, check_meshes
 from sensors.render.textures import PERIOD
 
@@ -125,9 +123,7 @@ class LightingModel:
 #: Bakes kept for the same inputs (`bake`): a scene drawn again in this process (a gym env's next
 #: episode, a run resumed or repeated in one interpreter, a second backend) is lit once. Two, so that
 #: two scenes drawn in turn both stay; a 3-floor apartment's bake is some 12 MB.
-_KEPT = 2
-_kept: OrderedDict[bytes, BakedScene] = OrderedDict()
-_kept_lock = threading.Lock()
+_kept: Kept[BakedScene] = Kept(2)
 
 #: Threads that light the lamps of a bake where the caller gives none: one per core, up to 4 (the bake
 #: of 37 lamps takes seconds).
@@ -164,34 +160,24 @@ def bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingM
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise SensorsError(f"bake threads = {threads!r}: must be an integer >= 1")
     key = _inputs_digest(meshes, lights, model)
-    with _kept_lock:
-        if reuse and key in _kept:
-            _kept.move_to_end(key)
-            return _kept[key]
-    baked = _bake(meshes, lights, model, threads)
-    for array in (baked.positions, baked.colors, baked.face_group, baked.groups, baked.face_texture):
-        array.flags.writeable = False
-    with _kept_lock:
-        _kept[key] = baked
-        while len(_kept) > _KEPT:
-            _kept.popitem(last=False)
+    baked = _kept.get(key) if reuse else None
+    if baked is None:
+        baked = _bake(meshes, lights, model, threads)
+        for array in (baked.positions, baked.colors, baked.face_group, baked.groups, baked.face_texture):
+            array.flags.writeable = False
+        _kept.put(key, baked)
     return baked
 
 
 def _inputs_digest(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel) -> bytes:
     """A digest of everything a bake reads: each mesh's arrays (dtype, shape and bytes), labels and
     texture, the lamps and the model (a few milliseconds against the seconds of a bake)."""
-    h = hashlib.blake2b(digest_size=20)
+    d = Digest()
     for m in meshes:
-        for array in (m.vertices, m.faces, m.colors):
-            a = np.ascontiguousarray(array)
-            h.update(f"{a.dtype.str}{a.shape}".encode())
-            h.update(a.data)
-        h.update(repr((m.semantic, m.instance, m.texture)).encode())
+        d.array(m.vertices).array(m.faces).array(m.colors).text(repr((m.semantic, m.instance, m.texture)))
     for light in lights:  # as float64 bits: a position given as an array has a rounded repr
-        h.update(np.asarray([*light.position, light.intensity, *light.color, light.reach or 0.0], np.float64).data)
-    h.update(repr(model).encode())
-    return h.digest()
+        d.array(np.asarray([*light.position, light.intensity, *light.color, light.reach or 0.0], np.float64))
+    return d.text(repr(model)).digest()
 
 
 def _bake(meshes: Sequence[RenderMesh], lights: Sequence[Light], model: LightingModel, threads: int) -> BakedScene:

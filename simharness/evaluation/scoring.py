@@ -19,13 +19,12 @@ stands for the room they are in. Floors match one to one by elevation within `fl
 
 from __future__ import annotations
 
-import hashlib
 import os
-import threading
-from collections import Counter, OrderedDict
+from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from dataclasses import asdict
+from functools import cached_property
 from pathlib import Path
 
 import networkx as nx
@@ -34,6 +33,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from scenes.model import Scene
+from sensors.kept import Digest, Kept
 from sg_pipeline.graph import Layer, SceneGraph
 from simharness.errors import HarnessError, UsageError
 from simharness.evaluation.matching import ObjectMatch, match_floors, match_objects, room_floor, room_overlap
@@ -98,7 +98,6 @@ class Truth:
 
     def __init__(self, scene: Scene, config: ScoreConfig = ScoreConfig(), *, background: bool = False) -> None:
         self.scene, self.config = scene, config
-        self.digest = scene_digest(scene)
         self._objects: dict[str, cKDTree] = {}
         self._surface: cKDTree | None = None
         self._made = None
@@ -113,18 +112,18 @@ class Truth:
         content and config (a run repeated or resumed in one interpreter, several graphs scored against
         one scene; the last two are kept), else a new one, kept. Its trees are the same either way."""
         key = (scene_digest(scene), config)
-        with _kept_lock:
-            truth = _kept.get(key)
-            if truth is not None and not (truth._made is not None and truth._made.done()
-                                          and truth._made.exception() is not None):
-                _kept.move_to_end(key)
-                return truth
-        truth = cls(scene, config, background=background)
-        with _kept_lock:
-            _kept[key] = truth
-            while len(_kept) > _KEPT:
-                _kept.popitem(last=False)
+        truth = _kept.get(key)
+        made = truth._made if truth is not None else None
+        failed = made is not None and made.done() and made.exception() is not None  # a background build that raised
+        if truth is None or failed:
+            truth = cls(scene, config, background=background)
+            _kept.put(key, truth)
         return truth
+
+    @cached_property
+    def digest(self) -> bytes:
+        """`scene_digest` of its scene."""
+        return scene_digest(self.scene)
 
     def _make_all(self) -> None:
         for o in self.scene.objects:
@@ -158,26 +157,21 @@ class Truth:
 
 
 #: Truths kept by `Truth.of` (up to 2 million samples and their tree each), by scene digest and config.
-_KEPT = 2
-_kept: OrderedDict[tuple[bytes, ScoreConfig], Truth] = OrderedDict()
-_kept_lock = threading.Lock()
+_kept: Kept[Truth] = Kept(2)
 
 
 def scene_digest(scene: Scene) -> bytes:
     """A digest of what a `Truth` reads of `scene`, in the order it reads it: each object's id, pose
     (float64 bits) and mesh, then each structure mesh (the order decides which face each sample
     falls on)."""
-    h = hashlib.blake2b(digest_size=20)
-    parts = [(o.id, np.asarray(o.T_world_object, np.float64), scene.object_meshes.get(o.id)) for o in scene.objects]
-    parts += [(name, None, mesh) for name, mesh in scene.structure_meshes.items()]
-    for name, pose, mesh in parts:
-        h.update(name.encode() + b"\0")
-        arrays = ([] if pose is None else [pose]) + ([] if mesh is None else [mesh.vertices, mesh.faces])
-        for array in arrays:
-            a = np.ascontiguousarray(array)
-            h.update(f"{a.dtype.str}{a.shape}".encode())
-            h.update(a.data)
-    return h.digest()
+    d = Digest()
+    for o in scene.objects:
+        d.text(o.id).array(np.asarray(o.T_world_object, np.float64))
+        if o.id in scene.object_meshes:
+            d.array(scene.object_meshes[o.id].vertices).array(scene.object_meshes[o.id].faces)
+    for name, mesh in scene.structure_meshes.items():
+        d.text(name).array(mesh.vertices).array(mesh.faces)
+    return d.digest()
 
 
 def score_mesh(scene: Scene, graph: SceneGraph, graph_dir: Path, dataset, config: ScoreConfig,
